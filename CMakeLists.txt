@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.22)
+project(dloplan VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DLOPLAN_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(DLOPLAN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DLOPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# Warnings for our own code only; third-party headers come in as SYSTEM.
+add_library(dloplan_warnings INTERFACE)
+target_compile_options(dloplan_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Woverloaded-virtual
+  -Wcast-align -Wnull-dereference -Wdouble-promotion -Wimplicit-fallthrough
+  $<$<BOOL:${DLOPLAN_WERROR}>:-Werror>)
+
+# The one library: model, control, problem, io. The CLI, tests and benchmarks link it.
+file(GLOB_RECURSE DLOPLAN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(dloplan STATIC ${DLOPLAN_SOURCES})
+target_include_directories(dloplan PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(dloplan
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt dloplan_warnings)
+# -fno-math-errno lets sqrt vectorize; we never read errno.
+target_compile_options(dloplan PRIVATE -fno-math-errno)
+target_compile_definitions(dloplan PUBLIC DLOPLAN_VERSION="${PROJECT_VERSION}")
+
+add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)
+set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
+target_link_libraries(dloplan_cli PRIVATE dloplan CLI11::CLI11 fmt::fmt dloplan_warnings)
+
+if(DLOPLAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DLOPLAN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,46 @@
+// dloplan: robust manipulation planning for deformable linear objects.
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <exception>
+
+#include "commands.hpp"
+#include "dloplan/common/error.hpp"
+
+namespace {
+constexpr int kInputErrorExit = 2;
+}
+
+int main(int argc, char** argv) {
+  CLI::App app{"dloplan: plans how a robot grasps and drags a rope, cable or band into a goal "
+               "shape, robustly to how the real rope starts."};
+  app.set_version_flag("--version", std::string("dloplan ") + DLOPLAN_VERSION);
+  app.require_subcommand(1);
+
+  dloplan::cli::SimulateArgs simulate;
+  CLI::App* sim = app.add_subcommand("simulate", "Roll out a plan on the nominal rope and write the trajectory.");
+  sim->add_option("task", simulate.task, "Task file (JSON)")->required();
+  sim->add_option("--plan", simulate.plan, "Plan file (JSON)")->required();
+  sim->add_option("-o,--output", simulate.output, "Trajectory file to write (JSON)")->required();
+  sim->add_option("--every", simulate.every, "Record every K-th time step (first and last always)");
+  sim->add_flag("-q,--quiet", simulate.quiet, "Print nothing but errors");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kInputErrorExit;
+  }
+
+  try {
+    if (sim->parsed()) return dloplan::cli::runSimulate(simulate);
+  } catch (const dloplan::InputError& e) {
+    fmt::print(stderr, "dloplan: error: {}\n", e.what());
+    return kInputErrorExit;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "dloplan: error: {}\n", e.what());
+    return 1;
+  }
+  return kInputErrorExit;
+}

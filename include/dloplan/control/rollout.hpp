@@ -1,0 +1,27 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+
+#include "dloplan/control/schedule.hpp"
+#include "dloplan/model/step.hpp"
+
+namespace dloplan {
+
+// The reference (double precision) rollout of a schedule under θ.
+struct RolloutResult {
+  RodState final_state;
+  int steps_taken = 0;     // < schedule.numTimeSteps() when diverged
+  bool diverged = false;   // a position or velocity became non-finite
+};
+
+// Called with (t, state) for t = 0 (the initial state) and after each step t − 1 → t, and
+// the commands that moved the rod into `state` (empty at t = 0).
+using RolloutObserver =
+    std::function<void(int t, const RodState& state, std::span<const GripperCommand> commands)>;
+
+RolloutResult simulateRollout(const SymplecticEuler& integrator, const Rod& rod,
+                              const RodState& initial, const ControlSchedule& schedule,
+                              const Eigen::VectorXd& theta, const RolloutObserver& observer = {});
+
+}  // namespace dloplan

@@ -1,0 +1,86 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "dloplan/model/step.hpp"
+
+namespace dloplan {
+
+// One grasp step: the grasp points held at once (one gripper, or two for bimanual work).
+// Point p holds masses (p, p + 1).
+struct GraspStep {
+  std::vector<int> points;
+  friend bool operator==(const GraspStep&, const GraspStep&) = default;
+};
+using GraspSequence = std::vector<GraspStep>;
+
+// Controls as the paper's piecewise cubics, one per gripper, channel (vx, vy, ω) and piece:
+// inside a step at local time τ, piece j = ⌊τH/duration⌋, s = τH/duration − j and
+// u = a0 + a1 s + a2 s² + a3 s³. θ stacks the coefficients in the order
+// [step][gripper][channel][piece][a0..a3], the plan file's order.
+//
+// The schedule also maps time steps to grasp steps: step k runs for `duration`, the next
+// starts at once, and an optional settle time with no grasp ends the trajectory.
+class ControlSchedule {
+ public:
+  static constexpr int kChannels = 3;
+  static constexpr int kCoefficients = 4;
+
+  // Throws InputError when duration or settle is not a whole number of time steps, or
+  // pieces < 1.
+  ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt,
+                  double settle = 0.0);
+
+  [[nodiscard]] const GraspSequence& sequence() const { return sequence_; }
+  [[nodiscard]] int numSteps() const { return static_cast<int>(sequence_.size()); }
+  [[nodiscard]] int numGrippers(int step) const {
+    return static_cast<int>(sequence_[static_cast<std::size_t>(step)].points.size());
+  }
+  [[nodiscard]] int pieces() const { return pieces_; }
+  [[nodiscard]] double duration() const { return duration_; }
+  [[nodiscard]] double settle() const { return settle_; }
+  [[nodiscard]] double dt() const { return dt_; }
+  [[nodiscard]] int stepsPerGrasp() const { return steps_per_grasp_; }
+  [[nodiscard]] int numTimeSteps() const { return numSteps() * steps_per_grasp_ + settle_steps_; }
+  [[nodiscard]] double finalTime() const { return numTimeSteps() * dt_; }
+
+  // Size of θ and the index of a0 of one cubic.
+  [[nodiscard]] int parameterCount() const { return parameter_count_; }
+  [[nodiscard]] int offset(int step, int gripper, int channel, int piece) const;
+
+  // Where time step t (0 <= t < numTimeSteps()) falls: grasp step (−1 while settling),
+  // piece, and s ∈ [0, 1) inside the piece.
+  struct Instant {
+    int step = -1;
+    int piece = 0;
+    double s = 0.0;
+  };
+  [[nodiscard]] Instant at(int t) const;
+
+  // The grippers' commands at time step t under θ; returns how many (0 while settling).
+  int commands(int t, const Eigen::VectorXd& theta,
+               std::array<GripperCommand, kMaxGrippers>& out) const;
+
+  // du/dθ at t is sparse: twist channel c of gripper g is Σ_k s^k θ[offset(step, g, c, piece) + k].
+  [[nodiscard]] static std::array<double, kCoefficients> powers(double s) {
+    return {1.0, s, s * s, s * s * s};
+  }
+
+ private:
+  GraspSequence sequence_;
+  std::vector<int> step_offsets_;  // θ offset of each step's first gripper
+  double duration_;
+  int pieces_;
+  double dt_;
+  double settle_;
+  int steps_per_grasp_ = 0;
+  int settle_steps_ = 0;
+  int parameter_count_ = 0;
+};
+
+// Whole number of time steps in `seconds`, or InputError naming `field`.
+int wholeTimeSteps(double seconds, double dt, const char* field);
+
+}  // namespace dloplan

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "dloplan/control/schedule.hpp"
+
+namespace dloplan {
+
+struct Task;
+
+// A plan: the grasp sequence and the piecewise-cubic controls of every gripper
+// (docs/files.md). `theta` is in ControlSchedule order.
+struct Plan {
+  GraspSequence sequence;
+  double duration = 1.0;
+  int pieces = 1;
+  std::optional<double> settle;  // absent: the task's grasps.settle
+  Eigen::VectorXd theta;
+  bool complete = true;
+  std::string stats_json = "{}";  // costs, timings, summaries: written as given
+
+  // The schedule to run this plan under `task` (its dt and rod); throws InputError when
+  // the plan does not fit the task (grasp points outside the rod, duration not a whole
+  // number of time steps).
+  [[nodiscard]] ControlSchedule schedule(const Task& task) const;
+};
+
+Plan parsePlan(std::string_view json_text);
+Plan loadPlan(const std::filesystem::path& path);
+std::string planToJson(const Plan& plan);
+
+}  // namespace dloplan

@@ -1,0 +1,76 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dloplan/control/schedule.hpp"
+#include "dloplan/model/rod.hpp"
+#include "dloplan/model/stability.hpp"
+#include "dloplan/problem/ensemble.hpp"
+
+namespace dloplan {
+
+// Objective weights (paper Table I); running terms are integrated over time (docs/model.md).
+struct ObjectiveWeights {
+  double goal = 100.0;
+  double control = 1.0;
+  double velocity = 0.1;
+  double acceleration = 1e-4;
+  double fold = 100.0;
+};
+
+struct MppiSettings {
+  int samples = 128;
+  int iterations = 30;
+  double sigma = 1e-2;  // std of the spline-coefficient noise, m/s and rad/s
+  double lambda = 0.1;
+};
+
+struct RefineSettings {
+  double gradient_tolerance = 1e-3;
+  int max_iterations = 200;
+};
+
+struct GraspSettings {
+  std::vector<int> points;  // default: 4 evenly spaced including the ends
+  int sequence_length = 3;
+  double duration = 1.0;    // s per grasp step
+  int pieces = 2;           // H, cubic pieces per step and channel
+  double settle = 0.0;      // s without grasp after the last step
+  std::vector<GraspSequence> sequences;  // explicit list, or all points^sequence_length
+};
+
+// A planning task as read from a task file, validated, with every default filled in.
+struct Task {
+  std::string description;
+  RodMaterial material;
+  int num_masses = 20;
+  double rest_length = 0.0;   // m, uniform; default: the initial polyline's length / (N − 1)
+  Eigen::Matrix2Xd initial;   // N points: the file's, resampled by arc length if needed
+  Eigen::Matrix2Xd nominal;   // the nominal rope: `initial` rebuilt with the rest length
+  Eigen::Matrix2Xd target;    // N points
+  GraspSettings grasps;
+  double dt = 1e-3;
+  EnsembleOptions robust;
+  MppiSettings mppi;
+  ObjectiveWeights weights;
+  RefineSettings refine;
+  StabilityEstimate stability;     // of the nominal rope at rest
+  std::vector<std::string> warnings;  // things worth telling the user; not errors
+
+  [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
+    return {sequence, grasps.duration, grasps.pieces, dt, grasps.settle};
+  }
+};
+
+// Throw InputError with the offending field ("rod.friction: must be >= 0, got -1").
+Task parseTask(std::string_view json_text);
+Task loadTask(const std::filesystem::path& path);
+
+// The "4 evenly spaced including the ends" grasp points for a rod of n masses.
+std::vector<int> defaultGraspPoints(int num_masses);
+
+}  // namespace dloplan

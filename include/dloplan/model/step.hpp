@@ -1,0 +1,95 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "dloplan/model/forces.hpp"
+#include "dloplan/model/rod.hpp"
+
+namespace dloplan {
+
+// At most this many grippers hold the rod at once (bimanual).
+inline constexpr int kMaxGrippers = 2;
+
+// One gripper holding masses (point, point + 1), moved by the planar twist
+// (vx, vy, ω): world-frame velocity of the pair's midpoint and angular velocity about it.
+struct GripperCommand {
+  int point = 0;
+  Eigen::Vector3d twist = Eigen::Vector3d::Zero();
+};
+
+// Derivatives of one step X' = f(X, u), kept in the structure the step gives them (force
+// Jacobians plus the rigid grasp blocks) so that sensitivity propagation can use the band.
+// The dense forms order the state per mass as (x, y, vx, vy).
+struct StepJacobians {
+  struct Gripper {
+    int point = 0;
+    // ∂x'_a/∂x_b for a, b in {p, q = p + 1}.
+    Eigen::Matrix2d dpp, dpq, dqp, dqq;
+    // ∂x'_p/∂u and ∂x'_q/∂u, u = (vx, vy, ω).
+    Eigen::Matrix<double, 2, 3> dp_du, dq_du;
+  };
+
+  ForceJacobians force;       // ∂F/∂x, ∂F/∂v at the step's start state
+  std::vector<char> grasped;  // per mass: moved kinematically this step
+  std::array<Gripper, kMaxGrippers> grippers{};
+  int num_grippers = 0;
+  double dt = 0.0;
+  double mass = 0.0;
+
+  StepJacobians() = default;
+  explicit StepJacobians(int num_masses)
+      : force(num_masses), grasped(static_cast<std::size_t>(num_masses), 0) {}
+
+  [[nodiscard]] int numMasses() const { return force.dx.blockRows(); }
+  // ∂X'/∂X, 4N × 4N.
+  [[nodiscard]] Eigen::MatrixXd denseStateJacobian() const;
+  // ∂X'/∂u, 4N × 3G, gripper g's twist in columns 3g..3g+2.
+  [[nodiscard]] Eigen::MatrixXd denseControlJacobian() const;
+};
+
+// Scratch for one step; one per thread. Sized once, reused without allocation.
+struct StepData {
+  Eigen::Matrix2Xd force;
+  ForceJacobians jacobians;
+  std::vector<char> grasped;
+
+  explicit StepData(int num_masses)
+      : force(2, num_masses), jacobians(num_masses), grasped(static_cast<std::size_t>(num_masses)) {}
+};
+
+// The paper's integrator: symplectic Euler on free masses (v ← v + Δt F/m, then
+// x ← x + Δt v, forces from the step's start state), an exact rigid motion of grasped pairs,
+// whose velocity becomes their displacement over Δt. Immutable; share it between threads.
+class SymplecticEuler {
+ public:
+  // The full model of the paper: stretch, bending, friction.
+  explicit SymplecticEuler(double dt);
+  SymplecticEuler(double dt, std::vector<std::shared_ptr<const ForceTerm>> terms);
+
+  [[nodiscard]] double dt() const { return dt_; }
+  [[nodiscard]] const std::vector<std::shared_ptr<const ForceTerm>>& terms() const { return terms_; }
+
+  // Advances `in` by one step into `out` (which must not alias `in`). Grippers must hold
+  // disjoint pairs inside the rod. With `jacobians`, also the step's derivatives.
+  void step(const Rod& rod, const RodState& in, std::span<const GripperCommand> grippers,
+            RodState& out, StepData& data, StepJacobians* jacobians = nullptr) const;
+
+  // Sum of all terms' forces (and Jacobians) at `state`.
+  void forces(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+              ForceJacobians* jacobians) const;
+
+ private:
+  double dt_;
+  std::vector<std::shared_ptr<const ForceTerm>> terms_;
+};
+
+// Exact rigid update of a grasped pair (p, q) by a twist over dt; keeps |x_p − x_q|.
+void moveGraspedPair(const Eigen::Vector2d& xp, const Eigen::Vector2d& xq,
+                     const Eigen::Vector3d& twist, double dt, Eigen::Vector2d& xp_next,
+                     Eigen::Vector2d& xq_next);
+
+}  // namespace dloplan

@@ -1,0 +1,37 @@
+#include "dloplan/control/rollout.hpp"
+
+#include "dloplan/common/error.hpp"
+
+namespace dloplan {
+
+RolloutResult simulateRollout(const SymplecticEuler& integrator, const Rod& rod,
+                              const RodState& initial, const ControlSchedule& schedule,
+                              const Eigen::VectorXd& theta, const RolloutObserver& observer) {
+  DLOPLAN_ASSERT(theta.size() == schedule.parameterCount(), "θ does not fit the schedule");
+  DLOPLAN_ASSERT(std::abs(integrator.dt() - schedule.dt()) <= 1e-12 * schedule.dt(),
+                 "integrator and schedule disagree on dt");
+  const int n = rod.numMasses();
+  RodState current = initial;
+  RodState next(n);
+  StepData data(n);
+  std::array<GripperCommand, kMaxGrippers> commands{};
+  if (observer) observer(0, current, {});
+
+  RolloutResult result;
+  for (int t = 0; t < schedule.numTimeSteps(); ++t) {
+    const int count = schedule.commands(t, theta, commands);
+    const std::span<const GripperCommand> active(commands.data(), static_cast<std::size_t>(count));
+    integrator.step(rod, current, active, next, data);
+    std::swap(current, next);
+    result.steps_taken = t + 1;
+    if (!current.x.allFinite() || !current.v.allFinite()) {
+      result.diverged = true;
+      break;
+    }
+    if (observer) observer(t + 1, current, active);
+  }
+  result.final_state = std::move(current);
+  return result;
+}
+
+}  // namespace dloplan

@@ -1,0 +1,78 @@
+#include "dloplan/control/schedule.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "dloplan/common/error.hpp"
+
+namespace dloplan {
+
+int wholeTimeSteps(double seconds, double dt, const char* field) {
+  const double steps = seconds / dt;
+  const double rounded = std::round(steps);
+  if (!std::isfinite(steps) || std::abs(steps - rounded) > 1e-6 * std::max(1.0, rounded)) {
+    throw InputError(field, fmt::format("{} s is not a whole number of time steps of {} s",
+                                        seconds, dt));
+  }
+  return static_cast<int>(rounded);
+}
+
+ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt,
+                                 double settle)
+    : sequence_(std::move(sequence)), duration_(duration), pieces_(pieces), dt_(dt), settle_(settle) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) throw InputError("dt", "must be a positive number");
+  if (!(duration > 0.0)) throw InputError("duration", "must be positive");
+  if (pieces < 1) throw InputError("pieces", "must be at least 1");
+  if (settle < 0.0) throw InputError("settle", "must be zero or positive");
+  steps_per_grasp_ = wholeTimeSteps(duration, dt, "duration");
+  settle_steps_ = wholeTimeSteps(settle, dt, "settle");
+  if (steps_per_grasp_ < pieces) {
+    throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
+                                           "({} here)", pieces, steps_per_grasp_));
+  }
+  const int per_gripper = kChannels * pieces_ * kCoefficients;
+  for (const GraspStep& step : sequence_) {
+    DLOPLAN_ASSERT(!step.points.empty() && step.points.size() <= kMaxGrippers,
+                   "a grasp step has one or two grippers");
+    step_offsets_.push_back(parameter_count_);
+    parameter_count_ += per_gripper * static_cast<int>(step.points.size());
+  }
+}
+
+int ControlSchedule::offset(int step, int gripper, int channel, int piece) const {
+  return step_offsets_[static_cast<std::size_t>(step)] +
+         ((gripper * kChannels + channel) * pieces_ + piece) * kCoefficients;
+}
+
+ControlSchedule::Instant ControlSchedule::at(int t) const {
+  DLOPLAN_ASSERT(t >= 0 && t < numTimeSteps(), "time step outside the schedule");
+  Instant instant;
+  const int step = t / steps_per_grasp_;
+  if (step >= numSteps()) return instant;
+  instant.step = step;
+  // Integer arithmetic keeps piece boundaries exact: τH/duration = i H / S.
+  const long scaled = static_cast<long>(t - step * steps_per_grasp_) * pieces_;
+  instant.piece = static_cast<int>(scaled / steps_per_grasp_);
+  instant.s = static_cast<double>(scaled - static_cast<long>(instant.piece) * steps_per_grasp_) /
+              steps_per_grasp_;
+  return instant;
+}
+
+int ControlSchedule::commands(int t, const Eigen::VectorXd& theta,
+                              std::array<GripperCommand, kMaxGrippers>& out) const {
+  const Instant instant = at(t);
+  if (instant.step < 0) return 0;
+  const auto p = powers(instant.s);
+  const GraspStep& step = sequence_[static_cast<std::size_t>(instant.step)];
+  const int count = static_cast<int>(step.points.size());
+  for (int g = 0; g < count; ++g) {
+    out[static_cast<std::size_t>(g)].point = step.points[static_cast<std::size_t>(g)];
+    for (int c = 0; c < kChannels; ++c) {
+      const double* a = theta.data() + offset(instant.step, g, c, instant.piece);
+      out[static_cast<std::size_t>(g)].twist(c) = a[0] * p[0] + a[1] * p[1] + a[2] * p[2] + a[3] * p[3];
+    }
+  }
+  return count;
+}
+
+}  // namespace dloplan

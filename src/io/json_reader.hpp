@@ -1,0 +1,48 @@
+#pragma once
+
+// Internal: strict reading of JSON objects with error messages that name the field.
+
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <string_view>
+
+namespace dloplan::detail {
+
+using nlohmann::json;
+
+// Syntax errors become InputError("", "not valid JSON at line L, column C: ...").
+json parseJson(std::string_view text);
+
+// "a string", "an array", ... for messages.
+std::string describe(const json& value);
+
+// A finite number, or InputError naming `field`.
+double toNumber(const json& value, const std::string& field);
+// A whole number within [min, max].
+int toInteger(const json& value, const std::string& field, int min, int max);
+
+// Reads an object's fields; finish() rejects keys nobody asked for (a typo must not be
+// silently ignored) and suggests the closest known key.
+class ObjectReader {
+ public:
+  ObjectReader(const json& object, std::string path);
+
+  [[nodiscard]] std::string field(std::string_view key) const;
+  // The value at key, or nullptr when absent (the key then counts as known).
+  const json* find(std::string_view key);
+  // Optional numbers with a default; `min`/`max` inclusive unless `positive`.
+  double number(std::string_view key, double fallback, double min, double max);
+  double positiveNumber(std::string_view key, double fallback);
+  int integer(std::string_view key, int fallback, int min, int max);
+  std::string string(std::string_view key, std::string fallback);
+  bool boolean(std::string_view key, bool fallback);
+  void finish() const;
+
+ private:
+  const json& object_;
+  std::string path_;
+  std::set<std::string, std::less<>> known_;
+};
+
+}  // namespace dloplan::detail

@@ -1,0 +1,143 @@
+#include "dloplan/io/plan.hpp"
+
+#include <fmt/format.h>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/task.hpp"
+#include "json_reader.hpp"
+
+namespace dloplan {
+
+namespace {
+using detail::json;
+constexpr int kMaxPoint = 100000;
+}  // namespace
+
+Plan parsePlan(std::string_view json_text) {
+  const json root = detail::parseJson(json_text);
+  detail::ObjectReader top(root, "");
+  Plan plan;
+  const json* sequence = top.find("sequence");
+  if (sequence == nullptr) throw InputError("sequence", "is required: the grasp steps, e.g. [[0], [18]]");
+  if (!sequence->is_array() || sequence->empty()) {
+    throw InputError("sequence", "must be a non-empty list of grasp steps, got " + detail::describe(*sequence));
+  }
+  for (std::size_t k = 0; k < sequence->size(); ++k) {
+    const json& step = (*sequence)[k];
+    const std::string name = fmt::format("sequence[{}]", k);
+    if (!step.is_array() || step.empty() || step.size() > kMaxGrippers) {
+      throw InputError(name, "a grasp step must list 1 or 2 grasp points, got " + detail::describe(step));
+    }
+    GraspStep grasp_step;
+    for (std::size_t g = 0; g < step.size(); ++g) {
+      grasp_step.points.push_back(detail::toInteger(step[g], fmt::format("{}[{}]", name, g), 0, kMaxPoint));
+    }
+    if (grasp_step.points.size() == 2 && std::abs(grasp_step.points[0] - grasp_step.points[1]) < 2) {
+      throw InputError(name, "two grasp points of one step must differ by 2 or more");
+    }
+    plan.sequence.push_back(std::move(grasp_step));
+  }
+  if (top.find("duration") == nullptr) throw InputError("duration", "is required: seconds per grasp step");
+  plan.duration = top.positiveNumber("duration", plan.duration);
+  if (top.find("pieces") == nullptr) throw InputError("pieces", "is required: cubic pieces per step");
+  plan.pieces = top.integer("pieces", plan.pieces, 1, 64);
+  if (top.find("settle") != nullptr) plan.settle = top.number("settle", 0.0, 0.0, 1e9);
+  plan.complete = top.boolean("complete", true);
+  if (const json* stats = top.find("stats")) plan.stats_json = stats->dump();
+  for (const char* informational : {"description", "costs", "summary", "version"}) (void)top.find(informational);
+
+  const json* controls = top.find("controls");
+  if (controls == nullptr) throw InputError("controls", "is required: [step][gripper][channel][piece] -> [a0, a1, a2, a3]");
+  top.finish();
+
+  const std::size_t steps = plan.sequence.size();
+  const auto pieces = static_cast<std::size_t>(plan.pieces);
+  const auto expectArray = [](const json& value, std::size_t size, const std::string& name, const char* what) {
+    if (!value.is_array() || value.size() != size) {
+      throw InputError(name, fmt::format("must be a list of {} {}, got {}{}", size, what, detail::describe(value),
+                                         value.is_array() ? fmt::format(" of {}", value.size()) : ""));
+    }
+  };
+  expectArray(*controls, steps, "controls", "grasp steps (one per step of the sequence)");
+  std::vector<double> theta;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const json& step = (*controls)[k];
+    const std::string step_name = fmt::format("controls[{}]", k);
+    expectArray(step, plan.sequence[k].points.size(), step_name, "grippers (one per grasp point of the step)");
+    for (std::size_t g = 0; g < step.size(); ++g) {
+      const std::string gripper_name = fmt::format("{}[{}]", step_name, g);
+      expectArray(step[g], 3, gripper_name, "channels (vx, vy, omega)");
+      for (std::size_t c = 0; c < 3; ++c) {
+        const std::string channel_name = fmt::format("{}[{}]", gripper_name, c);
+        expectArray(step[g][c], pieces, channel_name, "pieces (the plan's \"pieces\")");
+        for (std::size_t j = 0; j < pieces; ++j) {
+          const std::string piece_name = fmt::format("{}[{}]", channel_name, j);
+          expectArray(step[g][c][j], 4, piece_name, "coefficients [a0, a1, a2, a3]");
+          for (std::size_t a = 0; a < 4; ++a) {
+            theta.push_back(detail::toNumber(step[g][c][j][a], fmt::format("{}[{}]", piece_name, a)));
+          }
+        }
+      }
+    }
+  }
+  plan.theta = Eigen::Map<const Eigen::VectorXd>(theta.data(), static_cast<Eigen::Index>(theta.size()));
+  return plan;
+}
+
+Plan loadPlan(const std::filesystem::path& path) { return parsePlan(readFile(path, path.string())); }
+
+ControlSchedule Plan::schedule(const Task& task) const {
+  const int last_point = task.num_masses - 2;
+  for (std::size_t k = 0; k < sequence.size(); ++k) {
+    for (std::size_t g = 0; g < sequence[k].points.size(); ++g) {
+      if (sequence[k].points[g] > last_point) {
+        throw InputError(fmt::format("sequence[{}][{}]", k, g),
+                         fmt::format("grasp point {} is outside the task's rod of {} masses (points 0 to {})",
+                                     sequence[k].points[g], task.num_masses, last_point));
+      }
+    }
+  }
+  ControlSchedule schedule(sequence, duration, pieces, task.dt, settle.value_or(task.grasps.settle));
+  DLOPLAN_ASSERT(schedule.parameterCount() == theta.size(), "plan coefficients do not fit its sequence");
+  return schedule;
+}
+
+std::string planToJson(const Plan& plan) {
+  json root = json::object();
+  json sequence = json::array();
+  for (const GraspStep& step : plan.sequence) sequence.push_back(step.points);
+  root["sequence"] = sequence;
+  root["duration"] = plan.duration;
+  root["pieces"] = plan.pieces;
+  if (plan.settle) root["settle"] = *plan.settle;
+  root["complete"] = plan.complete;
+  // Rebuild [step][gripper][channel][piece][a] from θ in schedule order.
+  json controls = json::array();
+  std::size_t index = 0;
+  for (const GraspStep& step : plan.sequence) {
+    json grippers = json::array();
+    for (std::size_t g = 0; g < step.points.size(); ++g) {
+      json channels = json::array();
+      for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+        json pieces = json::array();
+        for (int j = 0; j < plan.pieces; ++j) {
+          json coefficients = json::array();
+          for (int a = 0; a < ControlSchedule::kCoefficients; ++a) {
+            coefficients.push_back(plan.theta(static_cast<Eigen::Index>(index++)));
+          }
+          pieces.push_back(coefficients);
+        }
+        channels.push_back(pieces);
+      }
+      grippers.push_back(channels);
+    }
+    controls.push_back(grippers);
+  }
+  DLOPLAN_ASSERT(index == static_cast<std::size_t>(plan.theta.size()), "θ does not fit the sequence");
+  root["controls"] = controls;
+  root["stats"] = json::parse(plan.stats_json);
+  return root.dump(2) + "\n";
+}
+
+}  // namespace dloplan

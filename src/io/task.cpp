@@ -1,0 +1,260 @@
+#include "dloplan/io/task.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/io/atomic_file.hpp"
+#include "dloplan/model/polyline.hpp"
+#include "json_reader.hpp"
+
+namespace dloplan {
+
+namespace {
+
+using detail::json;
+using detail::ObjectReader;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kMaxMasses = 10000;
+constexpr std::size_t kMaxSequences = 100000;
+constexpr double kLengthWarning = 0.02;
+
+Eigen::Matrix2Xd readPolyline(const json* value, const std::string& field) {
+  if (value == nullptr) throw InputError(field, "is required: a list of points [[x, y], ...]");
+  if (!value->is_array()) throw InputError(field, "must be a list of points [[x, y], ...], got " + detail::describe(*value));
+  if (value->size() < 2) throw InputError(field, fmt::format("needs at least 2 points, got {}", value->size()));
+  Eigen::Matrix2Xd points(2, static_cast<Eigen::Index>(value->size()));
+  for (std::size_t i = 0; i < value->size(); ++i) {
+    const json& p = (*value)[i];
+    const std::string name = fmt::format("{}[{}]", field, i);
+    if (!p.is_array() || p.size() != 2) throw InputError(name, "must be a point [x, y], got " + detail::describe(p));
+    points(0, static_cast<Eigen::Index>(i)) = detail::toNumber(p[0], name + "[0]");
+    points(1, static_cast<Eigen::Index>(i)) = detail::toNumber(p[1], name + "[1]");
+  }
+  if (!(arcLength(points) > 0.0)) throw InputError(field, "has zero length: all points coincide");
+  return points;
+}
+
+// `polyline` with exactly n points: as given, or resampled by arc length.
+Eigen::Matrix2Xd toMassCount(const Eigen::Matrix2Xd& polyline, int n, const std::string& field,
+                             std::vector<std::string>& warnings) {
+  if (polyline.cols() != n) return resampleByArcLength(polyline, n);
+  const double mean = arcLength(polyline) / (n - 1);
+  double worst = 0.0;
+  Eigen::Index worst_edge = 0;
+  for (Eigen::Index e = 0; e + 1 < n; ++e) {
+    const double length = (polyline.col(e + 1) - polyline.col(e)).norm();
+    if (length <= 1e-9 * mean) {
+      throw InputError(fmt::format("{}[{}]", field, e + 1), "coincides with the point before it");
+    }
+    const double deviation = std::abs(length / mean - 1.0);
+    if (deviation > worst) {
+      worst = deviation;
+      worst_edge = e;
+    }
+  }
+  if (worst > kLengthWarning) {
+    warnings.push_back(fmt::format(
+        "{}: edge {} is {:.1f} % off the mean edge length; the rope's masses are spaced evenly, "
+        "so the points are used as edge directions only",
+        field, worst_edge, 100.0 * worst));
+  }
+  return polyline;
+}
+
+GraspStep readStep(const json& value, const std::string& field, int num_masses) {
+  if (!value.is_array() || value.empty() || value.size() > kMaxGrippers) {
+    throw InputError(field, "a grasp step must list 1 or 2 grasp points, got " + detail::describe(value) +
+                                (value.is_array() ? fmt::format(" of {}", value.size()) : ""));
+  }
+  GraspStep step;
+  for (std::size_t g = 0; g < value.size(); ++g) {
+    step.points.push_back(detail::toInteger(value[g], fmt::format("{}[{}]", field, g), 0, num_masses - 2));
+  }
+  if (step.points.size() == 2 && std::abs(step.points[0] - step.points[1]) < 2) {
+    throw InputError(field, fmt::format("grippers at points {} and {} would hold the same mass; two "
+                                        "grasp points of one step must differ by 2 or more",
+                                        step.points[0], step.points[1]));
+  }
+  return step;
+}
+
+void readGrasps(ObjectReader& top, Task& task) {
+  GraspSettings& g = task.grasps;
+  g.points = defaultGraspPoints(task.num_masses);
+  const json* value = top.find("grasps");
+  static const json kEmpty = json::object();
+  ObjectReader grasps(value != nullptr ? *value : kEmpty, "grasps");
+  const int last_point = task.num_masses - 2;
+  if (const json* points = grasps.find("points")) {
+    if (!points->is_array() || points->empty()) {
+      throw InputError("grasps.points", "must be a non-empty list of grasp points, got " + detail::describe(*points));
+    }
+    g.points.clear();
+    for (std::size_t i = 0; i < points->size(); ++i) {
+      const int p = detail::toInteger((*points)[i], fmt::format("grasps.points[{}]", i), 0, last_point);
+      if (std::find(g.points.begin(), g.points.end(), p) != g.points.end()) {
+        throw InputError(fmt::format("grasps.points[{}]", i), fmt::format("point {} is listed twice", p));
+      }
+      g.points.push_back(p);
+    }
+  }
+  g.sequence_length = grasps.integer("sequence_length", g.sequence_length, 1, 20);
+  g.duration = grasps.positiveNumber("duration", g.duration);
+  g.pieces = grasps.integer("pieces", g.pieces, 1, 64);
+  g.settle = grasps.number("settle", g.settle, 0.0, kInf);
+  if (const json* sequences = grasps.find("sequences")) {
+    if (!sequences->is_array() || sequences->empty()) {
+      throw InputError("grasps.sequences", "must be a non-empty list of sequences, got " + detail::describe(*sequences));
+    }
+    for (std::size_t s = 0; s < sequences->size(); ++s) {
+      const json& seq = (*sequences)[s];
+      const std::string name = fmt::format("grasps.sequences[{}]", s);
+      if (!seq.is_array() || seq.empty()) {
+        throw InputError(name, "must be a non-empty list of grasp steps, e.g. [[0], [18, 6]], got " + detail::describe(seq));
+      }
+      GraspSequence sequence;
+      for (std::size_t k = 0; k < seq.size(); ++k) {
+        sequence.push_back(readStep(seq[k], fmt::format("{}[{}]", name, k), task.num_masses));
+      }
+      g.sequences.push_back(std::move(sequence));
+    }
+  } else {
+    const double count = std::pow(static_cast<double>(g.points.size()), g.sequence_length);
+    if (count > static_cast<double>(kMaxSequences)) {
+      throw InputError("grasps.sequence_length",
+                       fmt::format("{} points over {} steps make {:g} sequences, more than {}; "
+                                   "shorten the sequence or list grasps.sequences",
+                                   g.points.size(), g.sequence_length, count, kMaxSequences));
+    }
+    std::vector<std::size_t> digits(static_cast<std::size_t>(g.sequence_length), 0);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
+      GraspSequence sequence;
+      for (const std::size_t d : digits) sequence.push_back(GraspStep{{g.points[d]}});
+      g.sequences.push_back(std::move(sequence));
+      for (std::size_t k = digits.size(); k-- > 0;) {  // odometer, last step fastest
+        if (++digits[k] < g.points.size()) break;
+        digits[k] = 0;
+      }
+    }
+  }
+  grasps.finish();
+}
+
+}  // namespace
+
+std::vector<int> defaultGraspPoints(int num_masses) {
+  std::vector<int> points;
+  const int last = num_masses - 2;
+  for (int k = 0; k < 4; ++k) {
+    const int p = static_cast<int>(std::lround(k * last / 3.0));
+    if (points.empty() || points.back() != p) points.push_back(p);
+  }
+  return points;
+}
+
+Task parseTask(std::string_view json_text) {
+  const json root = detail::parseJson(json_text);
+  ObjectReader top(root, "");
+  Task task;
+  task.description = top.string("description", "");
+
+  static const json kEmpty = json::object();
+  const json* rod_value = top.find("rod");
+  ObjectReader rod(rod_value != nullptr ? *rod_value : kEmpty, "rod");
+  task.num_masses = rod.integer("num_masses", task.num_masses, 3, kMaxMasses);
+  RodMaterial& m = task.material;
+  m.mass = rod.positiveNumber("mass", m.mass);
+  m.stretch_stiffness = rod.positiveNumber("stretch_stiffness", m.stretch_stiffness);
+  m.bending_stiffness = rod.number("bending_stiffness", m.bending_stiffness, 0.0, kInf);
+  m.friction = rod.number("friction", m.friction, 0.0, kInf);
+  m.friction_smoothing = rod.positiveNumber("friction_smoothing", m.friction_smoothing);
+
+  const int n = task.num_masses;
+  const Eigen::Matrix2Xd initial_points = readPolyline(top.find("initial"), "initial");
+  const Eigen::Matrix2Xd target_points = readPolyline(top.find("target"), "target");
+  task.initial = toMassCount(initial_points, n, "initial", task.warnings);
+  task.target = toMassCount(target_points, n, "target", task.warnings);
+  const double initial_length = arcLength(initial_points);
+  task.rest_length = rod.positiveNumber("rest_length", initial_length / (n - 1));
+  rod.finish();
+  task.nominal = nominalShape(task.initial, task.rest_length);
+
+  const double rope_length = task.rest_length * (n - 1);
+  const auto warnLength = [&](const char* what, double length) {
+    const double off = length / rope_length - 1.0;
+    if (std::abs(off) > kLengthWarning) {
+      task.warnings.push_back(fmt::format("{} is {:.4g} m long, the rope {:.4g} m ({:+.1f} %)", what,
+                                          length, rope_length, 100.0 * off));
+    }
+  };
+  warnLength("initial", initial_length);
+  warnLength("target", arcLength(target_points));
+
+  readGrasps(top, task);
+  task.dt = top.positiveNumber("dt", task.dt);
+
+  const json* robust_value = top.find("robust");
+  ObjectReader robust(robust_value != nullptr ? *robust_value : kEmpty, "robust");
+  task.robust.systems = robust.integer("systems", task.robust.systems, 1, 4096);
+  task.robust.perturbation_std = robust.number("perturbation_std", task.robust.perturbation_std, 0.0, M_PI);
+  task.robust.seed = static_cast<std::uint64_t>(robust.number("seed", 1.0, 0.0, 9007199254740992.0));
+  if (const json* seed = robust.find("seed"); seed != nullptr && !seed->is_number_integer() && !seed->is_number_unsigned()) {
+    throw InputError("robust.seed", "must be a whole number, got " + seed->dump());
+  }
+  robust.finish();
+
+  const json* mppi_value = top.find("mppi");
+  ObjectReader mppi(mppi_value != nullptr ? *mppi_value : kEmpty, "mppi");
+  task.mppi.samples = mppi.integer("samples", task.mppi.samples, 1, 1 << 20);
+  task.mppi.iterations = mppi.integer("iterations", task.mppi.iterations, 0, 1000000);
+  task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, 0.0, kInf);
+  task.mppi.lambda = mppi.positiveNumber("lambda", task.mppi.lambda);
+  mppi.finish();
+
+  const json* weights_value = top.find("weights");
+  ObjectReader weights(weights_value != nullptr ? *weights_value : kEmpty, "weights");
+  ObjectiveWeights& w = task.weights;
+  w.goal = weights.number("goal", w.goal, 0.0, kInf);
+  w.control = weights.number("control", w.control, 0.0, kInf);
+  w.velocity = weights.number("velocity", w.velocity, 0.0, kInf);
+  w.acceleration = weights.number("acceleration", w.acceleration, 0.0, kInf);
+  w.fold = weights.number("fold", w.fold, 0.0, kInf);
+  weights.finish();
+
+  const json* refine_value = top.find("refine");
+  ObjectReader refine(refine_value != nullptr ? *refine_value : kEmpty, "refine");
+  task.refine.gradient_tolerance = refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
+  task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
+  refine.finish();
+  top.finish();
+
+  // Whole time steps per grasp and settle; the schedule checks and names the field.
+  try {
+    (void)task.schedule(task.grasps.sequences.front());
+  } catch (const InputError& e) {
+    throw InputError("grasps." + e.field(), std::string(e.what()).substr(e.field().size() + 2));
+  }
+
+  task.stability = estimateStability(Rod::restingIn(task.material, task.nominal), task.nominal);
+  if (task.dt > task.stability.max_dt) {
+    throw InputError("dt", fmt::format(
+        "{:g} s is unstable for this rod: the largest stable time step is {:.3g} s (highest "
+        "frequency {:.4g} rad/s from stretch_stiffness {:g} N/m, bending_stiffness {:g} N·m², "
+        "mass {:g} kg)", task.dt, task.stability.max_dt, task.stability.omega_max,
+        m.stretch_stiffness, m.bending_stiffness, m.mass));
+  }
+  if (task.dt > 0.5 * task.stability.max_dt) {
+    task.warnings.push_back(fmt::format(
+        "dt: {:g} s is more than half the largest stable step at rest ({:.3g} s); large "
+        "deformations may make the rollout unstable", task.dt, task.stability.max_dt));
+  }
+  return task;
+}
+
+Task loadTask(const std::filesystem::path& path) {
+  return parseTask(readFile(path, path.string()));
+}
+
+}  // namespace dloplan

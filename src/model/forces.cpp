@@ -1,0 +1,125 @@
+#include "dloplan/model/forces.hpp"
+
+#include <cmath>
+
+namespace dloplan {
+
+namespace {
+
+using Eigen::Matrix2d;
+using Eigen::Vector2d;
+
+// J v: v rotated by +90°.
+Vector2d perp(const Vector2d& v) { return {-v.y(), v.x()}; }
+
+// Hessian of the polar angle of a, ∂(J a / |a|²)/∂a; symmetric.
+Matrix2d angleHessian(const Vector2d& a) {
+  const double inv_sq = 1.0 / a.squaredNorm();
+  Matrix2d rot90;
+  rot90 << 0.0, -1.0, 1.0, 0.0;
+  return inv_sq * (rot90 - 2.0 * inv_sq * perp(a) * a.transpose());
+}
+
+}  // namespace
+
+double StretchForce::energy(const Rod& rod, const Eigen::Matrix2Xd& x) const {
+  const double k = rod.material().stretch_stiffness;
+  double energy = 0.0;
+  for (int e = 0; e < rod.numEdges(); ++e) {
+    const double strain = (x.col(e + 1) - x.col(e)).norm() - rod.restLengths()(e);
+    energy += 0.5 * k * strain * strain;
+  }
+  return energy;
+}
+
+void StretchForce::addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                            ForceJacobians* jacobians) const {
+  const double k = rod.material().stretch_stiffness;
+  for (int e = 0; e < rod.numEdges(); ++e) {
+    const Vector2d d = state.x.col(e + 1) - state.x.col(e);
+    const double length = d.norm();
+    const Vector2d u = d / length;
+    const double rest = rod.restLengths()(e);
+    const Vector2d f = k * (length - rest) * u;
+    force.col(e) += f;
+    force.col(e + 1) -= f;
+    if (jacobians != nullptr) {
+      // Hessian of the spring energy with respect to the edge vector.
+      const Matrix2d uu = u * u.transpose();
+      const Matrix2d hessian = k * uu + k * (1.0 - rest / length) * (Matrix2d::Identity() - uu);
+      jacobians->dx(e, e) -= hessian;
+      jacobians->dx(e + 1, e + 1) -= hessian;
+      jacobians->dx(e, e + 1) += hessian;
+      jacobians->dx(e + 1, e) += hessian;
+    }
+  }
+}
+
+double BendingForce::energy(const Rod& rod, const Eigen::Matrix2Xd& x) const {
+  const double alpha = rod.material().bending_stiffness;
+  double energy = 0.0;
+  for (int i = 1; i + 1 < rod.numMasses(); ++i) {
+    const double kappa = curvatureBinormal(x.col(i) - x.col(i - 1), x.col(i + 1) - x.col(i));
+    const double excess = kappa - rod.restCurvature()(i - 1);
+    energy += alpha * excess * excess / rod.nodeLengths()(i - 1);
+  }
+  return energy;
+}
+
+void BendingForce::addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                            ForceJacobians* jacobians) const {
+  const double alpha = rod.material().bending_stiffness;
+  for (int i = 1; i + 1 < rod.numMasses(); ++i) {
+    const Vector2d a = state.x.col(i) - state.x.col(i - 1);
+    const Vector2d b = state.x.col(i + 1) - state.x.col(i);
+    const double kappa = curvatureBinormal(a, b);
+    // Everything goes through the turning angle φ: κ = 2 tan(φ/2), so dκ/dφ = 1 + κ²/4 and
+    // d²κ/dφ² = (κ/2)(1 + κ²/4); ∂φ/∂a = −J a/|a|², ∂φ/∂b = J b/|b|².
+    const double dkappa = 1.0 + 0.25 * kappa * kappa;
+    const double d2kappa = 0.5 * kappa * dkappa;
+    const double weight = alpha / rod.nodeLengths()(i - 1);
+    const double excess = kappa - rod.restCurvature()(i - 1);
+    const double de_dkappa = 2.0 * weight * excess;
+    const double de_dphi = de_dkappa * dkappa;
+    const Vector2d dphi_da = -perp(a) / a.squaredNorm();
+    const Vector2d dphi_db = perp(b) / b.squaredNorm();
+    // ∂φ/∂x for masses i−1, i, i+1.
+    const Vector2d q[3] = {-dphi_da, dphi_da - dphi_db, dphi_db};
+    for (int m = 0; m < 3; ++m) force.col(i - 1 + m) -= de_dphi * q[m];
+    if (jacobians != nullptr) {
+      const double d2e_dphi2 = 2.0 * weight * dkappa * dkappa + de_dkappa * d2kappa;
+      for (int m = 0; m < 3; ++m) {
+        for (int n = 0; n < 3; ++n) {
+          jacobians->dx(i - 1 + m, i - 1 + n) -= d2e_dphi2 * q[m] * q[n].transpose();
+        }
+      }
+      // de/dφ · ∂²φ/∂x²; ∂²φ/∂a² = −H(a), ∂²φ/∂b² = H(b), no a–b cross term.
+      const Matrix2d ha = -de_dphi * angleHessian(a);
+      const Matrix2d hb = de_dphi * angleHessian(b);
+      jacobians->dx(i - 1, i - 1) -= ha;
+      jacobians->dx(i - 1, i) += ha;
+      jacobians->dx(i, i - 1) += ha;
+      jacobians->dx(i, i) -= ha + hb;
+      jacobians->dx(i, i + 1) += hb;
+      jacobians->dx(i + 1, i) += hb;
+      jacobians->dx(i + 1, i + 1) -= hb;
+    }
+  }
+}
+
+void FrictionForce::addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                             ForceJacobians* jacobians) const {
+  const double mu = rod.material().friction;
+  const double d2 = rod.material().friction_smoothing * rod.material().friction_smoothing;
+  for (int i = 0; i < rod.numMasses(); ++i) {
+    const Vector2d v = state.v.col(i);
+    const double s2 = v.squaredNorm() + d2;
+    const double inv_s = 1.0 / std::sqrt(s2);
+    force.col(i) -= mu * inv_s * v;
+    if (jacobians != nullptr) {
+      jacobians->dv(i, i) -= mu * inv_s * (Matrix2d::Identity() - v * v.transpose() / s2);
+    }
+  }
+}
+
+}  // namespace dloplan
