@@ -1,3 +1,17 @@
 find_package(benchmark REQUIRED)
 add_executable(dloplan_bench_model model_benchmark.cpp)
 target_link_libraries(dloplan_bench_model PRIVATE dloplan benchmark::benchmark fmt::fmt dloplan_warnings)
+
+# The benchmark prints how it was built, since numbers mean little without the flags.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _dloplan_build_type)
+string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_dloplan_build_type}}" _dloplan_cxx_flags)
+get_target_property(_dloplan_library_flags dloplan COMPILE_OPTIONS)
+if(NOT _dloplan_library_flags)
+  set(_dloplan_library_flags "")
+endif()
+list(JOIN _dloplan_library_flags " " _dloplan_library_flags)
+target_compile_definitions(dloplan_bench_model PRIVATE
+  DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DLOPLAN_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  DLOPLAN_CXX_FLAGS="${_dloplan_cxx_flags}"
+  DLOPLAN_LIBRARY_FLAGS="${_dloplan_library_flags}")

@@ -75,4 +75,19 @@ int ControlSchedule::commands(int t, const Eigen::VectorXd& theta,
   return count;
 }
 
+Eigen::MatrixXd ControlSchedule::twistJacobian(int t) const {
+  const Instant instant = at(t);
+  const int grippers = instant.step < 0 ? 0 : numGrippers(instant.step);
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(kChannels * grippers, parameter_count_);
+  if (instant.step < 0) return jacobian;
+  const auto p = powers(instant.s);
+  for (int g = 0; g < grippers; ++g) {
+    for (int c = 0; c < kChannels; ++c) {
+      const int a0 = offset(instant.step, g, c, instant.piece);
+      for (int k = 0; k < kCoefficients; ++k) jacobian(kChannels * g + c, a0 + k) = p[static_cast<std::size_t>(k)];
+    }
+  }
+  return jacobian;
+}
+
 }  // namespace dloplan

@@ -63,6 +63,10 @@ class ControlSchedule {
   int commands(int t, const Eigen::VectorXd& theta,
                std::array<GripperCommand, kMaxGrippers>& out) const;
 
+  // du/dθ at time step t: (3 × grippers) × parameterCount(), gripper g's (vx, vy, ω) in rows
+  // 3g..3g+2. Zero while settling.
+  [[nodiscard]] Eigen::MatrixXd twistJacobian(int t) const;
+
   // du/dθ at t is sparse: twist channel c of gripper g is Σ_k s^k θ[offset(step, g, c, piece) + k].
   [[nodiscard]] static std::array<double, kCoefficients> powers(double s) {
     return {1.0, s, s * s, s * s * s};
