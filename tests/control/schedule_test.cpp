@@ -1,0 +1,79 @@
+#include "dloplan/control/schedule.hpp"
+
+#include <gtest/gtest.h>
+
+#include "dloplan/common/error.hpp"
+
+namespace dloplan {
+namespace {
+
+TEST(Schedule, MapsTimeStepsToGraspStepsPiecesAndLocalTime) {
+  const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 12}}, GraspStep{{18}}};
+  const ControlSchedule schedule(sequence, 1.0, 4, 1e-3, 0.25);
+  EXPECT_EQ(schedule.stepsPerGrasp(), 1000);
+  EXPECT_EQ(schedule.numTimeSteps(), 3250);
+  EXPECT_DOUBLE_EQ(schedule.finalTime(), 3.25);
+  EXPECT_EQ(schedule.parameterCount(), (1 + 2 + 1) * 3 * 4 * 4);
+
+  // τ = 0.6 s into step 1: piece ⌊0.6·4⌋ = 2, s = 0.4.
+  const auto instant = schedule.at(1600);
+  EXPECT_EQ(instant.step, 1);
+  EXPECT_EQ(instant.piece, 2);
+  EXPECT_NEAR(instant.s, 0.4, 1e-15);
+  // Piece boundaries are exact: τ = 0.25 s starts piece 1 at s = 0.
+  EXPECT_EQ(schedule.at(250).piece, 1);
+  EXPECT_EQ(schedule.at(250).s, 0.0);
+  EXPECT_EQ(schedule.at(999).step, 0);
+  EXPECT_EQ(schedule.at(1000).step, 1);
+  EXPECT_EQ(schedule.at(3000).step, -1);  // settling
+  EXPECT_EQ(schedule.at(3249).step, -1);
+}
+
+TEST(Schedule, OffsetsFollowThePlanFilesOrder) {
+  const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 12}}};
+  const ControlSchedule schedule(sequence, 0.5, 2, 1e-3);
+  // [step][gripper][channel][piece][a0..a3]
+  EXPECT_EQ(schedule.offset(0, 0, 0, 0), 0);
+  EXPECT_EQ(schedule.offset(0, 0, 0, 1), 4);
+  EXPECT_EQ(schedule.offset(0, 0, 1, 0), 8);
+  EXPECT_EQ(schedule.offset(0, 0, 2, 1), 20);
+  EXPECT_EQ(schedule.offset(1, 0, 0, 0), 24);
+  EXPECT_EQ(schedule.offset(1, 1, 0, 0), 48);
+  EXPECT_EQ(schedule.parameterCount(), 72);
+}
+
+TEST(Schedule, EvaluatesTheCubicOfTheActivePiece) {
+  const GraspSequence sequence = {GraspStep{{3, 9}}};
+  const ControlSchedule schedule(sequence, 0.1, 2, 1e-3);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(schedule.parameterCount());
+  // Gripper 1, channel ω, piece 1: u = 1 + 2s − s² + 0.5 s³.
+  theta.segment<4>(schedule.offset(0, 1, 2, 1)) << 1.0, 2.0, -1.0, 0.5;
+  std::array<GripperCommand, kMaxGrippers> out{};
+  const int t = 50 + 30;  // piece 1 starts at 50; s = 30/50 = 0.6
+  ASSERT_EQ(schedule.commands(t, theta, out), 2);
+  EXPECT_EQ(out[0].point, 3);
+  EXPECT_EQ(out[1].point, 9);
+  const double s = 0.6;
+  EXPECT_NEAR(out[1].twist.z(), 1.0 + 2.0 * s - s * s + 0.5 * s * s * s, 1e-14);
+  EXPECT_EQ(out[1].twist.head<2>().norm(), 0.0);
+  EXPECT_EQ(out[0].twist.norm(), 0.0);
+  // du/dθ reproduces the same value.
+  EXPECT_NEAR((schedule.twistJacobian(t) * theta)(5), out[1].twist.z(), 1e-14);
+}
+
+TEST(Schedule, RefusesDurationsThatAreNotWholeTimeSteps) {
+  const GraspSequence sequence = {GraspStep{{0}}};
+  EXPECT_THROW(ControlSchedule(sequence, 1.0005, 1, 1e-3), InputError);
+  EXPECT_THROW(ControlSchedule(sequence, 1.0, 1, 1e-3, 0.0004), InputError);
+  EXPECT_THROW(ControlSchedule(sequence, 1.0, 0, 1e-3), InputError);
+  EXPECT_THROW(ControlSchedule(sequence, 0.002, 3, 1e-3), InputError);  // fewer steps than pieces
+  EXPECT_NO_THROW(ControlSchedule(sequence, 0.003, 3, 1e-3));
+  try {
+    (void)ControlSchedule(sequence, 1.0005, 1, 1e-3);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "duration");
+  }
+}
+
+}  // namespace
+}  // namespace dloplan
