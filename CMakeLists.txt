@@ -23,7 +23,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_library(dloplan_warnings INTERFACE)
 target_compile_options(dloplan_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Woverloaded-virtual
-  -Wcast-align -Wnull-dereference -Wdouble-promotion -Wimplicit-fallthrough
+  -Wcast-align -Wdouble-promotion -Wimplicit-fallthrough
   $<$<BOOL:${DLOPLAN_WERROR}>:-Werror>)
 
 # The one library: model, control, problem, io. The CLI, tests and benchmarks link it.

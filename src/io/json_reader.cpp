@@ -32,11 +32,9 @@ std::string formatNumber(double v) { return fmt::format("{:g}", v); }
 }  // namespace
 
 json parseJson(std::string_view text) {
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    // Turn the byte offset into line and column, which an editor can jump to.
-    const std::size_t offset = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
+  // A byte offset as line and column, which an editor can jump to.
+  const auto position = [&](std::size_t offset) {
+    offset = std::min(offset, text.size());
     std::size_t line = 1;
     std::size_t column = 1;
     for (std::size_t i = 0; i < offset; ++i) {
@@ -47,10 +45,25 @@ json parseJson(std::string_view text) {
         ++column;
       }
     }
-    std::string what = e.what();
+    return fmt::format("line {}, column {}", line, column);
+  };
+  const auto reason = [](const std::string& what) {
     const auto colon = what.rfind(": ");
-    if (colon != std::string::npos) what = what.substr(colon + 2);
-    throw InputError("", fmt::format("not valid JSON at line {}, column {}: {}", line, column, what));
+    return colon != std::string::npos ? what.substr(colon + 2) : what.substr(what.find(']') + 2);
+  };
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError("", fmt::format("not valid JSON at {}: {}", position(e.byte == 0 ? 0 : e.byte - 1), reason(e.what())));
+  } catch (const json::out_of_range& e) {
+    // A number too large for a double ("1e999"): nlohmann gives no position; find the literal.
+    const std::string what = e.what();
+    const auto open = what.find('\'');
+    const auto close = what.rfind('\'');
+    const std::string literal = open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
+    const std::size_t at = literal.empty() ? std::string_view::npos : text.find(literal);
+    throw InputError("", fmt::format("not valid JSON{}: {}", at == std::string_view::npos ? "" : " at " + position(at),
+                                     reason(what)));
   }
 }
 

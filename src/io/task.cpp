@@ -199,10 +199,9 @@ Task parseTask(std::string_view json_text) {
   ObjectReader robust(robust_value != nullptr ? *robust_value : kEmpty, "robust");
   task.robust.systems = robust.integer("systems", task.robust.systems, 1, 4096);
   task.robust.perturbation_std = robust.number("perturbation_std", task.robust.perturbation_std, 0.0, M_PI);
-  task.robust.seed = static_cast<std::uint64_t>(robust.number("seed", 1.0, 0.0, 9007199254740992.0));
-  if (const json* seed = robust.find("seed"); seed != nullptr && !seed->is_number_integer() && !seed->is_number_unsigned()) {
-    throw InputError("robust.seed", "must be a whole number, got " + seed->dump());
-  }
+  const double seed = robust.number("seed", 1.0, 0.0, 9007199254740992.0);
+  if (seed != std::floor(seed)) throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
+  task.robust.seed = static_cast<std::uint64_t>(seed);
   robust.finish();
 
   const json* mppi_value = top.find("mppi");

@@ -10,17 +10,9 @@
 #include "dloplan/model/rod.hpp"
 #include "dloplan/model/stability.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/objective.hpp"
 
 namespace dloplan {
-
-// Objective weights (paper Table I); running terms are integrated over time (docs/model.md).
-struct ObjectiveWeights {
-  double goal = 100.0;
-  double control = 1.0;
-  double velocity = 0.1;
-  double acceleration = 1e-4;
-  double fold = 100.0;
-};
 
 struct MppiSettings {
   int samples = 128;

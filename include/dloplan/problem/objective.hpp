@@ -1,0 +1,94 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+
+#include "dloplan/model/step.hpp"
+
+namespace dloplan {
+
+// Objective weights (paper Table I). docs/objective.md gives the terms.
+struct ObjectiveWeights {
+  double goal = 100.0;
+  double control = 1.0;
+  double velocity = 0.1;
+  double acceleration = 1e-4;
+  double fold = 100.0;
+};
+
+// The objective's terms for one trajectory (or their mean over an ensemble).
+struct CostTerms {
+  double goal = 0.0;
+  double velocity = 0.0;
+  double acceleration = 0.0;
+  double control = 0.0;
+  double fold = 0.0;
+
+  [[nodiscard]] double total() const { return goal + velocity + acceleration + control + fold; }
+  CostTerms& operator+=(const CostTerms& o) {
+    goal += o.goal;
+    velocity += o.velocity;
+    acceleration += o.acceleration;
+    control += o.control;
+    fold += o.fold;
+    return *this;
+  }
+  CostTerms& operator*=(double s) {
+    goal *= s;
+    velocity *= s;
+    acceleration *= s;
+    control *= s;
+    fold *= s;
+    return *this;
+  }
+};
+
+// The paper's objective (Sec. IV-C) with running terms integrated over time:
+//   J = w_goal |x^T − x̃|² + Σ_{t=1..T} Δt [ w_v |v^t|² + w_a |(v^t − v^{t−1})/Δt|²
+//                                          + w_u |u^{t−1}|² + w_fold Σ_s ρ(d_s·d_{s+1}) ],
+// ρ(c) = −min(c, 0)³. Immutable; the derivative pieces are what the refiner accumulates.
+class Objective {
+ public:
+  Objective(const ObjectiveWeights& weights, Eigen::Matrix2Xd target, double dt);
+
+  [[nodiscard]] const ObjectiveWeights& weights() const { return weights_; }
+  [[nodiscard]] const Eigen::Matrix2Xd& target() const { return target_; }
+  [[nodiscard]] double dt() const { return dt_; }
+
+  // Running cost of one step: `before` → `after` under `commands`. Adds to `terms`.
+  void addRunning(const RodState& before, const RodState& after, std::span<const GripperCommand> commands,
+                  CostTerms& terms) const;
+  void addTerminal(const RodState& final_state, CostTerms& terms) const;
+
+  // Fold term pieces at positions x: for each spring pair s (springs s, s+1; masses s..s+2)
+  // with c_s = d_s · d_{s+1} < 0, calls visit(s, ρ(c), ρ'(c), ρ''(c), ∂c/∂(x_s, x_{s+1}, x_{s+2})).
+  template <class Visit>
+  void forEachFold(const Eigen::Matrix2Xd& x, Visit&& visit) const;
+
+  // Exact Hessian of the running cost with respect to z = (x^t, v^t, v^{t−1}, u) (for tests;
+  // dense), and its gradient.
+  void runningDerivatives(const RodState& before, const RodState& after,
+                          std::span<const GripperCommand> commands, Eigen::VectorXd& gradient,
+                          Eigen::MatrixXd& hessian) const;
+
+ private:
+  ObjectiveWeights weights_;
+  Eigen::Matrix2Xd target_;
+  double dt_;
+};
+
+// ∂c/∂(x_s, x_{s+1}, x_{s+2}) of c = d_s · d_{s+1} for edges a = x_{s+1} − x_s, b = x_{s+2} − x_{s+1}.
+Eigen::Matrix<double, 6, 1> foldCosineGradient(const Eigen::Vector2d& a, const Eigen::Vector2d& b);
+
+template <class Visit>
+void Objective::forEachFold(const Eigen::Matrix2Xd& x, Visit&& visit) const {
+  for (Eigen::Index s = 0; s + 2 < x.cols(); ++s) {
+    const Eigen::Vector2d a = x.col(s + 1) - x.col(s);
+    const Eigen::Vector2d b = x.col(s + 2) - x.col(s + 1);
+    const double c = a.dot(b) / (a.norm() * b.norm());
+    if (!(c < 0.0)) continue;
+    visit(static_cast<int>(s), -c * c * c, -3.0 * c * c, -6.0 * c, foldCosineGradient(a, b));
+  }
+}
+
+}  // namespace dloplan

@@ -1,0 +1,50 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "dloplan/control/schedule.hpp"
+#include "dloplan/model/step.hpp"
+#include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/objective.hpp"
+
+namespace dloplan {
+
+// The robust problem of the paper's Eq. (2) for one grasp sequence: one control θ for all
+// systems of the ensemble, objective = mean over systems. Immutable; evaluation is
+// thread-safe and its result does not depend on the thread count.
+class RobustProblem {
+ public:
+  RobustProblem(std::vector<RodSystem> systems, ControlSchedule schedule, Objective objective,
+                SymplecticEuler integrator);
+
+  [[nodiscard]] const std::vector<RodSystem>& systems() const { return systems_; }
+  [[nodiscard]] int numSystems() const { return static_cast<int>(systems_.size()); }
+  [[nodiscard]] const ControlSchedule& schedule() const { return schedule_; }
+  [[nodiscard]] const Objective& objective() const { return objective_; }
+  [[nodiscard]] const SymplecticEuler& integrator() const { return integrator_; }
+  [[nodiscard]] int parameterCount() const { return schedule_.parameterCount(); }
+
+  // One system's rollout cost; +inf when its rollout diverges (non-finite state).
+  struct SystemResult {
+    CostTerms terms;
+    RodState final_state;
+    bool diverged = false;
+    [[nodiscard]] double cost() const;
+  };
+  [[nodiscard]] SystemResult evaluateSystem(int system, const Eigen::VectorXd& theta) const;
+
+  // Mean cost over the ensemble (+inf if any system diverges); `terms` gets the mean terms.
+  [[nodiscard]] double cost(const Eigen::VectorXd& theta, CostTerms* terms = nullptr, int threads = 0) const;
+
+ private:
+  std::vector<RodSystem> systems_;
+  ControlSchedule schedule_;
+  Objective objective_;
+  SymplecticEuler integrator_;
+};
+
+// Number of threads to use: `requested` if positive, else OpenMP's default.
+int resolveThreads(int requested);
+
+}  // namespace dloplan

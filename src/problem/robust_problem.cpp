@@ -1,0 +1,68 @@
+#include "dloplan/problem/robust_problem.hpp"
+
+#include <omp.h>
+
+#include <limits>
+
+#include "dloplan/common/error.hpp"
+
+namespace dloplan {
+
+int resolveThreads(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+
+RobustProblem::RobustProblem(std::vector<RodSystem> systems, ControlSchedule schedule, Objective objective,
+                             SymplecticEuler integrator)
+    : systems_(std::move(systems)),
+      schedule_(std::move(schedule)),
+      objective_(std::move(objective)),
+      integrator_(std::move(integrator)) {
+  DLOPLAN_ASSERT(!systems_.empty(), "a robust problem needs at least one system");
+  DLOPLAN_ASSERT(std::abs(schedule_.dt() - integrator_.dt()) <= 1e-12 * integrator_.dt(),
+                 "schedule and integrator disagree on dt");
+}
+
+double RobustProblem::SystemResult::cost() const {
+  return diverged ? std::numeric_limits<double>::infinity() : terms.total();
+}
+
+RobustProblem::SystemResult RobustProblem::evaluateSystem(int system, const Eigen::VectorXd& theta) const {
+  DLOPLAN_ASSERT(theta.size() == parameterCount(), "θ does not fit the problem");
+  const RodSystem& s = systems_[static_cast<std::size_t>(system)];
+  const int n = s.rod.numMasses();
+  SystemResult result;
+  RodState current = s.initial;
+  RodState next(n);
+  StepData data(n);
+  std::array<GripperCommand, kMaxGrippers> commands{};
+  for (int t = 0; t < schedule_.numTimeSteps(); ++t) {
+    const int count = schedule_.commands(t, theta, commands);
+    const std::span<const GripperCommand> active(commands.data(), static_cast<std::size_t>(count));
+    integrator_.step(s.rod, current, active, next, data);
+    if (!next.x.allFinite() || !next.v.allFinite()) {
+      result.diverged = true;
+      break;
+    }
+    objective_.addRunning(current, next, active, result.terms);
+    std::swap(current, next);
+  }
+  if (!result.diverged) objective_.addTerminal(current, result.terms);
+  result.final_state = std::move(current);
+  return result;
+}
+
+double RobustProblem::cost(const Eigen::VectorXd& theta, CostTerms* terms, int threads) const {
+  std::vector<SystemResult> results(systems_.size());
+#pragma omp parallel for schedule(static) num_threads(resolveThreads(threads))
+  for (int i = 0; i < numSystems(); ++i) results[static_cast<std::size_t>(i)] = evaluateSystem(i, theta);
+  CostTerms mean;
+  bool diverged = false;
+  for (const SystemResult& r : results) {  // fixed order: the sum does not depend on threads
+    mean += r.terms;
+    diverged = diverged || r.diverged;
+  }
+  mean *= 1.0 / numSystems();
+  if (terms != nullptr) *terms = mean;
+  return diverged ? std::numeric_limits<double>::infinity() : mean.total();
+}
+
+}  // namespace dloplan

@@ -1,0 +1,270 @@
+#include "dloplan/refine/sensitivity.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "dloplan/common/error.hpp"
+
+namespace dloplan {
+
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Rows of Gauss–Newton residual Jacobians waiting to be added to H as one rank update (one
+// large product is much faster than one per step).
+class HessianAccumulator {
+ public:
+  HessianAccumulator(int rows, int parameters)
+      : rows_(RowMatrix::Zero(rows, parameters)), hessian_(Eigen::MatrixXd::Zero(parameters, parameters)) {}
+
+  // Room for `count` more rows; flushes first when needed.
+  void reserve(int count) {
+    if (used_ + count > rows_.rows()) flush();
+    DLOPLAN_ASSERT(count <= rows_.rows(), "Hessian buffer too small");
+  }
+  auto row(int cols) { return rows_.row(used_++).head(cols); }
+  auto rows(int count, int cols) {
+    auto block = rows_.block(used_, 0, count, cols);
+    used_ += count;
+    return block;
+  }
+  void setActiveColumns(int cols) { cols_ = std::max(cols_, cols); }
+  Eigen::MatrixXd& lower() { return hessian_; }  // direct additions go to the lower triangle
+
+  void flush() {
+    if (used_ == 0) return;
+    hessian_.topLeftCorner(cols_, cols_).selfadjointView<Eigen::Lower>().rankUpdate(
+        rows_.topLeftCorner(used_, cols_).transpose());
+    used_ = 0;
+  }
+  Eigen::MatrixXd symmetric() {
+    flush();
+    return hessian_.selfadjointView<Eigen::Lower>();
+  }
+
+ private:
+  RowMatrix rows_;
+  Eigen::MatrixXd hessian_;
+  int used_ = 0;
+  int cols_ = 0;
+};
+
+struct SystemDerivatives {
+  CostTerms terms;
+  Eigen::VectorXd gradient;
+  Eigen::MatrixXd hessian;
+  bool diverged = false;
+};
+
+// Columns of θ that can be nonzero in S during time step t: those of grasp steps up to the
+// current one (causality), all while settling.
+int activeColumns(const ControlSchedule& schedule, int t) {
+  const int step = schedule.at(t).step;
+  if (step < 0 || step + 1 >= schedule.numSteps()) return schedule.parameterCount();
+  return schedule.offset(step + 1, 0, 0, 0);
+}
+
+SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, const Eigen::VectorXd& theta) {
+  const RodSystem& system = problem.systems()[static_cast<std::size_t>(index)];
+  const ControlSchedule& schedule = problem.schedule();
+  const Objective& objective = problem.objective();
+  const ObjectiveWeights& w = objective.weights();
+  const int n = system.rod.numMasses();
+  const int m = 2 * n;
+  const int params = schedule.parameterCount();
+  const double h = problem.integrator().dt();
+  const double h_m = h / system.rod.material().mass;
+
+  // Coefficients of the quadratic terms' gradients (c · r) and Hessians (c · ∂rᵀ∂r).
+  const double c_vel = 2.0 * h * w.velocity;
+  const double c_acc = 2.0 * w.acceleration / h;
+  const double c_u = 2.0 * h * w.control;
+  const double w_fold = h * w.fold;
+
+  SystemDerivatives out;
+  out.gradient = Eigen::VectorXd::Zero(params);
+  constexpr int kStepsPerFlush = 16;
+  HessianAccumulator hessian(kStepsPerFlush * (2 * m + n) + m, params);
+
+  RowMatrix sx = RowMatrix::Zero(m, params);
+  RowMatrix sv = RowMatrix::Zero(m, params);
+  RowMatrix sx_next = sx;
+  RowMatrix sv_next = sv;
+  RodState current = system.initial;
+  RodState next(n);
+  StepData data(n);
+  StepJacobians jac(n);
+  std::array<GripperCommand, kMaxGrippers> commands{};
+
+  for (int t = 0; t < schedule.numTimeSteps(); ++t) {
+    const int count = schedule.commands(t, theta, commands);
+    const std::span<const GripperCommand> active(commands.data(), static_cast<std::size_t>(count));
+    const int cols = activeColumns(schedule, t);
+    problem.integrator().step(system.rod, current, active, next, data, &jac);
+    if (!next.x.allFinite() || !next.v.allFinite()) {
+      out.diverged = true;
+      return out;
+    }
+    objective.addRunning(current, next, active, out.terms);
+
+    // S_{t+1} from S_t: free masses by symplectic Euler, grasped pairs by the rigid motion.
+    for (int i = 0; i < n; ++i) {
+      if (jac.grasped[static_cast<std::size_t>(i)]) continue;
+      auto v_row = sv_next.middleRows<2>(2 * i).leftCols(cols);
+      v_row = sv.middleRows<2>(2 * i).leftCols(cols);
+      for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j) {
+        const Eigen::Matrix2d& fx = jac.force.dx(i, j);
+        const Eigen::Matrix2d& fv = jac.force.dv(i, j);
+        if (!fx.isZero(0.0)) v_row.noalias() += (h_m * fx) * sx.middleRows<2>(2 * j).leftCols(cols);
+        if (!fv.isZero(0.0)) v_row.noalias() += (h_m * fv) * sv.middleRows<2>(2 * j).leftCols(cols);
+      }
+      sx_next.middleRows<2>(2 * i).leftCols(cols) = sx.middleRows<2>(2 * i).leftCols(cols) + h * v_row;
+    }
+    const ControlSchedule::Instant instant = schedule.at(t);
+    const auto powers = ControlSchedule::powers(instant.s);
+    for (int g = 0; g < jac.num_grippers; ++g) {
+      const StepJacobians::Gripper& grip = jac.grippers[static_cast<std::size_t>(g)];
+      const int p = grip.point;
+      const int q = p + 1;
+      auto xp = sx_next.middleRows<2>(2 * p).leftCols(cols);
+      auto xq = sx_next.middleRows<2>(2 * q).leftCols(cols);
+      xp.noalias() = grip.dpp * sx.middleRows<2>(2 * p).leftCols(cols);
+      xp.noalias() += grip.dpq * sx.middleRows<2>(2 * q).leftCols(cols);
+      xq.noalias() = grip.dqp * sx.middleRows<2>(2 * p).leftCols(cols);
+      xq.noalias() += grip.dqq * sx.middleRows<2>(2 * q).leftCols(cols);
+      for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+        const int a0 = schedule.offset(instant.step, g, c, instant.piece);
+        for (int k = 0; k < ControlSchedule::kCoefficients; ++k) {
+          xp.col(a0 + k) += grip.dp_du.col(c) * powers[static_cast<std::size_t>(k)];
+          xq.col(a0 + k) += grip.dq_du.col(c) * powers[static_cast<std::size_t>(k)];
+        }
+        // Control term: gradient c_u u and Hessian c_u (du/dθ)ᵀ(du/dθ), lower triangle.
+        for (int k = 0; k < ControlSchedule::kCoefficients; ++k) {
+          const double pk = powers[static_cast<std::size_t>(k)];
+          out.gradient(a0 + k) += c_u * commands[static_cast<std::size_t>(g)].twist(c) * pk;
+          for (int l = 0; l <= k; ++l) {
+            hessian.lower()(a0 + k, a0 + l) += c_u * pk * powers[static_cast<std::size_t>(l)];
+          }
+        }
+      }
+      sv_next.middleRows<2>(2 * p).leftCols(cols) = (xp - sx.middleRows<2>(2 * p).leftCols(cols)) / h;
+      sv_next.middleRows<2>(2 * q).leftCols(cols) = (xq - sx.middleRows<2>(2 * q).leftCols(cols)) / h;
+    }
+
+    // Velocity and acceleration terms: r_v = v^{t+1}, r_a = v^{t+1} − v^t.
+    const Eigen::Map<const Eigen::VectorXd> v_next(next.v.data(), m);
+    const Eigen::Map<const Eigen::VectorXd> v_now(current.v.data(), m);
+    const Eigen::VectorXd dv = v_next - v_now;
+    out.gradient.head(cols).noalias() += sv_next.leftCols(cols).transpose() * (c_vel * v_next + c_acc * dv);
+    out.gradient.head(cols).noalias() -= sv.leftCols(cols).transpose() * (c_acc * dv);
+    hessian.reserve(2 * m + n);
+    hessian.setActiveColumns(cols);
+    hessian.rows(m, cols) = std::sqrt(c_vel) * sv_next.leftCols(cols);
+    hessian.rows(m, cols) = std::sqrt(c_acc) * (sv_next.leftCols(cols) - sv.leftCols(cols));
+    if (w_fold > 0.0) {
+      objective.forEachFold(next.x, [&](int s, double, double d_rho, double d2_rho,
+                                        const Eigen::Matrix<double, 6, 1>& dc) {
+        const Eigen::RowVectorXd dc_dtheta = dc.transpose() * sx_next.middleRows<6>(2 * s).leftCols(cols);
+        out.gradient.head(cols) += (w_fold * d_rho) * dc_dtheta.transpose();
+        hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
+      });
+    }
+    std::swap(current, next);
+    std::swap(sx, sx_next);
+    std::swap(sv, sv_next);
+  }
+
+  objective.addTerminal(current, out.terms);
+  const double c_goal = 2.0 * w.goal;
+  const Eigen::Map<const Eigen::VectorXd> x_final(current.x.data(), m);
+  const Eigen::Map<const Eigen::VectorXd> x_target(objective.target().data(), m);
+  out.gradient.noalias() += sx.transpose() * (c_goal * (x_final - x_target));
+  hessian.reserve(m);
+  hessian.setActiveColumns(params);
+  hessian.rows(m, params) = std::sqrt(c_goal) * sx;
+  out.hessian = hessian.symmetric();
+  return out;
+}
+
+}  // namespace
+
+RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta, int threads) {
+  DLOPLAN_ASSERT(theta.size() == problem.parameterCount(), "θ does not fit the problem");
+  std::vector<SystemDerivatives> parts(static_cast<std::size_t>(problem.numSystems()));
+#pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
+  for (int i = 0; i < problem.numSystems(); ++i) parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta);
+
+  RobustDerivatives out;
+  const int params = problem.parameterCount();
+  out.gradient = Eigen::VectorXd::Zero(params);
+  out.hessian = Eigen::MatrixXd::Zero(params, params);
+  for (const SystemDerivatives& part : parts) {  // fixed order: independent of threads
+    if (part.diverged) {
+      out.diverged = true;
+      out.cost = std::numeric_limits<double>::infinity();
+      return out;
+    }
+    out.terms += part.terms;
+    out.gradient += part.gradient;
+    out.hessian += part.hessian;
+  }
+  const double scale = 1.0 / problem.numSystems();
+  out.terms *= scale;
+  out.gradient *= scale;
+  out.hessian *= scale;
+  out.cost = out.terms.total();
+  return out;
+}
+
+Eigen::VectorXd adjointGradient(const RobustProblem& problem, const Eigen::VectorXd& theta) {
+  const ControlSchedule& schedule = problem.schedule();
+  const int steps = schedule.numTimeSteps();
+  Eigen::VectorXd gradient = Eigen::VectorXd::Zero(problem.parameterCount());
+  for (const RodSystem& system : problem.systems()) {
+    const int n = system.rod.numMasses();
+    const int m = 2 * n;
+    std::vector<RodState> states(static_cast<std::size_t>(steps) + 1, RodState(n));
+    states[0] = system.initial;
+    StepData data(n);
+    std::array<GripperCommand, kMaxGrippers> commands{};
+    for (int t = 0; t < steps; ++t) {
+      const int count = schedule.commands(t, theta, commands);
+      problem.integrator().step(system.rod, states[static_cast<std::size_t>(t)],
+                                std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)),
+                                states[static_cast<std::size_t>(t) + 1], data);
+    }
+    // λ = dJ/dX_t in the packed per-mass order (x, y, vx, vy) of the dense Jacobians.
+    const auto packPositions = [n](const Eigen::VectorXd& gx, const Eigen::VectorXd& gv) {
+      Eigen::VectorXd packed(4 * n);
+      for (int i = 0; i < n; ++i) packed.segment<4>(4 * i) << gx.segment<2>(2 * i), gv.segment<2>(2 * i);
+      return packed;
+    };
+    const RodState& final_state = states.back();
+    const Eigen::Map<const Eigen::VectorXd> x_final(final_state.x.data(), m);
+    const Eigen::Map<const Eigen::VectorXd> x_target(problem.objective().target().data(), m);
+    Eigen::VectorXd lambda =
+        packPositions(2.0 * problem.objective().weights().goal * (x_final - x_target), Eigen::VectorXd::Zero(m));
+    StepJacobians jac(n);
+    RodState scratch(n);
+    Eigen::VectorXd z_gradient;
+    for (int t = steps - 1; t >= 0; --t) {
+      const int count = schedule.commands(t, theta, commands);
+      const std::span<const GripperCommand> active(commands.data(), static_cast<std::size_t>(count));
+      // Running cost of step t → t+1: direct terms in x^{t+1}, v^{t+1}, v^t and u^t.
+      Eigen::MatrixXd unused;
+      problem.objective().runningDerivatives(states[static_cast<std::size_t>(t)], states[static_cast<std::size_t>(t) + 1],
+                                             active, z_gradient, unused);
+      lambda += packPositions(z_gradient.head(m), z_gradient.segment(m, m));
+      problem.integrator().step(system.rod, states[static_cast<std::size_t>(t)], active, scratch, data, &jac);
+      Eigen::VectorXd du = z_gradient.tail(3 * count);
+      if (count > 0) du += jac.denseControlJacobian().transpose() * lambda;
+      gradient += schedule.twistJacobian(t).transpose() * du;
+      lambda = jac.denseStateJacobian().transpose() * lambda;
+      lambda += packPositions(Eigen::VectorXd::Zero(m), z_gradient.segment(2 * m, m));
+    }
+  }
+  return gradient / problem.numSystems();
+}
+
+}  // namespace dloplan

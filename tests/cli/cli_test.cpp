@@ -1,0 +1,231 @@
+// Runs the real `dloplan` executable and checks the contract scripts rely on: exit codes, one
+// error line on stderr naming the field, and outputs that are complete or not there at all.
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "dloplan/io/task.hpp"
+
+namespace dloplan {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kSource = DLOPLAN_SOURCE_DIR;
+const fs::path kTask = kSource / "examples/s_shape.json";
+const fs::path kPlan = kSource / "examples/plans/s_shape_hand.json";
+
+std::string readText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void writeText(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+
+std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+// A fresh folder `work` to run in (and to inspect afterwards), with the captured streams kept
+// outside it.
+class Cli : public testing::Test {
+ protected:
+  void SetUp() override {
+    std::string pattern = (fs::temp_directory_path() / "dloplan_cli_XXXXXX").string();
+    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+    root_ = pattern;
+    work_ = root_ / "work";
+    fs::create_directory(work_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    for (const auto& entry : fs::recursive_directory_iterator(root_, ec)) {
+      if (entry.is_directory()) fs::permissions(entry.path(), fs::perms::owner_all, fs::perm_options::add, ec);
+    }
+    fs::remove_all(root_, ec);
+  }
+
+  Result run(const std::string& args) const {
+    const std::string command = "cd " + quote(work_.string()) + " && " + quote(DLOPLAN_CLI) + " " + args + " >" +
+                                quote((root_ / "stdout").string()) + " 2>" + quote((root_ / "stderr").string());
+    const int status = std::system(command.c_str());
+    Result r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = readText(root_ / "stdout");
+    r.err = readText(root_ / "stderr");
+    return r;
+  }
+
+  Result simulate(const std::string& task, const std::string& plan, const std::string& output) const {
+    return run("simulate " + quote(task) + " --plan " + quote(plan) + " -o " + quote(output));
+  }
+
+  // Names in `work`, hidden ones (temporary files) included.
+  [[nodiscard]] std::set<std::string> workFiles() const {
+    std::set<std::string> names;
+    for (const auto& entry : fs::directory_iterator(work_)) names.insert(entry.path().filename().string());
+    return names;
+  }
+
+  fs::path root_;
+  fs::path work_;
+};
+
+// Exit 2 and exactly one stderr line, "dloplan: error: ...", that contains `names`.
+void expectOneErrorLine(const Result& r, const std::string& names) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("dloplan: error:", 0), 0U) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.back(), '\n') << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(names), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, SimulateWritesTheTrajectory) {
+  const Result r = run("simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) + " -o traj.json --every 10");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"traj.json"}));
+  const json traj = json::parse(readText(work_ / "traj.json"));
+  for (const char* key : {"dt", "times", "positions", "grippers", "steps"}) EXPECT_TRUE(traj.contains(key)) << key;
+  EXPECT_EQ(traj["dt"].get<double>(), 1e-3);
+  const std::size_t frames = 3000 / 10 + 1;
+  ASSERT_EQ(traj["times"].size(), frames);
+  EXPECT_EQ(traj["positions"].size(), frames);
+  EXPECT_EQ(traj["grippers"].size(), frames);
+  EXPECT_EQ(traj["steps"].size(), frames);
+  EXPECT_EQ(traj["times"][0].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(traj["times"][1].get<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(traj["times"].back().get<double>(), 3.0);
+
+  const Task task = loadTask(kTask);
+  const json& first = traj["positions"][0];
+  ASSERT_EQ(first.size(), 20U);
+  for (std::size_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(first[i][0].get<double>(), task.nominal(0, static_cast<Eigen::Index>(i))) << "mass " << i;
+    EXPECT_EQ(first[i][1].get<double>(), task.nominal(1, static_cast<Eigen::Index>(i))) << "mass " << i;
+  }
+  // The plan pulls the ropes's end: the final state is not the initial one.
+  EXPECT_NE(traj["positions"].back(), first);
+  // Frame 1 (t = 0.01 s) is in step 0, which grasps point 0.
+  EXPECT_EQ(traj["steps"][1].get<int>(), 0);
+  ASSERT_EQ(traj["grippers"][1].size(), 1U);
+  EXPECT_EQ(traj["grippers"][1][0]["point"].get<int>(), 0);
+}
+
+TEST_F(Cli, BadTaskFailsWithOneLineAndNoOutput) {
+  json task = json::parse(readText(kTask));
+  task["rod"]["friction"] = -1;
+  writeText(work_ / "task.json", task.dump());
+  const Result r = simulate("task.json", kPlan.string(), "traj.json");
+  expectOneErrorLine(r, "task.json: rod.friction: must be >= 0");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"task.json"}));
+}
+
+TEST_F(Cli, BadPlanNamesTheControlField) {
+  json plan = json::parse(readText(kPlan));
+  plan["controls"][1][0][2] = json::array();
+  writeText(work_ / "plan.json", plan.dump());
+  const Result r = simulate(kTask.string(), "plan.json", "traj.json");
+  expectOneErrorLine(r, "plan.json: controls[1][0][2]: must be a list of 1 pieces");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"plan.json"}));
+}
+
+TEST_F(Cli, PlanThatDoesNotFitTheTaskNamesTheGraspPoint) {
+  json plan = json::parse(readText(kPlan));
+  plan["sequence"][2][0] = 19;
+  writeText(work_ / "plan.json", plan.dump());
+  const Result r = simulate(kTask.string(), "plan.json", "traj.json");
+  expectOneErrorLine(r, "plan.json: sequence[2][0]: grasp point 19 is outside");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"plan.json"}));
+}
+
+TEST_F(Cli, MissingTaskFileIsNamed) {
+  const Result r = simulate("absent.json", kPlan.string(), "traj.json");
+  expectOneErrorLine(r, "absent.json");
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(Cli, ExistingOutputIsUntouchedWhenTheCommandFails) {
+  writeText(work_ / "task.json", "{\"initial\": [[0, 0], [1, 0]],\n \"target\": }");
+  writeText(work_ / "traj.json", "sentinel");
+  const Result r = simulate("task.json", kPlan.string(), "traj.json");
+  expectOneErrorLine(r, "task.json: not valid JSON at line 2");
+  EXPECT_EQ(readText(work_ / "traj.json"), "sentinel");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"task.json", "traj.json"}));
+}
+
+TEST_F(Cli, OutputNamingTheTaskIsRefused) {
+  fs::copy_file(kTask, work_ / "task.json");
+  const std::string before = readText(work_ / "task.json");
+  const Result r = simulate("task.json", kPlan.string(), "task.json");
+  expectOneErrorLine(r, "-o");
+  EXPECT_EQ(readText(work_ / "task.json"), before);
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"task.json"}));
+}
+
+TEST_F(Cli, OutputNamingThePlanAnotherWayIsRefused) {
+  fs::copy_file(kPlan, work_ / "plan.json");
+  const std::string before = readText(work_ / "plan.json");
+  const Result r = simulate(kTask.string(), "plan.json", "./../work/plan.json");
+  expectOneErrorLine(r, "-o");
+  EXPECT_EQ(readText(work_ / "plan.json"), before);
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"plan.json"}));
+}
+
+TEST_F(Cli, MissingOutputFolderIsAClearError) {
+  const Result r = simulate(kTask.string(), kPlan.string(), "no/such/folder/traj.json");
+  expectOneErrorLine(r, "cannot write no/such/folder/traj.json");
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(Cli, UnwritableOutputFolderIsAClearError) {
+  const fs::path locked = work_ / "locked";
+  fs::create_directory(locked);
+  ASSERT_EQ(::chmod(locked.c_str(), 0555), 0);
+  const fs::path probe = locked / "probe";
+  if (std::ofstream(probe).good()) {
+    fs::remove(probe);
+    GTEST_SKIP() << "a write into a 0555 folder succeeded (running as root?); cannot test an unwritable folder";
+  }
+  const Result r = simulate(kTask.string(), kPlan.string(), "locked/traj.json");
+  expectOneErrorLine(r, "output: cannot write locked/traj.json: Permission denied");
+  EXPECT_TRUE(fs::is_empty(locked));
+}
+
+TEST_F(Cli, EveryZeroIsRefused) {
+  const Result r = run("simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) + " -o traj.json --every 0");
+  expectOneErrorLine(r, "--every: must be at least 1");
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(Cli, MissingRequiredOptionIsOneErrorLine) {
+  const Result r = run("simulate " + quote(kTask.string()) + " -o traj.json");
+  expectOneErrorLine(r, "--plan is required");
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(Cli, VersionExitsZero) {
+  const Result r = run("--version");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("dloplan ", 0), 0U) << r.out;
+}
+
+}  // namespace
+}  // namespace dloplan

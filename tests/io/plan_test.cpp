@@ -1,0 +1,182 @@
+#include "dloplan/io/plan.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/io/task.hpp"
+
+namespace dloplan {
+namespace {
+
+using nlohmann::json;
+
+const std::filesystem::path kSource = DLOPLAN_SOURCE_DIR;
+
+// A valid plan: steps [0] and the bimanual [6, 12], 2 pieces, all coefficients zero.
+json basePlan() {
+  const json piece = json::array({0.0, 0.0, 0.0, 0.0});
+  const json channel = json::array({piece, piece});
+  const json gripper = json::array({channel, channel, channel});
+  json plan = json::object();
+  plan["sequence"] = json::parse("[[0], [6, 12]]");
+  plan["duration"] = 1.0;
+  plan["pieces"] = 2;
+  plan["controls"] = json::array({json::array({gripper}), json::array({gripper, gripper})});
+  return plan;
+}
+
+Task straightTask() {
+  json points = json::array();
+  for (int i = 0; i < 20; ++i) points.push_back({0.02 * i, 0.0});
+  return parseTask(json{{"initial", points}, {"target", points}}.dump());
+}
+
+TEST(PlanFile, RoundTripIsExact) {
+  Plan plan;
+  plan.sequence = {GraspStep{{0}}, GraspStep{{6, 12}}, GraspStep{{18}}};
+  plan.duration = 0.5;
+  plan.pieces = 3;
+  plan.settle = 0.25;
+  plan.complete = false;
+  plan.stats_json = R"({"coarse_seconds":1.5,"rollout_mass_steps":123456789012})";
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  plan.theta.resize((1 + 2 + 1) * 3 * 3 * 4);
+  for (Eigen::Index i = 0; i < plan.theta.size(); ++i) plan.theta(i) = normal(rng) * std::pow(10.0, static_cast<double>(i % 9) - 4);
+  plan.theta(0) = 1.0 / 3.0;
+  plan.theta(1) = -0.0;
+  plan.theta(2) = 5e-324;  // smallest subnormal
+
+  const Plan back = parsePlan(planToJson(plan));
+  EXPECT_EQ(back.sequence, plan.sequence);
+  EXPECT_EQ(back.duration, plan.duration);
+  EXPECT_EQ(back.pieces, plan.pieces);
+  ASSERT_TRUE(back.settle.has_value());
+  EXPECT_EQ(*back.settle, 0.25);
+  EXPECT_FALSE(back.complete);
+  EXPECT_EQ(json::parse(back.stats_json), json::parse(plan.stats_json));
+  ASSERT_EQ(back.theta.size(), plan.theta.size());
+  for (Eigen::Index i = 0; i < plan.theta.size(); ++i) EXPECT_EQ(back.theta(i), plan.theta(i)) << "theta " << i;
+}
+
+TEST(PlanFile, ThetaFollowsStepGripperChannelPieceOrder) {
+  json plan_json = basePlan();
+  plan_json["controls"][1][1][2][1] = json::array({1.0, 2.0, 3.0, 4.0});  // step 1, gripper 1, ω, piece 1
+  const Plan plan = parsePlan(plan_json.dump());
+  const ControlSchedule schedule = plan.schedule(straightTask());
+  ASSERT_EQ(plan.theta.size(), schedule.parameterCount());
+  const int at = schedule.offset(1, 1, 2, 1);
+  for (int a = 0; a < 4; ++a) EXPECT_EQ(plan.theta(at + a), a + 1.0);
+  EXPECT_EQ(plan.theta.sum(), 10.0);
+}
+
+TEST(PlanFile, HandWrittenExampleLoadsAndFitsItsTask) {
+  const Plan plan = loadPlan(kSource / "examples/plans/s_shape_hand.json");
+  const GraspSequence expected = {GraspStep{{0}}, GraspStep{{18}}, GraspStep{{6}}};
+  EXPECT_EQ(plan.sequence, expected);
+  EXPECT_EQ(plan.pieces, 1);
+  EXPECT_EQ(plan.duration, 1.0);
+  EXPECT_FALSE(plan.settle.has_value());
+  ASSERT_EQ(plan.theta.size(), 3 * 3 * 4);
+  EXPECT_EQ(plan.theta(0), 0.10);       // step 0 vx a0
+  EXPECT_EQ(plan.theta(2 * 12 + 8), 0.5);  // step 2 ω a0
+  const ControlSchedule schedule = plan.schedule(loadTask(kSource / "examples/s_shape.json"));
+  EXPECT_EQ(schedule.numTimeSteps(), 3000);
+}
+
+// ---- Validation --------------------------------------------------------------------------
+
+struct Case {
+  const char* name;
+  std::function<void(json&)> mutate;
+  const char* field;
+  const char* message;
+};
+
+const std::vector<Case> kCases = {
+    {"WrongStepCount", [](json& p) { p["controls"].erase(1); }, "controls", "list of 2 grasp steps"},
+    {"ControlsNotAList", [](json& p) { p["controls"] = 0; }, "controls", "list of 2 grasp steps"},
+    {"WrongGripperCount", [](json& p) { p["controls"][1].erase(0); }, "controls[1]", "list of 2 grippers"},
+    {"WrongChannelCount", [](json& p) { p["controls"][1][0].erase(2); }, "controls[1][0]", "list of 3 channels"},
+    {"WrongPieceCount", [](json& p) { p["controls"][1][0][2].erase(1); }, "controls[1][0][2]", "list of 2 pieces"},
+    {"WrongCoefficientCount", [](json& p) { p["controls"][1][0][2][1].erase(3); }, "controls[1][0][2][1]",
+     "list of 4 coefficients"},
+    {"CoefficientNotANumber", [](json& p) { p["controls"][1][1][0][1][3] = "x"; }, "controls[1][1][0][1][3]",
+     "must be a number"},
+    {"MissingSequence", [](json& p) { p.erase("sequence"); }, "sequence", "is required"},
+    {"MissingDuration", [](json& p) { p.erase("duration"); }, "duration", "is required"},
+    {"MissingPieces", [](json& p) { p.erase("pieces"); }, "pieces", "is required"},
+    {"MissingControls", [](json& p) { p.erase("controls"); }, "controls", "is required"},
+    {"UnknownKey", [](json& p) { p["duraton"] = 1.0; }, "duraton", "did you mean \"duration\""},
+    {"EmptySequence", [](json& p) { p["sequence"] = json::array(); }, "sequence", "non-empty list"},
+    {"StepWithThreePoints", [](json& p) { p["sequence"][1] = json::array({0, 6, 12}); }, "sequence[1]", "1 or 2 grasp points"},
+    {"BimanualPairsOverlap", [](json& p) { p["sequence"][1] = json::array({3, 4}); }, "sequence[1]", "differ by 2 or more"},
+    {"PointNotAnInteger", [](json& p) { p["sequence"][0][0] = 1.5; }, "sequence[0][0]", "whole number"},
+    {"NegativePoint", [](json& p) { p["sequence"][0][0] = -1; }, "sequence[0][0]", "between 0 and"},
+    {"DurationNotPositive", [](json& p) { p["duration"] = 0; }, "duration", "must be positive"},
+    {"PiecesZero", [](json& p) { p["pieces"] = 0; }, "pieces", "between 1 and 64"},
+    {"NegativeSettle", [](json& p) { p["settle"] = -1; }, "settle", "between 0 and"},
+};
+
+class PlanValidation : public testing::TestWithParam<Case> {};
+
+TEST_P(PlanValidation, RejectsWithFieldAndReason) {
+  json plan = basePlan();
+  ASSERT_NO_THROW((void)parsePlan(plan.dump()));
+  GetParam().mutate(plan);
+  try {
+    (void)parsePlan(plan.dump());
+    ADD_FAILURE() << "no InputError; expected one naming " << GetParam().field;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), GetParam().field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(GetParam().message), std::string::npos) << e.what();
+  }
+}
+
+std::string caseName(const testing::TestParamInfo<Case>& info) { return info.param.name; }
+
+INSTANTIATE_TEST_SUITE_P(PlanRules, PlanValidation, testing::ValuesIn(kCases), caseName);
+
+TEST(PlanSchedule, RefusesAGraspPointOutsideTheTasksRod) {
+  json plan_json = basePlan();
+  plan_json["sequence"][1] = json::array({6, 19});  // 20 masses: points 0 to 18
+  const Plan plan = parsePlan(plan_json.dump());
+  try {
+    (void)plan.schedule(straightTask());
+    ADD_FAILURE() << "point 19 accepted on a rod of 20 masses";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "sequence[1][1]");
+    EXPECT_NE(std::string(e.what()).find("outside the task's rod of 20 masses"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlanSchedule, RefusesADurationThatIsNotWholeTimeSteps) {
+  json plan_json = basePlan();
+  plan_json["duration"] = 0.0105;  // 10.5 steps of 1 ms
+  const Plan plan = parsePlan(plan_json.dump());
+  try {
+    (void)plan.schedule(straightTask());
+    ADD_FAILURE() << "duration 0.0105 s accepted with dt 1 ms";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "duration");
+    EXPECT_NE(std::string(e.what()).find("not a whole number of time steps"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlanSchedule, SettleDefaultsToTheTasksAndThePlansOverrides) {
+  const Task task = straightTask();
+  json plan_json = basePlan();
+  EXPECT_EQ(parsePlan(plan_json.dump()).schedule(task).numTimeSteps(), 2000);
+  plan_json["settle"] = 0.5;
+  EXPECT_EQ(parsePlan(plan_json.dump()).schedule(task).numTimeSteps(), 2500);
+}
+
+}  // namespace
+}  // namespace dloplan

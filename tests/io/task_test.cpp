@@ -1,0 +1,266 @@
+#include "dloplan/io/task.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fmt/format.h>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/model/polyline.hpp"
+#include "support/fixtures.hpp"
+
+namespace dloplan {
+namespace {
+
+using nlohmann::json;
+
+// n points on a straight line of the given length along x, centred at the origin.
+json straightLine(int n, double length, double y = 0.0) {
+  json points = json::array();
+  for (int i = 0; i < n; ++i) points.push_back({-0.5 * length + length * i / (n - 1), y});
+  return points;
+}
+
+json toJson(const Eigen::Matrix2Xd& polyline) {
+  json points = json::array();
+  for (Eigen::Index i = 0; i < polyline.cols(); ++i) points.push_back({polyline(0, i), polyline(1, i)});
+  return points;
+}
+
+// The smallest valid task: a straight rope of 0.38 m moved sideways.
+json minimalTask() { return {{"initial", straightLine(20, 0.38)}, {"target", straightLine(20, 0.38, 0.05)}}; }
+
+// Parses `text` expecting an InputError naming `field` whose message contains `part`.
+void expectInputError(const std::string& text, const std::string& field, const std::string& part) {
+  try {
+    (void)parseTask(text);
+    ADD_FAILURE() << "no InputError; expected one naming " << field;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+  }
+}
+
+TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
+  const Task task = parseTask(minimalTask().dump());
+  EXPECT_EQ(task.num_masses, 20);
+  EXPECT_EQ(task.dt, 1e-3);
+  EXPECT_EQ(task.robust.systems, 8);
+  EXPECT_EQ(task.robust.perturbation_std, 0.2);
+  EXPECT_EQ(task.robust.seed, 1U);
+  EXPECT_EQ(task.mppi.samples, 128);
+  EXPECT_EQ(task.mppi.iterations, 30);
+  EXPECT_EQ(task.mppi.lambda, 0.1);
+  EXPECT_EQ(task.weights.goal, 100.0);
+  EXPECT_EQ(task.weights.control, 1.0);
+  EXPECT_EQ(task.weights.velocity, 0.1);
+  EXPECT_EQ(task.weights.acceleration, 1e-4);
+  EXPECT_EQ(task.weights.fold, 100.0);
+  EXPECT_EQ(task.refine.gradient_tolerance, 1e-3);
+  EXPECT_EQ(task.material.bending_stiffness, 1.4e-4);
+  EXPECT_EQ(task.material.friction, 0.5);
+  EXPECT_EQ(task.material.mass, 1.0);
+  EXPECT_EQ(task.grasps.points, (std::vector<int>{0, 6, 12, 18}));
+  EXPECT_EQ(task.grasps.sequence_length, 3);
+  EXPECT_EQ(task.grasps.duration, 1.0);
+  EXPECT_EQ(task.grasps.settle, 0.0);
+  EXPECT_NEAR(task.rest_length, 0.38 / 19, 1e-15);
+  EXPECT_TRUE(task.warnings.empty()) << task.warnings.front();
+}
+
+TEST(TaskDefaults, SixtyFourSequencesInOdometerOrderLastStepFastest) {
+  const Task task = parseTask(minimalTask().dump());
+  const std::vector<int> points = {0, 6, 12, 18};
+  ASSERT_EQ(task.grasps.sequences.size(), 64U);
+  for (std::size_t i = 0; i < 64; ++i) {
+    const GraspSequence expected = {GraspStep{{points[i / 16]}}, GraspStep{{points[(i / 4) % 4]}},
+                                    GraspStep{{points[i % 4]}}};
+    EXPECT_EQ(task.grasps.sequences[i], expected) << "sequence " << i;
+  }
+}
+
+TEST(TaskDefaults, GraspPointsAreFourEvenlySpacedPairsIncludingTheEnds) {
+  EXPECT_EQ(defaultGraspPoints(20), (std::vector<int>{0, 6, 12, 18}));
+  EXPECT_EQ(defaultGraspPoints(3), (std::vector<int>{0, 1}));
+}
+
+TEST(TaskDefaults, WholeNumbersWrittenWithAFractionAreIntegers) {
+  json task_json = minimalTask();
+  task_json["robust"] = {{"seed", 7.0}, {"systems", 4.0}};
+  const Task task = parseTask(task_json.dump());
+  EXPECT_EQ(task.robust.seed, 7U);
+  EXPECT_EQ(task.robust.systems, 4);
+}
+
+TEST(TaskShape, ThreePointLShapeIsResampledEvenlyByArcLength) {
+  // 0.2 m along x, then 0.18 m along y: 0.38 m, 19 edges of 0.02 m, mass 10 on the corner.
+  const json l_shape = {{0.0, 0.0}, {0.2, 0.0}, {0.2, 0.18}};
+  const Task task = parseTask(json{{"initial", l_shape}, {"target", l_shape}}.dump());
+  ASSERT_EQ(task.initial.cols(), 20);
+  ASSERT_EQ(task.target.cols(), 20);
+  for (int i = 0; i < 20; ++i) {
+    const Eigen::Vector2d expected = i <= 10 ? Eigen::Vector2d(0.02 * i, 0.0) : Eigen::Vector2d(0.2, 0.02 * (i - 10));
+    EXPECT_NEAR((task.initial.col(i) - expected).norm(), 0.0, 1e-12) << "point " << i;
+  }
+  EXPECT_NEAR(task.rest_length, 0.02, 1e-15);
+  EXPECT_TRUE(task.warnings.empty()) << task.warnings.front();
+}
+
+TEST(TaskShape, TwentyPointInputIsUsedAsGiven) {
+  // Slightly uneven spacing: resampling would move the points.
+  json initial = straightLine(20, 0.38);
+  initial[5][0] = initial[5][0].get<double>() + 0.001;
+  initial[5][1] = 0.002;
+  const Task task = parseTask(json{{"initial", initial}, {"target", straightLine(20, 0.38, 0.05)}}.dump());
+  ASSERT_EQ(task.initial.cols(), 20);
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_EQ(task.initial(0, i), initial[i][0].get<double>());
+    EXPECT_EQ(task.initial(1, i), initial[i][1].get<double>());
+  }
+}
+
+TEST(TaskShape, NominalHasRestLengthEdgesAndTheInitialsDirections) {
+  const Eigen::Matrix2Xd initial = test::makeShape(test::Shape::kRandom, 20, 0.02, 7, /*stretched=*/true);
+  const Task task = parseTask(json{{"initial", toJson(initial)}, {"target", toJson(initial)}}.dump());
+  ASSERT_EQ(task.nominal.cols(), 20);
+  EXPECT_NEAR(task.rest_length, arcLength(initial) / 19, 1e-15);
+  EXPECT_EQ(task.nominal.col(0), task.initial.col(0));
+  const Eigen::VectorXd want = edgeAngles(initial);
+  const Eigen::VectorXd got = edgeAngles(task.nominal);
+  for (int e = 0; e < 19; ++e) {
+    EXPECT_NEAR((task.nominal.col(e + 1) - task.nominal.col(e)).norm(), task.rest_length, 1e-14) << "edge " << e;
+    EXPECT_NEAR(std::remainder(got(e) - want(e), 2 * M_PI), 0.0, 1e-12) << "edge " << e;
+  }
+}
+
+TEST(TaskShape, ExplicitRestLengthOverridesTheInitialsLength) {
+  json task_json = minimalTask();
+  task_json["rod"] = {{"rest_length", 0.019}};
+  const Task task = parseTask(task_json.dump());
+  EXPECT_EQ(task.rest_length, 0.019);
+  EXPECT_NEAR(arcLength(task.nominal), 19 * 0.019, 1e-14);
+}
+
+// ---- Validation: one case per rule -------------------------------------------------------
+
+struct Case {
+  const char* name;
+  std::function<void(json&)> mutate;
+  const char* field;
+  const char* message;
+};
+
+void setPoint(json& task, const char* key, int i, json value) { task[key][static_cast<std::size_t>(i)] = std::move(value); }
+
+const std::vector<Case> kCases = {
+    {"WrongType", [](json& t) { t["rod"] = {{"friction", "high"}}; }, "rod.friction", "must be a number, got the string"},
+    {"Negative", [](json& t) { t["rod"] = {{"friction", -1}}; }, "rod.friction", "must be >= 0, got -1"},
+    {"NotPositive", [](json& t) { t["rod"] = {{"mass", 0}}; }, "rod.mass", "must be positive"},
+    {"OutOfRange", [](json& t) { t["robust"] = {{"perturbation_std", 4}}; }, "robust.perturbation_std", "between 0 and"},
+    {"NotAnInteger", [](json& t) { t["rod"] = {{"num_masses", 20.5}}; }, "rod.num_masses", "must be a whole number"},
+    {"IntegerOutOfRange", [](json& t) { t["robust"] = {{"systems", 0}}; }, "robust.systems", "between 1 and"},
+    {"SeedNotAnInteger", [](json& t) { t["robust"] = {{"seed", 1.5}}; }, "robust.seed", "must be a whole number, got 1.5"},
+    {"SectionNotAnObject", [](json& t) { t["mppi"] = 3; }, "mppi", "must be an object"},
+    {"DescriptionNotAString", [](json& t) { t["description"] = 3; }, "description", "must be a string"},
+    {"UnknownKeySuggestsTheNearest", [](json& t) { t["rod"] = {{"frition", 0.3}}; }, "rod.frition",
+     "unknown field (did you mean \"friction\"?)"},
+    {"UnknownTopLevelKey", [](json& t) { t["dtt"] = 1e-3; }, "dtt", "did you mean \"dt\""},
+    {"UnknownKeyFarFromAllListsTheKnown", [](json& t) { t["weights"] = {{"zzzzzzzz", 1}}; }, "weights.zzzzzzzz",
+     "known here:"},
+    {"MissingInitial", [](json& t) { t.erase("initial"); }, "initial", "is required"},
+    {"MissingTarget", [](json& t) { t.erase("target"); }, "target", "is required"},
+    {"PolylineNotAList", [](json& t) { t["target"] = "S"; }, "target", "must be a list of points"},
+    {"SinglePoint", [](json& t) { t["initial"] = {{0.0, 0.0}}; }, "initial", "at least 2 points"},
+    {"PointNotXY", [](json& t) { setPoint(t, "initial", 3, {1.0, 2.0, 3.0}); }, "initial[3]", "must be a point [x, y]"},
+    {"CoordinateNotANumber", [](json& t) { setPoint(t, "initial", 3, {0.0, "a"}); }, "initial[3][1]", "must be a number"},
+    {"ZeroLength", [](json& t) { t["initial"] = {{0.1, 0.1}, {0.1, 0.1}, {0.1, 0.1}}; }, "initial", "zero length"},
+    {"CoincidentConsecutivePoints", [](json& t) { t["target"][6] = t["target"][5]; }, "target[6]",
+     "coincides with the point before it"},
+    {"GraspPointOutOfRange", [](json& t) { t["grasps"] = {{"points", {0, 19}}}; }, "grasps.points[1]",
+     "between 0 and 18"},
+    {"GraspPointListedTwice", [](json& t) { t["grasps"] = {{"points", {0, 6, 6}}}; }, "grasps.points[2]",
+     "listed twice"},
+    {"SequencePointOutOfRange", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0], [19]]]")}}; },
+     "grasps.sequences[0][1][0]", "between 0 and 18"},
+    {"BimanualPairsOverlap", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0], [3, 4]]]")}}; },
+     "grasps.sequences[0][1]", "would hold the same mass"},
+    {"StepWithThreePoints", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0, 6, 12]]]")}}; },
+     "grasps.sequences[0][0]", "1 or 2 grasp points"},
+    {"EmptyStep", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0], []]]")}}; },
+     "grasps.sequences[0][1]", "1 or 2 grasp points"},
+    {"EmptySequence", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0]], []]")}}; },
+     "grasps.sequences[1]", "non-empty list of grasp steps"},
+    {"EmptySequences", [](json& t) { t["grasps"] = {{"sequences", json::array()}}; }, "grasps.sequences",
+     "non-empty list of sequences"},
+    {"DurationNotWholeSteps", [](json& t) { t["grasps"] = {{"duration", 0.0015}}; }, "grasps.duration",
+     "not a whole number of time steps"},
+    {"SettleNotWholeSteps", [](json& t) { t["grasps"] = {{"settle", 0.0005}}; }, "grasps.settle",
+     "not a whole number of time steps"},
+    {"TooManyDefaultSequences", [](json& t) { t["grasps"] = {{"sequence_length", 9}}; }, "grasps.sequence_length",
+     "262144 sequences, more than 100000"},
+};
+
+class TaskValidation : public testing::TestWithParam<Case> {};
+
+TEST_P(TaskValidation, RejectsWithFieldAndReason) {
+  json task = minimalTask();
+  GetParam().mutate(task);
+  expectInputError(task.dump(), GetParam().field, GetParam().message);
+}
+
+std::string caseName(const testing::TestParamInfo<Case>& info) { return info.param.name; }
+
+INSTANTIATE_TEST_SUITE_P(TaskRules, TaskValidation, testing::ValuesIn(kCases), caseName);
+
+TEST(TaskValidationText, NumberOverflowIsAnInputErrorWithItsPosition) {
+  // JSON has no inf; an overflowing literal is the nearest a file gets to a non-finite number.
+  expectInputError("{\"dt\":\n 1e999}", "", "not valid JSON at line 2, column 2: number overflow parsing '1e999'");
+}
+
+TEST(TaskValidationText, InvalidJsonNamesLineAndColumn) {
+  expectInputError("{\n  \"dt\": ,\n}", "", "not valid JSON at line 2, column 9");
+}
+
+TEST(TaskValidationText, TopLevelMustBeAnObject) { expectInputError("[1, 2]", "(top level)", "must be an object"); }
+
+TEST(TaskValidationText, UnstableTimeStepNamesTheLargestStableOne) {
+  const double max_dt = parseTask(minimalTask().dump()).stability.max_dt;
+  ASSERT_GT(max_dt, 1e-3);
+  ASSERT_LT(max_dt, 0.01);
+  json task = minimalTask();
+  task["dt"] = 0.01;
+  expectInputError(task.dump(), "dt", fmt::format("the largest stable time step is {:.3g} s", max_dt));
+}
+
+TEST(TaskWarnings, TargetLengthOffByFivePercentIsNamed) {
+  json task = minimalTask();
+  task["target"] = straightLine(20, 0.38 * 1.05, 0.05);
+  const Task parsed = parseTask(task.dump());
+  ASSERT_EQ(parsed.warnings.size(), 1U);
+  EXPECT_EQ(parsed.warnings[0].rfind("target", 0), 0U) << parsed.warnings[0];
+  EXPECT_NE(parsed.warnings[0].find("+5.0 %"), std::string::npos) << parsed.warnings[0];
+}
+
+TEST(TaskWarnings, TargetLengthWithinOnePercentGivesNone) {
+  json task = minimalTask();
+  task["target"] = straightLine(20, 0.38 * 1.009, 0.05);
+  const Task parsed = parseTask(task.dump());
+  EXPECT_TRUE(parsed.warnings.empty()) << parsed.warnings.front();
+}
+
+TEST(TaskExamples, EveryExampleTaskParses) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(DLOPLAN_SOURCE_DIR) / "examples")) {
+    if (entry.path().extension() != ".json") continue;
+    ++count;
+    EXPECT_NO_THROW((void)loadTask(entry.path())) << entry.path();
+  }
+  EXPECT_GE(count, 5);
+}
+
+}  // namespace
+}  // namespace dloplan
