@@ -12,6 +12,14 @@ endif()
 option(DLOPLAN_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(DLOPLAN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DLOPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# One instruction set for every target: Eigen's fixed-size types change layout with it, so the
+# library, the CLI and the tests must agree. x86-64-v3 (AVX2 + FMA, any x86 CPU since about 2015)
+# is the portable default; "native" opts in to everything this CPU has (AVX-512 here), "x86-64"
+# runs anywhere. The MPPI rollout kernel picks AVX-512 at run time either way.
+set(DLOPLAN_ARCH "x86-64-v3" CACHE STRING "Value of -march for all targets (x86-64, x86-64-v3, native, ...)")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=${DLOPLAN_ARCH})
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -39,7 +47,7 @@ target_compile_definitions(dloplan PUBLIC DLOPLAN_VERSION="${PROJECT_VERSION}")
 
 add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)
 set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
-target_link_libraries(dloplan_cli PRIVATE dloplan CLI11::CLI11 fmt::fmt dloplan_warnings)
+target_link_libraries(dloplan_cli PRIVATE dloplan CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json dloplan_warnings)
 
 if(DLOPLAN_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,10 @@
 #include "dloplan/io/task.hpp"
 #include "dloplan/io/trajectory.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/evaluation.hpp"
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
 
 namespace dloplan::cli {
 
@@ -66,6 +70,100 @@ int runSimulate(const SimulateArgs& args) {
                trajectory.frames.size(), trajectory.frames.back().time);
   }
   return trajectory.diverged ? 3 : 0;
+}
+
+namespace {
+
+std::string sequenceText(const GraspSequence& sequence) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < sequence.size(); ++k) {
+    out += (k > 0 ? ", [" : "[");
+    for (std::size_t g = 0; g < sequence[k].points.size(); ++g) {
+      out += (g > 0 ? ", " : "") + std::to_string(sequence[k].points[g]);
+    }
+    out += "]";
+  }
+  return out + "]";
+}
+
+void checkThreads(int threads) {
+  if (threads < 0) throw InputError("--threads", fmt::format("must be 0 (all cores) or more, got {}", threads));
+}
+
+}  // namespace
+
+int runPlan(const PlanArgs& args) {
+  checkThreads(args.threads);
+  refuseOverwritingInput(args.output, {args.task});
+  Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
+  if (args.seed) task.robust.seed = *args.seed;
+  printWarnings(task, args.task, args.quiet);
+  const PlanningTask planning = task.planningTask();
+  PlannerOptions options;
+  options.mppi = task.mppi;
+  options.refine = task.refine;
+  options.threads = args.threads;
+
+  const bool terminal = !args.quiet && ::isatty(STDERR_FILENO) != 0;
+  const auto progress = [&](const PlannerEvent& e) {
+    if (args.quiet) return;
+    const std::string& seq = sequenceText(planning.sequences[static_cast<std::size_t>(e.sequence)]);
+    if (e.kind == PlannerEvent::Kind::kRefineIteration) {
+      if (!terminal) return;
+      fmt::print(stderr, "refine {}/{} {}  it {:3d}  cost {:.6g}  |g| {:.3g}  step {:.3g}  λ {:.2g}  {:.1f} s\n",
+                 e.sequence + 1, e.num_sequences, seq, e.iteration.iteration, e.iteration.cost,
+                 e.iteration.gradient_norm, e.iteration.step_norm, e.iteration.damping, e.elapsed_seconds);
+    } else {
+      fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n", e.sequence + 1,
+                 e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
+    }
+  };
+  const PlannerSummary summary = plan(planning, options, progress);
+  const Plan result = makePlan(summary, planning, args.threads);
+  writeFileAtomically(args.output, planToJson(result));
+  if (!args.quiet) {
+    const SequenceOutcome& best = summary.best();
+    fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1, summary.sequences.size(),
+               sequenceText(best.sequence));
+    fmt::print(stderr, "dloplan: cost {:.6g} from zero control, {:.6g} after refinement (goal term {:.6g}); {}\n",
+               best.initial_cost, best.cost, best.refine.final_terms.goal, toString(best.refine.termination));
+    fmt::print(stderr, "dloplan: coarse {:.2f} s, refine {:.2f} s, total {:.2f} s; wrote {}\n", summary.coarse_seconds,
+               summary.refine_seconds, summary.total_seconds, args.output);
+  }
+  return 0;
+}
+
+int runEvaluate(const EvaluateArgs& args) {
+  checkThreads(args.threads);
+  if (args.systems < 1 || args.systems > 100000) {
+    throw InputError("--systems", fmt::format("must be between 1 and 100000, got {}", args.systems));
+  }
+  refuseOverwritingInput(args.output, {args.task, args.plan});
+  const Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
+  const Plan plan = loadNamed(args.plan, [](const std::string& p) { return loadPlan(p); });
+  printWarnings(task, args.task, args.quiet);
+  const ControlSchedule schedule = loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
+  EnsembleOptions systems = task.robust;
+  systems.systems = args.systems;
+  if (args.seed) systems.seed = *args.seed;
+  const EvaluationResult r = evaluateControl(task.material, task.nominal, task.target, task.weights.goal, schedule,
+                                             plan.theta, systems, args.threads);
+  const nlohmann::json out = {{"systems", r.systems},
+                              {"seed", systems.seed},
+                              {"perturbation_std", systems.perturbation_std},
+                              {"mean_terminal_cost", r.mean_terminal_cost},
+                              {"std_terminal_cost", r.std_terminal_cost},
+                              {"mean_position_std", r.mean_position_std},
+                              {"diverged", r.diverged},
+                              {"terminal_costs", r.terminal_costs}};
+  // JSON has no infinity: a diverged system's cost is written as null, the count says why.
+  writeFileAtomically(args.output, out.dump(2) + "\n");
+  if (!args.quiet) {
+    fmt::print(stderr, "dloplan: {} new systems: terminal cost {:.4g} ± {:.4g}, mean position std {:.4g} m{}\n",
+               r.systems, r.mean_terminal_cost, r.std_terminal_cost, r.mean_position_std,
+               r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
+  }
+  return 0;
 }
 
 }  // namespace dloplan::cli

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
 
 namespace dloplan::cli {
@@ -12,7 +14,27 @@ struct SimulateArgs {
   bool quiet = false;
 };
 
+struct PlanArgs {
+  std::string task;
+  std::string output;
+  std::optional<std::uint64_t> seed;
+  int threads = 0;
+  bool quiet = false;
+};
+
+struct EvaluateArgs {
+  std::string task;
+  std::string plan;
+  std::string output;
+  int systems = 32;
+  std::optional<std::uint64_t> seed;
+  int threads = 0;
+  bool quiet = false;
+};
+
 // Each returns the process exit code; input errors are thrown as InputError.
 int runSimulate(const SimulateArgs& args);
+int runPlan(const PlanArgs& args);
+int runEvaluate(const EvaluateArgs& args);
 
 }  // namespace dloplan::cli

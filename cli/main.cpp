@@ -28,6 +28,24 @@ int main(int argc, char** argv) {
   sim->add_option("--every", simulate.every, "Record every K-th time step (first and last always)");
   sim->add_flag("-q,--quiet", simulate.quiet, "Print nothing but errors");
 
+  dloplan::cli::PlanArgs plan;
+  CLI::App* pl = app.add_subcommand("plan", "Algorithm 1: search the grasp sequences, refine the best, write the plan.");
+  pl->add_option("task", plan.task, "Task file (JSON)")->required();
+  pl->add_option("-o,--output", plan.output, "Plan file to write (JSON)")->required();
+  pl->add_option("--seed", plan.seed, "Seed of the perturbed systems (default: the task's robust.seed)");
+  pl->add_option("--threads", plan.threads, "Worker threads (default: all cores)");
+  pl->add_flag("-q,--quiet", plan.quiet, "Print nothing but errors");
+
+  dloplan::cli::EvaluateArgs evaluate;
+  CLI::App* ev = app.add_subcommand("evaluate", "Apply a plan to new perturbed ropes and report its robustness.");
+  ev->add_option("task", evaluate.task, "Task file (JSON)")->required();
+  ev->add_option("--plan", evaluate.plan, "Plan file (JSON)")->required();
+  ev->add_option("-o,--output", evaluate.output, "Evaluation file to write (JSON)")->required();
+  ev->add_option("--systems", evaluate.systems, "Number of new perturbed systems");
+  ev->add_option("--seed", evaluate.seed, "Seed of the new systems (default: the task's robust.seed)");
+  ev->add_option("--threads", evaluate.threads, "Worker threads (default: all cores)");
+  ev->add_flag("-q,--quiet", evaluate.quiet, "Print nothing but errors");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -41,6 +59,8 @@ int main(int argc, char** argv) {
 
   try {
     if (sim->parsed()) return dloplan::cli::runSimulate(simulate);
+    if (pl->parsed()) return dloplan::cli::runPlan(plan);
+    if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
   } catch (const dloplan::InputError& e) {
     fmt::print(stderr, "dloplan: error: {}\n", e.what());
     return kInputErrorExit;

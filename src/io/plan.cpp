@@ -14,6 +14,65 @@ using detail::json;
 constexpr int kMaxPoint = 100000;
 }  // namespace
 
+namespace {
+
+json costTermsJson(const CostTerms& t) {
+  return {{"total", t.total()}, {"goal", t.goal}, {"velocity", t.velocity}, {"acceleration", t.acceleration},
+          {"control", t.control}, {"fold", t.fold}};
+}
+
+json sequenceJson(const GraspSequence& sequence) {
+  json out = json::array();
+  for (const GraspStep& step : sequence) out.push_back(step.points);
+  return out;
+}
+
+json refineJson(const GaussNewtonSummary& s) {
+  json iterations = json::array();
+  for (const GaussNewtonIteration& it : s.iterations) {
+    iterations.push_back({{"iteration", it.iteration}, {"cost", it.cost}, {"gradient_norm", it.gradient_norm},
+                          {"step_norm", it.step_norm}, {"damping", it.damping}, {"trials", it.trials},
+                          {"seconds", it.seconds}});
+  }
+  return {{"termination", toString(s.termination)}, {"message", s.message}, {"initial_cost", s.initial_cost},
+          {"final_cost", s.final_cost}, {"final_gradient_norm", s.final_gradient_norm},
+          {"terms", costTermsJson(s.final_terms)}, {"seconds", s.total_seconds},
+          {"derivative_seconds", s.derivative_seconds}, {"trial_seconds", s.trial_seconds},
+          {"iterations", std::move(iterations)}};
+}
+
+}  // namespace
+
+Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threads) {
+  const SequenceOutcome& best = summary.best();
+  Plan plan;
+  plan.sequence = best.sequence;
+  plan.duration = task.duration;
+  plan.pieces = task.pieces;
+  plan.settle = task.settle;
+  plan.theta = best.theta;
+  plan.complete = summary.complete;
+  json sequences = json::array();
+  for (const SequenceOutcome& o : summary.sequences) {
+    sequences.push_back({{"sequence", sequenceJson(o.sequence)}, {"initial_cost", o.initial_cost},
+                         {"cost", o.cost}, {"refine", refineJson(o.refine)}});
+  }
+  const json stats = {{"cost", best.cost},
+                      {"terms", costTermsJson(best.refine.final_terms)},
+                      {"chosen", summary.chosen},
+                      {"coarse_seconds", summary.coarse_seconds},
+                      {"refine_seconds", summary.refine_seconds},
+                      {"total_seconds", summary.total_seconds},
+                      {"rollout_mass_steps", summary.rollout_mass_steps},
+                      {"threads", resolveThreads(threads)},
+                      {"seed", task.ensemble.seed},
+                      {"systems", task.ensemble.systems},
+                      {"version", DLOPLAN_VERSION},
+                      {"sequences", std::move(sequences)}};
+  plan.stats_json = stats.dump();
+  return plan;
+}
+
 Plan parsePlan(std::string_view json_text) {
   const json root = detail::parseJson(json_text);
   detail::ObjectReader top(root, "");

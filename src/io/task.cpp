@@ -252,6 +252,21 @@ Task parseTask(std::string_view json_text) {
   return task;
 }
 
+PlanningTask Task::planningTask() const {
+  PlanningTask p;
+  p.material = material;
+  p.nominal = nominal;
+  p.target = target;
+  p.sequences = grasps.sequences;
+  p.duration = grasps.duration;
+  p.pieces = grasps.pieces;
+  p.settle = grasps.settle;
+  p.dt = dt;
+  p.ensemble = robust;
+  p.weights = weights;
+  return p;
+}
+
 Task loadTask(const std::filesystem::path& path) {
   return parseTask(readFile(path, path.string()));
 }

@@ -18,7 +18,9 @@ Eigen::Matrix<double, 6, 1> foldCosineGradient(const Eigen::Vector2d& a, const E
   const Eigen::Vector2d dc_da = (ub - c * ua) / la;
   const Eigen::Vector2d dc_db = (ua - c * ub) / lb;
   Eigen::Matrix<double, 6, 1> g;
-  g << -dc_da, dc_da - dc_db, dc_db;
+  g.segment<2>(0) = -dc_da;
+  g.segment<2>(2) = dc_da - dc_db;
+  g.segment<2>(4) = dc_db;
   return g;
 }
 
@@ -95,7 +97,10 @@ void Objective::runningDerivatives(const RodState& before, const RodState& after
     map.block<2, 2>(2, 2) = -Eigen::Matrix2d::Identity();
     map.block<2, 2>(2, 4) = Eigen::Matrix2d::Identity();
     Eigen::Matrix4d hc;
-    hc << haa, hab, hab.transpose(), hbb;
+    hc.block<2, 2>(0, 0) = haa;
+    hc.block<2, 2>(0, 2) = hab;
+    hc.block<2, 2>(2, 0) = hab.transpose();
+    hc.block<2, 2>(2, 2) = hbb;
     const Eigen::Matrix<double, 6, 6> second = map.transpose() * hc * map;
     hessian.block<6, 6>(2 * s, 2 * s) += wf * (d2_rho * dc * dc.transpose() + d_rho * second);
   });

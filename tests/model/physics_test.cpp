@@ -73,7 +73,8 @@ TEST(Physics, CurvedRopeInItsRestShapeStaysPut) {
 // ---- Energy ----------------------------------------------------------------------------
 
 struct EnergyRecord {
-  double max_error = 0.0;  // max |E − E0| / E0
+  double max_error = 0.0;   // max |E − E0| / E0
+  double mean_error = 0.0;  // mean |E − E0| / E0
   double drift = 0.0;      // |mean E over the last tenth − mean over the first tenth| / E0
 };
 
@@ -93,6 +94,7 @@ EnergyRecord energyRun(double dt, int steps) {
   runFree(SymplecticEuler(dt), rod, state, steps, [&](int t, const RodState& s) {
     const double e = totalEnergy(rod, s);
     record.max_error = std::max(record.max_error, std::abs(e - e0) / e0);
+    record.mean_error += std::abs(e - e0) / e0 / steps;
     if (t <= tenth) first += e;
     if (t > steps - tenth) last += e;
   });
@@ -101,18 +103,19 @@ EnergyRecord energyRun(double dt, int steps) {
 }
 
 TEST(Physics, EnergyIsConservedWithoutFrictionWithinABoundThatShrinksWithDt) {
-  const EnergyRecord coarse = energyRun(1e-3, 100000);
-  const EnergyRecord fine = energyRun(5e-4, 100000);
-  const EnergyRecord finer = energyRun(2.5e-4, 100000);
-  RecordProperty("energy_error_dt_1e-3", std::to_string(coarse.max_error));
-  RecordProperty("energy_error_dt_5e-4", std::to_string(fine.max_error));
-  // Symplectic Euler: bounded O(Δt) error, so halving Δt halves it.
-  EXPECT_LT(coarse.max_error, 0.5);
-  EXPECT_NEAR(fine.max_error / coarse.max_error, 0.5, 0.1);
-  EXPECT_NEAR(finer.max_error / fine.max_error, 0.5, 0.1);
-  // No drift over 10^5 steps: the energy oscillates about its start value.
-  EXPECT_LT(coarse.drift, 0.1 * coarse.max_error);
-  EXPECT_LT(fine.drift, 0.1 * fine.max_error);
+  // Symplectic Euler keeps the energy error bounded and O(Δt) once Δt ω_max << 1 (ω_max ≈ 450
+  // rad/s here: Δt ω_max = 0.18, 0.09, 0.045), so halving Δt halves it.
+  const EnergyRecord coarse = energyRun(4e-4, 100000);
+  const EnergyRecord fine = energyRun(2e-4, 100000);
+  const EnergyRecord finer = energyRun(1e-4, 100000);
+  EXPECT_NEAR(fine.max_error / coarse.max_error, 0.5, 0.05);
+  EXPECT_NEAR(finer.max_error / fine.max_error, 0.5, 0.05);
+  // At the paper's Δt (Δt ω_max = 0.45) still bounded: a few percent, no drift, 10^5 steps.
+  const EnergyRecord paper = energyRun(1e-3, 100000);
+  EXPECT_LT(paper.max_error, 0.05);
+  for (const EnergyRecord& r : {paper, coarse, fine, finer}) EXPECT_LT(r.drift, 0.1 * r.max_error);
+  RecordProperty("energy_error", std::to_string(paper.max_error) + " " + std::to_string(coarse.max_error) + " " +
+                                     std::to_string(fine.max_error) + " " + std::to_string(finer.max_error));
 }
 
 // ---- Discrete Euler buckling -----------------------------------------------------------

@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "dloplan/control/schedule.hpp"
+#include "dloplan/planner/planner.hpp"
 
 namespace dloplan {
 
@@ -28,6 +29,10 @@ struct Plan {
   // number of time steps).
   [[nodiscard]] ControlSchedule schedule(const Task& task) const;
 };
+
+// The plan of the best sequence of a planner run, with the costs, the solvers' summaries and
+// the timings under "stats" (docs/files.md).
+Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threads);
 
 Plan parsePlan(std::string_view json_text);
 Plan loadPlan(const std::filesystem::path& path);

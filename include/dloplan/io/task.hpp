@@ -9,22 +9,13 @@
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/rod.hpp"
 #include "dloplan/model/stability.hpp"
+#include "dloplan/mppi/options.hpp"
+#include "dloplan/planner/planner.hpp"
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/objective.hpp"
+#include "dloplan/refine/gauss_newton.hpp"
 
 namespace dloplan {
-
-struct MppiSettings {
-  int samples = 128;
-  int iterations = 30;
-  double sigma = 1e-2;  // std of the spline-coefficient noise, m/s and rad/s
-  double lambda = 0.1;
-};
-
-struct RefineSettings {
-  double gradient_tolerance = 1e-3;
-  int max_iterations = 200;
-};
 
 struct GraspSettings {
   std::vector<int> points;  // default: 4 evenly spaced including the ends
@@ -47,15 +38,17 @@ struct Task {
   GraspSettings grasps;
   double dt = 1e-3;
   EnsembleOptions robust;
-  MppiSettings mppi;
+  MppiOptions mppi;
   ObjectiveWeights weights;
-  RefineSettings refine;
+  GaussNewtonOptions refine;  // gradient_tolerance and max_iterations from the file
   StabilityEstimate stability;     // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors
 
   [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
     return {sequence, grasps.duration, grasps.pieces, dt, grasps.settle};
   }
+  // What Algorithm 1 needs from the task.
+  [[nodiscard]] PlanningTask planningTask() const;
 };
 
 // Throw InputError with the offending field ("rod.friction: must be >= 0, got -1").

@@ -1,0 +1,82 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "dloplan/control/schedule.hpp"
+#include "dloplan/model/rod.hpp"
+#include "dloplan/mppi/options.hpp"
+#include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/objective.hpp"
+#include "dloplan/problem/robust_problem.hpp"
+#include "dloplan/refine/gauss_newton.hpp"
+
+namespace dloplan {
+
+// Everything Algorithm 1 needs to know about a task (the task file's content, validated).
+struct PlanningTask {
+  RodMaterial material;
+  Eigen::Matrix2Xd nominal;  // the nominal rope's initial shape
+  Eigen::Matrix2Xd target;
+  std::vector<GraspSequence> sequences;
+  double duration = 1.0;
+  int pieces = 2;
+  double settle = 0.0;
+  double dt = 1e-3;
+  EnsembleOptions ensemble;
+  ObjectiveWeights weights;
+
+  [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
+    return {sequence, duration, pieces, dt, settle};
+  }
+  // The robust problem of one sequence over the optimization ensemble.
+  [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
+};
+
+struct PlannerOptions {
+  MppiOptions mppi;
+  GaussNewtonOptions refine;
+  int threads = 0;
+  const std::atomic<bool>* interrupt = nullptr;
+};
+
+// Progress of a plan, for a terminal.
+struct PlannerEvent {
+  enum class Kind { kRefineIteration, kSequenceDone } kind = Kind::kRefineIteration;
+  int sequence = 0;  // index into PlanningTask::sequences
+  int num_sequences = 0;
+  GaussNewtonIteration iteration;  // for kRefineIteration
+  double sequence_cost = 0.0;      // for kSequenceDone
+  double best_cost = 0.0;
+  double elapsed_seconds = 0.0;
+};
+using PlannerCallback = std::function<void(const PlannerEvent&)>;
+
+struct SequenceOutcome {
+  GraspSequence sequence;
+  Eigen::VectorXd theta;
+  double initial_cost = 0.0;
+  double cost = 0.0;
+  GaussNewtonSummary refine;
+};
+
+struct PlannerSummary {
+  std::vector<SequenceOutcome> sequences;  // every sequence refined, in task order
+  int chosen = -1;                          // index of the best
+  double coarse_seconds = 0.0;
+  double refine_seconds = 0.0;
+  double total_seconds = 0.0;
+  double rollout_mass_steps = 0.0;  // mass points × steps × rollouts in the coarse search
+  bool complete = true;             // false when interrupted
+  std::string message;
+  [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
+};
+
+// Algorithm 1. With mppi.iterations == 0 every sequence is refined from a zero control (the
+// paper's "gradient based optimization starting from a zero guess") and the best is kept.
+PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options, const PlannerCallback& callback = {});
+
+}  // namespace dloplan

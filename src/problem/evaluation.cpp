@@ -1,0 +1,54 @@
+#include "dloplan/problem/evaluation.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "dloplan/control/rollout.hpp"
+#include "dloplan/problem/robust_problem.hpp"
+
+namespace dloplan {
+
+EvaluationResult evaluateControl(const RodMaterial& material, const Eigen::Matrix2Xd& nominal,
+                                 const Eigen::Matrix2Xd& target, double goal_weight,
+                                 const ControlSchedule& schedule, const Eigen::VectorXd& theta,
+                                 const EnsembleOptions& options, int threads) {
+  const auto systems = makeEnsemble(material, nominal, options, EnsemblePurpose::kEvaluation);
+  const SymplecticEuler integrator(schedule.dt());
+  EvaluationResult result;
+  result.systems = static_cast<int>(systems.size());
+  result.terminal_costs.resize(systems.size());
+  result.final_positions.resize(systems.size());
+  std::vector<char> diverged(systems.size(), 0);
+#pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
+  for (int i = 0; i < result.systems; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const RolloutResult r = simulateRollout(integrator, systems[k].rod, systems[k].initial, schedule, theta);
+    diverged[k] = r.diverged ? 1 : 0;
+    result.final_positions[k] = r.final_state.x;
+    result.terminal_costs[k] =
+        r.diverged ? std::numeric_limits<double>::infinity() : goal_weight * (r.final_state.x - target).squaredNorm();
+  }
+  double sum = 0.0;
+  for (std::size_t k = 0; k < systems.size(); ++k) {
+    result.diverged += diverged[k];
+    sum += result.terminal_costs[k];
+  }
+  const double n = result.systems;
+  result.mean_terminal_cost = sum / n;
+  double var = 0.0;
+  for (const double c : result.terminal_costs) var += (c - result.mean_terminal_cost) * (c - result.mean_terminal_cost);
+  result.std_terminal_cost = std::sqrt(var / n);
+  if (result.diverged > 0) {
+    result.mean_position_std = std::numeric_limits<double>::infinity();
+    return result;
+  }
+  Eigen::Matrix2Xd mean = Eigen::Matrix2Xd::Zero(2, nominal.cols());
+  for (const auto& x : result.final_positions) mean += x;
+  mean /= n;
+  Eigen::Matrix2Xd second = Eigen::Matrix2Xd::Zero(2, nominal.cols());
+  for (const auto& x : result.final_positions) second += (x - mean).cwiseAbs2();
+  result.mean_position_std = (second / n).cwiseSqrt().mean();
+  return result;
+}
+
+}  // namespace dloplan
