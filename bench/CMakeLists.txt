@@ -15,3 +15,7 @@ target_compile_definitions(dloplan_bench_model PRIVATE
   DLOPLAN_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   DLOPLAN_CXX_FLAGS="${_dloplan_cxx_flags}"
   DLOPLAN_LIBRARY_FLAGS="${_dloplan_library_flags}")
+
+add_executable(dloplan_bench_refine refine_benchmark.cpp)
+target_link_libraries(dloplan_bench_refine PRIVATE dloplan fmt::fmt dloplan_warnings)
+target_compile_definitions(dloplan_bench_refine PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

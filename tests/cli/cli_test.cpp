@@ -227,5 +227,78 @@ TEST_F(Cli, VersionExitsZero) {
   EXPECT_EQ(r.out.rfind("dloplan ", 0), 0U) << r.out;
 }
 
+// ---- plan and evaluate ------------------------------------------------------------------
+
+// A small task: 8 masses, two sequences of two 50 ms grasps, 2 systems; refines in well under
+// a second.
+const char* kSmallTask = R"({
+  "rod": {"num_masses": 8},
+  "initial": [[0.0, 0.0], [0.14, 0.0]],
+  "target": [[0.0, 0.004], [0.14, 0.004]],
+  "grasps": {"sequences": [[[0], [6]], [[6], [0]]], "duration": 0.05},
+  "robust": {"systems": 2},
+  "mppi": {"iterations": 0},
+  "refine": {"max_iterations": 8}
+})";
+
+TEST_F(Cli, PlanWritesTheBestSequencesPlanWithStatsAndItRunsThroughSimulateAndEvaluate) {
+  writeText(work_ / "task.json", kSmallTask);
+  const Result planned = run("plan task.json -o plan.json");
+  ASSERT_EQ(planned.code, 0) << planned.err;
+  EXPECT_NE(planned.err.find("chose"), std::string::npos);
+  const json plan = json::parse(readText(work_ / "plan.json"));
+  for (const char* key : {"sequence", "duration", "pieces", "controls", "stats", "complete"}) {
+    EXPECT_TRUE(plan.contains(key)) << key;
+  }
+  for (const char* key : {"coarse_seconds", "refine_seconds", "rollout_mass_steps", "cost", "sequences"}) {
+    EXPECT_TRUE(plan["stats"].contains(key)) << key;
+  }
+  ASSERT_EQ(plan["stats"]["sequences"].size(), 2U);
+  // The chosen sequence is the cheaper of the two.
+  const json& seqs = plan["stats"]["sequences"];
+  const int chosen = plan["stats"]["chosen"].get<int>();
+  EXPECT_LE(seqs[chosen]["cost"].get<double>(), seqs[1 - chosen]["cost"].get<double>());
+  EXPECT_EQ(plan["sequence"], seqs[chosen]["sequence"]);
+  EXPECT_LT(seqs[chosen]["cost"].get<double>(), seqs[chosen]["initial_cost"].get<double>());
+
+  const Result simulated = run("simulate task.json --plan plan.json -o traj.json");
+  ASSERT_EQ(simulated.code, 0) << simulated.err;
+  const Result evaluated = run("evaluate task.json --plan plan.json --systems 5 -o eval.json");
+  ASSERT_EQ(evaluated.code, 0) << evaluated.err;
+  const json eval = json::parse(readText(work_ / "eval.json"));
+  EXPECT_EQ(eval["systems"], 5);
+  EXPECT_EQ(eval["terminal_costs"].size(), 5U);
+  for (const char* key : {"mean_terminal_cost", "std_terminal_cost", "mean_position_std"}) {
+    EXPECT_GT(eval[key].get<double>(), 0.0) << key;
+  }
+}
+
+TEST_F(Cli, PlanIsReproducibleForASeedAndTheSeedMatters) {
+  writeText(work_ / "task.json", kSmallTask);
+  ASSERT_EQ(run("plan task.json -o a.json --seed 5 --threads 1").code, 0);
+  ASSERT_EQ(run("plan task.json -o b.json --seed 5 --threads 2").code, 0);
+  ASSERT_EQ(run("plan task.json -o c.json --seed 6").code, 0);
+  const json a = json::parse(readText(work_ / "a.json"));
+  const json b = json::parse(readText(work_ / "b.json"));
+  const json c = json::parse(readText(work_ / "c.json"));
+  EXPECT_EQ(a["controls"], b["controls"]);
+  EXPECT_NE(a["controls"], c["controls"]);
+}
+
+TEST_F(Cli, PlanAndEvaluateRefuseBadArguments) {
+  writeText(work_ / "task.json", kSmallTask);
+  Result r = run("plan task.json -o task.json");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("-o"), std::string::npos);
+  r = run("plan task.json -o plan.json --threads -1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--threads"), std::string::npos);
+  ASSERT_EQ(run("plan task.json -o plan.json -q").code, 0);
+  r = run("evaluate task.json --plan plan.json --systems 0 -o eval.json");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--systems"), std::string::npos);
+  EXPECT_FALSE(fs::exists(work_ / "eval.json"));
+}
+
 }  // namespace
 }  // namespace dloplan

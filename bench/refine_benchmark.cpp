@@ -1,0 +1,123 @@
+// Speed and memory of the Gauss-Newton refinement at the paper's settings (N_xi = 8,
+// dt = 1e-3, 3 grasps of 1 s): one derivative evaluation (forward sensitivities), one
+// iteration, the whole refinement from a zero control, and peak memory for 3 s and 30 s.
+// Usage: dloplan_bench_refine [TASK.json] [--max-iterations N] [--threads N]
+
+#include <fmt/format.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dloplan/io/task.hpp"
+#include "dloplan/refine/gauss_newton.hpp"
+#include "dloplan/refine/sensitivity.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string cpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  }
+  return "unknown";
+}
+
+double peakMegabytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+// Peak memory of one derivative evaluation over a horizon of `seconds`, in a fresh process.
+double derivativePeakMegabytes(const dloplan::PlanningTask& task, const dloplan::GraspSequence& sequence,
+                               double seconds, int threads) {
+  int fds[2];
+  if (pipe(fds) != 0) return -1.0;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dloplan::PlanningTask longer = task;
+    longer.duration = seconds / static_cast<double>(sequence.size());
+    const dloplan::RobustProblem problem = longer.problem(sequence);
+    const Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e-3);
+    (void)dloplan::computeDerivatives(problem, theta, threads);
+    const double mb = peakMegabytes();
+    (void)!write(fds[1], &mb, sizeof mb);
+    _exit(0);
+  }
+  double mb = -1.0;
+  (void)!read(fds[0], &mb, sizeof mb);
+  waitpid(pid, nullptr, 0);
+  close(fds[0]);
+  close(fds[1]);
+  return mb;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path = std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json";
+  int max_iterations = 200;
+  int threads = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--max-iterations" && i + 1 < argc) max_iterations = std::atoi(argv[++i]);
+    else if (arg == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else path = arg;
+  }
+  const dloplan::Task task = dloplan::loadTask(path);
+  dloplan::PlanningTask planning = task.planningTask();
+  const dloplan::GraspSequence sequence = {dloplan::GraspStep{{0}}, dloplan::GraspStep{{18}}, dloplan::GraspStep{{6}}};
+  const dloplan::RobustProblem problem = planning.problem(sequence);
+  const int used_threads = dloplan::resolveThreads(threads);
+
+  fmt::print("machine: {}, {} hardware threads, {} used\n", cpuModel(), std::thread::hardware_concurrency(),
+             used_threads);
+  fmt::print("task: {} sequence [[0], [18], [6]], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n", path,
+             problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(), planning.nominal.cols(),
+             problem.parameterCount());
+
+  const Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e-3);
+  std::vector<double> cost_times;
+  std::vector<double> derivative_times;
+  for (int r = 0; r < 5; ++r) {
+    Clock::time_point t = Clock::now();
+    (void)problem.cost(theta, nullptr, threads);
+    cost_times.push_back(since(t));
+    t = Clock::now();
+    (void)dloplan::computeDerivatives(problem, theta, threads);
+    derivative_times.push_back(since(t));
+  }
+  std::sort(cost_times.begin(), cost_times.end());
+  std::sort(derivative_times.begin(), derivative_times.end());
+  const double cost_s = cost_times[2];
+  const double derivative_s = derivative_times[2];
+  fmt::print("robust cost (8 rollouts, double): median {:.4f} s\n", cost_s);
+  fmt::print("cost + gradient + Gauss-Newton Hessian: median {:.4f} s = {:.1f} cost evaluations\n", derivative_s,
+             derivative_s / cost_s);
+
+  dloplan::GaussNewtonOptions options = task.refine;
+  options.max_iterations = max_iterations;
+  options.threads = threads;
+  Eigen::VectorXd zero = Eigen::VectorXd::Zero(problem.parameterCount());
+  const dloplan::GaussNewtonSummary summary = dloplan::solveGaussNewton(problem, zero, options);
+  const double per_iteration = summary.total_seconds / std::max<std::size_t>(1, summary.iterations.size());
+  fmt::print("refinement from zero: {}\n", summary.briefReport());
+  fmt::print("  {:.3f} s per iteration: derivatives {:.1f} s, trial costs {:.1f} s, linear solves {:.3f} s\n",
+             per_iteration, summary.derivative_seconds, summary.trial_seconds, summary.linear_solver_seconds);
+  fmt::print("peak memory: this process {:.1f} MB; one derivative evaluation alone: {:.1f} MB for 3 s, {:.1f} MB "
+             "for 30 s\n",
+             peakMegabytes(), derivativePeakMegabytes(planning, sequence, 3.0, threads),
+             derivativePeakMegabytes(planning, sequence, 30.0, threads));
+  return 0;
+}

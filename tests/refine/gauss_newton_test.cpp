@@ -1,0 +1,118 @@
+#include "dloplan/refine/gauss_newton.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "dloplan/model/polyline.hpp"
+
+namespace dloplan {
+namespace {
+
+// A short, smooth problem: drag a straight 8-mass rope by one end towards a shifted copy.
+RobustProblem makeProblem(int systems, double duration = 0.05) {
+  RodMaterial material;
+  material.bending_stiffness = 2e-4;
+  const Eigen::Matrix2Xd initial =
+      polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
+  Eigen::Matrix2Xd target = initial;
+  target.row(1).array() += 0.004;
+  const auto ensemble = makeEnsemble(material, initial, EnsembleOptions{systems, 0.1, 2}, EnsemblePurpose::kOptimization);
+  ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, duration, 2, 1e-3);
+  return {ensemble, schedule, Objective(ObjectiveWeights{}, target, 1e-3), SymplecticEuler(1e-3)};
+}
+
+TEST(GaussNewton, ConvergesToTheGradientToleranceAndNeverRaisesTheCost) {
+  const RobustProblem problem = makeProblem(3);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-6;
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+  EXPECT_EQ(summary.termination, GaussNewtonTermination::kGradientTolerance) << summary.briefReport();
+  EXPECT_TRUE(summary.converged());
+  EXPECT_LT(summary.final_gradient_norm, 1e-6);
+  EXPECT_LT(summary.final_cost, 0.5 * summary.initial_cost);
+  EXPECT_NEAR(summary.final_cost, problem.cost(theta), 1e-12 * summary.final_cost);
+  double previous = summary.initial_cost;
+  for (const GaussNewtonIteration& it : summary.iterations) {
+    EXPECT_LE(it.cost, previous) << "iteration " << it.iteration;
+    previous = it.cost;
+  }
+  EXPECT_FALSE(summary.iterations.empty());
+  EXPECT_GT(summary.derivative_seconds, 0.0);
+}
+
+TEST(GaussNewton, StopsAtTheIterationLimitAndSaysSo) {
+  const RobustProblem problem = makeProblem(2);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-14;
+  options.max_iterations = 3;
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+  EXPECT_EQ(summary.termination, GaussNewtonTermination::kMaxIterations);
+  EXPECT_EQ(summary.iterations.size(), 3U);
+  EXPECT_NE(summary.briefReport().find("max_iterations"), std::string::npos);
+}
+
+TEST(GaussNewton, StopsWithoutProgressWhenNoStepCanLowerTheCost) {
+  const RobustProblem problem = makeProblem(2);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-14;
+  options.max_iterations = 1000;
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+  // At machine precision no step lowers the cost any more: a named stop, not a hang.
+  EXPECT_EQ(summary.termination, GaussNewtonTermination::kNoProgress) << summary.briefReport();
+  EXPECT_LT(summary.iterations.size(), 1000U);
+}
+
+TEST(GaussNewton, DivergedStartIsReportedAndLeavesNoNaN) {
+  const RobustProblem problem = makeProblem(2);
+  Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e200);
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, GaussNewtonOptions{});
+  EXPECT_EQ(summary.termination, GaussNewtonTermination::kDiverged);
+  EXPECT_TRUE(theta.allFinite());
+}
+
+TEST(GaussNewton, InterruptAndTimeLimitStopAtTheNextIteration) {
+  const RobustProblem problem = makeProblem(2);
+  std::atomic<bool> stop{false};
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-14;
+  options.interrupt = &stop;
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary summary =
+      solveGaussNewton(problem, theta, options, [&](const GaussNewtonIteration& it) { stop = it.iteration >= 2; });
+  EXPECT_EQ(summary.termination, GaussNewtonTermination::kInterrupted);
+  EXPECT_EQ(summary.iterations.size(), 2U);
+
+  options.interrupt = nullptr;
+  options.time_limit_seconds = 1e-9;
+  theta.setZero();
+  EXPECT_EQ(solveGaussNewton(problem, theta, options).termination, GaussNewtonTermination::kTimeLimit);
+}
+
+TEST(GaussNewton, SameResultOnOneAndTwoThreads) {
+  const RobustProblem problem = makeProblem(3);
+  GaussNewtonOptions options;
+  options.max_iterations = 5;
+  Eigen::VectorXd one = Eigen::VectorXd::Zero(problem.parameterCount());
+  Eigen::VectorXd two = one;
+  options.threads = 1;
+  (void)solveGaussNewton(problem, one, options);
+  options.threads = 2;
+  (void)solveGaussNewton(problem, two, options);
+  EXPECT_EQ(one, two);
+}
+
+TEST(GaussNewton, OptionsAreValidated) {
+  std::string error;
+  GaussNewtonOptions options;
+  EXPECT_TRUE(options.isValid(&error));
+  options.gradient_tolerance = -1.0;
+  EXPECT_FALSE(options.isValid(&error));
+  EXPECT_NE(error.find("gradient_tolerance"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace dloplan
