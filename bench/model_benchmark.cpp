@@ -26,8 +26,7 @@ namespace {
 using namespace dloplan;
 
 const Task& sTask() {
-  static const Task task =
-      loadTask(std::filesystem::path(DLOPLAN_SOURCE_DIR) / "examples" / "s_shape.json");
+  static const Task task = loadTask(std::filesystem::path(DLOPLAN_SOURCE_DIR) / "examples" / "s_shape.json");
   return task;
 }
 
@@ -48,8 +47,7 @@ int scaledPoint(int p, int n) {
 }
 
 void setMassStepRate(benchmark::State& state, double mass_steps) {
-  state.counters["mass_steps_per_second"] =
-      benchmark::Counter(mass_steps, benchmark::Counter::kIsRate);
+  state.counters["mass_steps_per_second"] = benchmark::Counter(mass_steps, benchmark::Counter::kIsRate);
 }
 
 // One step from a moving state: a rod at rest would skip the sliding-friction regime that
@@ -59,8 +57,7 @@ void BM_Step(benchmark::State& state) {
   const RodSystem system = sSystem(sTask().num_masses);
   const int n = system.rod.numMasses();
   const SymplecticEuler integrator(sTask().dt);
-  const std::array<GripperCommand, 1> grippers{
-      GripperCommand{0, Eigen::Vector3d(0.05, 0.02, 0.3)}};
+  const std::array<GripperCommand, 1> grippers{GripperCommand{0, Eigen::Vector3d(0.05, 0.02, 0.3)}};
 
   StepData data(n);
   RodState in = system.initial;
@@ -89,16 +86,14 @@ void BM_NominalRollout(benchmark::State& state) {
   const RodSystem system = sSystem(n);
   const double dt = 1e-3;
   const SymplecticEuler integrator(dt);
-  const GraspSequence sequence{
-      {{scaledPoint(0, n)}}, {{scaledPoint(18, n)}}, {{scaledPoint(6, n)}}};
+  const GraspSequence sequence{{{scaledPoint(0, n)}}, {{scaledPoint(18, n)}}, {{scaledPoint(6, n)}}};
   const ControlSchedule schedule(sequence, 1.0, sTask().grasps.pieces, dt);
   // Small, so the rope slides but stays well inside the stable regime.
   const Eigen::VectorXd theta = Eigen::VectorXd::Constant(schedule.parameterCount(), 0.01);
 
   double mass_steps = 0.0;
   for (auto _ : state) {
-    const RolloutResult result =
-        simulateRollout(integrator, system.rod, system.initial, schedule, theta);
+    const RolloutResult result = simulateRollout(integrator, system.rod, system.initial, schedule, theta);
     if (result.diverged) {
       state.SkipWithError("rollout diverged");
       break;
@@ -108,12 +103,7 @@ void BM_NominalRollout(benchmark::State& state) {
   }
   setMassStepRate(state, mass_steps);
 }
-BENCHMARK(BM_NominalRollout)
-    ->ArgName("masses")
-    ->Arg(20)
-    ->Arg(40)
-    ->Arg(80)
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NominalRollout)->ArgName("masses")->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kMillisecond);
 
 std::string cpuModel() {
   std::ifstream cpuinfo("/proc/cpuinfo");
@@ -141,8 +131,7 @@ int main(int argc, char** argv) {
   // Google Benchmark prints CPU count, MHz and caches; this adds what it cannot know. (Its
   // "Library was built as DEBUG" warning is about Debian's libbenchmark, not this code.)
   benchmark::AddCustomContext("cpu_model", cpuModel());
-  benchmark::AddCustomContext("hardware_threads",
-                              fmt::format("{}", std::thread::hardware_concurrency()));
+  benchmark::AddCustomContext("hardware_threads", fmt::format("{}", std::thread::hardware_concurrency()));
   benchmark::AddCustomContext("compiler", kCompiler);
   benchmark::AddCustomContext("build_type", DLOPLAN_BUILD_TYPE);
   benchmark::AddCustomContext("cxx_flags", DLOPLAN_CXX_FLAGS);

@@ -5,11 +5,10 @@
 
 #include <fmt/format.h>
 #include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -23,7 +22,9 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 std::string cpuModel() {
   std::ifstream in("/proc/cpuinfo");
@@ -39,27 +40,16 @@ double peakMegabytes() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 
-// Peak memory of one derivative evaluation over a horizon of `seconds`, in a fresh process.
-double derivativePeakMegabytes(const dloplan::PlanningTask& task, const dloplan::GraspSequence& sequence,
-                               double seconds, int threads) {
-  int fds[2];
-  if (pipe(fds) != 0) return -1.0;
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dloplan::PlanningTask longer = task;
-    longer.duration = seconds / static_cast<double>(sequence.size());
-    const dloplan::RobustProblem problem = longer.problem(sequence);
-    const Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e-3);
-    (void)dloplan::computeDerivatives(problem, theta, threads);
-    const double mb = peakMegabytes();
-    (void)!write(fds[1], &mb, sizeof mb);
-    _exit(0);
-  }
+// Peak memory of one derivative evaluation over a horizon of `seconds`: this program run again
+// with --memory-only (a fresh process, so its peak is that evaluation's alone).
+double derivativePeakMegabytes(const char* self, const std::string& task, double seconds, int threads) {
+  const std::string command =
+      fmt::format("'{}' '{}' --threads {} --memory-only {}", self, task, threads, seconds);
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return -1.0;
   double mb = -1.0;
-  (void)!read(fds[0], &mb, sizeof mb);
-  waitpid(pid, nullptr, 0);
-  close(fds[0]);
-  close(fds[1]);
+  if (std::fscanf(pipe, "%lf", &mb) != 1) mb = -1.0;
+  pclose(pipe);
   return mb;
 }
 
@@ -69,23 +59,40 @@ int main(int argc, char** argv) {
   std::string path = std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json";
   int max_iterations = 200;
   int threads = 0;
+  double memory_only = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--max-iterations" && i + 1 < argc) max_iterations = std::atoi(argv[++i]);
-    else if (arg == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else path = arg;
+    if (arg == "--max-iterations" && i + 1 < argc) {
+      max_iterations = std::atoi(argv[++i]);
+    } else if (arg == "--threads" && i + 1 < argc) {
+      threads = std::atoi(argv[++i]);
+    } else if (arg == "--memory-only" && i + 1 < argc) {
+      memory_only = std::atof(argv[++i]);
+    } else {
+      path = arg;
+    }
   }
   const dloplan::Task task = dloplan::loadTask(path);
   dloplan::PlanningTask planning = task.planningTask();
-  const dloplan::GraspSequence sequence = {dloplan::GraspStep{{0}}, dloplan::GraspStep{{18}}, dloplan::GraspStep{{6}}};
+  const dloplan::GraspSequence sequence = {dloplan::GraspStep{{0}}, dloplan::GraspStep{{18}},
+                                           dloplan::GraspStep{{6}}};
+  if (memory_only > 0.0) {
+    planning.duration = memory_only / static_cast<double>(sequence.size());
+    const dloplan::RobustProblem longer = planning.problem(sequence);
+    (void)dloplan::computeDerivatives(longer, Eigen::VectorXd::Constant(longer.parameterCount(), 1e-3),
+                                      threads);
+    fmt::print("{:.2f}\n", peakMegabytes());
+    return 0;
+  }
   const dloplan::RobustProblem problem = planning.problem(sequence);
   const int used_threads = dloplan::resolveThreads(threads);
 
   fmt::print("machine: {}, {} hardware threads, {} used\n", cpuModel(), std::thread::hardware_concurrency(),
              used_threads);
-  fmt::print("task: {} sequence [[0], [18], [6]], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n", path,
-             problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(), planning.nominal.cols(),
-             problem.parameterCount());
+  fmt::print(
+      "task: {} sequence [[0], [18], [6]], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n",
+      path, problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(), planning.nominal.cols(),
+      problem.parameterCount());
 
   const Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e-3);
   std::vector<double> cost_times;
@@ -103,8 +110,8 @@ int main(int argc, char** argv) {
   const double cost_s = cost_times[2];
   const double derivative_s = derivative_times[2];
   fmt::print("robust cost (8 rollouts, double): median {:.4f} s\n", cost_s);
-  fmt::print("cost + gradient + Gauss-Newton Hessian: median {:.4f} s = {:.1f} cost evaluations\n", derivative_s,
-             derivative_s / cost_s);
+  fmt::print("cost + gradient + Gauss-Newton Hessian: median {:.4f} s = {:.1f} cost evaluations\n",
+             derivative_s, derivative_s / cost_s);
 
   dloplan::GaussNewtonOptions options = task.refine;
   options.max_iterations = max_iterations;
@@ -115,9 +122,10 @@ int main(int argc, char** argv) {
   fmt::print("refinement from zero: {}\n", summary.briefReport());
   fmt::print("  {:.3f} s per iteration: derivatives {:.1f} s, trial costs {:.1f} s, linear solves {:.3f} s\n",
              per_iteration, summary.derivative_seconds, summary.trial_seconds, summary.linear_solver_seconds);
-  fmt::print("peak memory: this process {:.1f} MB; one derivative evaluation alone: {:.1f} MB for 3 s, {:.1f} MB "
-             "for 30 s\n",
-             peakMegabytes(), derivativePeakMegabytes(planning, sequence, 3.0, threads),
-             derivativePeakMegabytes(planning, sequence, 30.0, threads));
+  fmt::print(
+      "peak memory: this process {:.1f} MB; one derivative evaluation alone: {:.1f} MB for 3 s, {:.1f} MB "
+      "for 30 s\n",
+      peakMegabytes(), derivativePeakMegabytes(argv[0], path, 3.0, threads),
+      derivativePeakMegabytes(argv[0], path, 30.0, threads));
   return 0;
 }

@@ -11,9 +11,9 @@ max_iterations="${1:-150}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-# The grasp sequence of each task (the paper does not give Fig. 3's; these are the best of a
-# few candidates refined from zero, see docs/results.md).
-declare -A sequence=([line]='[[[0], [18], [6]]]' [curve]='[[[18], [12], [6]]]')
+# The grasp sequence of each task. The paper does not give Fig. 3's; docs/results.md compares
+# five for the line. Both end by dragging the rope from an end along the target.
+declare -A sequence=([line]='[[[0], [18], [0]]]' [curve]='[[[18], [12], [6]]]')
 
 echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) threads"
 echo "settings: refine from zero, gradient tolerance 1e-4, at most $max_iterations iterations; 32 new systems, sigma 0.2"

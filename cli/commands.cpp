@@ -12,8 +12,8 @@
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/evaluation.hpp"
 
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 namespace dloplan::cli {
 
@@ -36,7 +36,8 @@ void refuseOverwritingInput(const std::string& output, std::initializer_list<std
   for (const std::string& input : inputs) {
     if (input.empty()) continue;
     if (std::filesystem::equivalent(output, input, ec)) {
-      throw InputError("-o", fmt::format("{} is an input of this command; choose another output file", output));
+      throw InputError("-o",
+                       fmt::format("{} is an input of this command; choose another output file", output));
     }
   }
 }
@@ -54,20 +55,23 @@ int runSimulate(const SimulateArgs& args) {
   const Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
   const Plan plan = loadNamed(args.plan, [](const std::string& p) { return loadPlan(p); });
   printWarnings(task, args.task, args.quiet);
-  const ControlSchedule schedule = loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
+  const ControlSchedule schedule =
+      loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
 
   const RodSystem system = restingSystem(task.material, task.nominal);
   const SymplecticEuler integrator(task.dt);
   const Trajectory trajectory =
       recordTrajectory(integrator, system.rod, system.initial, schedule, plan.theta, args.every);
   if (trajectory.diverged && !args.quiet) {
-    fmt::print(stderr, "dloplan: warning: the rollout diverged at t = {:.3f} s (positions became "
-               "non-finite); the trajectory stops there\n", trajectory.frames.back().time);
+    fmt::print(stderr,
+               "dloplan: warning: the rollout diverged at t = {:.3f} s (positions became "
+               "non-finite); the trajectory stops there\n",
+               trajectory.frames.back().time);
   }
   writeFileAtomically(args.output, trajectoryToJson(trajectory));
   if (!args.quiet) {
-    fmt::print(stderr, "dloplan: wrote {} ({} frames, {:.3f} s)\n", args.output,
-               trajectory.frames.size(), trajectory.frames.back().time);
+    fmt::print(stderr, "dloplan: wrote {} ({} frames, {:.3f} s)\n", args.output, trajectory.frames.size(),
+               trajectory.frames.back().time);
   }
   return trajectory.diverged ? 3 : 0;
 }
@@ -87,7 +91,8 @@ std::string sequenceText(const GraspSequence& sequence) {
 }
 
 void checkThreads(int threads) {
-  if (threads < 0) throw InputError("--threads", fmt::format("must be 0 (all cores) or more, got {}", threads));
+  if (threads < 0)
+    throw InputError("--threads", fmt::format("must be 0 (all cores) or more, got {}", threads));
 }
 
 }  // namespace
@@ -110,12 +115,13 @@ int runPlan(const PlanArgs& args) {
     const std::string& seq = sequenceText(planning.sequences[static_cast<std::size_t>(e.sequence)]);
     if (e.kind == PlannerEvent::Kind::kRefineIteration) {
       if (!terminal) return;
-      fmt::print(stderr, "refine {}/{} {}  it {:3d}  cost {:.6g}  |g| {:.3g}  step {:.3g}  λ {:.2g}  {:.1f} s\n",
+      fmt::print(stderr,
+                 "refine {}/{} {}  it {:3d}  cost {:.6g}  |g| {:.3g}  step {:.3g}  λ {:.2g}  {:.1f} s\n",
                  e.sequence + 1, e.num_sequences, seq, e.iteration.iteration, e.iteration.cost,
                  e.iteration.gradient_norm, e.iteration.step_norm, e.iteration.damping, e.elapsed_seconds);
     } else {
-      fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n", e.sequence + 1,
-                 e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
+      fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n",
+                 e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
     }
   };
   const PlannerSummary summary = plan(planning, options, progress);
@@ -123,12 +129,13 @@ int runPlan(const PlanArgs& args) {
   writeFileAtomically(args.output, planToJson(result));
   if (!args.quiet) {
     const SequenceOutcome& best = summary.best();
-    fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1, summary.sequences.size(),
-               sequenceText(best.sequence));
-    fmt::print(stderr, "dloplan: cost {:.6g} from zero control, {:.6g} after refinement (goal term {:.6g}); {}\n",
+    fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1,
+               summary.sequences.size(), sequenceText(best.sequence));
+    fmt::print(stderr,
+               "dloplan: cost {:.6g} from zero control, {:.6g} after refinement (goal term {:.6g}); {}\n",
                best.initial_cost, best.cost, best.refine.final_terms.goal, toString(best.refine.termination));
-    fmt::print(stderr, "dloplan: coarse {:.2f} s, refine {:.2f} s, total {:.2f} s; wrote {}\n", summary.coarse_seconds,
-               summary.refine_seconds, summary.total_seconds, args.output);
+    fmt::print(stderr, "dloplan: coarse {:.2f} s, refine {:.2f} s, total {:.2f} s; wrote {}\n",
+               summary.coarse_seconds, summary.refine_seconds, summary.total_seconds, args.output);
   }
   return 0;
 }
@@ -142,12 +149,13 @@ int runEvaluate(const EvaluateArgs& args) {
   const Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
   const Plan plan = loadNamed(args.plan, [](const std::string& p) { return loadPlan(p); });
   printWarnings(task, args.task, args.quiet);
-  const ControlSchedule schedule = loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
+  const ControlSchedule schedule =
+      loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
   EnsembleOptions systems = task.robust;
   systems.systems = args.systems;
   if (args.seed) systems.seed = *args.seed;
-  const EvaluationResult r = evaluateControl(task.material, task.nominal, task.target, task.weights.goal, schedule,
-                                             plan.theta, systems, args.threads);
+  const EvaluationResult r = evaluateControl(task.material, task.nominal, task.target, task.weights.goal,
+                                             schedule, plan.theta, systems, args.threads);
   const nlohmann::json out = {{"systems", r.systems},
                               {"seed", systems.seed},
                               {"perturbation_std", systems.perturbation_std},
@@ -159,7 +167,8 @@ int runEvaluate(const EvaluateArgs& args) {
   // JSON has no infinity: a diverged system's cost is written as null, the count says why.
   writeFileAtomically(args.output, out.dump(2) + "\n");
   if (!args.quiet) {
-    fmt::print(stderr, "dloplan: {} new systems: terminal cost {:.4g} ± {:.4g}, mean position std {:.4g} m{}\n",
+    fmt::print(stderr,
+               "dloplan: {} new systems: terminal cost {:.4g} ± {:.4g}, mean position std {:.4g} m{}\n",
                r.systems, r.mean_terminal_cost, r.std_terminal_cost, r.mean_position_std,
                r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
   }

@@ -1,7 +1,7 @@
 // dloplan: robust manipulation planning for deformable linear objects.
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <exception>
@@ -15,13 +15,15 @@ constexpr int kInputErrorExit = 2;
 }
 
 int main(int argc, char** argv) {
-  CLI::App app{"dloplan: plans how a robot grasps and drags a rope, cable or band into a goal "
-               "shape, robustly to how the real rope starts."};
+  CLI::App app{
+      "dloplan: plans how a robot grasps and drags a rope, cable or band into a goal "
+      "shape, robustly to how the real rope starts."};
   app.set_version_flag("--version", std::string("dloplan ") + DLOPLAN_VERSION);
   app.require_subcommand(1);
 
   dloplan::cli::SimulateArgs simulate;
-  CLI::App* sim = app.add_subcommand("simulate", "Roll out a plan on the nominal rope and write the trajectory.");
+  CLI::App* sim =
+      app.add_subcommand("simulate", "Roll out a plan on the nominal rope and write the trajectory.");
   sim->add_option("task", simulate.task, "Task file (JSON)")->required();
   sim->add_option("--plan", simulate.plan, "Plan file (JSON)")->required();
   sim->add_option("-o,--output", simulate.output, "Trajectory file to write (JSON)")->required();
@@ -29,7 +31,8 @@ int main(int argc, char** argv) {
   sim->add_flag("-q,--quiet", simulate.quiet, "Print nothing but errors");
 
   dloplan::cli::PlanArgs plan;
-  CLI::App* pl = app.add_subcommand("plan", "Algorithm 1: search the grasp sequences, refine the best, write the plan.");
+  CLI::App* pl =
+      app.add_subcommand("plan", "Algorithm 1: search the grasp sequences, refine the best, write the plan.");
   pl->add_option("task", plan.task, "Task file (JSON)")->required();
   pl->add_option("-o,--output", plan.output, "Plan file to write (JSON)")->required();
   pl->add_option("--seed", plan.seed, "Seed of the perturbed systems (default: the task's robust.seed)");
@@ -37,7 +40,8 @@ int main(int argc, char** argv) {
   pl->add_flag("-q,--quiet", plan.quiet, "Print nothing but errors");
 
   dloplan::cli::EvaluateArgs evaluate;
-  CLI::App* ev = app.add_subcommand("evaluate", "Apply a plan to new perturbed ropes and report its robustness.");
+  CLI::App* ev =
+      app.add_subcommand("evaluate", "Apply a plan to new perturbed ropes and report its robustness.");
   ev->add_option("task", evaluate.task, "Task file (JSON)")->required();
   ev->add_option("--plan", evaluate.plan, "Plan file (JSON)")->required();
   ev->add_option("-o,--output", evaluate.output, "Evaluation file to write (JSON)")->required();

@@ -24,8 +24,7 @@ double toOpenUnit(std::uint32_t hi, std::uint32_t lo) {
 }
 }  // namespace
 
-std::array<std::uint32_t, 4> philox4x32(std::array<std::uint32_t, 4> c,
-                                        std::array<std::uint32_t, 2> k) {
+std::array<std::uint32_t, 4> philox4x32(std::array<std::uint32_t, 4> c, std::array<std::uint32_t, 2> k) {
   for (int round = 0; round < 10; ++round) {
     std::uint32_t hi0 = 0;
     std::uint32_t lo0 = 0;
@@ -41,10 +40,7 @@ std::array<std::uint32_t, 4> philox4x32(std::array<std::uint32_t, 4> c,
 }
 
 NormalStream::NormalStream(std::uint64_t seed, std::uint32_t a, std::uint32_t b, std::uint32_t c)
-    : key_{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32U)},
-      a_(a),
-      b_(b),
-      c_(c) {}
+    : key_{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32U)}, a_(a), b_(b), c_(c) {}
 
 double NormalStream::normal(std::uint32_t n) const {
   const auto r = philox4x32({n / 2U, a_, b_, c_}, key_);

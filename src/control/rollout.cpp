@@ -4,9 +4,9 @@
 
 namespace dloplan {
 
-RolloutResult simulateRollout(const SymplecticEuler& integrator, const Rod& rod,
-                              const RodState& initial, const ControlSchedule& schedule,
-                              const Eigen::VectorXd& theta, const RolloutObserver& observer) {
+RolloutResult simulateRollout(const SymplecticEuler& integrator, const Rod& rod, const RodState& initial,
+                              const ControlSchedule& schedule, const Eigen::VectorXd& theta,
+                              const RolloutObserver& observer) {
   DLOPLAN_ASSERT(theta.size() == schedule.parameterCount(), "θ does not fit the schedule");
   DLOPLAN_ASSERT(std::abs(integrator.dt() - schedule.dt()) <= 1e-12 * schedule.dt(),
                  "integrator and schedule disagree on dt");

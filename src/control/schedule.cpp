@@ -1,7 +1,7 @@
 #include "dloplan/control/schedule.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 
 #include "dloplan/common/error.hpp"
 
@@ -11,8 +11,7 @@ int wholeTimeSteps(double seconds, double dt, const char* field) {
   const double steps = seconds / dt;
   const double rounded = std::round(steps);
   if (!std::isfinite(steps) || std::abs(steps - rounded) > 1e-6 * std::max(1.0, rounded)) {
-    throw InputError(field, fmt::format("{} s is not a whole number of time steps of {} s",
-                                        seconds, dt));
+    throw InputError(field, fmt::format("{} s is not a whole number of time steps of {} s", seconds, dt));
   }
   return static_cast<int>(rounded);
 }
@@ -28,7 +27,8 @@ ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pi
   settle_steps_ = wholeTimeSteps(settle, dt, "settle");
   if (steps_per_grasp_ < pieces) {
     throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
-                                           "({} here)", pieces, steps_per_grasp_));
+                                           "({} here)",
+                                           pieces, steps_per_grasp_));
   }
   const int per_gripper = kChannels * pieces_ * kCoefficients;
   for (const GraspStep& step : sequence_) {
@@ -53,8 +53,8 @@ ControlSchedule::Instant ControlSchedule::at(int t) const {
   // Integer arithmetic keeps piece boundaries exact: τH/duration = i H / S.
   const long scaled = static_cast<long>(t - step * steps_per_grasp_) * pieces_;
   instant.piece = static_cast<int>(scaled / steps_per_grasp_);
-  instant.s = static_cast<double>(scaled - static_cast<long>(instant.piece) * steps_per_grasp_) /
-              steps_per_grasp_;
+  instant.s =
+      static_cast<double>(scaled - static_cast<long>(instant.piece) * steps_per_grasp_) / steps_per_grasp_;
   return instant;
 }
 
@@ -84,7 +84,8 @@ Eigen::MatrixXd ControlSchedule::twistJacobian(int t) const {
   for (int g = 0; g < grippers; ++g) {
     for (int c = 0; c < kChannels; ++c) {
       const int a0 = offset(instant.step, g, c, instant.piece);
-      for (int k = 0; k < kCoefficients; ++k) jacobian(kChannels * g + c, a0 + k) = p[static_cast<std::size_t>(k)];
+      for (int k = 0; k < kCoefficients; ++k)
+        jacobian(kChannels * g + c, a0 + k) = p[static_cast<std::size_t>(k)];
     }
   }
   return jacobian;

@@ -1,8 +1,8 @@
 #include "json_reader.hpp"
 
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <limits>
 #include <vector>
 
@@ -27,7 +27,9 @@ std::size_t editDistance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-std::string formatNumber(double v) { return fmt::format("{:g}", v); }
+std::string formatNumber(double v) {
+  return fmt::format("{:g}", v);
+}
 
 }  // namespace
 
@@ -54,27 +56,36 @@ json parseJson(std::string_view text) {
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
-    throw InputError("", fmt::format("not valid JSON at {}: {}", position(e.byte == 0 ? 0 : e.byte - 1), reason(e.what())));
+    throw InputError("", fmt::format("not valid JSON at {}: {}", position(e.byte == 0 ? 0 : e.byte - 1),
+                                     reason(e.what())));
   } catch (const json::out_of_range& e) {
     // A number too large for a double ("1e999"): nlohmann gives no position; find the literal.
     const std::string what = e.what();
     const auto open = what.find('\'');
     const auto close = what.rfind('\'');
-    const std::string literal = open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
+    const std::string literal =
+        open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
     const std::size_t at = literal.empty() ? std::string_view::npos : text.find(literal);
-    throw InputError("", fmt::format("not valid JSON{}: {}", at == std::string_view::npos ? "" : " at " + position(at),
-                                     reason(what)));
+    throw InputError(
+        "", fmt::format("not valid JSON{}: {}", at == std::string_view::npos ? "" : " at " + position(at),
+                        reason(what)));
   }
 }
 
 std::string describe(const json& value) {
   switch (value.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::boolean: return value.get<bool>() ? "true" : "false";
-    case json::value_t::string: return fmt::format("the string \"{}\"", value.get<std::string>());
-    case json::value_t::array: return "an array";
-    case json::value_t::object: return "an object";
-    default: return value.dump();
+    case json::value_t::null:
+      return "null";
+    case json::value_t::boolean:
+      return value.get<bool>() ? "true" : "false";
+    case json::value_t::string:
+      return fmt::format("the string \"{}\"", value.get<std::string>());
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::object:
+      return "an object";
+    default:
+      return value.dump();
   }
 }
 
@@ -96,8 +107,7 @@ int toInteger(const json& value, const std::string& field, int min, int max) {
   return static_cast<int>(v);
 }
 
-ObjectReader::ObjectReader(const json& object, std::string path)
-    : object_(object), path_(std::move(path)) {
+ObjectReader::ObjectReader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
   if (!object_.is_object()) {
     throw InputError(path_.empty() ? "(top level)" : path_, "must be an object, got " + describe(object_));
   }
@@ -167,8 +177,10 @@ void ObjectReader::finish() const {
       }
     }
     std::string message = "unknown field";
-    if (!best.empty()) message += fmt::format(" (did you mean \"{}\"?)", best);
-    else message += fmt::format("; known here: {}", fmt::join(known_, ", "));
+    if (!best.empty())
+      message += fmt::format(" (did you mean \"{}\"?)", best);
+    else
+      message += fmt::format("; known here: {}", fmt::join(known_, ", "));
     throw InputError(field(key), message);
   }
 }

@@ -17,8 +17,9 @@ constexpr int kMaxPoint = 100000;
 namespace {
 
 json costTermsJson(const CostTerms& t) {
-  return {{"total", t.total()}, {"goal", t.goal}, {"velocity", t.velocity}, {"acceleration", t.acceleration},
-          {"control", t.control}, {"fold", t.fold}};
+  return {{"total", t.total()},     {"goal", t.goal},
+          {"velocity", t.velocity}, {"acceleration", t.acceleration},
+          {"control", t.control},   {"fold", t.fold}};
 }
 
 json sequenceJson(const GraspSequence& sequence) {
@@ -30,14 +31,23 @@ json sequenceJson(const GraspSequence& sequence) {
 json refineJson(const GaussNewtonSummary& s) {
   json iterations = json::array();
   for (const GaussNewtonIteration& it : s.iterations) {
-    iterations.push_back({{"iteration", it.iteration}, {"cost", it.cost}, {"gradient_norm", it.gradient_norm},
-                          {"step_norm", it.step_norm}, {"damping", it.damping}, {"trials", it.trials},
+    iterations.push_back({{"iteration", it.iteration},
+                          {"cost", it.cost},
+                          {"gradient_norm", it.gradient_norm},
+                          {"step_norm", it.step_norm},
+                          {"damping", it.damping},
+                          {"trials", it.trials},
                           {"seconds", it.seconds}});
   }
-  return {{"termination", toString(s.termination)}, {"message", s.message}, {"initial_cost", s.initial_cost},
-          {"final_cost", s.final_cost}, {"final_gradient_norm", s.final_gradient_norm},
-          {"terms", costTermsJson(s.final_terms)}, {"seconds", s.total_seconds},
-          {"derivative_seconds", s.derivative_seconds}, {"trial_seconds", s.trial_seconds},
+  return {{"termination", toString(s.termination)},
+          {"message", s.message},
+          {"initial_cost", s.initial_cost},
+          {"final_cost", s.final_cost},
+          {"final_gradient_norm", s.final_gradient_norm},
+          {"terms", costTermsJson(s.final_terms)},
+          {"seconds", s.total_seconds},
+          {"derivative_seconds", s.derivative_seconds},
+          {"trial_seconds", s.trial_seconds},
           {"iterations", std::move(iterations)}};
 }
 
@@ -54,8 +64,10 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   plan.complete = summary.complete;
   json sequences = json::array();
   for (const SequenceOutcome& o : summary.sequences) {
-    sequences.push_back({{"sequence", sequenceJson(o.sequence)}, {"initial_cost", o.initial_cost},
-                         {"cost", o.cost}, {"refine", refineJson(o.refine)}});
+    sequences.push_back({{"sequence", sequenceJson(o.sequence)},
+                         {"initial_cost", o.initial_cost},
+                         {"cost", o.cost},
+                         {"refine", refineJson(o.refine)}});
   }
   const json stats = {{"cost", best.cost},
                       {"terms", costTermsJson(best.refine.final_terms)},
@@ -80,7 +92,8 @@ Plan parsePlan(std::string_view json_text) {
   const json* sequence = top.find("sequence");
   if (sequence == nullptr) throw InputError("sequence", "is required: the grasp steps, e.g. [[0], [18]]");
   if (!sequence->is_array() || sequence->empty()) {
-    throw InputError("sequence", "must be a non-empty list of grasp steps, got " + detail::describe(*sequence));
+    throw InputError("sequence",
+                     "must be a non-empty list of grasp steps, got " + detail::describe(*sequence));
   }
   for (std::size_t k = 0; k < sequence->size(); ++k) {
     const json& step = (*sequence)[k];
@@ -104,18 +117,22 @@ Plan parsePlan(std::string_view json_text) {
   if (top.find("settle") != nullptr) plan.settle = top.number("settle", 0.0, 0.0, 1e9);
   plan.complete = top.boolean("complete", true);
   if (const json* stats = top.find("stats")) plan.stats_json = stats->dump();
-  for (const char* informational : {"description", "costs", "summary", "version"}) (void)top.find(informational);
+  for (const char* informational : {"description", "costs", "summary", "version"})
+    (void)top.find(informational);
 
   const json* controls = top.find("controls");
-  if (controls == nullptr) throw InputError("controls", "is required: [step][gripper][channel][piece] -> [a0, a1, a2, a3]");
+  if (controls == nullptr)
+    throw InputError("controls", "is required: [step][gripper][channel][piece] -> [a0, a1, a2, a3]");
   top.finish();
 
   const std::size_t steps = plan.sequence.size();
   const auto pieces = static_cast<std::size_t>(plan.pieces);
-  const auto expectArray = [](const json& value, std::size_t size, const std::string& name, const char* what) {
+  const auto expectArray = [](const json& value, std::size_t size, const std::string& name,
+                              const char* what) {
     if (!value.is_array() || value.size() != size) {
-      throw InputError(name, fmt::format("must be a list of {} {}, got {}{}", size, what, detail::describe(value),
-                                         value.is_array() ? fmt::format(" of {}", value.size()) : ""));
+      throw InputError(name,
+                       fmt::format("must be a list of {} {}, got {}{}", size, what, detail::describe(value),
+                                   value.is_array() ? fmt::format(" of {}", value.size()) : ""));
     }
   };
   expectArray(*controls, steps, "controls", "grasp steps (one per step of the sequence)");
@@ -123,7 +140,8 @@ Plan parsePlan(std::string_view json_text) {
   for (std::size_t k = 0; k < steps; ++k) {
     const json& step = (*controls)[k];
     const std::string step_name = fmt::format("controls[{}]", k);
-    expectArray(step, plan.sequence[k].points.size(), step_name, "grippers (one per grasp point of the step)");
+    expectArray(step, plan.sequence[k].points.size(), step_name,
+                "grippers (one per grasp point of the step)");
     for (std::size_t g = 0; g < step.size(); ++g) {
       const std::string gripper_name = fmt::format("{}[{}]", step_name, g);
       expectArray(step[g], 3, gripper_name, "channels (vx, vy, omega)");
@@ -144,7 +162,9 @@ Plan parsePlan(std::string_view json_text) {
   return plan;
 }
 
-Plan loadPlan(const std::filesystem::path& path) { return parsePlan(readFile(path, path.string())); }
+Plan loadPlan(const std::filesystem::path& path) {
+  return parsePlan(readFile(path, path.string()));
+}
 
 ControlSchedule Plan::schedule(const Task& task) const {
   const int last_point = task.num_masses - 2;

@@ -1,7 +1,7 @@
 #include "dloplan/io/task.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <cmath>
 #include <limits>
 
 #include "dloplan/common/error.hpp"
@@ -22,13 +22,16 @@ constexpr double kLengthWarning = 0.02;
 
 Eigen::Matrix2Xd readPolyline(const json* value, const std::string& field) {
   if (value == nullptr) throw InputError(field, "is required: a list of points [[x, y], ...]");
-  if (!value->is_array()) throw InputError(field, "must be a list of points [[x, y], ...], got " + detail::describe(*value));
-  if (value->size() < 2) throw InputError(field, fmt::format("needs at least 2 points, got {}", value->size()));
+  if (!value->is_array())
+    throw InputError(field, "must be a list of points [[x, y], ...], got " + detail::describe(*value));
+  if (value->size() < 2)
+    throw InputError(field, fmt::format("needs at least 2 points, got {}", value->size()));
   Eigen::Matrix2Xd points(2, static_cast<Eigen::Index>(value->size()));
   for (std::size_t i = 0; i < value->size(); ++i) {
     const json& p = (*value)[i];
     const std::string name = fmt::format("{}[{}]", field, i);
-    if (!p.is_array() || p.size() != 2) throw InputError(name, "must be a point [x, y], got " + detail::describe(p));
+    if (!p.is_array() || p.size() != 2)
+      throw InputError(name, "must be a point [x, y], got " + detail::describe(p));
     points(0, static_cast<Eigen::Index>(i)) = detail::toNumber(p[0], name + "[0]");
     points(1, static_cast<Eigen::Index>(i)) = detail::toNumber(p[1], name + "[1]");
   }
@@ -55,10 +58,10 @@ Eigen::Matrix2Xd toMassCount(const Eigen::Matrix2Xd& polyline, int n, const std:
     }
   }
   if (worst > kLengthWarning) {
-    warnings.push_back(fmt::format(
-        "{}: edge {} is {:.1f} % off the mean edge length; the rope's masses are spaced evenly, "
-        "so the points are used as edge directions only",
-        field, worst_edge, 100.0 * worst));
+    warnings.push_back(
+        fmt::format("{}: edge {} is {:.1f} % off the mean edge length; the rope's masses are spaced evenly, "
+                    "so the points are used as edge directions only",
+                    field, worst_edge, 100.0 * worst));
   }
   return polyline;
 }
@@ -89,7 +92,8 @@ void readGrasps(ObjectReader& top, Task& task) {
   const int last_point = task.num_masses - 2;
   if (const json* points = grasps.find("points")) {
     if (!points->is_array() || points->empty()) {
-      throw InputError("grasps.points", "must be a non-empty list of grasp points, got " + detail::describe(*points));
+      throw InputError("grasps.points",
+                       "must be a non-empty list of grasp points, got " + detail::describe(*points));
     }
     g.points.clear();
     for (std::size_t i = 0; i < points->size(); ++i) {
@@ -106,13 +110,15 @@ void readGrasps(ObjectReader& top, Task& task) {
   g.settle = grasps.number("settle", g.settle, 0.0, kInf);
   if (const json* sequences = grasps.find("sequences")) {
     if (!sequences->is_array() || sequences->empty()) {
-      throw InputError("grasps.sequences", "must be a non-empty list of sequences, got " + detail::describe(*sequences));
+      throw InputError("grasps.sequences",
+                       "must be a non-empty list of sequences, got " + detail::describe(*sequences));
     }
     for (std::size_t s = 0; s < sequences->size(); ++s) {
       const json& seq = (*sequences)[s];
       const std::string name = fmt::format("grasps.sequences[{}]", s);
       if (!seq.is_array() || seq.empty()) {
-        throw InputError(name, "must be a non-empty list of grasp steps, e.g. [[0], [18, 6]], got " + detail::describe(seq));
+        throw InputError(name, "must be a non-empty list of grasp steps, e.g. [[0], [18, 6]], got " +
+                                   detail::describe(seq));
       }
       GraspSequence sequence;
       for (std::size_t k = 0; k < seq.size(); ++k) {
@@ -185,8 +191,8 @@ Task parseTask(std::string_view json_text) {
   const auto warnLength = [&](const char* what, double length) {
     const double off = length / rope_length - 1.0;
     if (std::abs(off) > kLengthWarning) {
-      task.warnings.push_back(fmt::format("{} is {:.4g} m long, the rope {:.4g} m ({:+.1f} %)", what,
-                                          length, rope_length, 100.0 * off));
+      task.warnings.push_back(fmt::format("{} is {:.4g} m long, the rope {:.4g} m ({:+.1f} %)", what, length,
+                                          rope_length, 100.0 * off));
     }
   };
   warnLength("initial", initial_length);
@@ -200,7 +206,8 @@ Task parseTask(std::string_view json_text) {
   task.robust.systems = robust.integer("systems", task.robust.systems, 1, 4096);
   task.robust.perturbation_std = robust.number("perturbation_std", task.robust.perturbation_std, 0.0, M_PI);
   const double seed = robust.number("seed", 1.0, 0.0, 9007199254740992.0);
-  if (seed != std::floor(seed)) throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
+  if (seed != std::floor(seed))
+    throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
   task.robust.seed = static_cast<std::uint64_t>(seed);
   robust.finish();
 
@@ -224,7 +231,8 @@ Task parseTask(std::string_view json_text) {
 
   const json* refine_value = top.find("refine");
   ObjectReader refine(refine_value != nullptr ? *refine_value : kEmpty, "refine");
-  task.refine.gradient_tolerance = refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
+  task.refine.gradient_tolerance =
+      refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
   task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
   refine.finish();
   top.finish();
@@ -238,16 +246,19 @@ Task parseTask(std::string_view json_text) {
 
   task.stability = estimateStability(Rod::restingIn(task.material, task.nominal), task.nominal);
   if (task.dt > task.stability.max_dt) {
-    throw InputError("dt", fmt::format(
-        "{:g} s is unstable for this rod: the largest stable time step is {:.3g} s (highest "
-        "frequency {:.4g} rad/s from stretch_stiffness {:g} N/m, bending_stiffness {:g} N·m², "
-        "mass {:g} kg)", task.dt, task.stability.max_dt, task.stability.omega_max,
-        m.stretch_stiffness, m.bending_stiffness, m.mass));
+    throw InputError(
+        "dt",
+        fmt::format("{:g} s is unstable for this rod: the largest stable time step is {:.3g} s (highest "
+                    "frequency {:.4g} rad/s from stretch_stiffness {:g} N/m, bending_stiffness {:g} N·m², "
+                    "mass {:g} kg)",
+                    task.dt, task.stability.max_dt, task.stability.omega_max, m.stretch_stiffness,
+                    m.bending_stiffness, m.mass));
   }
   if (task.dt > 0.5 * task.stability.max_dt) {
-    task.warnings.push_back(fmt::format(
-        "dt: {:g} s is more than half the largest stable step at rest ({:.3g} s); large "
-        "deformations may make the rollout unstable", task.dt, task.stability.max_dt));
+    task.warnings.push_back(
+        fmt::format("dt: {:g} s is more than half the largest stable step at rest ({:.3g} s); large "
+                    "deformations may make the rollout unstable",
+                    task.dt, task.stability.max_dt));
   }
   return task;
 }

@@ -7,9 +7,8 @@
 
 namespace dloplan {
 
-Trajectory recordTrajectory(const SymplecticEuler& integrator, const Rod& rod,
-                            const RodState& initial, const ControlSchedule& schedule,
-                            const Eigen::VectorXd& theta, int every) {
+Trajectory recordTrajectory(const SymplecticEuler& integrator, const Rod& rod, const RodState& initial,
+                            const ControlSchedule& schedule, const Eigen::VectorXd& theta, int every) {
   DLOPLAN_ASSERT(every >= 1, "record every k-th frame, k >= 1");
   Trajectory trajectory;
   trajectory.dt = schedule.dt();
@@ -53,9 +52,9 @@ std::string trajectoryToJson(const Trajectory& trajectory) {
     }
     grippers.push_back(std::move(poses));
   }
-  json root = {{"dt", trajectory.dt},          {"diverged", trajectory.diverged},
-               {"times", std::move(times)},    {"steps", std::move(steps)},
-               {"positions", std::move(positions)}, {"grippers", std::move(grippers)}};
+  json root = {
+      {"dt", trajectory.dt},       {"diverged", trajectory.diverged},   {"times", std::move(times)},
+      {"steps", std::move(steps)}, {"positions", std::move(positions)}, {"grippers", std::move(grippers)}};
   return root.dump() + "\n";
 }
 

@@ -10,7 +10,9 @@ using Eigen::Matrix2d;
 using Eigen::Vector2d;
 
 // J v: v rotated by +90°.
-Vector2d perp(const Vector2d& v) { return {-v.y(), v.x()}; }
+Vector2d perp(const Vector2d& v) {
+  return {-v.y(), v.x()};
+}
 
 // Hessian of the polar angle of a, ∂(J a / |a|²)/∂a; symmetric.
 Matrix2d angleHessian(const Vector2d& a) {

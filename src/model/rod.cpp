@@ -17,8 +17,7 @@ Rod::Rod(const RodMaterial& material, Eigen::VectorXd rest_lengths, Eigen::Vecto
       rest_lengths_(std::move(rest_lengths)),
       rest_curvature_(std::move(rest_curvature)) {
   DLOPLAN_ASSERT(rest_lengths_.size() >= 1, "a rod needs at least two masses");
-  DLOPLAN_ASSERT(rest_curvature_.size() == rest_lengths_.size() - 1,
-                 "one rest curvature per interior node");
+  DLOPLAN_ASSERT(rest_curvature_.size() == rest_lengths_.size() - 1, "one rest curvature per interior node");
   DLOPLAN_ASSERT(rest_lengths_.minCoeff() > 0.0, "rest lengths must be positive");
   node_lengths_.resize(rest_curvature_.size());
   for (Eigen::Index i = 0; i < node_lengths_.size(); ++i) {
@@ -33,8 +32,7 @@ Rod Rod::restingIn(const RodMaterial& material, const Eigen::Matrix2Xd& shape) {
   for (Eigen::Index e = 0; e + 1 < n; ++e) lengths(e) = (shape.col(e + 1) - shape.col(e)).norm();
   Eigen::VectorXd curvature(n - 2);
   for (Eigen::Index i = 1; i + 1 < n; ++i) {
-    curvature(i - 1) = curvatureBinormal(shape.col(i) - shape.col(i - 1),
-                                         shape.col(i + 1) - shape.col(i));
+    curvature(i - 1) = curvatureBinormal(shape.col(i) - shape.col(i - 1), shape.col(i + 1) - shape.col(i));
   }
   return {material, std::move(lengths), std::move(curvature)};
 }

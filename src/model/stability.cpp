@@ -26,8 +26,7 @@ StabilityEstimate estimateStability(const Rod& rod, const Eigen::Matrix2Xd& shap
   StabilityEstimate estimate;
   double lambda_max = 0.0;
   if (n <= kExactLimit) {
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness,
-                                                                Eigen::EigenvaluesOnly);
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness, Eigen::EigenvaluesOnly);
     lambda_max = solver.eigenvalues().maxCoeff();
   } else {
     lambda_max = stiffness.cwiseAbs().rowwise().sum().maxCoeff();

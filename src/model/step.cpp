@@ -19,12 +19,14 @@ Matrix2d rotation(double angle) {
   return r;
 }
 
-Vector2d perp(const Vector2d& v) { return {-v.y(), v.x()}; }
+Vector2d perp(const Vector2d& v) {
+  return {-v.y(), v.x()};
+}
 
 }  // namespace
 
-void moveGraspedPair(const Vector2d& xp, const Vector2d& xq, const Eigen::Vector3d& twist,
-                     double dt, Vector2d& xp_next, Vector2d& xq_next) {
+void moveGraspedPair(const Vector2d& xp, const Vector2d& xq, const Eigen::Vector3d& twist, double dt,
+                     Vector2d& xp_next, Vector2d& xq_next) {
   const Vector2d centre = 0.5 * (xp + xq) + dt * twist.head<2>();
   const Vector2d half = rotation(dt * twist.z()) * (0.5 * (xp - xq));
   xp_next = centre + half;
@@ -47,9 +49,8 @@ void SymplecticEuler::forces(const Rod& rod, const RodState& state, Eigen::Matri
   for (const auto& term : terms_) term->addForce(rod, state, force, jacobians);
 }
 
-void SymplecticEuler::step(const Rod& rod, const RodState& in,
-                           std::span<const GripperCommand> grippers, RodState& out,
-                           StepData& data, StepJacobians* jacobians) const {
+void SymplecticEuler::step(const Rod& rod, const RodState& in, std::span<const GripperCommand> grippers,
+                           RodState& out, StepData& data, StepJacobians* jacobians) const {
   const int n = rod.numMasses();
   DLOPLAN_ASSERT(in.numMasses() == n && out.numMasses() == n, "state size differs from rod");
   DLOPLAN_ASSERT(&in != &out, "step: in and out must differ");

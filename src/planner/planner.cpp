@@ -9,7 +9,9 @@ namespace dloplan {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
 }  // namespace
 
 RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
@@ -17,7 +19,8 @@ RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
           Objective(weights, target, dt), SymplecticEuler(dt)};
 }
 
-PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options, const PlannerCallback& callback) {
+PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
+                    const PlannerCallback& callback) {
   DLOPLAN_ASSERT(!task.sequences.empty(), "planning needs at least one grasp sequence");
   if (options.mppi.iterations > 0) {
     throw InputError("mppi.iterations",

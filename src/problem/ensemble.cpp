@@ -38,9 +38,8 @@ std::vector<RodSystem> makeEnsemble(const RodMaterial& material, const Eigen::Ma
   systems.reserve(static_cast<std::size_t>(options.systems));
   const bool with_nominal = purpose == EnsemblePurpose::kOptimization;
   for (int i = 0; i < options.systems; ++i) {
-    const Eigen::Matrix2Xd shape = (with_nominal && i == 0)
-                                       ? nominal
-                                       : perturbedShape(nominal, options, purpose, i);
+    const Eigen::Matrix2Xd shape =
+        (with_nominal && i == 0) ? nominal : perturbedShape(nominal, options, purpose, i);
     systems.push_back(restingSystem(material, shape));
   }
   return systems;

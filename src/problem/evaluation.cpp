@@ -25,8 +25,8 @@ EvaluationResult evaluateControl(const RodMaterial& material, const Eigen::Matri
     const RolloutResult r = simulateRollout(integrator, systems[k].rod, systems[k].initial, schedule, theta);
     diverged[k] = r.diverged ? 1 : 0;
     result.final_positions[k] = r.final_state.x;
-    result.terminal_costs[k] =
-        r.diverged ? std::numeric_limits<double>::infinity() : goal_weight * (r.final_state.x - target).squaredNorm();
+    result.terminal_costs[k] = r.diverged ? std::numeric_limits<double>::infinity()
+                                          : goal_weight * (r.final_state.x - target).squaredNorm();
   }
   double sum = 0.0;
   for (std::size_t k = 0; k < systems.size(); ++k) {
@@ -36,7 +36,8 @@ EvaluationResult evaluateControl(const RodMaterial& material, const Eigen::Matri
   const double n = result.systems;
   result.mean_terminal_cost = sum / n;
   double var = 0.0;
-  for (const double c : result.terminal_costs) var += (c - result.mean_terminal_cost) * (c - result.mean_terminal_cost);
+  for (const double c : result.terminal_costs)
+    var += (c - result.mean_terminal_cost) * (c - result.mean_terminal_cost);
   result.std_terminal_cost = std::sqrt(var / n);
   if (result.diverged > 0) {
     result.mean_position_std = std::numeric_limits<double>::infinity();

@@ -74,36 +74,37 @@ void Objective::runningDerivatives(const RodState& before, const RodState& after
   //   ∂²c/∂a² = −(â g_aᵀ + g_a âᵀ)/|a| − c P_a/|a|²,   ∂²c/∂a∂b = P_a P_b / (|a||b|),
   // g_a = ∂c/∂a, P the projector orthogonal to the edge.
   const double wf = dt_ * w.fold;
-  forEachFold(after.x, [&](int s, double, double d_rho, double d2_rho, const Eigen::Matrix<double, 6, 1>& dc) {
-    gradient.segment<6>(2 * s) += wf * d_rho * dc;
-    const Eigen::Vector2d a = after.x.col(s + 1) - after.x.col(s);
-    const Eigen::Vector2d b = after.x.col(s + 2) - after.x.col(s + 1);
-    const double la = a.norm();
-    const double lb = b.norm();
-    const Eigen::Vector2d ua = a / la;
-    const Eigen::Vector2d ub = b / lb;
-    const double c = ua.dot(ub);
-    const Eigen::Matrix2d pa = Eigen::Matrix2d::Identity() - ua * ua.transpose();
-    const Eigen::Matrix2d pb = Eigen::Matrix2d::Identity() - ub * ub.transpose();
-    const Eigen::Vector2d ga = (ub - c * ua) / la;
-    const Eigen::Vector2d gb = (ua - c * ub) / lb;
-    const Eigen::Matrix2d haa = -(ua * ga.transpose() + ga * ua.transpose()) / la - c * pa / (la * la);
-    const Eigen::Matrix2d hbb = -(ub * gb.transpose() + gb * ub.transpose()) / lb - c * pb / (lb * lb);
-    const Eigen::Matrix2d hab = pa * pb / (la * lb);
-    // Map (a, b) to masses (s, s+1, s+2): a = x1 − x0, b = x2 − x1.
-    Eigen::Matrix<double, 4, 6> map = Eigen::Matrix<double, 4, 6>::Zero();
-    map.block<2, 2>(0, 0) = -Eigen::Matrix2d::Identity();
-    map.block<2, 2>(0, 2) = Eigen::Matrix2d::Identity();
-    map.block<2, 2>(2, 2) = -Eigen::Matrix2d::Identity();
-    map.block<2, 2>(2, 4) = Eigen::Matrix2d::Identity();
-    Eigen::Matrix4d hc;
-    hc.block<2, 2>(0, 0) = haa;
-    hc.block<2, 2>(0, 2) = hab;
-    hc.block<2, 2>(2, 0) = hab.transpose();
-    hc.block<2, 2>(2, 2) = hbb;
-    const Eigen::Matrix<double, 6, 6> second = map.transpose() * hc * map;
-    hessian.block<6, 6>(2 * s, 2 * s) += wf * (d2_rho * dc * dc.transpose() + d_rho * second);
-  });
+  forEachFold(
+      after.x, [&](int s, double, double d_rho, double d2_rho, const Eigen::Matrix<double, 6, 1>& dc) {
+        gradient.segment<6>(2 * s) += wf * d_rho * dc;
+        const Eigen::Vector2d a = after.x.col(s + 1) - after.x.col(s);
+        const Eigen::Vector2d b = after.x.col(s + 2) - after.x.col(s + 1);
+        const double la = a.norm();
+        const double lb = b.norm();
+        const Eigen::Vector2d ua = a / la;
+        const Eigen::Vector2d ub = b / lb;
+        const double c = ua.dot(ub);
+        const Eigen::Matrix2d pa = Eigen::Matrix2d::Identity() - ua * ua.transpose();
+        const Eigen::Matrix2d pb = Eigen::Matrix2d::Identity() - ub * ub.transpose();
+        const Eigen::Vector2d ga = (ub - c * ua) / la;
+        const Eigen::Vector2d gb = (ua - c * ub) / lb;
+        const Eigen::Matrix2d haa = -(ua * ga.transpose() + ga * ua.transpose()) / la - c * pa / (la * la);
+        const Eigen::Matrix2d hbb = -(ub * gb.transpose() + gb * ub.transpose()) / lb - c * pb / (lb * lb);
+        const Eigen::Matrix2d hab = pa * pb / (la * lb);
+        // Map (a, b) to masses (s, s+1, s+2): a = x1 − x0, b = x2 − x1.
+        Eigen::Matrix<double, 4, 6> map = Eigen::Matrix<double, 4, 6>::Zero();
+        map.block<2, 2>(0, 0) = -Eigen::Matrix2d::Identity();
+        map.block<2, 2>(0, 2) = Eigen::Matrix2d::Identity();
+        map.block<2, 2>(2, 2) = -Eigen::Matrix2d::Identity();
+        map.block<2, 2>(2, 4) = Eigen::Matrix2d::Identity();
+        Eigen::Matrix4d hc;
+        hc.block<2, 2>(0, 0) = haa;
+        hc.block<2, 2>(0, 2) = hab;
+        hc.block<2, 2>(2, 0) = hab.transpose();
+        hc.block<2, 2>(2, 2) = hbb;
+        const Eigen::Matrix<double, 6, 6> second = map.transpose() * hc * map;
+        hessian.block<6, 6>(2 * s, 2 * s) += wf * (d2_rho * dc * dc.transpose() + d_rho * second);
+      });
 }
 
 }  // namespace dloplan

@@ -8,7 +8,9 @@
 
 namespace dloplan {
 
-int resolveThreads(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
+int resolveThreads(int requested) {
+  return requested > 0 ? requested : omp_get_max_threads();
+}
 
 RobustProblem::RobustProblem(std::vector<RodSystem> systems, ControlSchedule schedule, Objective objective,
                              SymplecticEuler integrator)

@@ -35,12 +35,18 @@ bool GaussNewtonOptions::isValid(std::string* error) const {
 
 const char* toString(GaussNewtonTermination termination) {
   switch (termination) {
-    case GaussNewtonTermination::kGradientTolerance: return "gradient_tolerance";
-    case GaussNewtonTermination::kMaxIterations: return "max_iterations";
-    case GaussNewtonTermination::kNoProgress: return "no_progress";
-    case GaussNewtonTermination::kTimeLimit: return "time_limit";
-    case GaussNewtonTermination::kInterrupted: return "interrupted";
-    case GaussNewtonTermination::kDiverged: return "diverged";
+    case GaussNewtonTermination::kGradientTolerance:
+      return "gradient_tolerance";
+    case GaussNewtonTermination::kMaxIterations:
+      return "max_iterations";
+    case GaussNewtonTermination::kNoProgress:
+      return "no_progress";
+    case GaussNewtonTermination::kTimeLimit:
+      return "time_limit";
+    case GaussNewtonTermination::kInterrupted:
+      return "interrupted";
+    case GaussNewtonTermination::kDiverged:
+      return "diverged";
   }
   return "unknown";
 }
@@ -103,7 +109,8 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
     }
 
     // Marquardt's scaling: damp each coordinate in proportion to its curvature.
-    const Eigen::VectorXd diagonal = current.hessian.diagonal().cwiseMax(1e-12 * current.hessian.diagonal().maxCoeff());
+    const Eigen::VectorXd diagonal =
+        current.hessian.diagonal().cwiseMax(1e-12 * current.hessian.diagonal().maxCoeff());
     GaussNewtonIteration record;
     record.iteration = iteration;
     record.gradient_norm = gradient_norm;

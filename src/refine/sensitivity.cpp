@@ -34,8 +34,9 @@ class HessianAccumulator {
 
   void flush() {
     if (used_ == 0) return;
-    hessian_.topLeftCorner(cols_, cols_).selfadjointView<Eigen::Lower>().rankUpdate(
-        rows_.topLeftCorner(used_, cols_).transpose());
+    hessian_.topLeftCorner(cols_, cols_)
+        .selfadjointView<Eigen::Lower>()
+        .rankUpdate(rows_.topLeftCorner(used_, cols_).transpose());
     used_ = 0;
   }
   Eigen::MatrixXd symmetric() {
@@ -163,12 +164,12 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
     hessian.rows(m, cols) = std::sqrt(c_vel) * sv_next.leftCols(cols);
     hessian.rows(m, cols) = std::sqrt(c_acc) * (sv_next.leftCols(cols) - sv.leftCols(cols));
     if (w_fold > 0.0) {
-      objective.forEachFold(next.x, [&](int s, double, double d_rho, double d2_rho,
-                                        const Eigen::Matrix<double, 6, 1>& dc) {
-        const Eigen::RowVectorXd dc_dtheta = dc.transpose() * sx_next.middleRows<6>(2 * s).leftCols(cols);
-        out.gradient.head(cols) += (w_fold * d_rho) * dc_dtheta.transpose();
-        hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
-      });
+      objective.forEachFold(
+          next.x, [&](int s, double, double d_rho, double d2_rho, const Eigen::Matrix<double, 6, 1>& dc) {
+            const Eigen::RowVectorXd dc_dtheta = dc.transpose() * sx_next.middleRows<6>(2 * s).leftCols(cols);
+            out.gradient.head(cols) += (w_fold * d_rho) * dc_dtheta.transpose();
+            hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
+          });
     }
     std::swap(current, next);
     std::swap(sx, sx_next);
@@ -189,11 +190,13 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
 
 }  // namespace
 
-RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta, int threads) {
+RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
+                                     int threads) {
   DLOPLAN_ASSERT(theta.size() == problem.parameterCount(), "θ does not fit the problem");
   std::vector<SystemDerivatives> parts(static_cast<std::size_t>(problem.numSystems()));
 #pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
-  for (int i = 0; i < problem.numSystems(); ++i) parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta);
+  for (int i = 0; i < problem.numSystems(); ++i)
+    parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta);
 
   RobustDerivatives out;
   const int params = problem.parameterCount();
@@ -230,9 +233,10 @@ Eigen::VectorXd adjointGradient(const RobustProblem& problem, const Eigen::Vecto
     std::array<GripperCommand, kMaxGrippers> commands{};
     for (int t = 0; t < steps; ++t) {
       const int count = schedule.commands(t, theta, commands);
-      problem.integrator().step(system.rod, states[static_cast<std::size_t>(t)],
-                                std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)),
-                                states[static_cast<std::size_t>(t) + 1], data);
+      problem.integrator().step(
+          system.rod, states[static_cast<std::size_t>(t)],
+          std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)),
+          states[static_cast<std::size_t>(t) + 1], data);
     }
     // λ = dJ/dX_t in the packed per-mass order (x, y, vx, vy) of the dense Jacobians.
     const auto packPositions = [n](const Eigen::VectorXd& gx, const Eigen::VectorXd& gv) {
@@ -243,8 +247,8 @@ Eigen::VectorXd adjointGradient(const RobustProblem& problem, const Eigen::Vecto
     const RodState& final_state = states.back();
     const Eigen::Map<const Eigen::VectorXd> x_final(final_state.x.data(), m);
     const Eigen::Map<const Eigen::VectorXd> x_target(problem.objective().target().data(), m);
-    Eigen::VectorXd lambda =
-        packPositions(2.0 * problem.objective().weights().goal * (x_final - x_target), Eigen::VectorXd::Zero(m));
+    Eigen::VectorXd lambda = packPositions(2.0 * problem.objective().weights().goal * (x_final - x_target),
+                                           Eigen::VectorXd::Zero(m));
     StepJacobians jac(n);
     RodState scratch(n);
     Eigen::VectorXd z_gradient;
@@ -253,8 +257,9 @@ Eigen::VectorXd adjointGradient(const RobustProblem& problem, const Eigen::Vecto
       const std::span<const GripperCommand> active(commands.data(), static_cast<std::size_t>(count));
       // Running cost of step t → t+1: direct terms in x^{t+1}, v^{t+1}, v^t and u^t.
       Eigen::MatrixXd unused;
-      problem.objective().runningDerivatives(states[static_cast<std::size_t>(t)], states[static_cast<std::size_t>(t) + 1],
-                                             active, z_gradient, unused);
+      problem.objective().runningDerivatives(states[static_cast<std::size_t>(t)],
+                                             states[static_cast<std::size_t>(t) + 1], active, z_gradient,
+                                             unused);
       lambda += packPositions(z_gradient.head(m), z_gradient.segment(m, m));
       problem.integrator().step(system.rod, states[static_cast<std::size_t>(t)], active, scratch, data, &jac);
       Eigen::VectorXd du = z_gradient.tail(3 * count);

@@ -33,9 +33,13 @@ std::string readText(const fs::path& path) {
   return text.str();
 }
 
-void writeText(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+void writeText(const fs::path& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
 
-std::string quote(const std::string& s) { return "'" + s + "'"; }
+std::string quote(const std::string& s) {
+  return "'" + s + "'";
+}
 
 struct Result {
   int code = -1;
@@ -57,14 +61,16 @@ class Cli : public testing::Test {
   void TearDown() override {
     std::error_code ec;
     for (const auto& entry : fs::recursive_directory_iterator(root_, ec)) {
-      if (entry.is_directory()) fs::permissions(entry.path(), fs::perms::owner_all, fs::perm_options::add, ec);
+      if (entry.is_directory())
+        fs::permissions(entry.path(), fs::perms::owner_all, fs::perm_options::add, ec);
     }
     fs::remove_all(root_, ec);
   }
 
   Result run(const std::string& args) const {
-    const std::string command = "cd " + quote(work_.string()) + " && " + quote(DLOPLAN_CLI) + " " + args + " >" +
-                                quote((root_ / "stdout").string()) + " 2>" + quote((root_ / "stderr").string());
+    const std::string command = "cd " + quote(work_.string()) + " && " + quote(DLOPLAN_CLI) + " " + args +
+                                " >" + quote((root_ / "stdout").string()) + " 2>" +
+                                quote((root_ / "stderr").string());
     const int status = std::system(command.c_str());
     Result r;
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -99,11 +105,13 @@ void expectOneErrorLine(const Result& r, const std::string& names) {
 }
 
 TEST_F(Cli, SimulateWritesTheTrajectory) {
-  const Result r = run("simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) + " -o traj.json --every 10");
+  const Result r = run("simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) +
+                       " -o traj.json --every 10");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(workFiles(), (std::set<std::string>{"traj.json"}));
   const json traj = json::parse(readText(work_ / "traj.json"));
-  for (const char* key : {"dt", "times", "positions", "grippers", "steps"}) EXPECT_TRUE(traj.contains(key)) << key;
+  for (const char* key : {"dt", "times", "positions", "grippers", "steps"})
+    EXPECT_TRUE(traj.contains(key)) << key;
   EXPECT_EQ(traj["dt"].get<double>(), 1e-3);
   const std::size_t frames = 3000 / 10 + 1;
   ASSERT_EQ(traj["times"].size(), frames);
@@ -202,7 +210,8 @@ TEST_F(Cli, UnwritableOutputFolderIsAClearError) {
   const fs::path probe = locked / "probe";
   if (std::ofstream(probe).good()) {
     fs::remove(probe);
-    GTEST_SKIP() << "a write into a 0555 folder succeeded (running as root?); cannot test an unwritable folder";
+    GTEST_SKIP()
+        << "a write into a 0555 folder succeeded (running as root?); cannot test an unwritable folder";
   }
   const Result r = simulate(kTask.string(), kPlan.string(), "locked/traj.json");
   expectOneErrorLine(r, "output: cannot write locked/traj.json: Permission denied");
@@ -210,7 +219,8 @@ TEST_F(Cli, UnwritableOutputFolderIsAClearError) {
 }
 
 TEST_F(Cli, EveryZeroIsRefused) {
-  const Result r = run("simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) + " -o traj.json --every 0");
+  const Result r = run("simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) +
+                       " -o traj.json --every 0");
   expectOneErrorLine(r, "--every: must be at least 1");
   EXPECT_TRUE(workFiles().empty());
 }

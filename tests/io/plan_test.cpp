@@ -49,7 +49,8 @@ TEST(PlanFile, RoundTripIsExact) {
   std::mt19937 rng(3);
   std::normal_distribution<double> normal;
   plan.theta.resize((1 + 2 + 1) * 3 * 3 * 4);
-  for (Eigen::Index i = 0; i < plan.theta.size(); ++i) plan.theta(i) = normal(rng) * std::pow(10.0, static_cast<double>(i % 9) - 4);
+  for (Eigen::Index i = 0; i < plan.theta.size(); ++i)
+    plan.theta(i) = normal(rng) * std::pow(10.0, static_cast<double>(i % 9) - 4);
   plan.theta(0) = 1.0 / 3.0;
   plan.theta(1) = -0.0;
   plan.theta(2) = 5e-324;  // smallest subnormal
@@ -63,7 +64,8 @@ TEST(PlanFile, RoundTripIsExact) {
   EXPECT_FALSE(back.complete);
   EXPECT_EQ(json::parse(back.stats_json), json::parse(plan.stats_json));
   ASSERT_EQ(back.theta.size(), plan.theta.size());
-  for (Eigen::Index i = 0; i < plan.theta.size(); ++i) EXPECT_EQ(back.theta(i), plan.theta(i)) << "theta " << i;
+  for (Eigen::Index i = 0; i < plan.theta.size(); ++i)
+    EXPECT_EQ(back.theta(i), plan.theta(i)) << "theta " << i;
 }
 
 TEST(PlanFile, ThetaFollowsStepGripperChannelPieceOrder) {
@@ -85,7 +87,7 @@ TEST(PlanFile, HandWrittenExampleLoadsAndFitsItsTask) {
   EXPECT_EQ(plan.duration, 1.0);
   EXPECT_FALSE(plan.settle.has_value());
   ASSERT_EQ(plan.theta.size(), 3 * 3 * 4);
-  EXPECT_EQ(plan.theta(0), 0.10);       // step 0 vx a0
+  EXPECT_EQ(plan.theta(0), 0.10);          // step 0 vx a0
   EXPECT_EQ(plan.theta(2 * 12 + 8), 0.5);  // step 2 ω a0
   const ControlSchedule schedule = plan.schedule(loadTask(kSource / "examples/s_shape.json"));
   EXPECT_EQ(schedule.numTimeSteps(), 3000);
@@ -104,8 +106,10 @@ const std::vector<Case> kCases = {
     {"WrongStepCount", [](json& p) { p["controls"].erase(1); }, "controls", "list of 2 grasp steps"},
     {"ControlsNotAList", [](json& p) { p["controls"] = 0; }, "controls", "list of 2 grasp steps"},
     {"WrongGripperCount", [](json& p) { p["controls"][1].erase(0); }, "controls[1]", "list of 2 grippers"},
-    {"WrongChannelCount", [](json& p) { p["controls"][1][0].erase(2); }, "controls[1][0]", "list of 3 channels"},
-    {"WrongPieceCount", [](json& p) { p["controls"][1][0][2].erase(1); }, "controls[1][0][2]", "list of 2 pieces"},
+    {"WrongChannelCount", [](json& p) { p["controls"][1][0].erase(2); }, "controls[1][0]",
+     "list of 3 channels"},
+    {"WrongPieceCount", [](json& p) { p["controls"][1][0][2].erase(1); }, "controls[1][0][2]",
+     "list of 2 pieces"},
     {"WrongCoefficientCount", [](json& p) { p["controls"][1][0][2][1].erase(3); }, "controls[1][0][2][1]",
      "list of 4 coefficients"},
     {"CoefficientNotANumber", [](json& p) { p["controls"][1][1][0][1][3] = "x"; }, "controls[1][1][0][1][3]",
@@ -116,8 +120,16 @@ const std::vector<Case> kCases = {
     {"MissingControls", [](json& p) { p.erase("controls"); }, "controls", "is required"},
     {"UnknownKey", [](json& p) { p["duraton"] = 1.0; }, "duraton", "did you mean \"duration\""},
     {"EmptySequence", [](json& p) { p["sequence"] = json::array(); }, "sequence", "non-empty list"},
-    {"StepWithThreePoints", [](json& p) { p["sequence"][1] = json::array({0, 6, 12}); }, "sequence[1]", "1 or 2 grasp points"},
-    {"BimanualPairsOverlap", [](json& p) { p["sequence"][1] = json::array({3, 4}); }, "sequence[1]", "differ by 2 or more"},
+    {"StepWithThreePoints",
+     [](json& p) {
+       p["sequence"][1] = json::array({0, 6, 12});
+     },
+     "sequence[1]", "1 or 2 grasp points"},
+    {"BimanualPairsOverlap",
+     [](json& p) {
+       p["sequence"][1] = json::array({3, 4});
+     },
+     "sequence[1]", "differ by 2 or more"},
     {"PointNotAnInteger", [](json& p) { p["sequence"][0][0] = 1.5; }, "sequence[0][0]", "whole number"},
     {"NegativePoint", [](json& p) { p["sequence"][0][0] = -1; }, "sequence[0][0]", "between 0 and"},
     {"DurationNotPositive", [](json& p) { p["duration"] = 0; }, "duration", "must be positive"},
@@ -140,7 +152,9 @@ TEST_P(PlanValidation, RejectsWithFieldAndReason) {
   }
 }
 
-std::string caseName(const testing::TestParamInfo<Case>& info) { return info.param.name; }
+std::string caseName(const testing::TestParamInfo<Case>& info) {
+  return info.param.name;
+}
 
 INSTANTIATE_TEST_SUITE_P(PlanRules, PlanValidation, testing::ValuesIn(kCases), caseName);
 
@@ -153,7 +167,8 @@ TEST(PlanSchedule, RefusesAGraspPointOutsideTheTasksRod) {
     ADD_FAILURE() << "point 19 accepted on a rod of 20 masses";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "sequence[1][1]");
-    EXPECT_NE(std::string(e.what()).find("outside the task's rod of 20 masses"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("outside the task's rod of 20 masses"), std::string::npos)
+        << e.what();
   }
 }
 

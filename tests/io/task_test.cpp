@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <fmt/format.h>
+#include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -32,7 +32,9 @@ json toJson(const Eigen::Matrix2Xd& polyline) {
 }
 
 // The smallest valid task: a straight rope of 0.38 m moved sideways.
-json minimalTask() { return {{"initial", straightLine(20, 0.38)}, {"target", straightLine(20, 0.38, 0.05)}}; }
+json minimalTask() {
+  return {{"initial", straightLine(20, 0.38)}, {"target", straightLine(20, 0.38, 0.05)}};
+}
 
 // Parses `text` expecting an InputError naming `field` whose message contains `part`.
 void expectInputError(const std::string& text, const std::string& field, const std::string& part) {
@@ -103,7 +105,8 @@ TEST(TaskShape, ThreePointLShapeIsResampledEvenlyByArcLength) {
   ASSERT_EQ(task.initial.cols(), 20);
   ASSERT_EQ(task.target.cols(), 20);
   for (int i = 0; i < 20; ++i) {
-    const Eigen::Vector2d expected = i <= 10 ? Eigen::Vector2d(0.02 * i, 0.0) : Eigen::Vector2d(0.2, 0.02 * (i - 10));
+    const Eigen::Vector2d expected =
+        i <= 10 ? Eigen::Vector2d(0.02 * i, 0.0) : Eigen::Vector2d(0.2, 0.02 * (i - 10));
     EXPECT_NEAR((task.initial.col(i) - expected).norm(), 0.0, 1e-12) << "point " << i;
   }
   EXPECT_NEAR(task.rest_length, 0.02, 1e-15);
@@ -132,7 +135,8 @@ TEST(TaskShape, NominalHasRestLengthEdgesAndTheInitialsDirections) {
   const Eigen::VectorXd want = edgeAngles(initial);
   const Eigen::VectorXd got = edgeAngles(task.nominal);
   for (int e = 0; e < 19; ++e) {
-    EXPECT_NEAR((task.nominal.col(e + 1) - task.nominal.col(e)).norm(), task.rest_length, 1e-14) << "edge " << e;
+    EXPECT_NEAR((task.nominal.col(e + 1) - task.nominal.col(e)).norm(), task.rest_length, 1e-14)
+        << "edge " << e;
     EXPECT_NEAR(std::remainder(got(e) - want(e), 2 * M_PI), 0.0, 1e-12) << "edge " << e;
   }
 }
@@ -154,54 +158,139 @@ struct Case {
   const char* message;
 };
 
-void setPoint(json& task, const char* key, int i, json value) { task[key][static_cast<std::size_t>(i)] = std::move(value); }
+void setPoint(json& task, const char* key, int i, json value) {
+  task[key][static_cast<std::size_t>(i)] = std::move(value);
+}
 
 const std::vector<Case> kCases = {
-    {"WrongType", [](json& t) { t["rod"] = {{"friction", "high"}}; }, "rod.friction", "must be a number, got the string"},
-    {"Negative", [](json& t) { t["rod"] = {{"friction", -1}}; }, "rod.friction", "must be >= 0, got -1"},
-    {"NotPositive", [](json& t) { t["rod"] = {{"mass", 0}}; }, "rod.mass", "must be positive"},
-    {"OutOfRange", [](json& t) { t["robust"] = {{"perturbation_std", 4}}; }, "robust.perturbation_std", "between 0 and"},
-    {"NotAnInteger", [](json& t) { t["rod"] = {{"num_masses", 20.5}}; }, "rod.num_masses", "must be a whole number"},
-    {"IntegerOutOfRange", [](json& t) { t["robust"] = {{"systems", 0}}; }, "robust.systems", "between 1 and"},
-    {"SeedNotAnInteger", [](json& t) { t["robust"] = {{"seed", 1.5}}; }, "robust.seed", "must be a whole number, got 1.5"},
+    {"WrongType",
+     [](json& t) {
+       t["rod"] = {{"friction", "high"}};
+     },
+     "rod.friction", "must be a number, got the string"},
+    {"Negative",
+     [](json& t) {
+       t["rod"] = {{"friction", -1}};
+     },
+     "rod.friction", "must be >= 0, got -1"},
+    {"NotPositive",
+     [](json& t) {
+       t["rod"] = {{"mass", 0}};
+     },
+     "rod.mass", "must be positive"},
+    {"OutOfRange",
+     [](json& t) {
+       t["robust"] = {{"perturbation_std", 4}};
+     },
+     "robust.perturbation_std", "between 0 and"},
+    {"NotAnInteger",
+     [](json& t) {
+       t["rod"] = {{"num_masses", 20.5}};
+     },
+     "rod.num_masses", "must be a whole number"},
+    {"IntegerOutOfRange",
+     [](json& t) {
+       t["robust"] = {{"systems", 0}};
+     },
+     "robust.systems", "between 1 and"},
+    {"SeedNotAnInteger",
+     [](json& t) {
+       t["robust"] = {{"seed", 1.5}};
+     },
+     "robust.seed", "must be a whole number, got 1.5"},
     {"SectionNotAnObject", [](json& t) { t["mppi"] = 3; }, "mppi", "must be an object"},
     {"DescriptionNotAString", [](json& t) { t["description"] = 3; }, "description", "must be a string"},
-    {"UnknownKeySuggestsTheNearest", [](json& t) { t["rod"] = {{"frition", 0.3}}; }, "rod.frition",
-     "unknown field (did you mean \"friction\"?)"},
+    {"UnknownKeySuggestsTheNearest",
+     [](json& t) {
+       t["rod"] = {{"frition", 0.3}};
+     },
+     "rod.frition", "unknown field (did you mean \"friction\"?)"},
     {"UnknownTopLevelKey", [](json& t) { t["dtt"] = 1e-3; }, "dtt", "did you mean \"dt\""},
-    {"UnknownKeyFarFromAllListsTheKnown", [](json& t) { t["weights"] = {{"zzzzzzzz", 1}}; }, "weights.zzzzzzzz",
-     "known here:"},
+    {"UnknownKeyFarFromAllListsTheKnown",
+     [](json& t) {
+       t["weights"] = {{"zzzzzzzz", 1}};
+     },
+     "weights.zzzzzzzz", "known here:"},
     {"MissingInitial", [](json& t) { t.erase("initial"); }, "initial", "is required"},
     {"MissingTarget", [](json& t) { t.erase("target"); }, "target", "is required"},
     {"PolylineNotAList", [](json& t) { t["target"] = "S"; }, "target", "must be a list of points"},
-    {"SinglePoint", [](json& t) { t["initial"] = {{0.0, 0.0}}; }, "initial", "at least 2 points"},
-    {"PointNotXY", [](json& t) { setPoint(t, "initial", 3, {1.0, 2.0, 3.0}); }, "initial[3]", "must be a point [x, y]"},
-    {"CoordinateNotANumber", [](json& t) { setPoint(t, "initial", 3, {0.0, "a"}); }, "initial[3][1]", "must be a number"},
-    {"ZeroLength", [](json& t) { t["initial"] = {{0.1, 0.1}, {0.1, 0.1}, {0.1, 0.1}}; }, "initial", "zero length"},
+    {"SinglePoint",
+     [](json& t) {
+       t["initial"] = {{0.0, 0.0}};
+     },
+     "initial", "at least 2 points"},
+    {"PointNotXY",
+     [](json& t) {
+       setPoint(t, "initial", 3, {1.0, 2.0, 3.0});
+     },
+     "initial[3]", "must be a point [x, y]"},
+    {"CoordinateNotANumber",
+     [](json& t) {
+       setPoint(t, "initial", 3, {0.0, "a"});
+     },
+     "initial[3][1]", "must be a number"},
+    {"ZeroLength",
+     [](json& t) {
+       t["initial"] = {{0.1, 0.1}, {0.1, 0.1}, {0.1, 0.1}};
+     },
+     "initial", "zero length"},
     {"CoincidentConsecutivePoints", [](json& t) { t["target"][6] = t["target"][5]; }, "target[6]",
      "coincides with the point before it"},
-    {"GraspPointOutOfRange", [](json& t) { t["grasps"] = {{"points", {0, 19}}}; }, "grasps.points[1]",
-     "between 0 and 18"},
-    {"GraspPointListedTwice", [](json& t) { t["grasps"] = {{"points", {0, 6, 6}}}; }, "grasps.points[2]",
-     "listed twice"},
-    {"SequencePointOutOfRange", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0], [19]]]")}}; },
+    {"GraspPointOutOfRange",
+     [](json& t) {
+       t["grasps"] = {{"points", {0, 19}}};
+     },
+     "grasps.points[1]", "between 0 and 18"},
+    {"GraspPointListedTwice",
+     [](json& t) {
+       t["grasps"] = {{"points", {0, 6, 6}}};
+     },
+     "grasps.points[2]", "listed twice"},
+    {"SequencePointOutOfRange",
+     [](json& t) {
+       t["grasps"] = {{"sequences", json::parse("[[[0], [19]]]")}};
+     },
      "grasps.sequences[0][1][0]", "between 0 and 18"},
-    {"BimanualPairsOverlap", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0], [3, 4]]]")}}; },
+    {"BimanualPairsOverlap",
+     [](json& t) {
+       t["grasps"] = {{"sequences", json::parse("[[[0], [3, 4]]]")}};
+     },
      "grasps.sequences[0][1]", "would hold the same mass"},
-    {"StepWithThreePoints", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0, 6, 12]]]")}}; },
+    {"StepWithThreePoints",
+     [](json& t) {
+       t["grasps"] = {{"sequences", json::parse("[[[0, 6, 12]]]")}};
+     },
      "grasps.sequences[0][0]", "1 or 2 grasp points"},
-    {"EmptyStep", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0], []]]")}}; },
+    {"EmptyStep",
+     [](json& t) {
+       t["grasps"] = {{"sequences", json::parse("[[[0], []]]")}};
+     },
      "grasps.sequences[0][1]", "1 or 2 grasp points"},
-    {"EmptySequence", [](json& t) { t["grasps"] = {{"sequences", json::parse("[[[0]], []]")}}; },
+    {"EmptySequence",
+     [](json& t) {
+       t["grasps"] = {{"sequences", json::parse("[[[0]], []]")}};
+     },
      "grasps.sequences[1]", "non-empty list of grasp steps"},
-    {"EmptySequences", [](json& t) { t["grasps"] = {{"sequences", json::array()}}; }, "grasps.sequences",
-     "non-empty list of sequences"},
-    {"DurationNotWholeSteps", [](json& t) { t["grasps"] = {{"duration", 0.0015}}; }, "grasps.duration",
-     "not a whole number of time steps"},
-    {"SettleNotWholeSteps", [](json& t) { t["grasps"] = {{"settle", 0.0005}}; }, "grasps.settle",
-     "not a whole number of time steps"},
-    {"TooManyDefaultSequences", [](json& t) { t["grasps"] = {{"sequence_length", 9}}; }, "grasps.sequence_length",
-     "262144 sequences, more than 100000"},
+    {"EmptySequences",
+     [](json& t) {
+       t["grasps"] = {{"sequences", json::array()}};
+     },
+     "grasps.sequences", "non-empty list of sequences"},
+    {"DurationNotWholeSteps",
+     [](json& t) {
+       t["grasps"] = {{"duration", 0.0015}};
+     },
+     "grasps.duration", "not a whole number of time steps"},
+    {"SettleNotWholeSteps",
+     [](json& t) {
+       t["grasps"] = {{"settle", 0.0005}};
+     },
+     "grasps.settle", "not a whole number of time steps"},
+    {"TooManyDefaultSequences",
+     [](json& t) {
+       t["grasps"] = {{"sequence_length", 9}};
+     },
+     "grasps.sequence_length", "262144 sequences, more than 100000"},
 };
 
 class TaskValidation : public testing::TestWithParam<Case> {};
@@ -212,20 +301,25 @@ TEST_P(TaskValidation, RejectsWithFieldAndReason) {
   expectInputError(task.dump(), GetParam().field, GetParam().message);
 }
 
-std::string caseName(const testing::TestParamInfo<Case>& info) { return info.param.name; }
+std::string caseName(const testing::TestParamInfo<Case>& info) {
+  return info.param.name;
+}
 
 INSTANTIATE_TEST_SUITE_P(TaskRules, TaskValidation, testing::ValuesIn(kCases), caseName);
 
 TEST(TaskValidationText, NumberOverflowIsAnInputErrorWithItsPosition) {
   // JSON has no inf; an overflowing literal is the nearest a file gets to a non-finite number.
-  expectInputError("{\"dt\":\n 1e999}", "", "not valid JSON at line 2, column 2: number overflow parsing '1e999'");
+  expectInputError("{\"dt\":\n 1e999}", "",
+                   "not valid JSON at line 2, column 2: number overflow parsing '1e999'");
 }
 
 TEST(TaskValidationText, InvalidJsonNamesLineAndColumn) {
   expectInputError("{\n  \"dt\": ,\n}", "", "not valid JSON at line 2, column 9");
 }
 
-TEST(TaskValidationText, TopLevelMustBeAnObject) { expectInputError("[1, 2]", "(top level)", "must be an object"); }
+TEST(TaskValidationText, TopLevelMustBeAnObject) {
+  expectInputError("[1, 2]", "(top level)", "must be an object");
+}
 
 TEST(TaskValidationText, UnstableTimeStepNamesTheLargestStableOne) {
   const double max_dt = parseTask(minimalTask().dump()).stability.max_dt;
@@ -254,7 +348,8 @@ TEST(TaskWarnings, TargetLengthWithinOnePercentGivesNone) {
 
 TEST(TaskExamples, EveryExampleTaskParses) {
   int count = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(DLOPLAN_SOURCE_DIR) / "examples")) {
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::path(DLOPLAN_SOURCE_DIR) / "examples")) {
     if (entry.path().extension() != ".json") continue;
     ++count;
     EXPECT_NO_THROW((void)loadTask(entry.path())) << entry.path();

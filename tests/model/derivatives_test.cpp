@@ -31,9 +31,12 @@ RodMaterial testMaterial() {
 
 std::shared_ptr<const ForceTerm> makeTerm(int which) {
   switch (which) {
-    case 0: return std::make_shared<StretchForce>();
-    case 1: return std::make_shared<BendingForce>();
-    default: return std::make_shared<FrictionForce>();
+    case 0:
+      return std::make_shared<StretchForce>();
+    case 1:
+      return std::make_shared<BendingForce>();
+    default:
+      return std::make_shared<FrictionForce>();
   }
 }
 
@@ -86,12 +89,12 @@ std::string termCaseName(const ::testing::TestParamInfo<std::tuple<int, Shape, u
   return term + "_" + test::shapeName(std::get<1>(p.param)) + "_" + std::to_string(std::get<2>(p.param));
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllTerms, ForceTermDerivatives,
-    ::testing::Combine(::testing::Values(0, 1, 2),
-                       ::testing::Values(Shape::kRandom, Shape::kNearlyStraight, Shape::kStronglyBent),
-                       ::testing::Values(1U, 2U, 3U)),
-    termCaseName);
+INSTANTIATE_TEST_SUITE_P(AllTerms, ForceTermDerivatives,
+                         ::testing::Combine(::testing::Values(0, 1, 2),
+                                            ::testing::Values(Shape::kRandom, Shape::kNearlyStraight,
+                                                              Shape::kStronglyBent),
+                                            ::testing::Values(1U, 2U, 3U)),
+                         termCaseName);
 
 // ---- The whole step --------------------------------------------------------------------
 
@@ -125,7 +128,9 @@ struct StepFixture {
   std::vector<GripperCommand> grippers;
 
   StepFixture(Shape shape, unsigned seed, int num_grippers)
-      : rod(test::makeRod(testMaterial(), kMasses, seed)), state(kMasses), grippers(grippersFor(num_grippers)) {
+      : rod(test::makeRod(testMaterial(), kMasses, seed)),
+        state(kMasses),
+        grippers(grippersFor(num_grippers)) {
     state.x = test::makeShape(shape, kMasses, 0.02, seed);
     state.v = test::makeVelocities(kMasses, seed);
   }
@@ -139,7 +144,8 @@ struct StepFixture {
 
   Eigen::VectorXd stepTwists(const Eigen::VectorXd& twists) const {
     std::vector<GripperCommand> g = grippers;
-    for (std::size_t k = 0; k < g.size(); ++k) g[k].twist = twists.segment<3>(3 * static_cast<Eigen::Index>(k));
+    for (std::size_t k = 0; k < g.size(); ++k)
+      g[k].twist = twists.segment<3>(3 * static_cast<Eigen::Index>(k));
     StepData data(kMasses);
     RodState out(kMasses);
     integrator.step(rod, state, g, out, data);
@@ -148,7 +154,8 @@ struct StepFixture {
 
   Eigen::VectorXd twists() const {
     Eigen::VectorXd u(3 * static_cast<Eigen::Index>(grippers.size()));
-    for (std::size_t k = 0; k < grippers.size(); ++k) u.segment<3>(3 * static_cast<Eigen::Index>(k)) = grippers[k].twist;
+    for (std::size_t k = 0; k < grippers.size(); ++k)
+      u.segment<3>(3 * static_cast<Eigen::Index>(k)) = grippers[k].twist;
     return u;
   }
 
@@ -168,8 +175,8 @@ TEST_P(StepDerivatives, StateJacobianMatchesFiniteDifferences) {
   for (unsigned seed = 1; seed <= 3; ++seed) {
     const StepFixture fx(shape, seed, num_grippers);
     const Eigen::MatrixXd analytic = fx.jacobians().denseStateJacobian();
-    const Eigen::MatrixXd numeric =
-        test::centralJacobian([&](const Eigen::VectorXd& x) { return fx.stepState(x); }, pack(fx.state), kStep);
+    const Eigen::MatrixXd numeric = test::centralJacobian(
+        [&](const Eigen::VectorXd& x) { return fx.stepState(x); }, pack(fx.state), kStep);
     // Compare J − I too: the identity would hide errors in the force part.
     const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(analytic.rows(), analytic.cols());
     EXPECT_LT(test::relativeError(analytic, numeric), kTolerance);
@@ -214,11 +221,11 @@ std::string stepCaseName(const ::testing::TestParamInfo<std::tuple<Shape, int>>&
          "_grippers";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Configurations, StepDerivatives,
-    ::testing::Combine(::testing::Values(Shape::kRandom, Shape::kNearlyStraight, Shape::kStronglyBent),
-                       ::testing::Values(0, 1, 2)),
-    stepCaseName);
+INSTANTIATE_TEST_SUITE_P(Configurations, StepDerivatives,
+                         ::testing::Combine(::testing::Values(Shape::kRandom, Shape::kNearlyStraight,
+                                                              Shape::kStronglyBent),
+                                            ::testing::Values(0, 1, 2)),
+                         stepCaseName);
 
 // Through the spline: d X_{t+1} / dθ = (∂X'/∂u)(du/dθ) at every kind of instant.
 TEST(StepDerivatives, CoefficientJacobianThroughTheSpline) {
@@ -241,8 +248,9 @@ TEST(StepDerivatives, CoefficientJacobianThroughTheSpline) {
       const int count = schedule.commands(t, th, commands);
       StepData data(kMasses);
       RodState out(kMasses);
-      integrator.step(rod, state, std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)),
-                      out, data);
+      integrator.step(rod, state,
+                      std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)), out,
+                      data);
       return pack(out);
     };
     std::array<GripperCommand, kMaxGrippers> commands{};
@@ -250,8 +258,9 @@ TEST(StepDerivatives, CoefficientJacobianThroughTheSpline) {
     StepData data(kMasses);
     RodState out(kMasses);
     StepJacobians jac(kMasses);
-    integrator.step(rod, state, std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)),
-                    out, data, &jac);
+    integrator.step(rod, state,
+                    std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(count)), out,
+                    data, &jac);
     const Eigen::MatrixXd analytic = jac.denseControlJacobian() * schedule.twistJacobian(t);
     const Eigen::MatrixXd numeric = test::centralJacobian(stepWith, theta, kStep);
     EXPECT_LT(test::relativeError(analytic, numeric), kTolerance) << "t = " << t;

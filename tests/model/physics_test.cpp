@@ -29,12 +29,14 @@ Eigen::Matrix2Xd arcShape(int n, double h, double turn) {
 }
 
 Eigen::Matrix2Xd straightShape(int n, double h) {
-  return polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Zero(n - 1), Eigen::VectorXd::Constant(n - 1, h));
+  return polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Zero(n - 1),
+                            Eigen::VectorXd::Constant(n - 1, h));
 }
 
 // Runs `steps` free steps (no grasp) and calls `observe(t, state)` after each.
 template <class Observe>
-void runFree(const SymplecticEuler& integrator, const Rod& rod, RodState& state, int steps, Observe&& observe) {
+void runFree(const SymplecticEuler& integrator, const Rod& rod, RodState& state, int steps,
+             Observe&& observe) {
   RodState next(rod.numMasses());
   StepData data(rod.numMasses());
   for (int t = 1; t <= steps; ++t) {
@@ -61,8 +63,9 @@ TEST(Physics, CurvedRopeInItsRestShapeStaysPut) {
     const std::array<GripperCommand, 1> grip{GripperCommand{6, Eigen::Vector3d::Zero()}};
     double worst = 0.0;
     for (int t = 0; t < 1000; ++t) {
-      integrator.step(system.rod, state, held ? std::span<const GripperCommand>(grip) : std::span<const GripperCommand>{},
-                      next, data);
+      integrator.step(system.rod, state,
+                      held ? std::span<const GripperCommand>(grip) : std::span<const GripperCommand>{}, next,
+                      data);
       std::swap(state, next);
       worst = std::max(worst, (state.x - shape).cwiseAbs().maxCoeff());
     }
@@ -75,7 +78,7 @@ TEST(Physics, CurvedRopeInItsRestShapeStaysPut) {
 struct EnergyRecord {
   double max_error = 0.0;   // max |E − E0| / E0
   double mean_error = 0.0;  // mean |E − E0| / E0
-  double drift = 0.0;      // |mean E over the last tenth − mean over the first tenth| / E0
+  double drift = 0.0;       // |mean E over the last tenth − mean over the first tenth| / E0
 };
 
 EnergyRecord energyRun(double dt, int steps) {
@@ -114,8 +117,9 @@ TEST(Physics, EnergyIsConservedWithoutFrictionWithinABoundThatShrinksWithDt) {
   const EnergyRecord paper = energyRun(1e-3, 100000);
   EXPECT_LT(paper.max_error, 0.05);
   for (const EnergyRecord& r : {paper, coarse, fine, finer}) EXPECT_LT(r.drift, 0.1 * r.max_error);
-  RecordProperty("energy_error", std::to_string(paper.max_error) + " " + std::to_string(coarse.max_error) + " " +
-                                     std::to_string(fine.max_error) + " " + std::to_string(finer.max_error));
+  RecordProperty("energy_error", std::to_string(paper.max_error) + " " + std::to_string(coarse.max_error) +
+                                     " " + std::to_string(fine.max_error) + " " +
+                                     std::to_string(finer.max_error));
 }
 
 // ---- Discrete Euler buckling -----------------------------------------------------------
@@ -144,7 +148,9 @@ double smallestEigenvalue(const Rod& rod, double load) {
       EXPECT_EQ(hessian(2 * a, 2 * b + 1), 0.0) << "axial and transverse coordinates couple";
     }
   }
-  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(transverse, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(transverse, Eigen::EigenvaluesOnly)
+      .eigenvalues()
+      .minCoeff();
 }
 
 // The load at which the smallest eigenvalue crosses zero, by bisection.
@@ -197,9 +203,9 @@ TEST(Physics, DiscreteEulerBucklingLoad) {
       EXPECT_NEAR(error / previous_error, 0.25, 0.01) << "n = " << n;
     }
     previous_error = error;
-    RecordProperty("buckling_n" + std::to_string(n),
-                   std::to_string(stiff) + " N (P_n " + std::to_string(discrete) + ", continuum " +
-                       std::to_string(continuum) + ")");
+    RecordProperty("buckling_n" + std::to_string(n), std::to_string(stiff) + " N (P_n " +
+                                                         std::to_string(discrete) + ", continuum " +
+                                                         std::to_string(continuum) + ")");
   }
 }
 
@@ -320,7 +326,8 @@ TEST(Physics, RotatingAndTranslatingTheTaskMovesTheTrajectoryRigidly) {
   const Eigen::Matrix2Xd initial = arcShape(20, 0.02, 1.5);
   const Eigen::Matrix2Xd moved_initial = (rot * initial).colwise() + shift;
   const EnsembleOptions options{3, 0.2, 9};
-  const auto systems = makeEnsemble(material, nominalShape(initial, 0.02), options, EnsemblePurpose::kOptimization);
+  const auto systems =
+      makeEnsemble(material, nominalShape(initial, 0.02), options, EnsemblePurpose::kOptimization);
   const auto moved_systems =
       makeEnsemble(material, nominalShape(moved_initial, 0.02), options, EnsemblePurpose::kOptimization);
 
@@ -353,12 +360,12 @@ TEST(Physics, RotatingAndTranslatingTheTaskMovesTheTrajectoryRigidly) {
                     [&](int, const RodState& s, std::span<const GripperCommand>) { frames.push_back(s.x); });
     double worst = 0.0;
     std::size_t frame = 0;
-    const RolloutResult result = simulateRollout(
-        integrator, moved_systems[i].rod, moved_systems[i].initial, schedule, moved_theta,
-        [&](int, const RodState& s, std::span<const GripperCommand>) {
-          const Eigen::Matrix2Xd expected = (rot * frames[frame++]).colwise() + shift;
-          worst = std::max(worst, (s.x - expected).cwiseAbs().maxCoeff());
-        });
+    const RolloutResult result =
+        simulateRollout(integrator, moved_systems[i].rod, moved_systems[i].initial, schedule, moved_theta,
+                        [&](int, const RodState& s, std::span<const GripperCommand>) {
+                          const Eigen::Matrix2Xd expected = (rot * frames[frame++]).colwise() + shift;
+                          worst = std::max(worst, (s.x - expected).cwiseAbs().maxCoeff());
+                        });
     EXPECT_FALSE(result.diverged);
     EXPECT_EQ(frame, frames.size());
     EXPECT_LT(worst, 1e-9) << "system " << i;

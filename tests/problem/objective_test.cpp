@@ -12,10 +12,12 @@ constexpr int kMasses = 8;
 
 // The running cost as a function of z = (x^t, v^t, v^{t−1}, u).
 struct RunningFixture {
-  Objective objective{ObjectiveWeights{100.0, 1.0, 0.1, 1e-4, 100.0}, Eigen::Matrix2Xd::Zero(2, kMasses), 1e-3};
+  Objective objective{ObjectiveWeights{100.0, 1.0, 0.1, 1e-4, 100.0}, Eigen::Matrix2Xd::Zero(2, kMasses),
+                      1e-3};
   RodState before{kMasses};
   RodState after{kMasses};
-  std::vector<GripperCommand> commands{{0, Eigen::Vector3d(0.1, -0.2, 0.7)}, {4, Eigen::Vector3d(-0.3, 0.05, 1.5)}};
+  std::vector<GripperCommand> commands{{0, Eigen::Vector3d(0.1, -0.2, 0.7)},
+                                       {4, Eigen::Vector3d(-0.3, 0.05, 1.5)}};
 
   RunningFixture() {
     // Strongly bent: some consecutive springs point against each other, so the fold term is on.
@@ -26,7 +28,8 @@ struct RunningFixture {
 
   Eigen::VectorXd z() const {
     Eigen::VectorXd z(6 * kMasses + 6);
-    z << test::flatten(after.x), test::flatten(after.v), test::flatten(before.v), commands[0].twist, commands[1].twist;
+    z << test::flatten(after.x), test::flatten(after.v), test::flatten(before.v), commands[0].twist,
+        commands[1].twist;
     return z;
   }
 
@@ -55,7 +58,9 @@ TEST(Objective, RunningGradientAndHessianAreExact) {
   Eigen::VectorXd gradient;
   Eigen::MatrixXd hessian;
   fx.objective.runningDerivatives(fx.before, fx.after, fx.commands, gradient, hessian);
-  const auto scalar = [&](const Eigen::VectorXd& z) { return Eigen::VectorXd::Constant(1, fx.cost(z)); };
+  const auto scalar = [&](const Eigen::VectorXd& z) {
+    return Eigen::VectorXd::Constant(1, fx.cost(z));
+  };
   const Eigen::MatrixXd numeric_gradient = test::centralJacobian(scalar, fx.z(), 1e-6);
   EXPECT_LT(test::relativeError(gradient.transpose(), numeric_gradient), 1e-6);
 
@@ -89,12 +94,12 @@ TEST(Objective, TermsHaveThePapersFormIntegratedOverTime) {
   const std::array<GripperCommand, 1> command{GripperCommand{0, Eigen::Vector3d(1.0, 2.0, 2.0)}};
   CostTerms terms;
   objective.addRunning(before, after, command, terms);
-  EXPECT_DOUBLE_EQ(terms.velocity, 0.01 * 5.0 * 5.0);               // Δt w_v |v|²
-  EXPECT_DOUBLE_EQ(terms.acceleration, 7.0 / 0.01 * 2.0);           // Δt w_a |Δv/Δt|²
-  EXPECT_DOUBLE_EQ(terms.control, 0.01 * 3.0 * 9.0);                // Δt w_u |u|²
-  EXPECT_DOUBLE_EQ(terms.fold, 0.01 * 11.0 * 1.0);                  // Δt w_fold (−min(c,0)³)
+  EXPECT_DOUBLE_EQ(terms.velocity, 0.01 * 5.0 * 5.0);      // Δt w_v |v|²
+  EXPECT_DOUBLE_EQ(terms.acceleration, 7.0 / 0.01 * 2.0);  // Δt w_a |Δv/Δt|²
+  EXPECT_DOUBLE_EQ(terms.control, 0.01 * 3.0 * 9.0);       // Δt w_u |u|²
+  EXPECT_DOUBLE_EQ(terms.fold, 0.01 * 11.0 * 1.0);         // Δt w_fold (−min(c,0)³)
   objective.addTerminal(after, terms);
-  EXPECT_DOUBLE_EQ(terms.goal, 2.0 * 1.0);                          // w_goal |x − x̃|²
+  EXPECT_DOUBLE_EQ(terms.goal, 2.0 * 1.0);  // w_goal |x − x̃|²
 }
 
 }  // namespace

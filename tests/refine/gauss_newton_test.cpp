@@ -13,11 +13,12 @@ namespace {
 RobustProblem makeProblem(int systems, double duration = 0.05) {
   RodMaterial material;
   material.bending_stiffness = 2e-4;
-  const Eigen::Matrix2Xd initial =
-      polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
+  const Eigen::Matrix2Xd initial = polylineFromAngles(
+      Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
   Eigen::Matrix2Xd target = initial;
   target.row(1).array() += 0.004;
-  const auto ensemble = makeEnsemble(material, initial, EnsembleOptions{systems, 0.1, 2}, EnsemblePurpose::kOptimization);
+  const auto ensemble =
+      makeEnsemble(material, initial, EnsembleOptions{systems, 0.1, 2}, EnsemblePurpose::kOptimization);
   ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, duration, 2, 1e-3);
   return {ensemble, schedule, Objective(ObjectiveWeights{}, target, 1e-3), SymplecticEuler(1e-3)};
 }
@@ -81,8 +82,8 @@ TEST(GaussNewton, InterruptAndTimeLimitStopAtTheNextIteration) {
   options.gradient_tolerance = 1e-14;
   options.interrupt = &stop;
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
-  const GaussNewtonSummary summary =
-      solveGaussNewton(problem, theta, options, [&](const GaussNewtonIteration& it) { stop = it.iteration >= 2; });
+  const GaussNewtonSummary summary = solveGaussNewton(
+      problem, theta, options, [&](const GaussNewtonIteration& it) { stop = it.iteration >= 2; });
   EXPECT_EQ(summary.termination, GaussNewtonTermination::kInterrupted);
   EXPECT_EQ(summary.iterations.size(), 2U);
 

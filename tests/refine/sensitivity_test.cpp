@@ -19,8 +19,10 @@ RobustProblem makeProblem(double fold_weight = 100.0) {
   material.bending_stiffness = 2e-4;
   Eigen::VectorXd angles(11);
   for (int e = 0; e < 11; ++e) angles(e) = (e % 2 == 0 ? 0.0 : 1.0) * 2.2 + 0.05 * e;
-  const Eigen::Matrix2Xd initial = polylineFromAngles(Eigen::Vector2d::Zero(), angles, Eigen::VectorXd::Constant(11, 0.02));
-  const auto systems = makeEnsemble(material, initial, EnsembleOptions{3, 0.2, 4}, EnsemblePurpose::kOptimization);
+  const Eigen::Matrix2Xd initial =
+      polylineFromAngles(Eigen::Vector2d::Zero(), angles, Eigen::VectorXd::Constant(11, 0.02));
+  const auto systems =
+      makeEnsemble(material, initial, EnsembleOptions{3, 0.2, 4}, EnsemblePurpose::kOptimization);
   Eigen::Matrix2Xd target = initial;
   target.row(0).array() += 0.03;
   const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{2, 9}}, GraspStep{{5}}};
@@ -48,7 +50,8 @@ TEST(Sensitivity, GradientMatchesFiniteDifferencesOfTheObjective) {
     ASSERT_GT(d.terms.fold, 0.0) << "the fold term must be active";
     EXPECT_NEAR(d.cost, problem.cost(theta), 1e-12 * d.cost);
     const Eigen::MatrixXd numeric = test::centralJacobian(
-        [&](const Eigen::VectorXd& th) { return Eigen::VectorXd::Constant(1, problem.cost(th)); }, theta, 1e-6);
+        [&](const Eigen::VectorXd& th) { return Eigen::VectorXd::Constant(1, problem.cost(th)); }, theta,
+        1e-6);
     EXPECT_LT(test::relativeError(d.gradient.transpose(), numeric), 1e-6);
   }
 }

@@ -14,9 +14,12 @@ enum class Shape { kRandom, kNearlyStraight, kStronglyBent };
 
 inline const char* shapeName(Shape s) {
   switch (s) {
-    case Shape::kRandom: return "random";
-    case Shape::kNearlyStraight: return "nearly_straight";
-    case Shape::kStronglyBent: return "strongly_bent";
+    case Shape::kRandom:
+      return "random";
+    case Shape::kNearlyStraight:
+      return "nearly_straight";
+    case Shape::kStronglyBent:
+      return "strongly_bent";
   }
   return "?";
 }
@@ -32,9 +35,15 @@ inline Eigen::Matrix2Xd makeShape(Shape shape, int n, double h, unsigned seed, b
   for (int e = 0; e < n - 1; ++e) {
     double turn = 0.0;
     switch (shape) {
-      case Shape::kRandom: turn = 0.8 * unit(rng); break;
-      case Shape::kNearlyStraight: turn = 1e-3 * unit(rng); break;
-      case Shape::kStronglyBent: turn = (e % 2 == 0 ? 1.0 : -1.0) * (2.0 + 0.6 * std::abs(unit(rng))); break;
+      case Shape::kRandom:
+        turn = 0.8 * unit(rng);
+        break;
+      case Shape::kNearlyStraight:
+        turn = 1e-3 * unit(rng);
+        break;
+      case Shape::kStronglyBent:
+        turn = (e % 2 == 0 ? 1.0 : -1.0) * (2.0 + 0.6 * std::abs(unit(rng)));
+        break;
     }
     angle += e == 0 ? 0.0 : turn;
     angles(e) = angle;

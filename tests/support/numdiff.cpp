@@ -24,9 +24,8 @@ double relativeError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return scale > 0.0 ? (a - b).norm() / scale : (a - b).norm();
 }
 
-TaylorResult taylorTest(const VectorFunction& f, const Eigen::MatrixXd& jacobian,
-                        const Eigen::VectorXd& x, const Eigen::VectorXd& direction, double eps0,
-                        int count) {
+TaylorResult taylorTest(const VectorFunction& f, const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& x,
+                        const Eigen::VectorXd& direction, double eps0, int count) {
   TaylorResult result;
   const Eigen::VectorXd f0 = f(x);
   const Eigen::VectorXd slope = jacobian * direction;
@@ -84,8 +83,9 @@ void NumDiffForceTerm::addForce(const Rod& rod, const RodState& state, Eigen::Ma
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
       if (BlockBandMatrix<2>::inBand(i, j)) continue;
-      DLOPLAN_ASSERT((dx.block<2, 2>(2 * i, 2 * j).norm() == 0.0 && dv.block<2, 2>(2 * i, 2 * j).norm() == 0.0),
-                     "force couples masses outside the band");
+      DLOPLAN_ASSERT(
+          (dx.block<2, 2>(2 * i, 2 * j).norm() == 0.0 && dv.block<2, 2>(2 * i, 2 * j).norm() == 0.0),
+          "force couples masses outside the band");
     }
   }
 }

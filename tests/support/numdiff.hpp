@@ -28,9 +28,8 @@ struct TaylorResult {
   std::vector<double> remainder;
   std::vector<double> order;
 };
-TaylorResult taylorTest(const VectorFunction& f, const Eigen::MatrixXd& jacobian,
-                        const Eigen::VectorXd& x, const Eigen::VectorXd& direction, double eps0,
-                        int count);
+TaylorResult taylorTest(const VectorFunction& f, const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& x,
+                        const Eigen::VectorXd& direction, double eps0, int count);
 
 // A ForceTerm whose Jacobians are central differences of another term's force.
 class NumDiffForceTerm final : public ForceTerm {

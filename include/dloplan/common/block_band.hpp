@@ -43,8 +43,7 @@ class BlockBandMatrix {
 
  private:
   [[nodiscard]] std::size_t index(int i, int j) const {
-    DLOPLAN_ASSERT(i >= 0 && i < rows_ && j >= 0 && j < rows_ && inBand(i, j),
-                   "block outside the band");
+    DLOPLAN_ASSERT(i >= 0 && i < rows_ && j >= 0 && j < rows_ && inBand(i, j), "block outside the band");
     return static_cast<std::size_t>(i) * kBand + static_cast<std::size_t>(j - i + kHalfBand);
   }
 

@@ -19,11 +19,9 @@ class InputError : public std::runtime_error {
 
 // Programmer errors: a broken invariant inside the library. Always checked (cheap checks
 // only; never inside the per-mass inner loops).
-[[noreturn]] void assertionFailed(const char* condition, const char* file, int line,
-                                  const char* message);
+[[noreturn]] void assertionFailed(const char* condition, const char* file, int line, const char* message);
 
 }  // namespace dloplan
 
-#define DLOPLAN_ASSERT(condition, message)                                      \
-  ((condition) ? static_cast<void>(0)                                           \
-               : ::dloplan::assertionFailed(#condition, __FILE__, __LINE__, message))
+#define DLOPLAN_ASSERT(condition, message) \
+  ((condition) ? static_cast<void>(0) : ::dloplan::assertionFailed(#condition, __FILE__, __LINE__, message))

@@ -11,8 +11,8 @@ namespace dloplan {
 // The reference (double precision) rollout of a schedule under θ.
 struct RolloutResult {
   RodState final_state;
-  int steps_taken = 0;     // < schedule.numTimeSteps() when diverged
-  bool diverged = false;   // a position or velocity became non-finite
+  int steps_taken = 0;    // < schedule.numTimeSteps() when diverged
+  bool diverged = false;  // a position or velocity became non-finite
 };
 
 // Called with (t, state) for t = 0 (the initial state) and after each step t − 1 → t, and
@@ -20,8 +20,8 @@ struct RolloutResult {
 using RolloutObserver =
     std::function<void(int t, const RodState& state, std::span<const GripperCommand> commands)>;
 
-RolloutResult simulateRollout(const SymplecticEuler& integrator, const Rod& rod,
-                              const RodState& initial, const ControlSchedule& schedule,
-                              const Eigen::VectorXd& theta, const RolloutObserver& observer = {});
+RolloutResult simulateRollout(const SymplecticEuler& integrator, const Rod& rod, const RodState& initial,
+                              const ControlSchedule& schedule, const Eigen::VectorXd& theta,
+                              const RolloutObserver& observer = {});
 
 }  // namespace dloplan

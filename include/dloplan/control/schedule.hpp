@@ -30,8 +30,7 @@ class ControlSchedule {
 
   // Throws InputError when duration or settle is not a whole number of time steps, or
   // pieces < 1.
-  ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt,
-                  double settle = 0.0);
+  ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt, double settle = 0.0);
 
   [[nodiscard]] const GraspSequence& sequence() const { return sequence_; }
   [[nodiscard]] int numSteps() const { return static_cast<int>(sequence_.size()); }
@@ -60,8 +59,7 @@ class ControlSchedule {
   [[nodiscard]] Instant at(int t) const;
 
   // The grippers' commands at time step t under θ; returns how many (0 while settling).
-  int commands(int t, const Eigen::VectorXd& theta,
-               std::array<GripperCommand, kMaxGrippers>& out) const;
+  int commands(int t, const Eigen::VectorXd& theta, std::array<GripperCommand, kMaxGrippers>& out) const;
 
   // du/dθ at time step t: (3 × grippers) × parameterCount(), gripper g's (vx, vy, ω) in rows
   // 3g..3g+2. Zero while settling.

@@ -20,9 +20,9 @@ namespace dloplan {
 struct GraspSettings {
   std::vector<int> points;  // default: 4 evenly spaced including the ends
   int sequence_length = 3;
-  double duration = 1.0;    // s per grasp step
-  int pieces = 2;           // H, cubic pieces per step and channel
-  double settle = 0.0;      // s without grasp after the last step
+  double duration = 1.0;                 // s per grasp step
+  int pieces = 2;                        // H, cubic pieces per step and channel
+  double settle = 0.0;                   // s without grasp after the last step
   std::vector<GraspSequence> sequences;  // explicit list, or all points^sequence_length
 };
 
@@ -31,17 +31,17 @@ struct Task {
   std::string description;
   RodMaterial material;
   int num_masses = 20;
-  double rest_length = 0.0;   // m, uniform; default: the initial polyline's length / (N − 1)
-  Eigen::Matrix2Xd initial;   // N points: the file's, resampled by arc length if needed
-  Eigen::Matrix2Xd nominal;   // the nominal rope: `initial` rebuilt with the rest length
-  Eigen::Matrix2Xd target;    // N points
+  double rest_length = 0.0;  // m, uniform; default: the initial polyline's length / (N − 1)
+  Eigen::Matrix2Xd initial;  // N points: the file's, resampled by arc length if needed
+  Eigen::Matrix2Xd nominal;  // the nominal rope: `initial` rebuilt with the rest length
+  Eigen::Matrix2Xd target;   // N points
   GraspSettings grasps;
   double dt = 1e-3;
   EnsembleOptions robust;
   MppiOptions mppi;
   ObjectiveWeights weights;
-  GaussNewtonOptions refine;  // gradient_tolerance and max_iterations from the file
-  StabilityEstimate stability;     // of the nominal rope at rest
+  GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
+  StabilityEstimate stability;        // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors
 
   [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {

@@ -16,8 +16,7 @@ namespace dloplan {
 
 // The polyline that starts at `start` and whose edge e has direction angles(e) and length
 // lengths(e).
-[[nodiscard]] Eigen::Matrix2Xd polylineFromAngles(const Eigen::Vector2d& start,
-                                                  const Eigen::VectorXd& angles,
+[[nodiscard]] Eigen::Matrix2Xd polylineFromAngles(const Eigen::Vector2d& start, const Eigen::VectorXd& angles,
                                                   const Eigen::VectorXd& lengths);
 
 }  // namespace dloplan

@@ -7,11 +7,11 @@ namespace dloplan {
 // Material of a mass-spring rod in SI units. Defaults: the paper's Table I and line rope,
 // and our choices where the paper is silent (docs/model.md gives the reasoning).
 struct RodMaterial {
-  double mass = 1.0;                // kg per mass point
-  double stretch_stiffness = 5e4;   // N/m per spring (1 % strain under full friction load)
+  double mass = 1.0;                  // kg per mass point
+  double stretch_stiffness = 5e4;     // N/m per spring (1 % strain under full friction load)
   double bending_stiffness = 1.4e-4;  // α, N·m²; equals the continuum EI (docs/model.md)
-  double friction = 0.5;            // μ, N: Coulomb force on a sliding mass point
-  double friction_smoothing = 0.1;  // d, m/s: speed below which friction turns viscous
+  double friction = 0.5;              // μ, N: Coulomb force on a sliding mass point
+  double friction_smoothing = 0.1;    // d, m/s: speed below which friction turns viscous
 };
 
 // Positions and velocities of all masses; column i is mass i.

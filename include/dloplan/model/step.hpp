@@ -75,8 +75,8 @@ class SymplecticEuler {
 
   // Advances `in` by one step into `out` (which must not alias `in`). Grippers must hold
   // disjoint pairs inside the rod. With `jacobians`, also the step's derivatives.
-  void step(const Rod& rod, const RodState& in, std::span<const GripperCommand> grippers,
-            RodState& out, StepData& data, StepJacobians* jacobians = nullptr) const;
+  void step(const Rod& rod, const RodState& in, std::span<const GripperCommand> grippers, RodState& out,
+            StepData& data, StepJacobians* jacobians = nullptr) const;
 
   // Sum of all terms' forces (and Jacobians) at `state`.
   void forces(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
@@ -88,8 +88,7 @@ class SymplecticEuler {
 };
 
 // Exact rigid update of a grasped pair (p, q) by a twist over dt; keeps |x_p − x_q|.
-void moveGraspedPair(const Eigen::Vector2d& xp, const Eigen::Vector2d& xq,
-                     const Eigen::Vector3d& twist, double dt, Eigen::Vector2d& xp_next,
-                     Eigen::Vector2d& xq_next);
+void moveGraspedPair(const Eigen::Vector2d& xp, const Eigen::Vector2d& xq, const Eigen::Vector3d& twist,
+                     double dt, Eigen::Vector2d& xp_next, Eigen::Vector2d& xq_next);
 
 }  // namespace dloplan

@@ -65,7 +65,7 @@ struct SequenceOutcome {
 
 struct PlannerSummary {
   std::vector<SequenceOutcome> sequences;  // every sequence refined, in task order
-  int chosen = -1;                          // index of the best
+  int chosen = -1;                         // index of the best
   double coarse_seconds = 0.0;
   double refine_seconds = 0.0;
   double total_seconds = 0.0;
@@ -77,6 +77,7 @@ struct PlannerSummary {
 
 // Algorithm 1. With mppi.iterations == 0 every sequence is refined from a zero control (the
 // paper's "gradient based optimization starting from a zero guess") and the best is kept.
-PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options, const PlannerCallback& callback = {});
+PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
+                    const PlannerCallback& callback = {});
 
 }  // namespace dloplan

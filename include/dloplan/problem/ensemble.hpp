@@ -13,7 +13,7 @@ namespace dloplan {
 // offset by ξ_e ~ N(0, σ²), rebuilt from mass 0 with the rest lengths. Every system rests
 // in its own initial shape (its rest curvature is that shape's curvature).
 struct EnsembleOptions {
-  int systems = 8;               // N_ξ, the nominal one included
+  int systems = 8;                // N_ξ, the nominal one included
   double perturbation_std = 0.2;  // σ_ξ, rad
   std::uint64_t seed = 1;
 };

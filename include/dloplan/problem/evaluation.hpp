@@ -14,11 +14,11 @@ namespace dloplan {
 // shapes. Standard deviations are over systems, with divisor N (population).
 struct EvaluationResult {
   int systems = 0;
-  int diverged = 0;                     // systems whose rollout became non-finite (cost +inf)
-  std::vector<double> terminal_costs;   // per system
+  int diverged = 0;                    // systems whose rollout became non-finite (cost +inf)
+  std::vector<double> terminal_costs;  // per system
   double mean_terminal_cost = 0.0;
   double std_terminal_cost = 0.0;
-  double mean_position_std = 0.0;       // mean over masses and axes of the std of x^T, m
+  double mean_position_std = 0.0;  // mean over masses and axes of the std of x^T, m
   std::vector<Eigen::Matrix2Xd> final_positions;
 };
 

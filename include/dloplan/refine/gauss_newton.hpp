@@ -14,13 +14,13 @@ namespace dloplan {
 // Levenberg–Marquardt-globalized Gauss–Newton on a robust problem (the paper's "newton",
 // Sec. IV-E). A trial step that does not lower the cost is never accepted.
 struct GaussNewtonOptions {
-  double gradient_tolerance = 1e-3;  // stop when |g|₂ falls below
-  int max_iterations = 200;          // derivative evaluations
-  double initial_damping = 1e-4;     // λ relative to diag(H) (Marquardt scaling)
-  double max_damping = 1e12;         // λ above which no descent step exists: no progress
+  double gradient_tolerance = 1e-3;      // stop when |g|₂ falls below
+  int max_iterations = 200;              // derivative evaluations
+  double initial_damping = 1e-4;         // λ relative to diag(H) (Marquardt scaling)
+  double max_damping = 1e12;             // λ above which no descent step exists: no progress
   double min_relative_decrease = 1e-12;  // accepted steps that gain less stop the solve
   double time_limit_seconds = std::numeric_limits<double>::infinity();
-  int threads = 0;                   // 0: OpenMP's default
+  int threads = 0;                               // 0: OpenMP's default
   const std::atomic<bool>* interrupt = nullptr;  // set to stop at the next check
 
   // Returns false and sets `error` (naming the field) when an option is out of range.
@@ -30,10 +30,10 @@ struct GaussNewtonOptions {
 enum class GaussNewtonTermination {
   kGradientTolerance,  // converged
   kMaxIterations,
-  kNoProgress,         // no cost-lowering step could be found, or steps gain nothing
+  kNoProgress,  // no cost-lowering step could be found, or steps gain nothing
   kTimeLimit,
   kInterrupted,
-  kDiverged,           // the initial control's rollout diverged
+  kDiverged,  // the initial control's rollout diverged
 };
 const char* toString(GaussNewtonTermination termination);
 

@@ -14,8 +14,8 @@ namespace dloplan {
 // J_XX is exact for the quadratic terms; for the fold term its positive semidefinite part
 // ρ''(c) ∇c ∇cᵀ is used, so H is positive semidefinite.
 struct RobustDerivatives {
-  double cost = 0.0;       // mean over systems; +inf when a rollout diverged
-  CostTerms terms;          // mean terms
+  double cost = 0.0;  // mean over systems; +inf when a rollout diverged
+  CostTerms terms;    // mean terms
   Eigen::VectorXd gradient;
   Eigen::MatrixXd hessian;  // symmetric
   bool diverged = false;

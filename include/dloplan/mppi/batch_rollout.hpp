@@ -1,0 +1,59 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "dloplan/problem/robust_problem.hpp"
+
+namespace dloplan {
+
+// Float32 rollouts of many controls over the whole ensemble at once: the coarse search's hot
+// loop (DESIGN.md, "Where the time goes"). The batch is (control sample × system) pairs,
+// stored as structure of arrays with the batch innermost, in blocks of kLanes lanes that the
+// compiler turns into SIMD registers. Costs accumulate on the fly (no trajectory is stored),
+// in double per lane; the physics and the objective are those of the double-precision
+// reference (RobustProblem), term by term. A lane whose state becomes non-finite costs +inf.
+class BatchRollout {
+ public:
+  static constexpr int kLanes = 16;
+
+  explicit BatchRollout(const RobustProblem& problem);
+
+  [[nodiscard]] int parameterCount() const { return parameters_; }
+  [[nodiscard]] int numSystems() const { return systems_; }
+
+  // costs(k) = mean over the systems of the robust cost of control thetas.col(k), +inf when
+  // any of its rollouts diverges. Independent of `threads`.
+  void evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& costs, int threads = 0) const;
+
+  // Final positions of every (sample, system) pair, for tests: positions[k * systems + i].
+  void finalPositions(const Eigen::MatrixXf& thetas, std::vector<Eigen::Matrix2Xd>& positions) const;
+
+  // Mass points × steps simulated per control sample (for mass-steps/s).
+  [[nodiscard]] double massStepsPerSample() const;
+
+ private:
+  struct Block;
+  void runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
+                std::vector<Eigen::Matrix2Xd>* positions) const;
+
+  // Shared by all lanes.
+  int masses_ = 0;
+  int systems_ = 0;
+  int parameters_ = 0;
+  float dt_ = 0.0F;
+  float stiffness_ = 0.0F;
+  float inv_mass_ = 0.0F;
+  float friction_ = 0.0F;
+  float smoothing2_ = 0.0F;
+  std::vector<float> rest_lengths_;  // per edge
+  std::vector<float> bend_weights_;  // α / l̄_i per interior node
+  ObjectiveWeights weights_;
+  std::vector<double> target_;  // 2N, interleaved
+  ControlSchedule schedule_;
+  // Per system.
+  std::vector<std::vector<float>> rest_curvature_;  // [system][node]
+  std::vector<std::vector<float>> initial_x_;       // [system][2N]
+};
+
+}  // namespace dloplan
