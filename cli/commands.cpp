@@ -49,14 +49,25 @@ void printWarnings(const Task& task, const std::string& path, bool quiet) {
 
 }  // namespace
 
+// A task, a plan for it and the schedule that runs the plan under the task.
+struct TaskAndPlan {
+  Task task;
+  Plan plan;
+  ControlSchedule schedule;
+};
+
+TaskAndPlan loadTaskAndPlan(const std::string& task_path, const std::string& plan_path, bool quiet) {
+  Task task = loadNamed(task_path, [](const std::string& p) { return loadTask(p); });
+  Plan plan = loadNamed(plan_path, [](const std::string& p) { return loadPlan(p); });
+  printWarnings(task, task_path, quiet);
+  ControlSchedule schedule = loadNamed(plan_path, [&](const std::string&) { return plan.schedule(task); });
+  return {std::move(task), std::move(plan), std::move(schedule)};
+}
+
 int runSimulate(const SimulateArgs& args) {
   if (args.every < 1) throw InputError("--every", fmt::format("must be at least 1, got {}", args.every));
   refuseOverwritingInput(args.output, {args.task, args.plan});
-  const Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
-  const Plan plan = loadNamed(args.plan, [](const std::string& p) { return loadPlan(p); });
-  printWarnings(task, args.task, args.quiet);
-  const ControlSchedule schedule =
-      loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
+  const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
 
   const RodSystem system = restingSystem(task.material, task.nominal);
   const SymplecticEuler integrator(task.dt);
@@ -146,11 +157,7 @@ int runEvaluate(const EvaluateArgs& args) {
     throw InputError("--systems", fmt::format("must be between 1 and 100000, got {}", args.systems));
   }
   refuseOverwritingInput(args.output, {args.task, args.plan});
-  const Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
-  const Plan plan = loadNamed(args.plan, [](const std::string& p) { return loadPlan(p); });
-  printWarnings(task, args.task, args.quiet);
-  const ControlSchedule schedule =
-      loadNamed(args.plan, [&](const std::string&) { return plan.schedule(task); });
+  const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
   EnsembleOptions systems = task.robust;
   systems.systems = args.systems;
   if (args.seed) systems.seed = *args.seed;

@@ -107,6 +107,23 @@ int toInteger(const json& value, const std::string& field, int min, int max) {
   return static_cast<int>(v);
 }
 
+GraspStep readGraspStep(const json& value, const std::string& field, int max_point) {
+  if (!value.is_array() || value.empty() || value.size() > kMaxGrippers) {
+    throw InputError(field, "a grasp step must list 1 or 2 grasp points, got " + describe(value) +
+                                (value.is_array() ? fmt::format(" of {}", value.size()) : ""));
+  }
+  GraspStep step;
+  for (std::size_t g = 0; g < value.size(); ++g) {
+    step.points.push_back(toInteger(value[g], fmt::format("{}[{}]", field, g), 0, max_point));
+  }
+  if (step.points.size() == 2 && std::abs(step.points[0] - step.points[1]) < 2) {
+    throw InputError(field, fmt::format("grippers at points {} and {} would hold the same mass; two "
+                                        "grasp points of one step must differ by 2 or more",
+                                        step.points[0], step.points[1]));
+  }
+  return step;
+}
+
 ObjectReader::ObjectReader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
   if (!object_.is_object()) {
     throw InputError(path_.empty() ? "(top level)" : path_, "must be an object, got " + describe(object_));

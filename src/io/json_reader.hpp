@@ -7,6 +7,8 @@
 #include <string>
 #include <string_view>
 
+#include "dloplan/control/schedule.hpp"
+
 namespace dloplan::detail {
 
 using nlohmann::json;
@@ -21,6 +23,9 @@ std::string describe(const json& value);
 double toNumber(const json& value, const std::string& field);
 // A whole number within [min, max].
 int toInteger(const json& value, const std::string& field, int min, int max);
+
+// One grasp step: 1 or 2 grasp points in [0, max_point] whose pairs do not share a mass.
+GraspStep readGraspStep(const json& value, const std::string& field, int max_point);
 
 // Reads an object's fields; finish() rejects keys nobody asked for (a typo must not be
 // silently ignored) and suggests the closest known key.

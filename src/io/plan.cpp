@@ -96,19 +96,7 @@ Plan parsePlan(std::string_view json_text) {
                      "must be a non-empty list of grasp steps, got " + detail::describe(*sequence));
   }
   for (std::size_t k = 0; k < sequence->size(); ++k) {
-    const json& step = (*sequence)[k];
-    const std::string name = fmt::format("sequence[{}]", k);
-    if (!step.is_array() || step.empty() || step.size() > kMaxGrippers) {
-      throw InputError(name, "a grasp step must list 1 or 2 grasp points, got " + detail::describe(step));
-    }
-    GraspStep grasp_step;
-    for (std::size_t g = 0; g < step.size(); ++g) {
-      grasp_step.points.push_back(detail::toInteger(step[g], fmt::format("{}[{}]", name, g), 0, kMaxPoint));
-    }
-    if (grasp_step.points.size() == 2 && std::abs(grasp_step.points[0] - grasp_step.points[1]) < 2) {
-      throw InputError(name, "two grasp points of one step must differ by 2 or more");
-    }
-    plan.sequence.push_back(std::move(grasp_step));
+    plan.sequence.push_back(detail::readGraspStep((*sequence)[k], fmt::format("sequence[{}]", k), kMaxPoint));
   }
   if (top.find("duration") == nullptr) throw InputError("duration", "is required: seconds per grasp step");
   plan.duration = top.positiveNumber("duration", plan.duration);

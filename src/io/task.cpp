@@ -66,23 +66,6 @@ Eigen::Matrix2Xd toMassCount(const Eigen::Matrix2Xd& polyline, int n, const std:
   return polyline;
 }
 
-GraspStep readStep(const json& value, const std::string& field, int num_masses) {
-  if (!value.is_array() || value.empty() || value.size() > kMaxGrippers) {
-    throw InputError(field, "a grasp step must list 1 or 2 grasp points, got " + detail::describe(value) +
-                                (value.is_array() ? fmt::format(" of {}", value.size()) : ""));
-  }
-  GraspStep step;
-  for (std::size_t g = 0; g < value.size(); ++g) {
-    step.points.push_back(detail::toInteger(value[g], fmt::format("{}[{}]", field, g), 0, num_masses - 2));
-  }
-  if (step.points.size() == 2 && std::abs(step.points[0] - step.points[1]) < 2) {
-    throw InputError(field, fmt::format("grippers at points {} and {} would hold the same mass; two "
-                                        "grasp points of one step must differ by 2 or more",
-                                        step.points[0], step.points[1]));
-  }
-  return step;
-}
-
 void readGrasps(ObjectReader& top, Task& task) {
   GraspSettings& g = task.grasps;
   g.points = defaultGraspPoints(task.num_masses);
@@ -122,7 +105,8 @@ void readGrasps(ObjectReader& top, Task& task) {
       }
       GraspSequence sequence;
       for (std::size_t k = 0; k < seq.size(); ++k) {
-        sequence.push_back(readStep(seq[k], fmt::format("{}[{}]", name, k), task.num_masses));
+        sequence.push_back(
+            detail::readGraspStep(seq[k], fmt::format("{}[{}]", name, k), task.num_masses - 2));
       }
       g.sequences.push_back(std::move(sequence));
     }

@@ -1,18 +1,11 @@
 #include "dloplan/planner/planner.hpp"
 
-#include <chrono>
 #include <limits>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/common/stopwatch.hpp"
 
 namespace dloplan {
-
-namespace {
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-}  // namespace
 
 RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
   return {makeEnsemble(material, nominal, ensemble, EnsemblePurpose::kOptimization), schedule(sequence),
@@ -27,7 +20,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
                      "the MPPI coarse search is not available in this version; set mppi.iterations to 0 to "
                      "refine every sequence from a zero control");
   }
-  const Clock::time_point start = Clock::now();
+  const Stopwatch total;
   PlannerSummary summary;
   double best = std::numeric_limits<double>::infinity();
   const int count = static_cast<int>(task.sequences.size());
@@ -40,7 +33,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
     SequenceOutcome outcome;
     outcome.sequence = sequence;
     outcome.theta = Eigen::VectorXd::Zero(problem.parameterCount());
-    const Clock::time_point t0 = Clock::now();
+    const Stopwatch refine_time;
     outcome.refine = solveGaussNewton(problem, outcome.theta, refine, [&](const GaussNewtonIteration& it) {
       if (!callback) return;
       PlannerEvent event;
@@ -48,10 +41,10 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       event.num_sequences = count;
       event.iteration = it;
       event.best_cost = std::min(best, it.cost);
-      event.elapsed_seconds = secondsSince(start);
+      event.elapsed_seconds = total.seconds();
       callback(event);
     });
-    summary.refine_seconds += secondsSince(t0);
+    summary.refine_seconds += refine_time.seconds();
     outcome.initial_cost = outcome.refine.initial_cost;
     outcome.cost = outcome.refine.final_cost;
     if (outcome.cost < best || summary.chosen < 0) {
@@ -66,7 +59,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       event.num_sequences = count;
       event.sequence_cost = summary.sequences.back().cost;
       event.best_cost = best;
-      event.elapsed_seconds = secondsSince(start);
+      event.elapsed_seconds = total.seconds();
       callback(event);
     }
     if (options.interrupt != nullptr && options.interrupt->load()) {
@@ -75,7 +68,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       break;
     }
   }
-  summary.total_seconds = secondsSince(start);
+  summary.total_seconds = total.seconds();
   return summary;
 }
 

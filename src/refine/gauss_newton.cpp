@@ -3,20 +3,13 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
-#include <chrono>
 #include <cmath>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/common/stopwatch.hpp"
 #include "dloplan/refine/sensitivity.hpp"
 
 namespace dloplan {
-
-namespace {
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-}  // namespace
 
 bool GaussNewtonOptions::isValid(std::string* error) const {
   const auto fail = [&](const char* field, const char* what) {
@@ -61,13 +54,13 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
                                     const GaussNewtonOptions& options, const GaussNewtonCallback& callback) {
   std::string error;
   DLOPLAN_ASSERT(options.isValid(&error), "invalid Gauss-Newton options");
-  const Clock::time_point start = Clock::now();
+  const Stopwatch total;
   GaussNewtonSummary summary;
 
   const auto derivativesAt = [&](const Eigen::VectorXd& th) {
-    const Clock::time_point t0 = Clock::now();
+    const Stopwatch t0;
     RobustDerivatives d = computeDerivatives(problem, th, options.threads);
-    summary.derivative_seconds += secondsSince(t0);
+    summary.derivative_seconds += t0.seconds();
     return d;
   };
   RobustDerivatives current = derivativesAt(theta);
@@ -76,7 +69,7 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
   if (current.diverged) {
     summary.termination = GaussNewtonTermination::kDiverged;
     summary.message = "the rollout of the initial control diverged";
-    summary.total_seconds = secondsSince(start);
+    summary.total_seconds = total.seconds();
     return summary;
   }
 
@@ -99,7 +92,7 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
       finish(GaussNewtonTermination::kMaxIterations, fmt::format("{} iterations", options.max_iterations));
       break;
     }
-    if (secondsSince(start) > options.time_limit_seconds) {
+    if (total.seconds() > options.time_limit_seconds) {
       finish(GaussNewtonTermination::kTimeLimit, fmt::format("{:g} s", options.time_limit_seconds));
       break;
     }
@@ -119,10 +112,10 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
     while (damping <= options.max_damping) {
       Eigen::MatrixXd system = current.hessian;
       system.diagonal() += damping * diagonal;
-      const Clock::time_point t_solve = Clock::now();
+      const Stopwatch t_solve;
       const Eigen::LDLT<Eigen::MatrixXd> ldlt(system);
       const Eigen::VectorXd step = ldlt.solve(-current.gradient);
-      summary.linear_solver_seconds += secondsSince(t_solve);
+      summary.linear_solver_seconds += t_solve.seconds();
       record.step_norm = step.norm();
       ++record.trials;
       if (!step.allFinite()) {
@@ -132,9 +125,9 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
       }
       const double predicted = -(current.gradient.dot(step) + 0.5 * step.dot(current.hessian * step));
       const Eigen::VectorXd candidate = theta + step;
-      const Clock::time_point t_trial = Clock::now();
+      const Stopwatch t_trial;
       const double cost = problem.cost(candidate, nullptr, options.threads);
-      summary.trial_seconds += secondsSince(t_trial);
+      summary.trial_seconds += t_trial.seconds();
       if (cost < current.cost) {
         const double rho = (current.cost - cost) / std::max(predicted, 1e-300);
         // Nielsen's update: shrink λ after good agreement, keep it after poor agreement.
@@ -152,7 +145,7 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
     }
     record.cost = current.cost;
     record.damping = damping;
-    record.seconds = secondsSince(start);
+    record.seconds = total.seconds();
     summary.iterations.push_back(record);
     if (callback) callback(record);
     if (current.diverged) {  // cannot happen after an accepted finite cost; keep the invariant visible
@@ -173,7 +166,7 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
   summary.final_cost = current.cost;
   summary.final_terms = current.terms;
   summary.final_gradient_norm = current.gradient.norm();
-  summary.total_seconds = secondsSince(start);
+  summary.total_seconds = total.seconds();
   return summary;
 }
 
