@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "dloplan/common/error.hpp"
@@ -130,23 +131,44 @@ int runPlan(const PlanArgs& args) {
                  "refine {}/{} {}  it {:3d}  cost {:.6g}  |g| {:.3g}  step {:.3g}  λ {:.2g}  {:.1f} s\n",
                  e.sequence + 1, e.num_sequences, seq, e.iteration.iteration, e.iteration.cost,
                  e.iteration.gradient_norm, e.iteration.step_norm, e.iteration.damping, e.elapsed_seconds);
+    } else if (e.kind == PlannerEvent::Kind::kCoarseDone) {
+      const double remaining = e.elapsed_seconds / (e.sequence + 1) * (e.num_sequences - e.sequence - 1);
+      if (terminal || e.sequence + 1 == e.num_sequences) {
+        fmt::print(
+            stderr, "{}coarse [{}/{}] {}  cost {:.6g}  best {:.6g}  {:.1f} s elapsed, ~{:.0f} s left{}",
+            terminal ? "\r\033[K" : "", e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost,
+            e.elapsed_seconds, remaining, terminal && e.sequence + 1 < e.num_sequences ? "" : "\n");
+      }
     } else {
       fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n",
                  e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
     }
   };
   const PlannerSummary summary = plan(planning, options, progress);
+  if (!std::isfinite(summary.best().cost)) {
+    // Every rollout diverged: there is no plan worth writing (and JSON has no infinity).
+    fmt::print(stderr,
+               "dloplan: error: the rollouts of every sequence diverged (non-finite states); no plan "
+               "written. Check the material, dt and the grasps\n");
+    return 3;
+  }
   const Plan result = makePlan(summary, planning, args.threads);
   writeFileAtomically(args.output, planToJson(result));
   if (!args.quiet) {
     const SequenceOutcome& best = summary.best();
     fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1,
                summary.sequences.size(), sequenceText(best.sequence));
+    std::string stages = fmt::format("cost {:.6g} at zero control", best.initial_cost);
+    if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost);
+    if (best.refined) {
+      stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})", best.refine.final_cost,
+                            best.refine.final_terms.goal, toString(best.refine.termination));
+    }
+    fmt::print(stderr, "dloplan: {}\n", stages);
     fmt::print(stderr,
-               "dloplan: cost {:.6g} from zero control, {:.6g} after refinement (goal term {:.6g}); {}\n",
-               best.initial_cost, best.cost, best.refine.final_terms.goal, toString(best.refine.termination));
-    fmt::print(stderr, "dloplan: coarse {:.2f} s, refine {:.2f} s, total {:.2f} s; wrote {}\n",
-               summary.coarse_seconds, summary.refine_seconds, summary.total_seconds, args.output);
+               "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
+               summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,
+               summary.total_seconds, args.output);
   }
   return 0;
 }

@@ -13,6 +13,10 @@ int wholeTimeSteps(double seconds, double dt, const char* field) {
   if (!std::isfinite(steps) || std::abs(steps - rounded) > 1e-6 * std::max(1.0, rounded)) {
     throw InputError(field, fmt::format("{} s is not a whole number of time steps of {} s", seconds, dt));
   }
+  if (rounded > kMaxTimeSteps) {
+    throw InputError(field, fmt::format("{} s is {:g} time steps of {} s, more than the {:g} allowed",
+                                        seconds, rounded, dt, static_cast<double>(kMaxTimeSteps)));
+  }
   return static_cast<int>(rounded);
 }
 
@@ -25,6 +29,12 @@ ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pi
   if (settle < 0.0) throw InputError("settle", "must be zero or positive");
   steps_per_grasp_ = wholeTimeSteps(duration, dt, "duration");
   settle_steps_ = wholeTimeSteps(settle, dt, "settle");
+  if (static_cast<double>(steps_per_grasp_) * static_cast<double>(sequence_.size()) + settle_steps_ >
+      kMaxTimeSteps) {
+    throw InputError("duration",
+                     fmt::format("{} steps of {} s plus {} s settling are more than {:g} time steps",
+                                 sequence_.size(), duration, settle, static_cast<double>(kMaxTimeSteps)));
+  }
   if (steps_per_grasp_ < pieces) {
     throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
                                            "({} here)",

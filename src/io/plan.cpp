@@ -64,13 +64,22 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   plan.complete = summary.complete;
   json sequences = json::array();
   for (const SequenceOutcome& o : summary.sequences) {
-    sequences.push_back({{"sequence", sequenceJson(o.sequence)},
-                         {"initial_cost", o.initial_cost},
-                         {"cost", o.cost},
-                         {"refine", refineJson(o.refine)}});
+    json entry = {{"sequence", sequenceJson(o.sequence)}, {"initial_cost", o.initial_cost}, {"cost", o.cost}};
+    if (o.coarse) {
+      entry["mppi"] = {{"initial_cost", o.mppi.initial_cost},
+                       {"final_cost", o.mppi.final_cost},
+                       {"seconds", o.mppi.seconds},
+                       {"mass_steps", o.mppi.mass_steps},
+                       {"best_cost", o.mppi.best_cost},
+                       {"mean_cost", o.mppi.mean_cost},
+                       {"effective_samples", o.mppi.effective_samples}};
+    }
+    if (o.refined) entry["refine"] = refineJson(o.refine);
+    sequences.push_back(std::move(entry));
   }
   const json stats = {{"cost", best.cost},
-                      {"terms", costTermsJson(best.refine.final_terms)},
+                      {"coarse_cost", best.coarse ? json(best.mppi.final_cost) : json(nullptr)},
+                      {"terms", best.refined ? costTermsJson(best.refine.final_terms) : json(nullptr)},
                       {"chosen", summary.chosen},
                       {"coarse_seconds", summary.coarse_seconds},
                       {"refine_seconds", summary.refine_seconds},

@@ -20,6 +20,12 @@ constexpr int kMaxMasses = 10000;
 constexpr std::size_t kMaxSequences = 100000;
 constexpr double kLengthWarning = 0.02;
 
+// Where node i of the rope comes from in the file: the point itself when the file has one per
+// mass, else the polyline as a whole.
+std::string polylineFieldAt(const char* field, Eigen::Index file_points, int n, int i) {
+  return file_points == n ? fmt::format("{}[{}]", field, i) : std::string(field);
+}
+
 Eigen::Matrix2Xd readPolyline(const json* value, const std::string& field) {
   if (value == nullptr) throw InputError(field, "is required: a list of points [[x, y], ...]");
   if (!value->is_array())
@@ -170,6 +176,29 @@ Task parseTask(std::string_view json_text) {
   task.rest_length = rod.positiveNumber("rest_length", initial_length / (n - 1));
   rod.finish();
   task.nominal = nominalShape(task.initial, task.rest_length);
+  // The rebuilt rope must be a real polyline: finite, no edge lost to rounding (a tiny rest
+  // length far from the origin), and never turning back on itself (κ = 2 tan(φ/2) is infinite
+  // at φ = ±180°).
+  for (int e = 0; e + 1 < n; ++e) {
+    const double edge = (task.nominal.col(e + 1) - task.nominal.col(e)).norm();
+    if (!std::isfinite(edge) || !(edge > 0.5 * task.rest_length)) {
+      throw InputError("rod.rest_length", fmt::format("{:g} m cannot be represented at the rope's "
+                                                      "coordinates (edge {} comes out {:g} m long)",
+                                                      task.rest_length, e, edge));
+    }
+  }
+  for (int i = 1; i + 1 < n; ++i) {
+    // By the cosine of the turn: κ itself is 0/0 there and its rounding is arbitrary.
+    const Eigen::Vector2d a = task.nominal.col(i) - task.nominal.col(i - 1);
+    const Eigen::Vector2d b = task.nominal.col(i + 1) - task.nominal.col(i);
+    if (!(a.dot(b) > std::cos(179.0 * M_PI / 180.0) * a.norm() * b.norm())) {
+      throw InputError(
+          polylineFieldAt("initial", initial_points.cols(), n, i),
+          fmt::format("the rope turns back on itself at mass {} (a bend of about 180°), where its "
+                      "bending energy is singular; open the fold a little",
+                      i));
+    }
+  }
 
   const double rope_length = task.rest_length * (n - 1);
   const auto warnLength = [&](const char* what, double length) {
@@ -197,7 +226,7 @@ Task parseTask(std::string_view json_text) {
 
   const json* mppi_value = top.find("mppi");
   ObjectReader mppi(mppi_value != nullptr ? *mppi_value : kEmpty, "mppi");
-  task.mppi.samples = mppi.integer("samples", task.mppi.samples, 1, 1 << 20);
+  task.mppi.samples = mppi.integer("samples", task.mppi.samples, 1, 1 << 16);
   task.mppi.iterations = mppi.integer("iterations", task.mppi.iterations, 0, 1000000);
   task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, 0.0, kInf);
   task.mppi.lambda = mppi.positiveNumber("lambda", task.mppi.lambda);
@@ -229,7 +258,13 @@ Task parseTask(std::string_view json_text) {
   }
 
   task.stability = estimateStability(Rod::restingIn(task.material, task.nominal), task.nominal);
-  if (task.dt > task.stability.max_dt) {
+  if (!(task.stability.max_dt > 0.0)) {
+    throw InputError("rod",
+                     fmt::format("the rod's stiffness and mass give no stable time step (highest frequency "
+                                 "{:g} rad/s); check mass, stretch_stiffness and bending_stiffness",
+                                 task.stability.omega_max));
+  }
+  if (!(task.dt <= task.stability.max_dt)) {
     throw InputError(
         "dt",
         fmt::format("{:g} s is unstable for this rod: the largest stable time step is {:.3g} s (highest "

@@ -1,6 +1,7 @@
 #include "dloplan/model/stability.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -21,15 +22,21 @@ StabilityEstimate estimateStability(const Rod& rod, const Eigen::Matrix2Xd& shap
   force.setZero();
   StretchForce().addForce(rod, state, force, &jacobians);
   BendingForce().addForce(rod, state, force, &jacobians);
-  const Eigen::MatrixXd stiffness = -jacobians.dx.toDense();
-
   StabilityEstimate estimate;
   double lambda_max = 0.0;
   if (n <= kExactLimit) {
+    const Eigen::MatrixXd stiffness = -jacobians.dx.toDense();
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(stiffness, Eigen::EigenvaluesOnly);
     lambda_max = solver.eigenvalues().maxCoeff();
   } else {
-    lambda_max = stiffness.cwiseAbs().rowwise().sum().maxCoeff();
+    // Gershgorin: the largest absolute row sum, straight from the band (O(N)).
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector2d row_sums = Eigen::Vector2d::Zero();
+      for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j) {
+        row_sums += jacobians.dx(i, j).cwiseAbs().rowwise().sum();
+      }
+      lambda_max = std::max(lambda_max, row_sums.maxCoeff());
+    }
     estimate.exact = false;
   }
   const RodMaterial& m = rod.material();
@@ -37,7 +44,8 @@ StabilityEstimate estimateStability(const Rod& rod, const Eigen::Matrix2Xd& shap
   estimate.omega_max = std::sqrt(omega2);
   estimate.damping = m.friction / (m.mass * m.friction_smoothing);
   const double c = estimate.damping;
-  estimate.max_dt = omega2 > 0.0 ? (-c + std::sqrt(c * c + 4.0 * omega2)) / omega2
+  // (−c + sqrt(c² + 4ω²)) / ω², rationalized so that it neither cancels nor overflows.
+  estimate.max_dt = omega2 > 0.0 ? 4.0 / (c + std::hypot(c, 2.0 * estimate.omega_max))
                                  : (c > 0.0 ? 2.0 / c : std::numeric_limits<double>::infinity());
   return estimate;
 }

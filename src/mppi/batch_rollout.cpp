@@ -68,7 +68,13 @@ BatchRollout::BatchRollout(const RobustProblem& problem) : schedule_(problem.sch
   for (int i = 0; i + 2 < masses_; ++i) {
     bend_weights_.push_back(static_cast<float>(m.bending_stiffness / first.rod.nodeLengths()(i)));
   }
-  for (int i = 0; i < 2 * masses_; ++i) target_.push_back(problem.objective().target().data()[i]);
+  // Coordinates relative to the nominal rope's first mass: float keeps its precision wherever
+  // the task sits on the table.
+  origin_ = first.initial.x.col(0);
+  for (int i = 0; i < masses_; ++i) {
+    target_.push_back(problem.objective().target()(0, i) - origin_.x());
+    target_.push_back(problem.objective().target()(1, i) - origin_.y());
+  }
   for (const RodSystem& s : problem.systems()) {
     DLOPLAN_ASSERT(s.initial.v.isZero(0.0), "the batch kernel starts every system at rest");
     // Perturbed copies are rebuilt with the same rest lengths; they differ only by rounding.
@@ -79,7 +85,10 @@ BatchRollout::BatchRollout(const RobustProblem& problem) : schedule_(problem.sch
     for (int i = 0; i + 2 < masses_; ++i) curvature.push_back(static_cast<float>(s.rod.restCurvature()(i)));
     rest_curvature_.push_back(std::move(curvature));
     std::vector<float> x;
-    for (int i = 0; i < 2 * masses_; ++i) x.push_back(static_cast<float>(s.initial.x.data()[i]));
+    for (int i = 0; i < masses_; ++i) {
+      x.push_back(static_cast<float>(s.initial.x(0, i) - origin_.x()));
+      x.push_back(static_cast<float>(s.initial.x(1, i) - origin_.y()));
+    }
     initial_x_.push_back(std::move(x));
   }
 }
@@ -288,7 +297,10 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     lane_costs[l] = (finite && std::isfinite(total)) ? total : std::numeric_limits<double>::infinity();
     if (positions != nullptr) {
       Eigen::Matrix2Xd x(2, n);
-      for (int i = 0; i < n; ++i) x.col(i) << b.x[i].v[l], b.y[i].v[l];
+      for (int i = 0; i < n; ++i) {
+        x(0, i) = static_cast<double>(b.x[i].v[l]) + origin_.x();
+        x(1, i) = static_cast<double>(b.y[i].v[l]) + origin_.y();
+      }
       (*positions)[static_cast<std::size_t>(first_lane + l)] = x;
     }
   }

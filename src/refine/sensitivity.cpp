@@ -97,6 +97,10 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   StepData data(n);
   StepJacobians jac(n);
   std::array<GripperCommand, kMaxGrippers> commands{};
+  // Per-step temporaries, allocated once.
+  Eigen::VectorXd dv(m);
+  Eigen::VectorXd weighted_v(m);
+  Eigen::RowVectorXd fold_row(params);
 
   for (int t = 0; t < schedule.numTimeSteps(); ++t) {
     const int count = schedule.commands(t, theta, commands);
@@ -156,9 +160,11 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
     // Velocity and acceleration terms: r_v = v^{t+1}, r_a = v^{t+1} − v^t.
     const Eigen::Map<const Eigen::VectorXd> v_next(next.v.data(), m);
     const Eigen::Map<const Eigen::VectorXd> v_now(current.v.data(), m);
-    const Eigen::VectorXd dv = v_next - v_now;
-    out.gradient.head(cols).noalias() += sv_next.leftCols(cols).transpose() * (c_vel * v_next + c_acc * dv);
-    out.gradient.head(cols).noalias() -= sv.leftCols(cols).transpose() * (c_acc * dv);
+    dv = v_next - v_now;
+    weighted_v = c_vel * v_next + c_acc * dv;
+    out.gradient.head(cols).noalias() += sv_next.leftCols(cols).transpose() * weighted_v;
+    dv *= c_acc;
+    out.gradient.head(cols).noalias() -= sv.leftCols(cols).transpose() * dv;
     hessian.reserve(2 * m + n);
     hessian.setActiveColumns(cols);
     hessian.rows(m, cols) = std::sqrt(c_vel) * sv_next.leftCols(cols);

@@ -283,6 +283,33 @@ TEST_F(Cli, PlanWritesTheBestSequencesPlanWithStatsAndItRunsThroughSimulateAndEv
   }
 }
 
+TEST_F(Cli, PlanRunsMppiOnEverySequenceThenRefinesTheBest) {
+  json task = json::parse(kSmallTask);
+  task["mppi"] = {{"iterations", 4}, {"samples", 16}};
+  writeText(work_ / "task.json", task.dump());
+  const Result planned = run("plan task.json -o plan.json");
+  ASSERT_EQ(planned.code, 0) << planned.err;
+  EXPECT_NE(planned.err.find("after MPPI"), std::string::npos) << planned.err;
+  const json plan = json::parse(readText(work_ / "plan.json"));
+  const json& stats = plan["stats"];
+  // 2 sequences × 4 iterations × 16 samples × 2 systems × 100 steps × 8 masses.
+  EXPECT_EQ(stats["rollout_mass_steps"].get<double>(), 2.0 * 4 * 16 * 2 * 100 * 8);
+  EXPECT_GT(stats["coarse_seconds"].get<double>(), 0.0);
+  const int chosen = stats["chosen"].get<int>();
+  const json& seqs = stats["sequences"];
+  ASSERT_EQ(seqs.size(), 2U);
+  for (const json& s : seqs) {
+    ASSERT_TRUE(s.contains("mppi"));
+    EXPECT_EQ(s["mppi"]["best_cost"].size(), 4U);
+  }
+  // Algorithm 1: the sequence with the lowest MPPI cost is refined, and only that one.
+  EXPECT_LE(seqs[chosen]["mppi"]["final_cost"].get<double>(),
+            seqs[1 - chosen]["mppi"]["final_cost"].get<double>());
+  EXPECT_TRUE(seqs[chosen].contains("refine"));
+  EXPECT_FALSE(seqs[1 - chosen].contains("refine"));
+  EXPECT_LE(stats["cost"].get<double>(), stats["coarse_cost"].get<double>() * (1.0 + 1e-3));
+}
+
 TEST_F(Cli, PlanIsReproducibleForASeedAndTheSeedMatters) {
   writeText(work_ / "task.json", kSmallTask);
   ASSERT_EQ(run("plan task.json -o a.json --seed 5 --threads 1").code, 0);

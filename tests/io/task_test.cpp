@@ -359,3 +359,40 @@ TEST(TaskExamples, EveryExampleTaskParses) {
 
 }  // namespace
 }  // namespace dloplan
+
+namespace dloplan {
+namespace {
+
+// Found by review: inputs that used to pass validation and then abort or diverge.
+TEST(TaskValidation, RopeFoldedBackOnItselfIsRefused) {
+  json task = minimalTask();
+  task["initial"] = json::array({{0.0, 0.0}, {0.1, 0.0}, {0.2, 0.0}, {0.1, 0.0}});
+  task["rod"] = {{"num_masses", 4}};
+  expectInputError(task.dump(), "initial[2]", "turns back on itself at mass 2");
+  task["rod"] = {{"num_masses", 20}};  // resampled: the field is the polyline
+  expectInputError(task.dump(), "initial", "turns back on itself");
+}
+
+TEST(TaskValidation, RestLengthThatCannotBeRepresentedIsRefused) {
+  json task = minimalTask();
+  // Far along x, where 1e-12 m is below the coordinates' resolution.
+  task["initial"] = json::array({{1e6, 0.0}, {1e6 + 0.38, 0.0}});
+  task["target"] = json::array({{1e6, 0.05}, {1e6 + 0.38, 0.05}});
+  task["rod"] = {{"rest_length", 1e-12}};
+  expectInputError(task.dump(), "rod.rest_length", "cannot be represented");
+}
+
+TEST(TaskValidation, AbsurdMassGivesAStabilityErrorNotAnOverflow) {
+  json task = minimalTask();
+  task["rod"] = {{"mass", 1e-300}};
+  expectInputError(task.dump(), "dt", "largest stable time step");
+}
+
+TEST(TaskValidation, TrajectoryLengthIsBounded) {
+  json task = minimalTask();
+  task["grasps"] = {{"settle", 1e6}};
+  expectInputError(task.dump(), "grasps.settle", "more than");
+}
+
+}  // namespace
+}  // namespace dloplan

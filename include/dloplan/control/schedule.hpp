@@ -82,6 +82,9 @@ class ControlSchedule {
   int parameter_count_ = 0;
 };
 
+// Longest trajectory, in time steps (about 28 hours at Δt = 1 ms).
+inline constexpr int kMaxTimeSteps = 100'000'000;
+
 // Whole number of time steps in `seconds`, or InputError naming `field`.
 int wholeTimeSteps(double seconds, double dt, const char* field);
 

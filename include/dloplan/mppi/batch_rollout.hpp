@@ -49,7 +49,8 @@ class BatchRollout {
   std::vector<float> rest_lengths_;  // per edge
   std::vector<float> bend_weights_;  // α / l̄_i per interior node
   ObjectiveWeights weights_;
-  std::vector<double> target_;  // 2N, interleaved
+  Eigen::Vector2d origin_;      // the kernel's coordinates are relative to it
+  std::vector<double> target_;  // 2N, interleaved, relative to origin_
   ControlSchedule schedule_;
   // Per system.
   std::vector<std::vector<float>> rest_curvature_;  // [system][node]

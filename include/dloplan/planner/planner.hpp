@@ -8,6 +8,7 @@
 
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/rod.hpp"
+#include "dloplan/mppi/mppi.hpp"
 #include "dloplan/mppi/options.hpp"
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/objective.hpp"
@@ -45,11 +46,11 @@ struct PlannerOptions {
 
 // Progress of a plan, for a terminal.
 struct PlannerEvent {
-  enum class Kind { kRefineIteration, kSequenceDone } kind = Kind::kRefineIteration;
+  enum class Kind { kCoarseDone, kRefineIteration, kSequenceDone } kind = Kind::kRefineIteration;
   int sequence = 0;  // index into PlanningTask::sequences
   int num_sequences = 0;
   GaussNewtonIteration iteration;  // for kRefineIteration
-  double sequence_cost = 0.0;      // for kSequenceDone
+  double sequence_cost = 0.0;      // for kCoarseDone (MPPI cost) and kSequenceDone
   double best_cost = 0.0;
   double elapsed_seconds = 0.0;
 };
@@ -58,8 +59,11 @@ using PlannerCallback = std::function<void(const PlannerEvent&)>;
 struct SequenceOutcome {
   GraspSequence sequence;
   Eigen::VectorXd theta;
-  double initial_cost = 0.0;
-  double cost = 0.0;
+  double initial_cost = 0.0;  // of the zero control
+  double cost = 0.0;          // after the last stage run on this sequence
+  bool coarse = false;        // MPPI ran on it
+  MppiSummary mppi;
+  bool refined = false;  // Gauss–Newton ran on it
   GaussNewtonSummary refine;
 };
 
@@ -75,8 +79,10 @@ struct PlannerSummary {
   [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
 };
 
-// Algorithm 1. With mppi.iterations == 0 every sequence is refined from a zero control (the
-// paper's "gradient based optimization starting from a zero guess") and the best is kept.
+// Algorithm 1: MPPI on every sequence from a zero control, then Gauss–Newton on the sequence
+// with the lowest MPPI cost, warm-started from its MPPI control. With mppi.iterations == 0
+// every sequence is refined from a zero control instead (the paper's "gradient based
+// optimization starting from a zero guess") and the best is kept.
 PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
                     const PlannerCallback& callback = {});
 

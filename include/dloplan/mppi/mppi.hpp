@@ -1,0 +1,32 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "dloplan/mppi/batch_rollout.hpp"
+#include "dloplan/mppi/options.hpp"
+
+namespace dloplan {
+
+// What one MPPI run did (one grasp sequence).
+struct MppiSummary {
+  std::vector<double> best_cost;          // after each iteration: lowest cost evaluated so far
+  std::vector<double> mean_cost;          // cost of the noiseless sample (the current mean) per iteration
+  std::vector<double> effective_samples;  // (Σw)² / Σw² per iteration, between 1 and `samples`
+  double initial_cost = 0.0;
+  double final_cost = 0.0;  // = best_cost.back()
+  double seconds = 0.0;
+  double mass_steps = 0.0;  // mass points × steps × rollouts simulated
+};
+
+// MPPI on the spline coefficients (paper Sec. IV-D), robust cost inside, no gradients:
+// each iteration draws `samples` perturbations ε_k ~ N(0, σ²) of θ (sample 0 is noiseless),
+// evaluates them on the whole ensemble with the float32 batch kernel, and moves θ by
+// Σ w_k ε_k / Σ w_k with w_k = exp(−(R_k − R_min)/λ); diverged samples weigh nothing. The
+// noise is counter-based from (seed, sequence, iteration, sample), so the result does not
+// depend on threads. `theta` returns the best control evaluated (its cost never rises).
+MppiSummary runMppi(const BatchRollout& rollout, Eigen::VectorXd& theta, const MppiOptions& options,
+                    std::uint64_t seed, std::uint32_t sequence, int threads = 0);
+
+}  // namespace dloplan

@@ -1,0 +1,82 @@
+#include "dloplan/mppi/mppi.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dloplan/model/polyline.hpp"
+
+namespace dloplan {
+namespace {
+
+// A small problem: drag an 8-mass rope by one end, then the other, towards a shifted copy.
+RobustProblem makeProblem() {
+  RodMaterial material;
+  material.bending_stiffness = 2e-4;
+  const Eigen::Matrix2Xd initial = polylineFromAngles(
+      Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
+  Eigen::Matrix2Xd target = initial;
+  target.row(1).array() += 0.01;
+  const auto ensemble =
+      makeEnsemble(material, initial, EnsembleOptions{3, 0.2, 2}, EnsemblePurpose::kOptimization);
+  ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, 0.1, 2, 1e-3);
+  return {ensemble, schedule, Objective(ObjectiveWeights{}, target, 1e-3), SymplecticEuler(1e-3)};
+}
+
+MppiOptions smallOptions() {
+  MppiOptions options;
+  options.samples = 32;
+  options.iterations = 12;
+  options.sigma = 0.02;
+  return options;
+}
+
+TEST(Mppi, MakesProgressAndItsBestCostNeverRises) {
+  const RobustProblem problem = makeProblem();
+  const BatchRollout rollout(problem);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const MppiSummary summary = runMppi(rollout, theta, smallOptions(), 7, 0);
+  ASSERT_EQ(summary.best_cost.size(), 12U);
+  for (std::size_t i = 1; i < summary.best_cost.size(); ++i)
+    EXPECT_LE(summary.best_cost[i], summary.best_cost[i - 1]);
+  EXPECT_LT(summary.final_cost, 0.8 * summary.initial_cost);
+  // The returned control is the best evaluated one, and the double-precision refiner's cost of
+  // it agrees with the float32 kernel's.
+  EXPECT_NEAR(problem.cost(theta), summary.final_cost, 1e-4 * summary.final_cost);
+  for (const double ess : summary.effective_samples) {
+    EXPECT_GE(ess, 1.0 - 1e-12);
+    EXPECT_LE(ess, 32.0 + 1e-9);
+  }
+  EXPECT_EQ(summary.mass_steps, 12.0 * 32 * rollout.massStepsPerSample());
+}
+
+TEST(Mppi, SameResultOnOneAndTwoThreadsAndSeedMatters) {
+  const RobustProblem problem = makeProblem();
+  const BatchRollout rollout(problem);
+  Eigen::VectorXd one = Eigen::VectorXd::Zero(problem.parameterCount());
+  Eigen::VectorXd two = one;
+  Eigen::VectorXd other = one;
+  const MppiSummary a = runMppi(rollout, one, smallOptions(), 7, 0, 1);
+  const MppiSummary b = runMppi(rollout, two, smallOptions(), 7, 0, 2);
+  (void)runMppi(rollout, other, smallOptions(), 7, 1, 2);  // another sequence index: other noise
+  EXPECT_EQ(one, two);
+  EXPECT_EQ(a.best_cost, b.best_cost);
+  EXPECT_NE(one, other);
+}
+
+TEST(Mppi, DivergedSamplesWeighNothing) {
+  const RobustProblem problem = makeProblem();
+  const BatchRollout rollout(problem);
+  MppiOptions options = smallOptions();
+  options.sigma = 1e6;  // every noisy sample diverges; only the noiseless one survives
+  options.iterations = 3;
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const MppiSummary summary = runMppi(rollout, theta, options, 7, 0);
+  EXPECT_TRUE(theta.allFinite());
+  EXPECT_TRUE(std::isfinite(summary.final_cost));
+  EXPECT_EQ(summary.final_cost, summary.initial_cost);
+  for (const double ess : summary.effective_samples) EXPECT_NEAR(ess, 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace dloplan
