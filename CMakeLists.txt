@@ -43,6 +43,14 @@ target_link_libraries(dloplan
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt dloplan_warnings)
 # -fno-math-errno lets sqrt vectorize; we never read errno.
 target_compile_options(dloplan PRIVATE -fno-math-errno)
+# The coarse search's rollout kernel also gets a 512-bit build, picked at run time on CPUs with
+# AVX-512 (src/mppi/batch_rollout.cpp); everything else stays at DLOPLAN_ARCH.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/mppi/kernel_avx512.cpp PROPERTIES
+    COMPILE_OPTIONS "-march=x86-64-v4;-mprefer-vector-width=512;-fschedule-insns;-fsched-pressure")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/mppi/kernel_portable.cpp PROPERTIES
+    COMPILE_OPTIONS "-fschedule-insns;-fsched-pressure")
+endif()
 target_compile_definitions(dloplan PUBLIC DLOPLAN_VERSION="${PROJECT_VERSION}")
 
 add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)

@@ -3,51 +3,48 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/mppi/detail/rollout_kernel.hpp"
 
 namespace dloplan {
 
 namespace {
 constexpr int L = BatchRollout::kLanes;
+static_assert(L == kernel::kLanes);
 
-// A lane array: one float per lane, aligned for a 512-bit register.
-struct alignas(64) Lanes {
-  float v[L];
-};
-
-// sin and cos of the small per-step rotation Δt ω by Taylor series: exact in float for
-// |Δt ω| < 0.3 (error < θ⁷/5040), i.e. |ω| < 300 rad/s at Δt = 1 ms, and vectorizes.
-inline void smallRotation(float angle, float& c, float& s) {
-  const float a2 = angle * angle;
-  c = 1.0F - a2 * (0.5F - a2 * (1.0F / 24.0F - a2 * (1.0F / 720.0F)));
-  s = angle * (1.0F - a2 * (1.0F / 6.0F - a2 * (1.0F / 120.0F - a2 * (1.0F / 5040.0F))));
+// AVX-512 when this CPU has it (and DLOPLAN_PORTABLE_KERNEL is not set), else the portable
+// build of the same kernel.
+bool useAvx512() {
+  static const bool use = [] {
+    const char* forced = std::getenv("DLOPLAN_PORTABLE_KERNEL");
+    if (forced != nullptr && forced[0] != '\0' && forced[0] != '0') return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0 && __builtin_cpu_supports("avx512vl") != 0 &&
+           __builtin_cpu_supports("avx512dq") != 0 && __builtin_cpu_supports("avx512bw") != 0;
+  }();
+  return use;
 }
 }  // namespace
 
+const char* BatchRollout::kernelName() { return useAvx512() ? "avx512" : "portable"; }
+
 // Scratch of one block of lanes; one per thread.
 struct BatchRollout::Block {
-  std::vector<Lanes> x, y, vx, vy, fx, fy;   // per mass
-  std::vector<Lanes> ex, ey, len, inv_len2;  // per edge
-  std::vector<Lanes> rest_curvature;         // per interior node
-  std::vector<Lanes> coefficients;           // per θ entry
-  Lanes velocity{}, acceleration{}, control{}, fold{};
-  double cost[L][5] = {};  // goal, velocity, acceleration, control, fold
+  std::vector<float> x, y, vx, vy, rest_curvature, coefficients, scratch;
+  std::vector<double> sums;
 
-  explicit Block(int n, int parameters)
-      : x(n),
-        y(n),
-        vx(n),
-        vy(n),
-        fx(n),
-        fy(n),
-        ex(n - 1),
-        ey(n - 1),
-        len(n - 1),
-        inv_len2(n - 1),
-        rest_curvature(n - 2),
-        coefficients(static_cast<std::size_t>(parameters)) {}
+  Block(int n, int parameters)
+      : x(static_cast<std::size_t>(n) * L),
+        y(x.size()),
+        vx(x.size()),
+        vy(x.size()),
+        rest_curvature(static_cast<std::size_t>(n - 2) * L),
+        coefficients(static_cast<std::size_t>(parameters) * L),
+        scratch(static_cast<std::size_t>(2 * n + 4 * (n - 1)) * L),
+        sums(4 * L) {}
 };
 
 BatchRollout::BatchRollout(const RobustProblem& problem) : schedule_(problem.schedule()) {
@@ -74,6 +71,19 @@ BatchRollout::BatchRollout(const RobustProblem& problem) : schedule_(problem.sch
   for (int i = 0; i < masses_; ++i) {
     target_.push_back(problem.objective().target()(0, i) - origin_.x());
     target_.push_back(problem.objective().target()(1, i) - origin_.y());
+  }
+  for (int t = 0; t < schedule_.numTimeSteps(); ++t) {
+    const ControlSchedule::Instant instant = schedule_.at(t);
+    kernel::StepInfo info;
+    info.s = static_cast<float>(instant.s);
+    if (instant.step >= 0) {
+      info.grippers = schedule_.numGrippers(instant.step);
+      for (int g = 0; g < info.grippers; ++g) {
+        info.point[g] = schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
+        for (int c = 0; c < 3; ++c) info.coefficient[g][c] = schedule_.offset(instant.step, g, c, instant.piece);
+      }
+    }
+    steps_.push_back(info);
   }
   for (const RodSystem& s : problem.systems()) {
     DLOPLAN_ASSERT(s.initial.v.isZero(0.0), "the batch kernel starts every system at rest");
@@ -108,198 +118,58 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     const int sample = lane / systems_;
     const auto system = static_cast<std::size_t>(lane % systems_);
     for (int i = 0; i < n; ++i) {
-      b.x[i].v[l] = initial_x_[system][2 * static_cast<std::size_t>(i)];
-      b.y[i].v[l] = initial_x_[system][2 * static_cast<std::size_t>(i) + 1];
-      b.vx[i].v[l] = b.vy[i].v[l] = 0.0F;
+      b.x[static_cast<std::size_t>(i * L + l)] = initial_x_[system][2 * static_cast<std::size_t>(i)];
+      b.y[static_cast<std::size_t>(i * L + l)] = initial_x_[system][2 * static_cast<std::size_t>(i) + 1];
     }
-    for (int i = 0; i + 2 < n; ++i)
-      b.rest_curvature[i].v[l] = rest_curvature_[system][static_cast<std::size_t>(i)];
-    for (int p = 0; p < parameters_; ++p) b.coefficients[p].v[l] = thetas(p, sample);
+    for (int i = 0; i + 2 < n; ++i) {
+      b.rest_curvature[static_cast<std::size_t>(i * L + l)] = rest_curvature_[system][static_cast<std::size_t>(i)];
+    }
+    for (int p = 0; p < parameters_; ++p) b.coefficients[static_cast<std::size_t>(p * L + l)] = thetas(p, sample);
   }
 
-  const float h = dt_;
-  const float h_m = dt_ * inv_mass_;
-  const float k = stiffness_;
-  const float mu = friction_;
-  const float d2 = smoothing2_;
-  std::vector<char> grasped(static_cast<std::size_t>(n), 0);
-  const int steps = schedule_.numTimeSteps();
-
-  // Fold term of the current positions (uses the edges just computed).
-  const auto accumulateFold = [&]() {
-    for (int s = 0; s + 2 < n; ++s) {
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float c = (b.ex[s].v[l] * b.ex[s + 1].v[l] + b.ey[s].v[l] * b.ey[s + 1].v[l]) /
-                        (b.len[s].v[l] * b.len[s + 1].v[l]);
-        const float m = std::min(c, 0.0F);
-        b.fold.v[l] -= m * m * m;
-      }
-    }
-  };
-  const auto computeEdges = [&]() {
-    for (int e = 0; e + 1 < n; ++e) {
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float dx = b.x[e + 1].v[l] - b.x[e].v[l];
-        const float dy = b.y[e + 1].v[l] - b.y[e].v[l];
-        const float len2 = dx * dx + dy * dy;
-        b.ex[e].v[l] = dx;
-        b.ey[e].v[l] = dy;
-        b.len[e].v[l] = std::sqrt(len2);
-        b.inv_len2[e].v[l] = 1.0F / len2;
-      }
-    }
-  };
-  // Flush the float per-step sums into the double per-lane totals now and then, so float
-  // rounding does not accumulate over thousands of steps.
-  const double hd = schedule_.dt();
-  const auto flush = [&]() {
-    for (int l = 0; l < L; ++l) {
-      b.cost[l][1] += static_cast<double>(b.velocity.v[l]) * hd * weights_.velocity;
-      b.cost[l][2] += static_cast<double>(b.acceleration.v[l]) * (weights_.acceleration / hd);
-      b.cost[l][3] += static_cast<double>(b.control.v[l]) * hd * weights_.control;
-      b.cost[l][4] += static_cast<double>(b.fold.v[l]) * hd * weights_.fold;
-      b.velocity.v[l] = b.acceleration.v[l] = b.control.v[l] = b.fold.v[l] = 0.0F;
-    }
-  };
-
-  for (int t = 0; t < steps; ++t) {
-    computeEdges();
-    if (t > 0 && weights_.fold > 0.0) accumulateFold();
-
-    // Forces: stretch, bending (through the turning angle, docs/model.md), friction.
-    for (int i = 0; i < n; ++i) {
-#pragma omp simd
-      for (int l = 0; l < L; ++l) b.fx[i].v[l] = b.fy[i].v[l] = 0.0F;
-    }
-    for (int e = 0; e + 1 < n; ++e) {
-      const float rest = rest_lengths_[static_cast<std::size_t>(e)];
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float tension = k * (b.len[e].v[l] - rest) / b.len[e].v[l];
-        const float fx = tension * b.ex[e].v[l];
-        const float fy = tension * b.ey[e].v[l];
-        b.fx[e].v[l] += fx;
-        b.fy[e].v[l] += fy;
-        b.fx[e + 1].v[l] -= fx;
-        b.fy[e + 1].v[l] -= fy;
-      }
-    }
-    for (int i = 1; i + 1 < n; ++i) {
-      const float w = bend_weights_[static_cast<std::size_t>(i - 1)];
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float ax = b.ex[i - 1].v[l], ay = b.ey[i - 1].v[l];
-        const float bx = b.ex[i].v[l], by = b.ey[i].v[l];
-        const float cross = ax * by - ay * bx;
-        const float dot = ax * bx + ay * by;
-        const float kappa = 2.0F * cross / (b.len[i - 1].v[l] * b.len[i].v[l] + dot);
-        const float de_dphi =
-            2.0F * w * (kappa - b.rest_curvature[i - 1].v[l]) * (1.0F + 0.25F * kappa * kappa);
-        // q_a = J a / |a|² = −∂φ/∂a, q_b = J b / |b|² = ∂φ/∂b.
-        const float qax = -ay * b.inv_len2[i - 1].v[l], qay = ax * b.inv_len2[i - 1].v[l];
-        const float qbx = -by * b.inv_len2[i].v[l], qby = bx * b.inv_len2[i].v[l];
-        b.fx[i - 1].v[l] -= de_dphi * qax;
-        b.fy[i - 1].v[l] -= de_dphi * qay;
-        b.fx[i].v[l] += de_dphi * (qax + qbx);
-        b.fy[i].v[l] += de_dphi * (qay + qby);
-        b.fx[i + 1].v[l] -= de_dphi * qbx;
-        b.fy[i + 1].v[l] -= de_dphi * qby;
-      }
-    }
-
-    // Grasps of this time step (the same for all lanes).
-    const ControlSchedule::Instant instant = schedule_.at(t);
-    const int grippers = instant.step < 0 ? 0 : schedule_.numGrippers(instant.step);
-    std::fill(grasped.begin(), grasped.end(), 0);
-    for (int g = 0; g < grippers; ++g) {
-      const int p =
-          schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
-      grasped[static_cast<std::size_t>(p)] = grasped[static_cast<std::size_t>(p) + 1] = 1;
-    }
-
-    // Free masses: friction, then symplectic Euler; velocity and acceleration terms.
-    for (int i = 0; i < n; ++i) {
-      if (grasped[static_cast<std::size_t>(i)]) continue;
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float vx = b.vx[i].v[l], vy = b.vy[i].v[l];
-        const float friction = mu / std::sqrt(vx * vx + vy * vy + d2);
-        const float nvx = vx + h_m * (b.fx[i].v[l] - friction * vx);
-        const float nvy = vy + h_m * (b.fy[i].v[l] - friction * vy);
-        b.acceleration.v[l] += (nvx - vx) * (nvx - vx) + (nvy - vy) * (nvy - vy);
-        b.velocity.v[l] += nvx * nvx + nvy * nvy;
-        b.vx[i].v[l] = nvx;
-        b.vy[i].v[l] = nvy;
-        b.x[i].v[l] += h * nvx;
-        b.y[i].v[l] += h * nvy;
-      }
-    }
-
-    // Grasped pairs: exact rigid motion by the twist of each lane's control.
-    const float s = static_cast<float>(instant.s);
-    for (int g = 0; g < grippers; ++g) {
-      const int p =
-          schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
-      const int q = p + 1;
-      const Lanes* a[3];
-      for (int c = 0; c < 3; ++c)
-        a[c] = &b.coefficients[static_cast<std::size_t>(schedule_.offset(instant.step, g, c, instant.piece))];
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        float u[3];
-        for (int c = 0; c < 3; ++c)
-          u[c] = a[c][0].v[l] + s * (a[c][1].v[l] + s * (a[c][2].v[l] + s * a[c][3].v[l]));
-        b.control.v[l] += u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-        float cos_a = 0.0F, sin_a = 0.0F;
-        smallRotation(h * u[2], cos_a, sin_a);
-        const float cx = 0.5F * (b.x[p].v[l] + b.x[q].v[l]) + h * u[0];
-        const float cy = 0.5F * (b.y[p].v[l] + b.y[q].v[l]) + h * u[1];
-        const float rx = 0.5F * (b.x[p].v[l] - b.x[q].v[l]);
-        const float ry = 0.5F * (b.y[p].v[l] - b.y[q].v[l]);
-        const float hx = cos_a * rx - sin_a * ry;
-        const float hy = sin_a * rx + cos_a * ry;
-        const float px = cx + hx, py = cy + hy, qx = cx - hx, qy = cy - hy;
-        const float pvx = (px - b.x[p].v[l]) / h, pvy = (py - b.y[p].v[l]) / h;
-        const float qvx = (qx - b.x[q].v[l]) / h, qvy = (qy - b.y[q].v[l]) / h;
-        b.acceleration.v[l] +=
-            (pvx - b.vx[p].v[l]) * (pvx - b.vx[p].v[l]) + (pvy - b.vy[p].v[l]) * (pvy - b.vy[p].v[l]) +
-            (qvx - b.vx[q].v[l]) * (qvx - b.vx[q].v[l]) + (qvy - b.vy[q].v[l]) * (qvy - b.vy[q].v[l]);
-        b.velocity.v[l] += pvx * pvx + pvy * pvy + qvx * qvx + qvy * qvy;
-        b.x[p].v[l] = px;
-        b.y[p].v[l] = py;
-        b.x[q].v[l] = qx;
-        b.y[q].v[l] = qy;
-        b.vx[p].v[l] = pvx;
-        b.vy[p].v[l] = pvy;
-        b.vx[q].v[l] = qvx;
-        b.vy[q].v[l] = qvy;
-      }
-    }
-    if ((t & 63) == 63) flush();
+  kernel::Shared shared;
+  shared.masses = n;
+  shared.steps = static_cast<int>(steps_.size());
+  shared.h = dt_;
+  shared.h_m = dt_ * inv_mass_;
+  shared.stiffness = stiffness_;
+  shared.friction = friction_;
+  shared.smoothing2 = smoothing2_;
+  shared.fold = weights_.fold > 0.0;
+  shared.rest_lengths = rest_lengths_.data();
+  shared.bend_weights = bend_weights_.data();
+  shared.schedule = steps_.data();
+  const kernel::Lanes data{b.x.data(), b.y.data(), b.vx.data(), b.vy.data(), b.rest_curvature.data(),
+                           b.coefficients.data(), b.scratch.data(), b.sums.data()};
+  if (useAvx512()) {
+    kernel::avx512::simulate(shared, data);
+  } else {
+    kernel::portable::simulate(shared, data);
   }
-  computeEdges();
-  if (weights_.fold > 0.0) accumulateFold();
-  flush();
 
+  const double h = schedule_.dt();
+  const ObjectiveWeights& w = weights_;
   for (int l = 0; l < lanes; ++l) {
     double goal = 0.0;
     bool finite = true;
     for (int i = 0; i < n; ++i) {
-      const double dx = static_cast<double>(b.x[i].v[l]) - target_[2 * static_cast<std::size_t>(i)];
-      const double dy = static_cast<double>(b.y[i].v[l]) - target_[2 * static_cast<std::size_t>(i) + 1];
+      const auto at = static_cast<std::size_t>(i * L + l);
+      const double dx = static_cast<double>(b.x[at]) - target_[2 * static_cast<std::size_t>(i)];
+      const double dy = static_cast<double>(b.y[at]) - target_[2 * static_cast<std::size_t>(i) + 1];
       goal += dx * dx + dy * dy;
-      finite = finite && std::isfinite(b.x[i].v[l]) && std::isfinite(b.y[i].v[l]) &&
-               std::isfinite(b.vx[i].v[l]) && std::isfinite(b.vy[i].v[l]);
+      finite = finite && std::isfinite(b.x[at]) && std::isfinite(b.y[at]) && std::isfinite(b.vx[at]) &&
+               std::isfinite(b.vy[at]);
     }
-    const double total = weights_.goal * goal + b.cost[l][1] + b.cost[l][2] + b.cost[l][3] + b.cost[l][4];
+    const double total = w.goal * goal + h * w.velocity * b.sums[static_cast<std::size_t>(l)] +
+                         (w.acceleration / h) * b.sums[static_cast<std::size_t>(L + l)] +
+                         h * w.control * b.sums[static_cast<std::size_t>(2 * L + l)] +
+                         h * w.fold * b.sums[static_cast<std::size_t>(3 * L + l)];
     lane_costs[l] = (finite && std::isfinite(total)) ? total : std::numeric_limits<double>::infinity();
     if (positions != nullptr) {
       Eigen::Matrix2Xd x(2, n);
       for (int i = 0; i < n; ++i) {
-        x(0, i) = static_cast<double>(b.x[i].v[l]) + origin_.x();
-        x(1, i) = static_cast<double>(b.y[i].v[l]) + origin_.y();
+        x(0, i) = static_cast<double>(b.x[static_cast<std::size_t>(i * L + l)]) + origin_.x();
+        x(1, i) = static_cast<double>(b.y[static_cast<std::size_t>(i * L + l)]) + origin_.y();
       }
       (*positions)[static_cast<std::size_t>(first_lane + l)] = x;
     }

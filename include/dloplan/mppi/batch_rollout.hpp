@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "dloplan/mppi/detail/rollout_kernel.hpp"
 #include "dloplan/problem/robust_problem.hpp"
 
 namespace dloplan {
@@ -29,6 +30,9 @@ class BatchRollout {
   // Final positions of every (sample, system) pair, for tests: positions[k * systems + i].
   void finalPositions(const Eigen::MatrixXf& thetas, std::vector<Eigen::Matrix2Xd>& positions) const;
 
+  // "avx512" or "portable": the build of the kernel this CPU runs.
+  static const char* kernelName();
+
   // Mass points × steps simulated per control sample (for mass-steps/s).
   [[nodiscard]] double massStepsPerSample() const;
 
@@ -52,6 +56,7 @@ class BatchRollout {
   Eigen::Vector2d origin_;      // the kernel's coordinates are relative to it
   std::vector<double> target_;  // 2N, interleaved, relative to origin_
   ControlSchedule schedule_;
+  std::vector<kernel::StepInfo> steps_;  // what the grippers do at each time step
   // Per system.
   std::vector<std::vector<float>> rest_curvature_;  // [system][node]
   std::vector<std::vector<float>> initial_x_;       // [system][2N]

@@ -1,0 +1,53 @@
+#pragma once
+
+// Implementation detail: the float32 rollout kernel of BatchRollout, compiled twice (portable and AVX-512)
+// from rollout_kernel.inc and chosen at run time. Plain data only across this boundary: no
+// Eigen type and no inline library template may be shared between the two builds, since
+// their instruction sets differ.
+
+namespace dloplan::kernel {
+
+inline constexpr int kLanes = 16;
+
+// What the grippers do during one time step (the same for every lane).
+struct StepInfo {
+  int grippers = 0;
+  int point[2] = {0, 0};
+  int coefficient[2][3] = {{0, 0, 0}, {0, 0, 0}};  // index of a0 of (gripper, channel) in θ
+  float s = 0.0F;                                   // position inside the cubic piece
+};
+
+struct Shared {
+  int masses = 0;
+  int steps = 0;
+  float h = 0.0F;        // Δt
+  float h_m = 0.0F;      // Δt / m
+  float stiffness = 0.0F;
+  float friction = 0.0F;
+  float smoothing2 = 0.0F;
+  bool fold = true;
+  const float* rest_lengths = nullptr;  // per edge
+  const float* bend_weights = nullptr;  // α / l̄ per interior node
+  const StepInfo* schedule = nullptr;   // per time step
+};
+
+// One block of kLanes lanes; every array is [index][lane].
+struct Lanes {
+  float* x;
+  float* y;
+  float* vx;
+  float* vy;
+  const float* rest_curvature;  // per interior node
+  const float* coefficients;    // per θ entry
+  float* scratch;               // 2 masses + 4 (masses − 1) rows of kLanes
+  double* sums;                 // [4][kLanes]: Σ|v|², Σ|Δv|², Σ|u|², Σρ over the run
+};
+
+namespace portable {
+void simulate(const Shared& shared, const Lanes& lanes);
+}
+namespace avx512 {
+void simulate(const Shared& shared, const Lanes& lanes);
+}
+
+}  // namespace dloplan::kernel
