@@ -15,21 +15,16 @@ namespace {
 constexpr int L = BatchRollout::kLanes;
 static_assert(L == kernel::kLanes);
 
-// AVX-512 when this CPU has it (and DLOPLAN_PORTABLE_KERNEL is not set), else the portable
-// build of the same kernel.
-bool useAvx512() {
-  static const bool use = [] {
-    const char* forced = std::getenv("DLOPLAN_PORTABLE_KERNEL");
-    if (forced != nullptr && forced[0] != '\0' && forced[0] != '0') return false;
+}  // namespace
+
+bool BatchRollout::cpuHasAvx512() {
+  static const bool has = [] {
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx512f") != 0 && __builtin_cpu_supports("avx512vl") != 0 &&
            __builtin_cpu_supports("avx512dq") != 0 && __builtin_cpu_supports("avx512bw") != 0;
   }();
-  return use;
+  return has;
 }
-}  // namespace
-
-const char* BatchRollout::kernelName() { return useAvx512() ? "avx512" : "portable"; }
 
 // Scratch of one block of lanes; one per thread.
 struct BatchRollout::Block {
@@ -47,7 +42,11 @@ struct BatchRollout::Block {
         sums(4 * L) {}
 };
 
-BatchRollout::BatchRollout(const RobustProblem& problem) : schedule_(problem.schedule()) {
+BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedule_(problem.schedule()) {
+  // Auto: AVX-512 where the CPU has it, unless DLOPLAN_PORTABLE_KERNEL is set (to compare).
+  const char* forced = std::getenv("DLOPLAN_PORTABLE_KERNEL");
+  const bool portable_forced = forced != nullptr && forced[0] != '\0' && forced[0] != '0';
+  avx512_ = cpuHasAvx512() && (kernel == Kernel::kAvx512 || (kernel == Kernel::kAuto && !portable_forced));
   const RodSystem& first = problem.systems().front();
   const RodMaterial& m = first.rod.material();
   masses_ = first.rod.numMasses();
@@ -79,8 +78,10 @@ BatchRollout::BatchRollout(const RobustProblem& problem) : schedule_(problem.sch
     if (instant.step >= 0) {
       info.grippers = schedule_.numGrippers(instant.step);
       for (int g = 0; g < info.grippers; ++g) {
-        info.point[g] = schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
-        for (int c = 0; c < 3; ++c) info.coefficient[g][c] = schedule_.offset(instant.step, g, c, instant.piece);
+        info.point[g] =
+            schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
+        for (int c = 0; c < 3; ++c)
+          info.coefficient[g][c] = schedule_.offset(instant.step, g, c, instant.piece);
       }
     }
     steps_.push_back(info);
@@ -122,9 +123,11 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
       b.y[static_cast<std::size_t>(i * L + l)] = initial_x_[system][2 * static_cast<std::size_t>(i) + 1];
     }
     for (int i = 0; i + 2 < n; ++i) {
-      b.rest_curvature[static_cast<std::size_t>(i * L + l)] = rest_curvature_[system][static_cast<std::size_t>(i)];
+      b.rest_curvature[static_cast<std::size_t>(i * L + l)] =
+          rest_curvature_[system][static_cast<std::size_t>(i)];
     }
-    for (int p = 0; p < parameters_; ++p) b.coefficients[static_cast<std::size_t>(p * L + l)] = thetas(p, sample);
+    for (int p = 0; p < parameters_; ++p)
+      b.coefficients[static_cast<std::size_t>(p * L + l)] = thetas(p, sample);
   }
 
   kernel::Shared shared;
@@ -139,9 +142,15 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
   shared.rest_lengths = rest_lengths_.data();
   shared.bend_weights = bend_weights_.data();
   shared.schedule = steps_.data();
-  const kernel::Lanes data{b.x.data(), b.y.data(), b.vx.data(), b.vy.data(), b.rest_curvature.data(),
-                           b.coefficients.data(), b.scratch.data(), b.sums.data()};
-  if (useAvx512()) {
+  const kernel::Lanes data{b.x.data(),
+                           b.y.data(),
+                           b.vx.data(),
+                           b.vy.data(),
+                           b.rest_curvature.data(),
+                           b.coefficients.data(),
+                           b.scratch.data(),
+                           b.sums.data()};
+  if (avx512_) {
     kernel::avx512::simulate(shared, data);
   } else {
     kernel::portable::simulate(shared, data);

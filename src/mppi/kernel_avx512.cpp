@@ -3,5 +3,7 @@
 #include "dloplan/mppi/detail/rollout_kernel.hpp"
 
 namespace dloplan::kernel::avx512 {
+#define DLOPLAN_KERNEL_WIDTH 16
 #include "rollout_kernel.inc"
+#undef DLOPLAN_KERNEL_WIDTH
 }  // namespace dloplan::kernel::avx512

@@ -2,5 +2,7 @@
 #include "dloplan/mppi/detail/rollout_kernel.hpp"
 
 namespace dloplan::kernel::portable {
+#define DLOPLAN_KERNEL_WIDTH 8
 #include "rollout_kernel.inc"
+#undef DLOPLAN_KERNEL_WIDTH
 }  // namespace dloplan::kernel::portable

@@ -3,188 +3,212 @@
 // term by term (docs/model.md, docs/refine.md). Only builtins below: nothing with external
 // linkage may differ between the two builds.
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // vector arguments of inlined helpers only
+
 namespace {
 
-constexpr int L = kLanes;
+constexpr int L = kLanes;  // stride of the lane arrays
+constexpr int W = DLOPLAN_KERNEL_WIDTH;  // lanes per vector register (16 or 8), set by the including file
+static_assert(L % W == 0);
 
-inline float minf(float a, float b) { return a < b ? a : b; }
+// W lanes at once: GCC's vector extension, one register of the build's instruction set.
+// Arithmetic on it is lane-wise IEEE, as in the double reference.
+typedef float vf __attribute__((vector_size(4 * W)));
+
+[[gnu::always_inline]] inline vf load(const float* p) {
+  vf v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline void store(float* p, vf v) { __builtin_memcpy(p, &v, sizeof v); }
+[[gnu::always_inline]] inline vf splat(float a) { return vf{} + a; }
+[[gnu::always_inline]] inline vf vsqrt(vf a) {
+  vf r;
+  for (int k = 0; k < W; ++k) r[k] = __builtin_sqrtf(a[k]);
+  return r;
+}
+[[gnu::always_inline]] inline vf vabs(vf a) {
+  vf r;
+  for (int k = 0; k < W; ++k) r[k] = __builtin_fabsf(a[k]);
+  return r;
+}
 
 // sin and cos of the small per-step rotation Δt ω by Taylor series: exact in float for
-// |Δt ω| < 0.3 (error < θ⁷/5040), i.e. |ω| < 300 rad/s at Δt = 1 ms, and it vectorizes.
-inline void smallRotation(float angle, float& c, float& s) {
-  const float a2 = angle * angle;
+// |Δt ω| < 0.3 (error < θ⁷/5040), i.e. |ω| < 300 rad/s at Δt = 1 ms.
+[[gnu::always_inline]] inline void smallRotation(vf angle, vf& c, vf& s) {
+  const vf a2 = angle * angle;
   c = 1.0F - a2 * (0.5F - a2 * (1.0F / 24.0F - a2 * (1.0F / 720.0F)));
   s = angle * (1.0F - a2 * (1.0F / 6.0F - a2 * (1.0F / 120.0F - a2 * (1.0F / 5040.0F))));
 }
 
+// Symplectic Euler for free mass j, with its velocity and acceleration terms.
+[[gnu::always_inline]] inline void integrateFree(const Shared& k, const Lanes& b, int j, vf fx, vf fy, vf& velocity,
+                                                 vf& acceleration) {
+  float* px = b.x + j * L;
+  float* py = b.y + j * L;
+  float* pvx = b.vx + j * L;
+  float* pvy = b.vy + j * L;
+  const vf vx = load(pvx);
+  const vf vy = load(pvy);
+  const vf friction = k.friction / vsqrt(vx * vx + vy * vy + k.smoothing2);
+  const vf nvx = vx + k.h_m * (fx - friction * vx);
+  const vf nvy = vy + k.h_m * (fy - friction * vy);
+  acceleration += (nvx - vx) * (nvx - vx) + (nvy - vy) * (nvy - vy);
+  velocity += nvx * nvx + nvy * nvy;
+  store(pvx, nvx);
+  store(pvy, nvy);
+  store(px, load(px) + k.h * nvx);
+  store(py, load(py) + k.h * nvy);
+}
+
 }  // namespace
 
-void simulate(const Shared& k, const Lanes& b) {
+// One pass over the masses per time step with a sliding window (two edges, three force
+// accumulators) in registers: stretch of edge i, fold and bending at node i; then mass i − 1
+// has all its forces and is integrated in place (later nodes no longer read it). Grasped
+// masses are skipped and moved afterwards by their rigid motion from their old positions.
+void simulateLanes(const Shared& k, const Lanes& b) {
   const int n = k.masses;
-  float* __restrict fx = b.scratch;
-  float* __restrict fy = fx + n * L;
-  float* __restrict ex = fy + n * L;
-  float* __restrict ey = ex + (n - 1) * L;
-  float* __restrict len = ey + (n - 1) * L;
-  float* __restrict inv_len2 = len + (n - 1) * L;
-  float* __restrict x = b.x;
-  float* __restrict y = b.y;
-  float* __restrict vx = b.vx;
-  float* __restrict vy = b.vy;
-  const float* __restrict kappa_rest = b.rest_curvature;
-  const float* __restrict coef = b.coefficients;
-
-  alignas(64) float velocity[L] = {};
-  alignas(64) float acceleration[L] = {};
-  alignas(64) float control[L] = {};
-  alignas(64) float fold[L] = {};
   const float h = k.h;
   const float inv_h = 1.0F / k.h;
-
-  const auto edges = [&]() {
-    for (int e = 0; e + 1 < n; ++e) {
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float dx = x[(e + 1) * L + l] - x[e * L + l];
-        const float dy = y[(e + 1) * L + l] - y[e * L + l];
-        const float len2 = dx * dx + dy * dy;
-        const float inv_len = 1.0F / __builtin_sqrtf(len2);
-        ex[e * L + l] = dx;
-        ey[e * L + l] = dy;
-        len[e * L + l] = len2 * inv_len;
-        inv_len2[e * L + l] = inv_len * inv_len;
-      }
-    }
-  };
-  const auto foldTerm = [&]() {
-    for (int s = 0; s + 2 < n; ++s) {
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float c = (ex[s * L + l] * ex[(s + 1) * L + l] + ey[s * L + l] * ey[(s + 1) * L + l]) /
-                        (len[s * L + l] * len[(s + 1) * L + l]);
-        const float m = minf(c, 0.0F);
-        fold[l] -= m * m * m;
-      }
-    }
-  };
+  vf velocity = {};
+  vf acceleration = {};
+  vf control = {};
+  vf fold = {};
   // Float partial sums go into the double totals every 64 steps, so rounding does not build up.
   const auto flush = [&]() {
-    for (int l = 0; l < L; ++l) {
+    for (int l = 0; l < W; ++l) {
       b.sums[0 * L + l] += static_cast<double>(velocity[l]);
       b.sums[1 * L + l] += static_cast<double>(acceleration[l]);
       b.sums[2 * L + l] += static_cast<double>(control[l]);
       b.sums[3 * L + l] += static_cast<double>(fold[l]);
-      velocity[l] = acceleration[l] = control[l] = fold[l] = 0.0F;
     }
+    velocity = acceleration = control = fold = vf{};
   };
 
-  for (int t = 0; t < k.steps; ++t) {
-    const StepInfo& step = k.schedule[t];
-    edges();
-    if (t > 0 && k.fold) foldTerm();  // the running fold term of x^t, t >= 1
+  for (int t = 0; t <= k.steps; ++t) {
+    const bool last = t == k.steps;  // then only the fold term of the final positions is left
+    const StepInfo& step = k.schedule[last ? 0 : t];
+    const bool with_fold = k.fold && t > 0;
+    const int p0 = !last && step.grippers > 0 ? step.point[0] : -10;
+    const int p1 = !last && step.grippers > 1 ? step.point[1] : -10;
+    const auto free = [&](int j) { return !last && j != p0 && j != p0 + 1 && j != p1 && j != p1 + 1; };
 
-    // Stretch.
-    for (int l = 0; l < L; ++l) fx[l] = fy[l] = 0.0F;
-    for (int e = 0; e + 1 < n; ++e) {
-      const float rest = k.rest_lengths[e];
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        // k (|e| − l) / |e|, with 1/|e| = |e| / |e|².
-        const float tension = k.stiffness * (len[e * L + l] - rest) * len[e * L + l] * inv_len2[e * L + l];
-        const float f_x = tension * ex[e * L + l];
-        const float f_y = tension * ey[e * L + l];
-        fx[e * L + l] += f_x;
-        fy[e * L + l] += f_y;
-        fx[(e + 1) * L + l] = -f_x;  // first force on mass e + 1: assign, no zeroing pass
-        fy[(e + 1) * L + l] = -f_y;
-      }
-    }
-    // Bending, through the turning angle: q_a = J a/|a|² = −∂φ/∂a, q_b = J b/|b|² = ∂φ/∂b.
+    // Window: edge a = x_i − x_{i−1}; forces f0 on mass i − 1, f1 on mass i.
+    vf x1 = load(b.x + L);
+    vf y1 = load(b.y + L);
+    vf ax = x1 - load(b.x);
+    vf ay = y1 - load(b.y);
+    vf a_inv = 1.0F / vsqrt(ax * ax + ay * ay);
+    vf a_len = (ax * ax + ay * ay) * a_inv;
+    vf a_inv2 = a_inv * a_inv;
+    vf tension = k.stiffness * (a_len - k.rest_lengths[0]) * a_inv;
+    vf f0x = tension * ax;
+    vf f0y = tension * ay;
+    vf f1x = -f0x;
+    vf f1y = -f0y;
     for (int i = 1; i + 1 < n; ++i) {
-      const float w = k.bend_weights[i - 1];
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float ax = ex[(i - 1) * L + l], ay = ey[(i - 1) * L + l];
-        const float bx = ex[i * L + l], by = ey[i * L + l];
-        const float cross = ax * by - ay * bx;
-        const float dot = ax * bx + ay * by;
-        const float kappa = 2.0F * cross / (len[(i - 1) * L + l] * len[i * L + l] + dot);
-        const float de_dphi = 2.0F * w * (kappa - kappa_rest[(i - 1) * L + l]) * (1.0F + 0.25F * kappa * kappa);
-        const float qax = -ay * inv_len2[(i - 1) * L + l], qay = ax * inv_len2[(i - 1) * L + l];
-        const float qbx = -by * inv_len2[i * L + l], qby = bx * inv_len2[i * L + l];
-        fx[(i - 1) * L + l] -= de_dphi * qax;
-        fy[(i - 1) * L + l] -= de_dphi * qay;
-        fx[i * L + l] += de_dphi * (qax + qbx);
-        fy[i * L + l] += de_dphi * (qay + qby);
-        fx[(i + 1) * L + l] -= de_dphi * qbx;
-        fy[(i + 1) * L + l] -= de_dphi * qby;
+      const vf x2 = load(b.x + (i + 1) * L);
+      const vf y2 = load(b.y + (i + 1) * L);
+      const vf bx = x2 - x1;
+      const vf by = y2 - y1;
+      const vf b_len2 = bx * bx + by * by;
+      const vf b_inv = 1.0F / vsqrt(b_len2);
+      const vf b_len = b_len2 * b_inv;
+      const vf b_inv2 = b_inv * b_inv;
+      const vf tb = k.stiffness * (b_len - k.rest_lengths[i]) * b_inv;
+      f1x += tb * bx;
+      f1y += tb * by;
+      vf f2x = -tb * bx;
+      vf f2y = -tb * by;
+      const vf cross = ax * by - ay * bx;
+      const vf dot = ax * bx + ay * by;
+      if (with_fold) {
+        const vf c = dot * a_inv * b_inv;
+        const vf m = 0.5F * (c - vabs(c));  // min(c, 0)
+        fold -= m * m * m;
       }
+      // Bending at node i: q_a = J a/|a|² = −∂φ/∂a, q_b = J b/|b|² = ∂φ/∂b.
+      const vf kappa = 2.0F * cross / (a_len * b_len + dot);
+      const vf de_dphi = (2.0F * k.bend_weights[i - 1]) * (kappa - load(b.rest_curvature + (i - 1) * L)) *
+                         (1.0F + 0.25F * kappa * kappa);
+      const vf qax = -ay * a_inv2;
+      const vf qay = ax * a_inv2;
+      const vf qbx = -by * b_inv2;
+      const vf qby = bx * b_inv2;
+      f0x -= de_dphi * qax;
+      f0y -= de_dphi * qay;
+      f1x += de_dphi * (qax + qbx);
+      f1y += de_dphi * (qay + qby);
+      f2x -= de_dphi * qbx;
+      f2y -= de_dphi * qby;
+      if (free(i - 1)) integrateFree(k, b, i - 1, f0x, f0y, velocity, acceleration);
+      x1 = x2;
+      y1 = y2;
+      ax = bx;
+      ay = by;
+      a_len = b_len;
+      a_inv = b_inv;
+      a_inv2 = b_inv2;
+      f0x = f1x;
+      f0y = f1y;
+      f1x = f2x;
+      f1y = f2y;
     }
+    if (free(n - 2)) integrateFree(k, b, n - 2, f0x, f0y, velocity, acceleration);
+    if (free(n - 1)) integrateFree(k, b, n - 1, f1x, f1y, velocity, acceleration);
+    if (last) break;
 
-    // Free masses: friction, then symplectic Euler. Grasped ones are skipped here.
-    const int p0 = step.grippers > 0 ? step.point[0] : -10;
-    const int p1 = step.grippers > 1 ? step.point[1] : -10;
-    for (int i = 0; i < n; ++i) {
-      if (i == p0 || i == p0 + 1 || i == p1 || i == p1 + 1) continue;
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float v_x = vx[i * L + l], v_y = vy[i * L + l];
-        const float friction = k.friction / __builtin_sqrtf(v_x * v_x + v_y * v_y + k.smoothing2);
-        const float nvx = v_x + k.h_m * (fx[i * L + l] - friction * v_x);
-        const float nvy = v_y + k.h_m * (fy[i * L + l] - friction * v_y);
-        acceleration[l] += (nvx - v_x) * (nvx - v_x) + (nvy - v_y) * (nvy - v_y);
-        velocity[l] += nvx * nvx + nvy * nvy;
-        vx[i * L + l] = nvx;
-        vy[i * L + l] = nvy;
-        x[i * L + l] += h * nvx;
-        y[i * L + l] += h * nvy;
-      }
-    }
-
-    // Grasped pairs: exact rigid motion by each lane's twist.
+    // Grasped pairs: exact rigid motion by each lane's twist, from their old positions.
     const float s = step.s;
     for (int g = 0; g < step.grippers; ++g) {
       const int p = step.point[g];
       const int q = p + 1;
-      const float* a0 = coef + step.coefficient[g][0] * L;
-      const float* a1 = coef + step.coefficient[g][1] * L;
-      const float* a2 = coef + step.coefficient[g][2] * L;
-#pragma omp simd
-      for (int l = 0; l < L; ++l) {
-        const float ux = a0[l] + s * (a0[L + l] + s * (a0[2 * L + l] + s * a0[3 * L + l]));
-        const float uy = a1[l] + s * (a1[L + l] + s * (a1[2 * L + l] + s * a1[3 * L + l]));
-        const float uw = a2[l] + s * (a2[L + l] + s * (a2[2 * L + l] + s * a2[3 * L + l]));
-        control[l] += ux * ux + uy * uy + uw * uw;
-        float cos_a = 0.0F;
-        float sin_a = 0.0F;
-        smallRotation(h * uw, cos_a, sin_a);
-        const float xp = x[p * L + l], yp = y[p * L + l], xq = x[q * L + l], yq = y[q * L + l];
-        const float cx = 0.5F * (xp + xq) + h * ux;
-        const float cy = 0.5F * (yp + yq) + h * uy;
-        const float rx = 0.5F * (xp - xq);
-        const float ry = 0.5F * (yp - yq);
-        const float hx = cos_a * rx - sin_a * ry;
-        const float hy = sin_a * rx + cos_a * ry;
-        const float npx = cx + hx, npy = cy + hy, nqx = cx - hx, nqy = cy - hy;
-        const float pvx = (npx - xp) * inv_h, pvy = (npy - yp) * inv_h;
-        const float qvx = (nqx - xq) * inv_h, qvy = (nqy - yq) * inv_h;
-        const float dpx = pvx - vx[p * L + l], dpy = pvy - vy[p * L + l];
-        const float dqx = qvx - vx[q * L + l], dqy = qvy - vy[q * L + l];
-        acceleration[l] += dpx * dpx + dpy * dpy + dqx * dqx + dqy * dqy;
-        velocity[l] += pvx * pvx + pvy * pvy + qvx * qvx + qvy * qvy;
-        x[p * L + l] = npx;
-        y[p * L + l] = npy;
-        x[q * L + l] = nqx;
-        y[q * L + l] = nqy;
-        vx[p * L + l] = pvx;
-        vy[p * L + l] = pvy;
-        vx[q * L + l] = qvx;
-        vy[q * L + l] = qvy;
+      vf u[3];
+      for (int c = 0; c < 3; ++c) {
+        const float* a = b.coefficients + step.coefficient[g][c] * L;
+        u[c] = load(a) + s * (load(a + L) + s * (load(a + 2 * L) + s * load(a + 3 * L)));
       }
+      control += u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+      vf cos_a;
+      vf sin_a;
+      smallRotation(h * u[2], cos_a, sin_a);
+      const vf xp = load(b.x + p * L), yp = load(b.y + p * L), xq = load(b.x + q * L), yq = load(b.y + q * L);
+      const vf cx = 0.5F * (xp + xq) + h * u[0];
+      const vf cy = 0.5F * (yp + yq) + h * u[1];
+      const vf rx = 0.5F * (xp - xq);
+      const vf ry = 0.5F * (yp - yq);
+      const vf hx = cos_a * rx - sin_a * ry;
+      const vf hy = sin_a * rx + cos_a * ry;
+      const vf npx = cx + hx, npy = cy + hy, nqx = cx - hx, nqy = cy - hy;
+      const vf pvx = (npx - xp) * inv_h, pvy = (npy - yp) * inv_h;
+      const vf qvx = (nqx - xq) * inv_h, qvy = (nqy - yq) * inv_h;
+      const vf dpx = pvx - load(b.vx + p * L), dpy = pvy - load(b.vy + p * L);
+      const vf dqx = qvx - load(b.vx + q * L), dqy = qvy - load(b.vy + q * L);
+      acceleration += dpx * dpx + dpy * dpy + dqx * dqx + dqy * dqy;
+      velocity += pvx * pvx + pvy * pvy + qvx * qvx + qvy * qvy;
+      store(b.x + p * L, npx);
+      store(b.y + p * L, npy);
+      store(b.x + q * L, nqx);
+      store(b.y + q * L, nqy);
+      store(b.vx + p * L, pvx);
+      store(b.vy + p * L, pvy);
+      store(b.vx + q * L, qvx);
+      store(b.vy + q * L, qvy);
     }
     if ((t & 63) == 63) flush();
   }
-  edges();
-  if (k.fold) foldTerm();
   flush();
 }
+
+// The block's lanes, W at a time (they are independent).
+void simulate(const Shared& k, const Lanes& b) {
+  for (int offset = 0; offset < L; offset += W) {
+    const Lanes part{b.x + offset,           b.y + offset,     b.vx + offset,      b.vy + offset,
+                     b.rest_curvature + offset, b.coefficients + offset, b.scratch, b.sums + offset};
+    simulateLanes(k, part);
+  }
+}
+
+#pragma GCC diagnostic pop

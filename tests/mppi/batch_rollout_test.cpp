@@ -95,6 +95,22 @@ TEST(BatchRollout, SameCostsOnOneAndTwoThreadsAndForAnyBatchSplit) {
   EXPECT_EQ(single(0), one(3));
 }
 
+TEST(BatchRollout, PortableAndAvx512BuildsAgree) {
+  if (!BatchRollout::cpuHasAvx512()) GTEST_SKIP() << "this CPU has no AVX-512";
+  const RobustProblem problem = paperProblem();
+  const BatchRollout portable(problem, BatchRollout::Kernel::kPortable);
+  const BatchRollout wide(problem, BatchRollout::Kernel::kAvx512);
+  EXPECT_STREQ(portable.kernelName(), "portable");
+  EXPECT_STREQ(wide.kernelName(), "avx512");
+  const Eigen::MatrixXf thetas = randomControls(problem.schedule(), 4, 5);
+  Eigen::VectorXd a;
+  Eigen::VectorXd b;
+  portable.evaluate(thetas, a);
+  wide.evaluate(thetas, b);
+  // Lane-wise the same IEEE operations; only the register width differs.
+  for (Eigen::Index k = 0; k < a.size(); ++k) EXPECT_NEAR(a(k), b(k), 1e-9 * a(k));
+}
+
 TEST(BatchRollout, DivergedRolloutCostsInfinityAndDoesNotTouchOthers) {
   const RobustProblem problem = paperProblem();
   const BatchRollout batch(problem);

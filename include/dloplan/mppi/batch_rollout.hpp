@@ -18,7 +18,11 @@ class BatchRollout {
  public:
   static constexpr int kLanes = 16;
 
-  explicit BatchRollout(const RobustProblem& problem);
+  // Which build of the kernel runs: the best this CPU supports, or a given one (for tests;
+  // kAvx512 on a CPU without AVX-512 falls back to kPortable).
+  enum class Kernel { kAuto, kPortable, kAvx512 };
+
+  explicit BatchRollout(const RobustProblem& problem, Kernel kernel = Kernel::kAuto);
 
   [[nodiscard]] int parameterCount() const { return parameters_; }
   [[nodiscard]] int numSystems() const { return systems_; }
@@ -30,8 +34,10 @@ class BatchRollout {
   // Final positions of every (sample, system) pair, for tests: positions[k * systems + i].
   void finalPositions(const Eigen::MatrixXf& thetas, std::vector<Eigen::Matrix2Xd>& positions) const;
 
-  // "avx512" or "portable": the build of the kernel this CPU runs.
-  static const char* kernelName();
+  // "avx512" or "portable": the build of the kernel this instance runs.
+  [[nodiscard]] const char* kernelName() const { return avx512_ ? "avx512" : "portable"; }
+  // Whether this CPU can run the AVX-512 build.
+  static bool cpuHasAvx512();
 
   // Mass points × steps simulated per control sample (for mass-steps/s).
   [[nodiscard]] double massStepsPerSample() const;
@@ -41,6 +47,7 @@ class BatchRollout {
   void runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
                 std::vector<Eigen::Matrix2Xd>* positions) const;
 
+  bool avx512_ = false;
   // Shared by all lanes.
   int masses_ = 0;
   int systems_ = 0;

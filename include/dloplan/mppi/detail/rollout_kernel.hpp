@@ -14,14 +14,14 @@ struct StepInfo {
   int grippers = 0;
   int point[2] = {0, 0};
   int coefficient[2][3] = {{0, 0, 0}, {0, 0, 0}};  // index of a0 of (gripper, channel) in θ
-  float s = 0.0F;                                   // position inside the cubic piece
+  float s = 0.0F;                                  // position inside the cubic piece
 };
 
 struct Shared {
   int masses = 0;
   int steps = 0;
-  float h = 0.0F;        // Δt
-  float h_m = 0.0F;      // Δt / m
+  float h = 0.0F;    // Δt
+  float h_m = 0.0F;  // Δt / m
   float stiffness = 0.0F;
   float friction = 0.0F;
   float smoothing2 = 0.0F;
