@@ -19,3 +19,7 @@ target_compile_definitions(dloplan_bench_model PRIVATE
 add_executable(dloplan_bench_refine refine_benchmark.cpp)
 target_link_libraries(dloplan_bench_refine PRIVATE dloplan fmt::fmt dloplan_warnings)
 target_compile_definitions(dloplan_bench_refine PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(dloplan_bench_coarse coarse_benchmark.cpp)
+target_link_libraries(dloplan_bench_coarse PRIVATE dloplan fmt::fmt dloplan_warnings)
+target_compile_definitions(dloplan_bench_coarse PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

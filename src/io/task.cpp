@@ -230,6 +230,8 @@ Task parseTask(std::string_view json_text) {
   task.mppi.iterations = mppi.integer("iterations", task.mppi.iterations, 0, 1000000);
   task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, 0.0, kInf);
   task.mppi.lambda = mppi.positiveNumber("lambda", task.mppi.lambda);
+  task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, 1e-6, 1.0);
+  task.mppi.prune_rounds = mppi.integer("prune_rounds", task.mppi.prune_rounds, 1, 20);
   mppi.finish();
 
   const json* weights_value = top.find("weights");

@@ -1,5 +1,7 @@
 #include "dloplan/planner/planner.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "dloplan/common/error.hpp"
@@ -63,26 +65,65 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   };
 
   if (options.mppi.iterations > 0) {
-    // Coarse search over every sequence, then refine the best.
+    // Coarse search over every sequence (successive halving when prune_keep < 1), then refine
+    // the best.
     const Stopwatch coarse_time;
-    for (int s = 0; s < count && !interrupted(); ++s) {
-      SequenceOutcome outcome;
+    const MppiOptions& mppi = options.mppi;
+    const bool prune = mppi.prune_keep < 1.0 && mppi.prune_rounds > 1 && count > 1;
+    const int rounds = prune ? std::min(mppi.prune_rounds, mppi.iterations) : 1;
+    // Round r gets a share 2^r of the iterations: cheap early rounds, long final ones.
+    std::vector<int> round_iterations(static_cast<std::size_t>(rounds));
+    int assigned = 0;
+    for (int r = 0; r < rounds; ++r) {
+      const double share = std::ldexp(1.0, r) / (std::ldexp(1.0, rounds) - 1.0);
+      const int its = r + 1 == rounds ? mppi.iterations - assigned
+                                      : std::max(1, static_cast<int>(std::lround(share * mppi.iterations)));
+      round_iterations[static_cast<std::size_t>(r)] = its;
+      assigned += its;
+    }
+    summary.sequences.resize(static_cast<std::size_t>(count));
+    std::vector<MppiState> states(static_cast<std::size_t>(count));
+    std::vector<int> alive(static_cast<std::size_t>(count));
+    for (int s = 0; s < count; ++s) {
+      alive[static_cast<std::size_t>(s)] = s;
+      SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
-      const RobustProblem problem = task.problem(outcome.sequence);
-      const BatchRollout rollout(problem);
-      outcome.theta = Eigen::VectorXd::Zero(problem.parameterCount());
-      outcome.mppi = runMppi(rollout, outcome.theta, options.mppi, task.ensemble.seed,
-                             static_cast<std::uint32_t>(s), options.threads);
-      outcome.coarse = true;
-      outcome.initial_cost = outcome.mppi.initial_cost;
-      outcome.cost = outcome.mppi.final_cost;
-      summary.rollout_mass_steps += outcome.mppi.mass_steps;
-      if (outcome.cost <= best || summary.chosen < 0) {  // Algorithm 1: c <= c_min
+      states[static_cast<std::size_t>(s)].mean = Eigen::VectorXd::Zero(task.schedule(outcome.sequence).parameterCount());
+    }
+    for (int r = 0; r < rounds && !interrupted(); ++r) {
+      for (const int s : alive) {
+        if (interrupted()) break;
+        SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
+        MppiState& state = states[static_cast<std::size_t>(s)];
+        const BatchRollout rollout(task.problem(outcome.sequence));
+        continueMppi(rollout, state, round_iterations[static_cast<std::size_t>(r)], mppi, task.ensemble.seed,
+                     static_cast<std::uint32_t>(s), options.threads, outcome.mppi);
+        outcome.coarse = true;
+        outcome.theta = state.best;
+        outcome.initial_cost = outcome.mppi.initial_cost;
+        outcome.cost = outcome.mppi.final_cost;
+        summary.rollout_mass_steps += rollout.massStepsPerSample() * mppi.samples *
+                                      round_iterations[static_cast<std::size_t>(r)];
         best = std::min(best, outcome.cost);
+        notify(PlannerEvent::Kind::kCoarseDone, s, outcome.cost);
+      }
+      if (r + 1 < rounds) {
+        // Keep the best fraction; ties go to the earlier sequence, so the order is fixed.
+        const auto keep = static_cast<std::size_t>(
+            std::max(1.0, std::ceil(mppi.prune_keep * static_cast<double>(alive.size()))));
+        std::stable_sort(alive.begin(), alive.end(), [&](int a, int b) {
+          return summary.sequences[static_cast<std::size_t>(a)].cost < summary.sequences[static_cast<std::size_t>(b)].cost;
+        });
+        alive.resize(std::min(keep, alive.size()));
+        std::sort(alive.begin(), alive.end());
+      }
+    }
+    // Algorithm 1 over the survivors, in task order: c <= c_min.
+    for (const int s : alive) {
+      const SequenceOutcome& o = summary.sequences[static_cast<std::size_t>(s)];
+      if (summary.chosen < 0 || o.cost <= summary.sequences[static_cast<std::size_t>(summary.chosen)].cost) {
         summary.chosen = s;
       }
-      summary.sequences.push_back(std::move(outcome));
-      notify(PlannerEvent::Kind::kCoarseDone, s, summary.sequences.back().cost);
     }
     summary.coarse_seconds = coarse_time.seconds();
     if (!interrupted()) {

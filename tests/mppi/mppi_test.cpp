@@ -80,3 +80,24 @@ TEST(Mppi, DivergedSamplesWeighNothing) {
 
 }  // namespace
 }  // namespace dloplan
+
+namespace dloplan {
+namespace {
+
+TEST(Mppi, ContinuingInPiecesEqualsOneRun) {
+  const RobustProblem problem = makeProblem();
+  const BatchRollout rollout(problem);
+  Eigen::VectorXd once = Eigen::VectorXd::Zero(problem.parameterCount());
+  const MppiSummary whole = runMppi(rollout, once, smallOptions(), 3, 2);
+  MppiState state;
+  state.mean = Eigen::VectorXd::Zero(problem.parameterCount());
+  MppiSummary pieces;
+  continueMppi(rollout, state, 5, smallOptions(), 3, 2, 0, pieces);
+  continueMppi(rollout, state, 7, smallOptions(), 3, 2, 0, pieces);
+  EXPECT_EQ(state.best, once);
+  EXPECT_EQ(pieces.best_cost, whole.best_cost);
+  EXPECT_EQ(state.iterations_done, 12);
+}
+
+}  // namespace
+}  // namespace dloplan

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "dloplan/mppi/batch_rollout.hpp"
@@ -19,6 +20,19 @@ struct MppiSummary {
   double seconds = 0.0;
   double mass_steps = 0.0;  // mass points × steps × rollouts simulated
 };
+
+// Where an MPPI run stands, so that it can be continued (successive halving).
+struct MppiState {
+  Eigen::VectorXd mean;  // the control distribution's mean
+  Eigen::VectorXd best;  // the best control evaluated so far
+  double best_cost = std::numeric_limits<double>::infinity();
+  int iterations_done = 0;
+};
+
+// Continues `state` by `iterations` iterations, appending to `summary`. Continuing in pieces
+// gives exactly the same result as one run, since the noise of iteration i is fixed by i.
+void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations, const MppiOptions& options,
+                  std::uint64_t seed, std::uint32_t sequence, int threads, MppiSummary& summary);
 
 // MPPI on the spline coefficients (paper Sec. IV-D), robust cost inside, no gradients:
 // each iteration draws `samples` perturbations ε_k ~ N(0, σ²) of θ (sample 0 is noiseless),

@@ -8,6 +8,11 @@ struct MppiOptions {
   int iterations = 30;  // 0: no coarse search, refine from a zero control
   double sigma = 1e-2;  // std of the spline-coefficient noise, m/s and rad/s
   double lambda = 0.1;
+  // Successive halving over the grasp sequences (beyond the paper): the iterations are split
+  // into `prune_rounds` rounds of growing length and after each round only the best
+  // `prune_keep` fraction of the sequences goes on. prune_keep = 1 searches exhaustively.
+  double prune_keep = 1.0;
+  int prune_rounds = 3;
 };
 
 }  // namespace dloplan

@@ -1,0 +1,84 @@
+#include "dloplan/planner/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include "dloplan/model/polyline.hpp"
+
+namespace dloplan {
+namespace {
+
+// Four sequences on a small rope; short grasps.
+PlanningTask smallTask() {
+  PlanningTask task;
+  task.material.bending_stiffness = 2e-4;
+  task.nominal =
+      polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
+  task.target = task.nominal;
+  task.target.row(1).array() += 0.01;
+  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}}, {GraspStep{{6}}, GraspStep{{0}}}, {GraspStep{{3}}, GraspStep{{0}}},
+                    {GraspStep{{0, 4}}}};
+  task.duration = 0.05;
+  task.ensemble = EnsembleOptions{2, 0.2, 3};
+  return task;
+}
+
+PlannerOptions smallOptions() {
+  PlannerOptions options;
+  options.mppi.samples = 16;
+  options.mppi.iterations = 7;
+  options.mppi.sigma = 0.02;
+  options.refine.max_iterations = 3;
+  return options;
+}
+
+TEST(Planner, ExhaustiveSearchRefinesTheSequenceWithTheLowestMppiCost) {
+  const PlannerSummary summary = plan(smallTask(), smallOptions());
+  ASSERT_EQ(summary.sequences.size(), 4U);
+  for (const SequenceOutcome& o : summary.sequences) {
+    EXPECT_TRUE(o.coarse);
+    EXPECT_EQ(o.mppi.best_cost.size(), 7U);
+  }
+  const SequenceOutcome& best = summary.best();
+  for (const SequenceOutcome& o : summary.sequences) {
+    if (&o != &best) {
+      EXPECT_GE(o.cost, best.mppi.final_cost);
+      EXPECT_FALSE(o.refined);
+    }
+  }
+  EXPECT_TRUE(best.refined);
+  EXPECT_LE(best.cost, best.mppi.final_cost * (1.0 + 1e-4));  // refinement never makes it worse
+  EXPECT_GT(summary.rollout_mass_steps, 0.0);
+}
+
+TEST(Planner, SuccessiveHalvingPrunesAndSavesWork) {
+  PlannerOptions exhaustive = smallOptions();
+  PlannerOptions halving = smallOptions();
+  halving.mppi.prune_keep = 0.5;
+  halving.mppi.prune_rounds = 3;  // iterations 1 + 2 + 4: 4 sequences, then 2, then 1
+  const PlannerSummary all = plan(smallTask(), exhaustive);
+  const PlannerSummary pruned = plan(smallTask(), halving);
+  std::vector<std::size_t> iterations;
+  for (const SequenceOutcome& o : pruned.sequences) iterations.push_back(o.mppi.best_cost.size());
+  std::sort(iterations.begin(), iterations.end());
+  EXPECT_EQ(iterations, (std::vector<std::size_t>{1, 1, 3, 7}));
+  EXPECT_EQ(pruned.best().mppi.best_cost.size(), 7U);
+  EXPECT_LT(pruned.rollout_mass_steps, 0.6 * all.rollout_mass_steps);
+  // The survivor ran the same 7 iterations as in the exhaustive search: identical MPPI result.
+  const int chosen = pruned.chosen;
+  EXPECT_EQ(pruned.sequences[static_cast<std::size_t>(chosen)].mppi.best_cost,
+            all.sequences[static_cast<std::size_t>(chosen)].mppi.best_cost);
+}
+
+TEST(Planner, SameResultOnOneAndTwoThreads) {
+  PlannerOptions one = smallOptions();
+  PlannerOptions two = smallOptions();
+  one.threads = 1;
+  two.threads = 2;
+  const PlannerSummary a = plan(smallTask(), one);
+  const PlannerSummary b = plan(smallTask(), two);
+  EXPECT_EQ(a.chosen, b.chosen);
+  EXPECT_EQ(a.best().theta, b.best().theta);
+}
+
+}  // namespace
+}  // namespace dloplan
