@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # The main job on the bundled example, from a fresh clone: installs what is missing, builds,
-# and rolls out the bundled S-shape plan; writes out/s_shape_trajectory.json.
+# plans the S task end to end (MPPI over all 64 grasp sequences, Gauss–Newton on the best),
+# then rolls the plan out and evaluates it on 32 new perturbed ropes. Writes out/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/build.sh"
 mkdir -p "$root/out"
-"$root/build/dloplan" simulate "$root/examples/s_shape.json" \
-  --plan "$root/examples/plans/s_shape_hand.json" -o "$root/out/s_shape_trajectory.json" --every 10 "$@"
+dloplan="$root/build/dloplan"
+task="$root/examples/s_shape.json"
+"$dloplan" plan "$task" -o "$root/out/s_shape_plan.json" "$@"
+"$dloplan" simulate "$task" --plan "$root/out/s_shape_plan.json" -o "$root/out/s_shape_trajectory.json" --every 10
+"$dloplan" evaluate "$task" --plan "$root/out/s_shape_plan.json" --systems 32 -o "$root/out/s_shape_evaluation.json"
