@@ -21,7 +21,9 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // Flops of one mass-step of the kernel, counted by hand from src/mppi/rollout_kernel.inc (an
 // FMA counts 2; sqrt and divide 1 each): stretch 20, fold 8, bending 31, free-mass update 28.
@@ -97,7 +99,8 @@ int main(int argc, char** argv) {
   const dloplan::RobustProblem problem = planning.problem(planning.sequences.front());
   const bool avx512 = dloplan::BatchRollout::cpuHasAvx512();
 
-  fmt::print("machine: {}, {} hardware threads; kernel build: {}\n", cpuModel(), std::thread::hardware_concurrency(),
+  fmt::print("machine: {}, {} hardware threads; kernel build: {}\n", cpuModel(),
+             std::thread::hardware_concurrency(),
              avx512 ? "avx512 (16 lanes per register)" : "portable (8 lanes per register)");
   fmt::print("task: {}: {} sequences, {} masses, {} steps, {} systems, {} samples, {} iterations\n", path,
              planning.sequences.size(), planning.nominal.cols(), problem.schedule().numTimeSteps(),
@@ -106,8 +109,8 @@ int main(int argc, char** argv) {
   // Peak, measured now (the machine's two virtual cores sometimes share one physical core).
   const double peak1 = peakGflops(1, avx512);
   const double peak2 = peakGflops(max_threads, avx512);
-  fmt::print("float32 FMA peak ({}-bit): {:.0f} GFLOP/s on 1 thread, {:.0f} on {}\n", avx512 ? 512 : 256, peak1,
-             peak2, max_threads);
+  fmt::print("float32 FMA peak ({}-bit): {:.0f} GFLOP/s on 1 thread, {:.0f} on {}\n", avx512 ? 512 : 256,
+             peak1, peak2, max_threads);
 
   // The double-precision reference step, one thread: one rollout after another.
   const dloplan::RodSystem& system = problem.systems().front();
@@ -115,7 +118,8 @@ int main(int argc, char** argv) {
   Clock::time_point t = Clock::now();
   int rollouts = 0;
   while (since(t) < 1.0) {
-    (void)dloplan::simulateRollout(problem.integrator(), system.rod, system.initial, problem.schedule(), theta);
+    (void)dloplan::simulateRollout(problem.integrator(), system.rod, system.initial, problem.schedule(),
+                                   theta);
     ++rollouts;
   }
   const double reference = rollouts * static_cast<double>(problem.schedule().numTimeSteps()) *
@@ -123,7 +127,8 @@ int main(int argc, char** argv) {
   fmt::print("double reference rollout: {:.3g} mass-steps/s (1 thread)\n", reference);
 
   const dloplan::BatchRollout batch(problem);
-  const Eigen::MatrixXf thetas = Eigen::MatrixXf::Constant(problem.parameterCount(), task.mppi.samples, 0.01F);
+  const Eigen::MatrixXf thetas =
+      Eigen::MatrixXf::Constant(problem.parameterCount(), task.mppi.samples, 0.01F);
   Eigen::VectorXd costs;
   for (const int n : {1, max_threads}) {
     batch.evaluate(thetas, costs, n);  // warm-up
@@ -135,10 +140,11 @@ int main(int argc, char** argv) {
     }
     const double rate = batches * task.mppi.samples * batch.massStepsPerSample() / since(t);
     const double peak = n == 1 ? peak1 : peak2;
-    fmt::print("float32 batch kernel, {} thread(s): {:.3g} mass-steps/s = {:.0f} GFLOP/s at {:.0f} flops per "
-               "mass-step, {:.0f} % of peak, {:.1f}x the double reference on as many threads\n",
-               n, rate, rate * kFlopsPerMassStep / 1e9, kFlopsPerMassStep, 100.0 * rate * kFlopsPerMassStep / 1e9 / peak,
-               rate / (reference * (n == 1 ? 1 : n)));
+    fmt::print(
+        "float32 batch kernel, {} thread(s): {:.3g} mass-steps/s = {:.0f} GFLOP/s at {:.0f} flops per "
+        "mass-step, {:.0f} % of peak, {:.1f}x the double reference on as many threads\n",
+        n, rate, rate * kFlopsPerMassStep / 1e9, kFlopsPerMassStep,
+        100.0 * rate * kFlopsPerMassStep / 1e9 / peak, rate / (reference * (n == 1 ? 1 : n)));
   }
   if (quick) return 0;
 
@@ -154,10 +160,11 @@ int main(int argc, char** argv) {
     std::string seq;
     for (const auto& step : best.sequence) seq += fmt::format("[{}]", fmt::join(step.points, ", "));
     fmt::print("coarse search, {}: {:.1f} s, {:.3g} mass-steps ({:.3g}/s); chose {} with MPPI cost {:.5g}\n",
-               keep < 1.0 ? fmt::format("successive halving (keep {:g} per round, {} rounds)", keep, options.mppi.prune_rounds)
+               keep < 1.0 ? fmt::format("successive halving (keep {:g} per round, {} rounds)", keep,
+                                        options.mppi.prune_rounds)
                           : std::string("exhaustive"),
-               summary.coarse_seconds, summary.rollout_mass_steps, summary.rollout_mass_steps / summary.coarse_seconds,
-               seq, best.mppi.final_cost);
+               summary.coarse_seconds, summary.rollout_mass_steps,
+               summary.rollout_mass_steps / summary.coarse_seconds, seq, best.mppi.final_cost);
   }
   return 0;
 }

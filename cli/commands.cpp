@@ -14,6 +14,9 @@
 #include "dloplan/problem/evaluation.hpp"
 
 #include <unistd.h>
+
+#include <atomic>
+#include <csignal>
 #include <nlohmann/json.hpp>
 
 namespace dloplan::cli {
@@ -102,6 +105,13 @@ std::string sequenceText(const GraspSequence& sequence) {
   return out + "]";
 }
 
+// Set by SIGINT and SIGTERM during `plan`; the planner stops at its next check and the best
+// plan so far is written. (A lock-free atomic store is async-signal-safe.)
+std::atomic<bool> g_interrupted{false};
+extern "C" void onInterrupt(int /*signal*/) {
+  g_interrupted.store(true);
+}
+
 void checkThreads(int threads) {
   if (threads < 0)
     throw InputError("--threads", fmt::format("must be 0 (all cores) or more, got {}", threads));
@@ -120,6 +130,20 @@ int runPlan(const PlanArgs& args) {
   options.mppi = task.mppi;
   options.refine = task.refine;
   options.threads = args.threads;
+  options.interrupt = &g_interrupted;
+  if (args.time_limit) {
+    if (!(*args.time_limit > 0.0)) {
+      throw InputError("--time-limit",
+                       fmt::format("must be a positive number of seconds, got {}", *args.time_limit));
+    }
+    options.time_limit_seconds = *args.time_limit;
+  }
+  g_interrupted.store(false);
+  struct sigaction action {};
+  action.sa_handler = onInterrupt;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
 
   const bool terminal = !args.quiet && ::isatty(STDERR_FILENO) != 0;
   const auto progress = [&](const PlannerEvent& e) {
@@ -145,6 +169,11 @@ int runPlan(const PlanArgs& args) {
     }
   };
   const PlannerSummary summary = plan(planning, options, progress);
+  const int stopped_exit = g_interrupted.load() ? 130 : 0;
+  if (!summary.hasResult()) {
+    fmt::print(stderr, "dloplan: error: stopped before any grasp sequence was searched; no plan written\n");
+    return g_interrupted.load() ? 130 : 3;
+  }
   if (!std::isfinite(summary.best().cost)) {
     // Every rollout diverged: there is no plan worth writing (and JSON has no infinity).
     fmt::print(stderr,
@@ -169,8 +198,12 @@ int runPlan(const PlanArgs& args) {
                "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
                summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,
                summary.total_seconds, args.output);
+    if (!summary.complete) {
+      fmt::print(stderr, "dloplan: {}: the plan is the best found so far and is marked \"complete\": false\n",
+                 g_interrupted.load() ? "interrupted" : "time limit reached");
+    }
   }
-  return 0;
+  return stopped_exit;
 }
 
 int runEvaluate(const EvaluateArgs& args) {

@@ -18,6 +18,7 @@ struct PlanArgs {
   std::string task;
   std::string output;
   std::optional<std::uint64_t> seed;
+  std::optional<double> time_limit;
   int threads = 0;
   bool quiet = false;
 };

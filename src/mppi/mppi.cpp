@@ -16,7 +16,8 @@ constexpr std::uint32_t kMppiPurpose = 3;  // disjoint from the ensembles' strea
 void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations, const MppiOptions& options,
                   std::uint64_t seed, std::uint32_t sequence, int threads, MppiSummary& summary) {
   DLOPLAN_ASSERT(state.mean.size() == rollout.parameterCount(), "θ does not fit the problem");
-  DLOPLAN_ASSERT(options.samples >= 1 && options.lambda > 0.0 && options.sigma >= 0.0, "invalid MPPI options");
+  DLOPLAN_ASSERT(options.samples >= 1 && options.lambda > 0.0 && options.sigma >= 0.0,
+                 "invalid MPPI options");
   const Stopwatch clock;
   const int params = rollout.parameterCount();
   const int samples = options.samples;
@@ -31,8 +32,9 @@ void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations,
     noise.col(0).setZero();  // the current mean is always among the samples
     for (int k = 1; k < samples; ++k) {
       for (int p = 0; p < params; ++p) {
-        noise(p, k) = options.sigma * stream.normal(static_cast<std::uint32_t>(k) * static_cast<std::uint32_t>(params) +
-                                                    static_cast<std::uint32_t>(p));
+        noise(p, k) =
+            options.sigma * stream.normal(static_cast<std::uint32_t>(k) * static_cast<std::uint32_t>(params) +
+                                          static_cast<std::uint32_t>(p));
       }
     }
     candidates = (noise.colwise() + state.mean).cast<float>();

@@ -24,6 +24,8 @@ void refineSequence(const PlanningTask& task, const PlannerOptions& options, int
   GaussNewtonOptions refine = options.refine;
   refine.threads = options.threads;
   refine.interrupt = options.interrupt;
+  refine.time_limit_seconds =
+      std::max(1e-9, std::min(refine.time_limit_seconds, options.time_limit_seconds - total.seconds()));
   const Stopwatch refine_time;
   outcome.refine = solveGaussNewton(problem, outcome.theta, refine, [&](const GaussNewtonIteration& it) {
     if (!callback) return;
@@ -50,7 +52,8 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   double best = std::numeric_limits<double>::infinity();
   const int count = static_cast<int>(task.sequences.size());
   const auto interrupted = [&] {
-    return options.interrupt != nullptr && options.interrupt->load();
+    return (options.interrupt != nullptr && options.interrupt->load()) ||
+           total.seconds() > options.time_limit_seconds;
   };
   const auto notify = [&](PlannerEvent::Kind kind, int s, double cost) {
     if (!callback) return;
@@ -88,7 +91,8 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       alive[static_cast<std::size_t>(s)] = s;
       SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
-      states[static_cast<std::size_t>(s)].mean = Eigen::VectorXd::Zero(task.schedule(outcome.sequence).parameterCount());
+      states[static_cast<std::size_t>(s)].mean =
+          Eigen::VectorXd::Zero(task.schedule(outcome.sequence).parameterCount());
     }
     for (int r = 0; r < rounds && !interrupted(); ++r) {
       for (const int s : alive) {
@@ -102,8 +106,8 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         outcome.theta = state.best;
         outcome.initial_cost = outcome.mppi.initial_cost;
         outcome.cost = outcome.mppi.final_cost;
-        summary.rollout_mass_steps += rollout.massStepsPerSample() * mppi.samples *
-                                      round_iterations[static_cast<std::size_t>(r)];
+        summary.rollout_mass_steps +=
+            rollout.massStepsPerSample() * mppi.samples * round_iterations[static_cast<std::size_t>(r)];
         best = std::min(best, outcome.cost);
         notify(PlannerEvent::Kind::kCoarseDone, s, outcome.cost);
       }
@@ -112,21 +116,24 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         const auto keep = static_cast<std::size_t>(
             std::max(1.0, std::ceil(mppi.prune_keep * static_cast<double>(alive.size()))));
         std::stable_sort(alive.begin(), alive.end(), [&](int a, int b) {
-          return summary.sequences[static_cast<std::size_t>(a)].cost < summary.sequences[static_cast<std::size_t>(b)].cost;
+          return summary.sequences[static_cast<std::size_t>(a)].cost <
+                 summary.sequences[static_cast<std::size_t>(b)].cost;
         });
         alive.resize(std::min(keep, alive.size()));
         std::sort(alive.begin(), alive.end());
       }
     }
-    // Algorithm 1 over the survivors, in task order: c <= c_min.
+    // Algorithm 1 over the survivors, in task order: c <= c_min (after an interruption, over
+    // those that ran).
     for (const int s : alive) {
       const SequenceOutcome& o = summary.sequences[static_cast<std::size_t>(s)];
+      if (!o.coarse) continue;
       if (summary.chosen < 0 || o.cost <= summary.sequences[static_cast<std::size_t>(summary.chosen)].cost) {
         summary.chosen = s;
       }
     }
     summary.coarse_seconds = coarse_time.seconds();
-    if (!interrupted()) {
+    if (summary.chosen >= 0 && !interrupted()) {
       SequenceOutcome& chosen = summary.sequences[static_cast<std::size_t>(summary.chosen)];
       refineSequence(task, options, summary.chosen, count, best, total, callback, chosen, summary);
       notify(PlannerEvent::Kind::kSequenceDone, summary.chosen, chosen.cost);

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -308,6 +309,40 @@ TEST_F(Cli, PlanRunsMppiOnEverySequenceThenRefinesTheBest) {
   EXPECT_TRUE(seqs[chosen].contains("refine"));
   EXPECT_FALSE(seqs[1 - chosen].contains("refine"));
   EXPECT_LE(stats["cost"].get<double>(), stats["coarse_cost"].get<double>() * (1.0 + 1e-3));
+}
+
+// A plan that would run for minutes: the S task, two sequences, a short coarse search and a
+// long refinement.
+json longTask() {
+  json task = json::parse(readText(kTask));
+  task["grasps"] = {{"sequences", {{{0}, {18}, {6}}, {{18}, {6}, {0}}}}};
+  task["mppi"] = {{"iterations", 2}, {"samples", 8}};
+  task["refine"] = {{"max_iterations", 100000}, {"gradient_tolerance", 1e-12}};
+  return task;
+}
+
+TEST_F(Cli, InterruptWritesTheBestPlanSoFarMarkedIncompleteAndExits130) {
+  writeText(work_ / "task.json", longTask().dump());
+  const Result r = run("plan task.json -o plan.json 2>plan.err & pid=$!; sleep 2; kill -INT $pid; wait $pid");
+  EXPECT_EQ(r.code, 130) << r.err;
+  ASSERT_TRUE(fs::exists(work_ / "plan.json")) << r.err;
+  const json plan = json::parse(readText(work_ / "plan.json"));
+  EXPECT_FALSE(plan["complete"].get<bool>());
+  EXPECT_TRUE(std::isfinite(plan["stats"]["cost"].get<double>()));
+  EXPECT_LT(plan["stats"]["total_seconds"].get<double>(), 10.0);
+  EXPECT_NE(readText(work_ / "plan.err").find("interrupted"), std::string::npos);
+  // And the incomplete plan is a valid plan.
+  EXPECT_EQ(run("simulate task.json --plan plan.json -o traj.json").code, 0);
+}
+
+TEST_F(Cli, TimeLimitStopsThePlanAndReturnsTheBestSoFar) {
+  writeText(work_ / "task.json", longTask().dump());
+  const Result r = run("plan task.json -o plan.json --time-limit 1.5");
+  EXPECT_EQ(r.code, 0) << r.err;
+  const json plan = json::parse(readText(work_ / "plan.json"));
+  EXPECT_FALSE(plan["complete"].get<bool>());
+  EXPECT_LT(plan["stats"]["total_seconds"].get<double>(), 4.0);
+  EXPECT_EQ(run("plan task.json -o plan2.json --time-limit 0").code, 2);
 }
 
 TEST_F(Cli, PlanIsReproducibleForASeedAndTheSeedMatters) {

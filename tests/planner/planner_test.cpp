@@ -11,11 +11,13 @@ namespace {
 PlanningTask smallTask() {
   PlanningTask task;
   task.material.bending_stiffness = 2e-4;
-  task.nominal =
-      polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
+  task.nominal = polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1),
+                                    Eigen::VectorXd::Constant(7, 0.02));
   task.target = task.nominal;
   task.target.row(1).array() += 0.01;
-  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}}, {GraspStep{{6}}, GraspStep{{0}}}, {GraspStep{{3}}, GraspStep{{0}}},
+  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}},
+                    {GraspStep{{6}}, GraspStep{{0}}},
+                    {GraspStep{{3}}, GraspStep{{0}}},
                     {GraspStep{{0, 4}}}};
   task.duration = 0.05;
   task.ensemble = EnsembleOptions{2, 0.2, 3};

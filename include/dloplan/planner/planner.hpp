@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,11 @@ struct PlannerOptions {
   MppiOptions mppi;
   GaussNewtonOptions refine;
   int threads = 0;
+  // Stop conditions (OMPL-style): a flag another thread or a signal handler sets, and a time
+  // budget for the whole plan. Either way the best result so far is returned, with
+  // PlannerSummary::complete = false.
   const std::atomic<bool>* interrupt = nullptr;
+  double time_limit_seconds = std::numeric_limits<double>::infinity();
 };
 
 // Progress of a plan, for a terminal.
@@ -76,6 +81,7 @@ struct PlannerSummary {
   double rollout_mass_steps = 0.0;  // mass points × steps × rollouts in the coarse search
   bool complete = true;             // false when interrupted
   std::string message;
+  [[nodiscard]] bool hasResult() const { return chosen >= 0; }
   [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
 };
 
