@@ -1,5 +1,6 @@
 #include "dloplan/io/trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -13,8 +14,7 @@ Trajectory recordTrajectory(const SymplecticEuler& integrator, const Rod& rod, c
   Trajectory trajectory;
   trajectory.dt = schedule.dt();
   const int last = schedule.numTimeSteps();
-  const auto record = [&](int t, const RodState& state, std::span<const GripperCommand> commands) {
-    if (t % every != 0 && t != last) return;
+  const auto frameAt = [&](int t, const RodState& state, std::span<const GripperCommand> commands) {
     Trajectory::Frame frame;
     frame.time = t * schedule.dt();
     frame.step = t == 0 ? -1 : schedule.at(t - 1).step;
@@ -25,10 +25,27 @@ Trajectory recordTrajectory(const SymplecticEuler& integrator, const Rod& rod, c
       const Eigen::Vector2d d = b - a;
       frame.grippers.push_back({c.point, 0.5 * (a + b), std::atan2(d.y(), d.x())});
     }
-    trajectory.frames.push_back(std::move(frame));
+    return frame;
+  };
+  // The latest finite state, so that a diverged rollout still ends on its last finite frame.
+  int latest_t = -1;
+  RodState latest;
+  std::array<GripperCommand, kMaxGrippers> latest_commands{};
+  std::size_t latest_count = 0;
+  const auto record = [&](int t, const RodState& state, std::span<const GripperCommand> commands) {
+    latest_t = t;
+    latest = state;
+    latest_count = commands.size();
+    std::copy(commands.begin(), commands.end(), latest_commands.begin());
+    if (t % every != 0 && t != last) return;
+    trajectory.frames.push_back(frameAt(t, state, commands));
   };
   const RolloutResult result = simulateRollout(integrator, rod, initial, schedule, theta, record);
   trajectory.diverged = result.diverged;
+  if (result.diverged && latest_t >= 0 && latest_t % every != 0) {
+    trajectory.frames.push_back(
+        frameAt(latest_t, latest, std::span<const GripperCommand>(latest_commands.data(), latest_count)));
+  }
   return trajectory;
 }
 

@@ -4,23 +4,13 @@
 
 #include <cmath>
 
-#include "dloplan/model/polyline.hpp"
+#include "support/problems.hpp"
 
 namespace dloplan {
 namespace {
 
-// A small problem: drag an 8-mass rope by one end, then the other, towards a shifted copy.
 RobustProblem makeProblem() {
-  RodMaterial material;
-  material.bending_stiffness = 2e-4;
-  const Eigen::Matrix2Xd initial = polylineFromAngles(
-      Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
-  Eigen::Matrix2Xd target = initial;
-  target.row(1).array() += 0.01;
-  const auto ensemble =
-      makeEnsemble(material, initial, EnsembleOptions{3, 0.2, 2}, EnsemblePurpose::kOptimization);
-  ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, 0.1, 2, 1e-3);
-  return {ensemble, schedule, Objective(ObjectiveWeights{}, target, 1e-3), SymplecticEuler(1e-3)};
+  return test::dragProblem({.systems = 3, .duration = 0.1});
 }
 
 MppiOptions smallOptions() {

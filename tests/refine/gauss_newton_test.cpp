@@ -4,23 +4,13 @@
 
 #include <atomic>
 
-#include "dloplan/model/polyline.hpp"
+#include "support/problems.hpp"
 
 namespace dloplan {
 namespace {
 
-// A short, smooth problem: drag a straight 8-mass rope by one end towards a shifted copy.
-RobustProblem makeProblem(int systems, double duration = 0.05) {
-  RodMaterial material;
-  material.bending_stiffness = 2e-4;
-  const Eigen::Matrix2Xd initial = polylineFromAngles(
-      Eigen::Vector2d::Zero(), Eigen::VectorXd::Constant(7, 0.1), Eigen::VectorXd::Constant(7, 0.02));
-  Eigen::Matrix2Xd target = initial;
-  target.row(1).array() += 0.004;
-  const auto ensemble =
-      makeEnsemble(material, initial, EnsembleOptions{systems, 0.1, 2}, EnsemblePurpose::kOptimization);
-  ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, duration, 2, 1e-3);
-  return {ensemble, schedule, Objective(ObjectiveWeights{}, target, 1e-3), SymplecticEuler(1e-3)};
+RobustProblem makeProblem(int systems) {
+  return test::dragProblem({.systems = systems, .perturbation_std = 0.1, .shift = 0.004});
 }
 
 TEST(GaussNewton, ConvergesToTheGradientToleranceAndNeverRaisesTheCost) {
