@@ -26,6 +26,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 # Warnings for our own code only; third-party headers come in as SYSTEM.
 add_library(dloplan_warnings INTERFACE)
@@ -40,7 +42,7 @@ add_library(dloplan STATIC ${DLOPLAN_SOURCES})
 target_include_directories(dloplan PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(dloplan
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt dloplan_warnings)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::CAIRO dloplan_warnings)
 # -fno-math-errno lets sqrt vectorize; we never read errno.
 target_compile_options(dloplan PRIVATE -fno-math-errno)
 # The coarse search's rollout kernel also gets a 512-bit build, picked at run time on CPUs with
@@ -60,6 +62,8 @@ target_link_libraries(dloplan_cli PRIVATE dloplan CLI11::CLI11 fmt::fmt nlohmann
 if(DLOPLAN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # The render tests decode the pictures with cairo.
+  target_link_libraries(dloplan_tests PRIVATE PkgConfig::CAIRO)
 endif()
 if(DLOPLAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -12,6 +12,7 @@
 #include "dloplan/io/trajectory.hpp"
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/evaluation.hpp"
+#include "dloplan/render/render.hpp"
 
 #include <unistd.h>
 
@@ -233,6 +234,21 @@ int runEvaluate(const EvaluateArgs& args) {
                "dloplan: {} new systems: terminal cost {:.4g} ± {:.4g}, mean position std {:.4g} m{}\n",
                r.systems, r.mean_terminal_cost, r.std_terminal_cost, r.mean_position_std,
                r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
+  }
+  return 0;
+}
+
+int runRender(const RenderArgs& args) {
+  RenderOptions options;
+  options.width = args.width;
+  options.height = args.height;
+  options.layers = parseRenderLayers(args.layers, "--layers");
+  renderFormatFor(args.output, "-o");
+  refuseOverwritingInput(args.output, {args.task, args.plan});
+  const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  renderPlanToFile(task, plan, options, args.output);
+  if (!args.quiet) {
+    fmt::print(stderr, "dloplan: wrote {} ({} × {})\n", args.output, options.width, options.height);
   }
   return 0;
 }

@@ -33,9 +33,20 @@ struct EvaluateArgs {
   bool quiet = false;
 };
 
+struct RenderArgs {
+  std::string task;
+  std::string plan;
+  std::string output;
+  int width = 1200;
+  int height = 800;
+  std::string layers = "all";
+  bool quiet = false;
+};
+
 // Each returns the process exit code; input errors are thrown as InputError.
 int runSimulate(const SimulateArgs& args);
 int runPlan(const PlanArgs& args);
 int runEvaluate(const EvaluateArgs& args);
+int runRender(const RenderArgs& args);
 
 }  // namespace dloplan::cli

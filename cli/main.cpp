@@ -52,6 +52,19 @@ int main(int argc, char** argv) {
   ev->add_option("--threads", evaluate.threads, "Worker threads (default: all cores)");
   ev->add_flag("-q,--quiet", evaluate.quiet, "Print nothing but errors");
 
+  dloplan::cli::RenderArgs render;
+  CLI::App* rd = app.add_subcommand(
+      "render", "Draw a plan: initial, target, final and perturbed shapes, gripper paths (PNG, SVG, PDF).");
+  rd->add_option("task", render.task, "Task file (JSON)")->required();
+  rd->add_option("--plan", render.plan, "Plan file (JSON)")->required();
+  rd->add_option("-o,--output", render.output, "Picture to write: .png, .svg or .pdf")->required();
+  rd->add_option("--width", render.width, "Width in pixels (default 1200)");
+  rd->add_option("--height", render.height, "Height in pixels (default 800)");
+  rd->add_option("--layers", render.layers,
+                 "Comma-separated layers to draw: initial, target, final, ensemble, grippers, ghosts, "
+                 "scale, legend (default: all)");
+  rd->add_flag("-q,--quiet", render.quiet, "Print nothing but errors");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -67,6 +80,7 @@ int main(int argc, char** argv) {
     if (sim->parsed()) return dloplan::cli::runSimulate(simulate);
     if (pl->parsed()) return dloplan::cli::runPlan(plan);
     if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
+    if (rd->parsed()) return dloplan::cli::runRender(render);
   } catch (const dloplan::InputError& e) {
     fmt::print(stderr, "dloplan: error: {}\n", e.what());
     return kInputErrorExit;

@@ -7,6 +7,7 @@ packages=(
   cmake g++ make pkg-config
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev googletest libbenchmark-dev
+  libcairo2-dev fonts-dejavu-core
 )
 
 missing=()

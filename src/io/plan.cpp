@@ -63,8 +63,13 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   plan.theta = best.theta;
   plan.complete = summary.complete;
   json sequences = json::array();
-  for (const SequenceOutcome& o : summary.sequences) {
-    json entry = {{"sequence", sequenceJson(o.sequence)}, {"initial_cost", o.initial_cost}, {"cost", o.cost}};
+  for (std::size_t index = 0; index < summary.sequences.size(); ++index) {
+    const SequenceOutcome& o = summary.sequences[index];
+    if (!o.coarse && !o.refined) continue;  // never reached (an interrupted search)
+    json entry = {{"index", index},
+                  {"sequence", sequenceJson(o.sequence)},
+                  {"initial_cost", o.initial_cost},
+                  {"cost", o.cost}};
     if (o.coarse) {
       entry["mppi"] = {{"initial_cost", o.mppi.initial_cost},
                        {"final_cost", o.mppi.final_cost},

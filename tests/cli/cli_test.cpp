@@ -372,5 +372,37 @@ TEST_F(Cli, PlanAndEvaluateRefuseBadArguments) {
   EXPECT_FALSE(fs::exists(work_ / "eval.json"));
 }
 
+// ---- render ----------------------------------------------------------------------------
+
+TEST_F(Cli, RenderWritesAPictureAndRefusesAnUnknownFormat) {
+  const std::string inputs = quote(kTask.string()) + " --plan " + quote(kPlan.string());
+  Result r = run("render " + inputs + " -o out.png --width 320 --height 240 --layers initial,final,legend");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"out.png"}));
+  const std::string png = readText(work_ / "out.png");
+  ASSERT_GT(png.size(), 24U);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  // Width and height are big-endian at bytes 16 and 20 of the IHDR chunk.
+  const auto be32 = [&](std::size_t at) {
+    return (static_cast<unsigned>(static_cast<unsigned char>(png[at])) << 24) |
+           (static_cast<unsigned>(static_cast<unsigned char>(png[at + 1])) << 16) |
+           (static_cast<unsigned>(static_cast<unsigned char>(png[at + 2])) << 8) |
+           static_cast<unsigned>(static_cast<unsigned char>(png[at + 3]));
+  };
+  EXPECT_EQ(be32(16), 320U);
+  EXPECT_EQ(be32(20), 240U);
+
+  r = run("render " + inputs + " -o out.txt");
+  expectOneErrorLine(r, "-o");
+  r = run("render " + inputs + " -o out.svg --layers initial,nonsense");
+  expectOneErrorLine(r, "--layers: unknown layer \"nonsense\"");
+  r = run("render " + inputs + " -o out.pdf --width 0");
+  expectOneErrorLine(r, "--width");
+  fs::copy_file(kPlan, work_ / "plan.png");
+  r = run("render " + quote(kTask.string()) + " --plan plan.png -o plan.png");
+  expectOneErrorLine(r, "-o");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"out.png", "plan.png"}));
+}
+
 }  // namespace
 }  // namespace dloplan

@@ -1,0 +1,696 @@
+#include "dloplan/render/render.hpp"
+
+#include <cairo-pdf.h>
+#include <cairo-svg.h>
+#include <cairo.h>
+#include <fmt/format.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/control/rollout.hpp"
+#include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/plan.hpp"
+#include "dloplan/io/task.hpp"
+#include "dloplan/problem/ensemble.hpp"
+
+namespace dloplan {
+
+namespace {
+
+struct LayerName {
+  const char* name;
+  unsigned flag;
+};
+constexpr std::array<LayerName, 8> kLayerNames{{{"initial", kLayerInitial},
+                                                {"target", kLayerTarget},
+                                                {"final", kLayerFinal},
+                                                {"ensemble", kLayerEnsemble},
+                                                {"grippers", kLayerGrippers},
+                                                {"ghosts", kLayerGhosts},
+                                                {"scale", kLayerScale},
+                                                {"legend", kLayerLegend}}};
+
+std::string knownLayers() {
+  std::string out;
+  for (const LayerName& l : kLayerNames) out += (out.empty() ? "" : ", ") + std::string(l.name);
+  return out + ", all";
+}
+
+std::string trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return std::string(s);
+}
+
+// ---- the scene: everything drawn, in metres -------------------------------------------
+
+struct GripperPath {
+  int step = 0;
+  int point = 0;
+  std::vector<Eigen::Vector2d> points;  // midpoint of the grasped pair over time
+};
+
+struct Ghost {
+  double time = 0.0;
+  Eigen::Matrix2Xd x;
+};
+
+struct Scene {
+  Eigen::Matrix2Xd initial;
+  Eigen::Matrix2Xd target;
+  Eigen::Matrix2Xd final_nominal;  // the last finite state
+  bool nominal_diverged = false;
+  double nominal_diverged_at = 0.0;
+  std::vector<Eigen::Matrix2Xd> ensemble;  // finals of the perturbed systems that stayed finite
+  int ensemble_systems = 0;                // perturbed systems rolled out
+  std::vector<Ghost> ghosts;
+  std::vector<GripperPath> paths;
+  GraspSequence sequence;
+  double perturbation_std = 0.0;
+};
+
+// Time steps at which to keep a ghost: the middle of every grasp step and the boundaries
+// between steps (and the start of the settle time), at most kMaxGhosts, evenly picked.
+std::vector<int> ghostSteps(const ControlSchedule& schedule) {
+  constexpr std::size_t kMaxGhosts = 7;
+  const int per = schedule.stepsPerGrasp();
+  std::vector<int> all;
+  for (int k = 0; k < schedule.numSteps(); ++k) {
+    if (per >= 2) all.push_back(k * per + per / 2);
+    const int end = (k + 1) * per;
+    if (end < schedule.numTimeSteps()) all.push_back(end);
+  }
+  if (all.size() <= kMaxGhosts) return all;
+  std::vector<int> picked;
+  for (std::size_t i = 0; i < kMaxGhosts; ++i) {
+    picked.push_back(all[(i * (all.size() - 1)) / (kMaxGhosts - 1)]);
+  }
+  return picked;
+}
+
+Scene buildScene(const Task& task, const Plan& plan) {
+  const ControlSchedule schedule = plan.schedule(task);
+  const SymplecticEuler integrator(task.dt);
+  const std::vector<RodSystem> systems =
+      makeEnsemble(task.material, task.nominal, task.robust, EnsemblePurpose::kOptimization);
+
+  Scene scene;
+  scene.initial = task.nominal;
+  scene.target = task.target;
+  scene.sequence = schedule.sequence();
+  scene.perturbation_std = task.robust.perturbation_std;
+
+  // Gripper paths, one per step and gripper, sampled at most ~600 times per step.
+  std::vector<std::vector<std::size_t>> path_index(static_cast<std::size_t>(schedule.numSteps()));
+  for (int k = 0; k < schedule.numSteps(); ++k) {
+    for (int point : scene.sequence[static_cast<std::size_t>(k)].points) {
+      path_index[static_cast<std::size_t>(k)].push_back(scene.paths.size());
+      scene.paths.push_back({k, point, {}});
+    }
+  }
+  const int per = schedule.stepsPerGrasp();
+  const int stride = std::max(1, per / 600);
+  const int last = schedule.numTimeSteps();
+  const std::vector<int> ghost_at = ghostSteps(schedule);
+
+  const RodSystem& nominal = systems.front();
+  scene.final_nominal = nominal.initial.x;
+  const auto observe = [&](int t, const RodState& state, std::span<const GripperCommand> /*commands*/) {
+    scene.final_nominal = state.x;
+    if (std::find(ghost_at.begin(), ghost_at.end(), t) != ghost_at.end()) {
+      scene.ghosts.push_back({t * schedule.dt(), state.x});
+    }
+    const int before = t > 0 ? schedule.at(t - 1).step : -1;  // the step that moved into t
+    const int after = t < last ? schedule.at(t).step : -1;    // the step that moves out of t
+    const auto sample = [&](int k) {
+      for (const std::size_t index : path_index[static_cast<std::size_t>(k)]) {
+        GripperPath& path = scene.paths[index];
+        path.points.push_back(0.5 * (state.x.col(path.point) + state.x.col(path.point + 1)));
+      }
+    };
+    if (before >= 0 && before == after) {
+      if (t % stride == 0) sample(before);
+    } else {  // a step ends or starts here: always sampled
+      if (before >= 0) sample(before);
+      if (after >= 0) sample(after);
+    }
+  };
+  const RolloutResult result =
+      simulateRollout(integrator, nominal.rod, nominal.initial, schedule, plan.theta, observe);
+  scene.nominal_diverged = result.diverged;
+  scene.nominal_diverged_at = result.steps_taken * schedule.dt();
+
+  for (std::size_t i = 1; i < systems.size(); ++i) {
+    const RolloutResult r =
+        simulateRollout(integrator, systems[i].rod, systems[i].initial, schedule, plan.theta);
+    ++scene.ensemble_systems;
+    if (!r.diverged) scene.ensemble.push_back(r.final_state.x);
+  }
+  return scene;
+}
+
+// ---- drawing ----------------------------------------------------------------------------
+
+struct Rgb {
+  double r, g, b;
+};
+constexpr Rgb hex(unsigned v) {
+  return {((v >> 16) & 0xFF) / 255.0, ((v >> 8) & 0xFF) / 255.0, (v & 0xFF) / 255.0};
+}
+constexpr Rgb kInitialColour = hex(0xABABAB);
+constexpr Rgb kTargetColour = hex(0x0072B2);
+constexpr Rgb kFinalColour = hex(0x1E1E1E);
+constexpr Rgb kEnsembleColour = hex(0x3A3A3A);
+constexpr Rgb kGhostColour = hex(0x5A5A5A);
+// Okabe–Ito and friends, without the target's blue.
+constexpr std::array<Rgb, 8> kStepColours{hex(0xE69F00), hex(0x009E73), hex(0xD55E00), hex(0xCC79A7),
+                                          hex(0x9467BD), hex(0x8C564B), hex(0xBCBD22), hex(0x17BECF)};
+Rgb stepColour(int k) {
+  return kStepColours[static_cast<std::size_t>(k) % kStepColours.size()];
+}
+
+void setColour(cairo_t* cr, Rgb c, double alpha = 1.0) {
+  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
+}
+
+// World (m, y up) → device (px, y down), uniform scale.
+struct View {
+  double scale = 1.0;
+  double ox = 0.0, oy = 0.0;  // device position of world (0, 0)
+  [[nodiscard]] Eigen::Vector2d operator()(const Eigen::Vector2d& p) const {
+    return {ox + scale * p.x(), oy - scale * p.y()};
+  }
+};
+
+struct Box {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+void polyline(cairo_t* cr, const View& view, const Eigen::Matrix2Xd& x) {
+  bool pen_down = false;
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    if (!x.col(i).allFinite()) {
+      pen_down = false;
+      continue;
+    }
+    const Eigen::Vector2d p = view(x.col(i));
+    if (pen_down) {
+      cairo_line_to(cr, p.x(), p.y());
+    } else {
+      cairo_move_to(cr, p.x(), p.y());
+      pen_down = true;
+    }
+  }
+}
+
+void strokeRope(cairo_t* cr, const View& view, const Eigen::Matrix2Xd& x, Rgb colour, double alpha,
+                double width) {
+  polyline(cr, view, x);
+  setColour(cr, colour, alpha);
+  cairo_set_line_width(cr, width);
+  cairo_stroke(cr);
+}
+
+void dottedRope(cairo_t* cr, const View& view, const Eigen::Matrix2Xd& x, Rgb colour, double width) {
+  polyline(cr, view, x);
+  setColour(cr, colour);
+  cairo_set_line_width(cr, width);
+  const std::array<double, 2> dashes{0.0, 2.2 * width};
+  cairo_set_dash(cr, dashes.data(), 2, 0.0);
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0.0);
+}
+
+void massDots(cairo_t* cr, const View& view, const Eigen::Matrix2Xd& x, Rgb colour, double radius) {
+  setColour(cr, colour);
+  for (Eigen::Index i = 0; i < x.cols(); ++i) {
+    if (!x.col(i).allFinite()) continue;
+    const Eigen::Vector2d p = view(x.col(i));
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, p.x(), p.y(), radius, 0.0, 2.0 * M_PI);
+  }
+  cairo_fill(cr);
+}
+
+void arrowHead(cairo_t* cr, const Eigen::Vector2d& tip, const Eigen::Vector2d& from, double size) {
+  Eigen::Vector2d d = tip - from;
+  if (d.norm() < 1e-9) return;
+  d.normalize();
+  const Eigen::Vector2d n(-d.y(), d.x());
+  const Eigen::Vector2d a = tip - size * d + 0.5 * size * n;
+  const Eigen::Vector2d b = tip - size * d - 0.5 * size * n;
+  cairo_move_to(cr, tip.x(), tip.y());
+  cairo_line_to(cr, a.x(), a.y());
+  cairo_line_to(cr, b.x(), b.y());
+  cairo_close_path(cr);
+  cairo_fill(cr);
+}
+
+double textWidth(cairo_t* cr, const std::string& text) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, text.c_str(), &e);
+  return e.x_advance;
+}
+
+// Text with its left end at x and its middle (of the capitals) at y.
+void textLeftMiddle(cairo_t* cr, const std::string& text, double x, double y) {
+  cairo_font_extents_t f;
+  cairo_font_extents(cr, &f);
+  cairo_move_to(cr, x, y + 0.5 * (f.ascent - f.descent));
+  cairo_show_text(cr, text.c_str());
+}
+
+void textCentred(cairo_t* cr, const std::string& text, double x, double y) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, text.c_str(), &e);
+  cairo_move_to(cr, x - e.x_bearing - 0.5 * e.width, y - e.y_bearing - 0.5 * e.height);
+  cairo_show_text(cr, text.c_str());
+}
+
+std::string shortNumber(double v) {
+  return fmt::format("{:.3g}", v);
+}
+
+struct LegendEntry {
+  enum class Kind { kLine, kDots, kFaint, kGhost, kStep } kind;
+  Rgb colour;
+  double alpha;
+  std::string text;
+  int step = 0;
+};
+
+std::vector<LegendEntry> legendEntries(const Scene& scene, unsigned layers) {
+  std::vector<LegendEntry> out;
+  if (layers & kLayerInitial) out.push_back({LegendEntry::Kind::kLine, kInitialColour, 1.0, "initial", 0});
+  if (layers & kLayerTarget) out.push_back({LegendEntry::Kind::kDots, kTargetColour, 1.0, "target", 0});
+  if (layers & kLayerFinal) {
+    out.push_back({LegendEntry::Kind::kLine, kFinalColour, 1.0,
+                   scene.nominal_diverged
+                       ? fmt::format("final (diverged at {} s)", shortNumber(scene.nominal_diverged_at))
+                       : "final (nominal)",
+                   0});
+  }
+  if ((layers & kLayerEnsemble) && scene.ensemble_systems > 0) {
+    const int diverged = scene.ensemble_systems - static_cast<int>(scene.ensemble.size());
+    std::string text = fmt::format("final, {} perturbed (σ {} rad)", scene.ensemble_systems,
+                                   shortNumber(scene.perturbation_std));
+    if (diverged > 0) text += fmt::format(", {} diverged", diverged);
+    out.push_back({LegendEntry::Kind::kFaint, kEnsembleColour, 0.3, text, 0});
+  }
+  if ((layers & kLayerGhosts) && !scene.ghosts.empty()) {
+    std::string times;
+    for (const Ghost& g : scene.ghosts) times += (times.empty() ? "" : ", ") + shortNumber(g.time);
+    out.push_back({LegendEntry::Kind::kGhost, kGhostColour, 0.6, "nominal at t = " + times + " s", 0});
+  }
+  if (layers & kLayerGrippers) {
+    for (std::size_t k = 0; k < scene.sequence.size(); ++k) {
+      const auto& points = scene.sequence[k].points;
+      std::string names;
+      for (int p : points) names += (names.empty() ? "" : ", ") + std::to_string(p);
+      out.push_back({LegendEntry::Kind::kStep, stepColour(static_cast<int>(k)), 1.0,
+                     fmt::format("step {}: point{} {}", k + 1, points.size() > 1 ? "s" : "", names),
+                     static_cast<int>(k)});
+    }
+  }
+  return out;
+}
+
+// A length of 1, 2 or 5 × 10^k cm near `about` metres.
+double niceLength(double about) {
+  const double cm = about * 100.0;
+  const double decade = std::pow(10.0, std::floor(std::log10(cm)));
+  double best = decade;
+  for (const double m : {1.0, 2.0, 5.0, 10.0}) {
+    if (m * decade <= cm) best = m * decade;
+  }
+  return best / 100.0;
+}
+
+std::string lengthLabel(double metres) {
+  const double cm = metres * 100.0;
+  if (cm >= 100.0) return fmt::format("{:g} m", metres);
+  if (cm < 0.1) return fmt::format("{:g} mm", cm * 10.0);
+  return fmt::format("{:g} cm", cm);
+}
+
+void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
+  const double W = options.width;
+  const double H = options.height;
+  const unsigned layers = options.layers;
+  const double base = std::min(W, H);
+  const double u = std::max(0.6, base / 800.0);  // line unit
+  const double font = std::clamp(base / 42.0, 9.0, 36.0);
+
+  setColour(cr, hex(0xFFFFFF));
+  cairo_paint(cr);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, font);
+
+  // Layout: the legend in a column on the right (or in rows below a tall picture), the scale
+  // bar in a strip under the drawing.
+  const double margin = 1.2 * font;
+  Box plot{margin, margin, W - margin, H - margin};
+  const std::vector<LegendEntry> entries =
+      (layers & kLayerLegend) ? legendEntries(scene, layers) : std::vector<LegendEntry>{};
+  const double swatch = 2.6 * font;
+  const double row = 1.6 * font;
+  const double pad = 0.7 * font;
+  double legend_w = 0.0;
+  for (const LegendEntry& e : entries) legend_w = std::max(legend_w, textWidth(cr, e.text));
+  legend_w += swatch + 0.6 * font + 2.0 * pad;
+  const double legend_h = static_cast<double>(entries.size()) * row + 2.0 * pad - (row - font);
+  Box legend;
+  const bool legend_right = W >= 0.9 * H || legend_w > 0.6 * W;
+  if (!entries.empty()) {
+    if (legend_right) {
+      legend = {W - margin - legend_w, margin, W - margin, margin + legend_h};
+      plot.x1 = legend.x0 - margin;
+    } else {
+      legend = {margin, H - margin - legend_h, margin + legend_w, H - margin};
+      plot.y1 = legend.y0 - margin;
+    }
+  }
+  if (layers & kLayerScale) plot.y1 -= 2.4 * font;
+  if (plot.x1 - plot.x0 < 8.0 || plot.y1 - plot.y0 < 8.0) plot = {0.0, 0.0, W, H};  // too small for all
+
+  // World bounds of everything drawn.
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY);
+  Eigen::Vector2d hi = Eigen::Vector2d::Constant(-INFINITY);
+  const auto include = [&](const Eigen::Matrix2Xd& x) {
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+      if (!x.col(i).allFinite()) continue;
+      lo = lo.cwiseMin(x.col(i));
+      hi = hi.cwiseMax(x.col(i));
+    }
+  };
+  include(scene.initial);
+  include(scene.target);
+  include(scene.final_nominal);
+  if (layers & kLayerEnsemble)
+    for (const auto& x : scene.ensemble) include(x);
+  if (layers & kLayerGhosts)
+    for (const Ghost& g : scene.ghosts) include(g.x);
+  if (layers & kLayerGrippers)
+    for (const GripperPath& p : scene.paths)
+      for (const Eigen::Vector2d& q : p.points)
+        if (q.allFinite()) include(q);
+  if (!lo.allFinite()) lo = hi = Eigen::Vector2d::Zero();
+  Eigen::Vector2d size = hi - lo;
+  const double extent = std::max({size.x(), size.y(), 1e-6});
+  size = size.cwiseMax(0.05 * extent);
+  const Eigen::Vector2d centre = 0.5 * (lo + hi);
+  // Room for the step labels and line widths around the shapes.
+  const double inset = 1.2 * font;
+  const double pw = std::max(1.0, plot.x1 - plot.x0 - 2.0 * inset);
+  const double ph = std::max(1.0, plot.y1 - plot.y0 - 2.0 * inset);
+  View view;
+  view.scale = std::min(pw / size.x(), ph / size.y());
+  view.ox = 0.5 * (plot.x0 + plot.x1) - view.scale * centre.x();
+  view.oy = 0.5 * (plot.y0 + plot.y1) + view.scale * centre.y();
+
+  // Back to front.
+  if (layers & kLayerGhosts) {
+    const std::size_t n = scene.ghosts.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double alpha = 0.35 + 0.35 * static_cast<double>(i + 1) / static_cast<double>(n);
+      const std::array<double, 2> dashes{6.0 * u, 4.5 * u};
+      cairo_set_dash(cr, dashes.data(), 2, 0.0);
+      strokeRope(cr, view, scene.ghosts[i].x, kGhostColour, alpha, 1.5 * u);
+      cairo_set_dash(cr, nullptr, 0, 0.0);
+    }
+  }
+  if (layers & kLayerEnsemble) {
+    for (const auto& x : scene.ensemble) strokeRope(cr, view, x, kEnsembleColour, 0.3, 2.4 * u);
+  }
+  if (layers & kLayerInitial) {
+    strokeRope(cr, view, scene.initial, kInitialColour, 1.0, 4.0 * u);
+  }
+  if (layers & kLayerTarget) dottedRope(cr, view, scene.target, kTargetColour, 4.0 * u);
+  if (layers & kLayerFinal) {
+    strokeRope(cr, view, scene.final_nominal, kFinalColour, 1.0, 3.0 * u);
+    massDots(cr, view, scene.final_nominal, kFinalColour, 3.2 * u);
+  }
+  if (layers & kLayerGrippers) {
+    for (const GripperPath& path : scene.paths) {
+      if (path.points.size() < 2) continue;
+      Eigen::Matrix2Xd x(2, static_cast<Eigen::Index>(path.points.size()));
+      for (std::size_t i = 0; i < path.points.size(); ++i)
+        x.col(static_cast<Eigen::Index>(i)) = path.points[i];
+      strokeRope(cr, view, x, stepColour(path.step), 0.95, 2.6 * u);
+      // An arrow at the end, pointing along the last few millimetres of the path.
+      const Eigen::Vector2d tip = view(path.points.back());
+      Eigen::Vector2d from = tip;
+      for (auto it = path.points.rbegin(); it != path.points.rend(); ++it) {
+        from = view(*it);
+        if ((from - tip).norm() > 6.0 * u) break;
+      }
+      setColour(cr, stepColour(path.step), 0.95);
+      if (tip.allFinite() && from.allFinite()) arrowHead(cr, tip, from, 11.0 * u);
+    }
+    // Step numbers where each path starts, nudged apart when they would overlap.
+    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size(cr, 0.8 * font);
+    const double r = 0.72 * font;
+    std::vector<Eigen::Vector2d> placed;
+    for (const GripperPath& path : scene.paths) {
+      if (path.points.empty() || !path.points.front().allFinite()) continue;
+      Eigen::Vector2d c = view(path.points.front());
+      for (int tries = 0; tries < 12; ++tries) {
+        const bool clash = std::any_of(placed.begin(), placed.end(),
+                                       [&](const Eigen::Vector2d& q) { return (q - c).norm() < 2.1 * r; });
+        if (!clash) break;
+        c.y() -= 2.2 * r;
+      }
+      placed.push_back(c);
+      cairo_new_sub_path(cr);
+      cairo_arc(cr, c.x(), c.y(), r, 0.0, 2.0 * M_PI);
+      setColour(cr, stepColour(path.step));
+      cairo_fill_preserve(cr);
+      setColour(cr, hex(0xFFFFFF));
+      cairo_set_line_width(cr, 1.5 * u);
+      cairo_stroke(cr);
+      textCentred(cr, std::to_string(path.step + 1), c.x(), c.y());
+    }
+    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, font);
+  }
+
+  if (layers & kLayerScale) {
+    const double length = niceLength(0.25 * (plot.x1 - plot.x0) / view.scale);
+    const double px = length * view.scale;
+    const double x0 = plot.x0 + inset;
+    const double y = plot.y1 + 1.0 * font;
+    const double tick = 0.4 * font;
+    setColour(cr, kFinalColour);
+    cairo_set_line_width(cr, 2.0 * u);
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+    cairo_move_to(cr, x0, y - tick);
+    cairo_line_to(cr, x0, y + tick);
+    cairo_move_to(cr, x0, y);
+    cairo_line_to(cr, x0 + px, y);
+    cairo_move_to(cr, x0 + px, y - tick);
+    cairo_line_to(cr, x0 + px, y + tick);
+    cairo_stroke(cr);
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+    textLeftMiddle(cr, lengthLabel(length), x0 + px + 0.6 * font, y);
+  }
+
+  if (!entries.empty()) {
+    cairo_rectangle(cr, legend.x0, legend.y0, legend.x1 - legend.x0, legend.y1 - legend.y0);
+    setColour(cr, hex(0xFFFFFF), 0.92);
+    cairo_fill_preserve(cr);
+    setColour(cr, hex(0xC8C8C8));
+    cairo_set_line_width(cr, 1.0 * u);
+    cairo_stroke(cr);
+    double y = legend.y0 + pad + 0.5 * font;
+    const double sx0 = legend.x0 + pad;
+    const double sx1 = sx0 + swatch;
+    for (const LegendEntry& e : entries) {
+      switch (e.kind) {
+        case LegendEntry::Kind::kLine:
+        case LegendEntry::Kind::kFaint:
+        case LegendEntry::Kind::kStep: {
+          cairo_move_to(cr, sx0, y);
+          cairo_line_to(cr, sx1, y);
+          setColour(cr, e.colour, e.kind == LegendEntry::Kind::kFaint ? e.alpha + 0.15 : 1.0);
+          cairo_set_line_width(cr, (e.kind == LegendEntry::Kind::kFaint ? 2.4 : 3.5) * u);
+          cairo_stroke(cr);
+          if (e.kind == LegendEntry::Kind::kStep) {
+            setColour(cr, e.colour);
+            arrowHead(cr, {sx1 + 2.0 * u, y}, {sx0, y}, 11.0 * u);
+          }
+          break;
+        }
+        case LegendEntry::Kind::kGhost: {
+          cairo_move_to(cr, sx0, y);
+          cairo_line_to(cr, sx1, y);
+          setColour(cr, e.colour, e.alpha);
+          cairo_set_line_width(cr, 1.5 * u);
+          const std::array<double, 2> dashes{6.0 * u, 4.5 * u};
+          cairo_set_dash(cr, dashes.data(), 2, 0.0);
+          cairo_stroke(cr);
+          cairo_set_dash(cr, nullptr, 0, 0.0);
+          break;
+        }
+        case LegendEntry::Kind::kDots: {
+          cairo_move_to(cr, sx0, y);
+          cairo_line_to(cr, sx1, y);
+          setColour(cr, e.colour);
+          cairo_set_line_width(cr, 4.0 * u);
+          const std::array<double, 2> dashes{0.0, 8.8 * u};
+          cairo_set_dash(cr, dashes.data(), 2, 0.0);
+          cairo_stroke(cr);
+          cairo_set_dash(cr, nullptr, 0, 0.0);
+          break;
+        }
+      }
+      setColour(cr, kFinalColour);
+      textLeftMiddle(cr, e.text, sx1 + 0.6 * font, y);
+      y += row;
+    }
+  }
+}
+
+cairo_status_t appendTo(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
+// cairo names an SVG's surfaces by a process-wide counter ("surface63"); renumber them in order
+// of appearance so that the same picture is the same bytes however many came before it.
+std::string renumberSvgSurfaces(const std::string& svg) {
+  static constexpr std::string_view kWord = "surface";
+  std::vector<std::string> seen;
+  std::string out;
+  out.reserve(svg.size());
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t hit = svg.find(kWord, at);
+    if (hit == std::string::npos) break;
+    std::size_t end = hit + kWord.size();
+    while (end < svg.size() && std::isdigit(static_cast<unsigned char>(svg[end]))) ++end;
+    const bool named = end > hit + kWord.size() && hit > 0 && (svg[hit - 1] == '"' || svg[hit - 1] == '#');
+    out.append(svg, at, hit - at);
+    if (named) {
+      const std::string number = svg.substr(hit + kWord.size(), end - hit - kWord.size());
+      auto it = std::find(seen.begin(), seen.end(), number);
+      if (it == seen.end()) it = seen.insert(seen.end(), number);
+      out += fmt::format("{}{}", kWord, (it - seen.begin()) + 1);
+    } else {
+      out.append(svg, hit, end - hit);
+    }
+    at = end;
+  }
+  out.append(svg, at, std::string::npos);
+  return out;
+}
+
+void checkSize(int value, const char* field) {
+  constexpr int kMin = 16;
+  constexpr int kMax = 16384;
+  if (value < kMin || value > kMax) {
+    throw InputError(field, fmt::format("must be between {} and {} pixels, got {}", kMin, kMax, value));
+  }
+}
+
+void check(cairo_status_t status, const char* what) {
+  if (status != CAIRO_STATUS_SUCCESS) {
+    throw std::runtime_error(fmt::format("cairo: {}: {}", what, cairo_status_to_string(status)));
+  }
+}
+
+}  // namespace
+
+unsigned parseRenderLayers(std::string_view list, const std::string& field) {
+  unsigned layers = 0;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', start), list.size());
+    const std::string name = trim(list.substr(start, comma - start));
+    if (name.empty()) {
+      throw InputError(field, fmt::format("empty layer name in \"{}\"; known: {}", list, knownLayers()));
+    }
+    if (name == "all") {
+      layers |= kAllLayers;
+    } else {
+      const auto it = std::find_if(kLayerNames.begin(), kLayerNames.end(),
+                                   [&](const LayerName& l) { return name == l.name; });
+      if (it == kLayerNames.end()) {
+        throw InputError(field, fmt::format("unknown layer \"{}\"; known: {}", name, knownLayers()));
+      }
+      layers |= it->flag;
+    }
+    start = comma + 1;
+  }
+  return layers;
+}
+
+RenderFormat renderFormatFor(const std::filesystem::path& path, const std::string& field) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".png") return RenderFormat::kPng;
+  if (ext == ".svg") return RenderFormat::kSvg;
+  if (ext == ".pdf") return RenderFormat::kPdf;
+  throw InputError(field, fmt::format("{}: unknown picture format \"{}\"; use .png, .svg or .pdf",
+                                      path.string(), ext.empty() ? "(no extension)" : ext));
+}
+
+std::string renderPlan(const Task& task, const Plan& plan, const RenderOptions& options,
+                       RenderFormat format) {
+  checkSize(options.width, "--width");
+  checkSize(options.height, "--height");
+  const Scene scene = buildScene(task, plan);
+
+  std::string bytes;
+  cairo_surface_t* surface = nullptr;
+  switch (format) {
+    case RenderFormat::kPng:
+      surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, options.width, options.height);
+      break;
+    case RenderFormat::kSvg:
+      surface = cairo_svg_surface_create_for_stream(appendTo, &bytes, options.width, options.height);
+      cairo_svg_surface_set_document_unit(surface, CAIRO_SVG_UNIT_PX);
+      break;
+    case RenderFormat::kPdf:
+      surface = cairo_pdf_surface_create_for_stream(appendTo, &bytes, options.width, options.height);
+      // cairo stamps the current time by default; an empty date leaves it out.
+      cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATE_DATE, "");
+      cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR, "dloplan " DLOPLAN_VERSION);
+      break;
+  }
+  const std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> owned(surface,
+                                                                                 cairo_surface_destroy);
+  check(cairo_surface_status(surface), "cannot create the picture");
+  {
+    const std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface), cairo_destroy);
+    draw(cr.get(), scene, options);
+    check(cairo_status(cr.get()), "drawing failed");
+  }
+  if (format == RenderFormat::kPng) {
+    cairo_surface_flush(surface);
+    check(cairo_surface_write_to_png_stream(surface, appendTo, &bytes), "cannot encode the PNG");
+  } else {
+    cairo_surface_finish(surface);
+    check(cairo_surface_status(surface), "cannot finish the picture");
+    if (format == RenderFormat::kSvg) bytes = renumberSvgSurfaces(bytes);
+  }
+  return bytes;
+}
+
+void renderPlanToFile(const Task& task, const Plan& plan, const RenderOptions& options,
+                      const std::filesystem::path& path) {
+  const RenderFormat format = renderFormatFor(path);
+  writeFileAtomically(path, renderPlan(task, plan, options, format));
+}
+
+}  // namespace dloplan
