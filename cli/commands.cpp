@@ -7,6 +7,7 @@
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/export.hpp"
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/io/trajectory.hpp"
@@ -249,6 +250,44 @@ int runRender(const RenderArgs& args) {
   renderPlanToFile(task, plan, options, args.output);
   if (!args.quiet) {
     fmt::print(stderr, "dloplan: wrote {} ({} × {})\n", args.output, options.width, options.height);
+  }
+  return 0;
+}
+
+int runExport(const ExportArgs& args) {
+  const ExportFormat format = exportFormatFor(args.output, "-o");
+  if (!std::isfinite(args.rate) || !(args.rate > 0.0)) {
+    throw InputError("--rate",
+                     fmt::format("must be a positive number of samples per second, got {}", args.rate));
+  }
+  refuseOverwritingInput(args.output, {args.task, args.plan});
+  const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+
+  const RodSystem system = restingSystem(task.material, task.nominal);
+  const SymplecticEuler integrator(task.dt);
+  const GripperExport exported =
+      exportGrippers(integrator, system.rod, system.initial, schedule, plan.theta, args.rate, "--rate");
+  if (exported.diverged) {
+    // A robot must never get a motion the model could not follow.
+    fmt::print(stderr,
+               "dloplan: error: the rollout diverged (positions became non-finite); no gripper trajectories "
+               "written. Check the plan, the material and dt\n");
+    return 3;
+  }
+  if (!args.quiet && task.limits.any()) {
+    const std::vector<LimitViolation> violations =
+        checkLimits(integrator, system.rod, system.initial, schedule, plan.theta, task.limits);
+    for (const std::string& line : limitWarnings(violations))
+      fmt::print(stderr, "dloplan: warning: {}\n", line);
+  }
+  writeFileAtomically(args.output,
+                      format == ExportFormat::kCsv ? exportToCsv(exported) : exportToJson(exported));
+  if (!args.quiet) {
+    std::size_t samples = 0;
+    for (const GripperMotion& m : exported.grippers) samples += m.samples.size();
+    fmt::print(stderr, "dloplan: wrote {} ({} grippers over {} steps, {} samples at {:g} Hz, {:.3f} s)\n",
+               args.output, exported.grippers.size(), schedule.numSteps(), samples, exported.rate,
+               exported.final_time);
   }
   return 0;
 }

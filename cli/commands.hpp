@@ -43,10 +43,19 @@ struct RenderArgs {
   bool quiet = false;
 };
 
+struct ExportArgs {
+  std::string task;
+  std::string plan;
+  std::string output;
+  double rate = 100.0;  // Hz
+  bool quiet = false;
+};
+
 // Each returns the process exit code; input errors are thrown as InputError.
 int runSimulate(const SimulateArgs& args);
 int runPlan(const PlanArgs& args);
 int runEvaluate(const EvaluateArgs& args);
 int runRender(const RenderArgs& args);
+int runExport(const ExportArgs& args);
 
 }  // namespace dloplan::cli

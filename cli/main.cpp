@@ -65,6 +65,17 @@ int main(int argc, char** argv) {
                  "scale, legend (default: all)");
   rd->add_flag("-q,--quiet", render.quiet, "Print nothing but errors");
 
+  dloplan::cli::ExportArgs exporting;
+  CLI::App* ex = app.add_subcommand(
+      "export",
+      "Write every gripper's grasp frame over time and its grasp/release events for a robot "
+      "(CSV or JSON, docs/export.md); check the task's limits.");
+  ex->add_option("task", exporting.task, "Task file (JSON)")->required();
+  ex->add_option("--plan", exporting.plan, "Plan file (JSON)")->required();
+  ex->add_option("-o,--output", exporting.output, "Gripper trajectories to write: .csv or .json")->required();
+  ex->add_option("--rate", exporting.rate, "Samples per second, at most 1/dt (default 100)");
+  ex->add_flag("-q,--quiet", exporting.quiet, "Print nothing but errors");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -81,6 +92,7 @@ int main(int argc, char** argv) {
     if (pl->parsed()) return dloplan::cli::runPlan(plan);
     if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
     if (rd->parsed()) return dloplan::cli::runRender(render);
+    if (ex->parsed()) return dloplan::cli::runExport(exporting);
   } catch (const dloplan::InputError& e) {
     fmt::print(stderr, "dloplan: error: {}\n", e.what());
     return kInputErrorExit;

@@ -138,6 +138,40 @@ void readGrasps(ObjectReader& top, Task& task) {
   grasps.finish();
 }
 
+void readLimits(ObjectReader& top, Task& task) {
+  const json* value = top.find("limits");
+  if (value == nullptr) return;
+  ObjectReader limits(*value, "limits");
+  Limits& l = task.limits;
+  if (const json* box = limits.find("workspace")) {
+    const char* shape = "must be a box [[xmin, ymin], [xmax, ymax]] in m, got ";
+    if (!box->is_array() || box->size() != 2)
+      throw InputError("limits.workspace", shape + detail::describe(*box));
+    Eigen::Vector2d corners[2];
+    for (std::size_t c = 0; c < 2; ++c) {
+      const json& corner = (*box)[c];
+      const std::string name = fmt::format("limits.workspace[{}]", c);
+      if (!corner.is_array() || corner.size() != 2)
+        throw InputError(name, "must be a point [x, y], got " + detail::describe(corner));
+      corners[c] = {detail::toNumber(corner[0], name + "[0]"), detail::toNumber(corner[1], name + "[1]")};
+    }
+    for (int axis = 0; axis < 2; ++axis) {
+      if (!(corners[0](axis) < corners[1](axis))) {
+        throw InputError("limits.workspace", fmt::format("{}min must be less than {}max, got {:g} and {:g}",
+                                                         axis == 0 ? 'x' : 'y', axis == 0 ? 'x' : 'y',
+                                                         corners[0](axis), corners[1](axis)));
+      }
+    }
+    l.workspace = Limits::Box{corners[0], corners[1]};
+  }
+  if (limits.find("max_speed") != nullptr) l.max_speed = limits.positiveNumber("max_speed", 0.0);
+  if (limits.find("max_angular_speed") != nullptr)
+    l.max_angular_speed = limits.positiveNumber("max_angular_speed", 0.0);
+  if (limits.find("min_gripper_distance") != nullptr)
+    l.min_gripper_distance = limits.number("min_gripper_distance", 0.0, 0.0, kInf);
+  limits.finish();
+}
+
 }  // namespace
 
 std::vector<int> defaultGraspPoints(int num_masses) {
@@ -250,6 +284,7 @@ Task parseTask(std::string_view json_text) {
       refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
   task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
   refine.finish();
+  readLimits(top, task);
   top.finish();
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.

@@ -404,5 +404,62 @@ TEST_F(Cli, RenderWritesAPictureAndRefusesAnUnknownFormat) {
   EXPECT_EQ(workFiles(), (std::set<std::string>{"out.png", "plan.png"}));
 }
 
+// ---- export ----------------------------------------------------------------------------
+
+TEST_F(Cli, ExportWritesGripperTrajectoriesAndRefusesAnUnknownFormat) {
+  const std::string inputs = quote(kTask.string()) + " --plan " + quote(kPlan.string());
+  Result r = run("export " + inputs + " -o g.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"g.csv"}));
+  std::istringstream csv(readText(work_ / "g.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line, "time,gripper,step,point,event,x,y,theta");
+  int rows = 0;
+  int grasps = 0;
+  int releases = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    if (line.find(",grasp,") != std::string::npos) ++grasps;
+    if (line.find(",release,") != std::string::npos) ++releases;
+  }
+  // The hand plan: 3 single-gripper steps of 1 s at 100 Hz, both ends of each.
+  EXPECT_EQ(rows, 3 * 101);
+  EXPECT_EQ(grasps, 3);
+  EXPECT_EQ(releases, 3);
+
+  r = run("export " + inputs + " -o g.json --rate 10 -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const json exported = json::parse(readText(work_ / "g.json"));
+  EXPECT_EQ(exported["rate"].get<double>(), 10.0);
+  ASSERT_EQ(exported["grippers"].size(), 3U);
+  EXPECT_EQ(exported["grippers"][0]["samples"].size(), 11U);
+
+  r = run("export " + inputs + " -o g.txt");
+  expectOneErrorLine(r, "-o");
+  r = run("export " + inputs + " -o g2.csv --rate 0");
+  expectOneErrorLine(r, "--rate");
+  r = run("export " + inputs + " -o g2.csv --rate 5000");
+  expectOneErrorLine(r, "--rate");
+  r = run("export " + quote(kTask.string()) + " --plan " + quote(kTask.string()) + " -o " +
+          quote(kTask.string()));
+  expectOneErrorLine(r, "-o");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"g.csv", "g.json"}));
+}
+
+TEST_F(Cli, ExportWarnsAboutTheTasksLimits) {
+  json task = json::parse(readText(kTask));
+  task["limits"] = {{"max_speed", 0.05}, {"workspace", {{-1.0, -1.0}, {1.0, 1.0}}}};
+  writeText(work_ / "task.json", task.dump());
+  const Result r = run("export task.json --plan " + quote(kPlan.string()) + " -o g.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("dloplan: warning: gripper 0 of step 0 (point 0) at t = "), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("exceeds limits.max_speed 0.05"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("limits.workspace"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(work_ / "g.csv"));
+}
+
 }  // namespace
 }  // namespace dloplan

@@ -394,5 +394,65 @@ TEST(TaskValidation, TrajectoryLengthIsBounded) {
   expectInputError(task.dump(), "grasps.settle", "more than");
 }
 
+// ---- limits (dloplan export checks the motion against them) -----------------------------
+
+TEST(TaskLimits, AbsentByDefault) {
+  const Task task = parseTask(minimalTask().dump());
+  EXPECT_FALSE(task.limits.any());
+  EXPECT_FALSE(task.limits.workspace.has_value());
+  EXPECT_FALSE(task.limits.max_speed.has_value());
+}
+
+TEST(TaskLimits, EveryFieldIsReadAndEachIsOptional) {
+  json task = minimalTask();
+  task["limits"] = {{"workspace", {{-0.5, -0.4}, {0.5, 0.3}}},
+                    {"max_speed", 0.4},
+                    {"max_angular_speed", 2.0},
+                    {"min_gripper_distance", 0.05}};
+  const Task t = parseTask(task.dump());
+  ASSERT_TRUE(t.limits.workspace.has_value());
+  EXPECT_EQ(t.limits.workspace->min, Eigen::Vector2d(-0.5, -0.4));
+  EXPECT_EQ(t.limits.workspace->max, Eigen::Vector2d(0.5, 0.3));
+  EXPECT_EQ(t.limits.max_speed, 0.4);
+  EXPECT_EQ(t.limits.max_angular_speed, 2.0);
+  EXPECT_EQ(t.limits.min_gripper_distance, 0.05);
+
+  task["limits"] = {{"max_speed", 0.4}};
+  const Task only = parseTask(task.dump());
+  EXPECT_TRUE(only.limits.any());
+  EXPECT_EQ(only.limits.max_speed, 0.4);
+  EXPECT_FALSE(only.limits.workspace.has_value());
+  EXPECT_FALSE(only.limits.max_angular_speed.has_value());
+  EXPECT_FALSE(only.limits.min_gripper_distance.has_value());
+}
+
+TEST(TaskLimits, BadFieldsAreNamed) {
+  const auto withLimits = [](const json& limits) {
+    json task = minimalTask();
+    task["limits"] = limits;
+    return task.dump();
+  };
+  expectInputError(withLimits(json::array()), "limits", "must be an object");
+  expectInputError(withLimits({{"max_speed", -1.0}}), "limits.max_speed", "must be positive");
+  expectInputError(withLimits({{"max_speed", 0.0}}), "limits.max_speed", "must be positive");
+  expectInputError(withLimits({{"max_speed", "fast"}}), "limits.max_speed", "");
+  expectInputError(withLimits({{"max_angular_speed", -2.0}}), "limits.max_angular_speed", "must be positive");
+  expectInputError(withLimits({{"min_gripper_distance", -0.01}}), "limits.min_gripper_distance",
+                   "must be >= 0");
+  expectInputError(withLimits({{"max_sped", 0.4}}), "limits.max_sped", "did you mean \"max_speed\"");
+  expectInputError(withLimits({{"workspace", {1.0, 2.0, 3.0}}}), "limits.workspace",
+                   "[[xmin, ymin], [xmax, ymax]]");
+  expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0}}}}), "limits.workspace[1]",
+                   "must be a point");
+  expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0, "a"}}}}), "limits.workspace[1][1]", "");
+  expectInputError(withLimits({{"workspace", {{0.5, 0.0}, {0.5, 1.0}}}}), "limits.workspace",
+                   "xmin must be less than xmax");
+  expectInputError(withLimits({{"workspace", {{0.0, 2.0}, {1.0, 1.0}}}}), "limits.workspace",
+                   "ymin must be less than ymax");
+  json task = minimalTask();
+  task["limit"] = {{"max_speed", 0.4}};
+  expectInputError(task.dump(), "limit", "did you mean \"limits\"");
+}
+
 }  // namespace
 }  // namespace dloplan

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,6 +27,23 @@ struct GraspSettings {
   std::vector<GraspSequence> sequences;  // explicit list, or all points^sequence_length
 };
 
+// Optional limits of the robot that runs the plan (the task's "limits"); `dloplan export`
+// checks the gripper motion against them and warns. Absent: not checked.
+struct Limits {
+  struct Box {
+    Eigen::Vector2d min;  // m, lower-left corner
+    Eigen::Vector2d max;  // m, upper-right corner
+  };
+  std::optional<Box> workspace;                // where the grasp frames may go
+  std::optional<double> max_speed;             // m/s, of a grasp frame's origin
+  std::optional<double> max_angular_speed;     // rad/s, of a grasp frame
+  std::optional<double> min_gripper_distance;  // m, between the two grippers of a bimanual step
+
+  [[nodiscard]] bool any() const {
+    return workspace || max_speed || max_angular_speed || min_gripper_distance;
+  }
+};
+
 // A planning task as read from a task file, validated, with every default filled in.
 struct Task {
   std::string description;
@@ -41,6 +59,7 @@ struct Task {
   MppiOptions mppi;
   ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
+  Limits limits;                      // optional robot limits (not used by the planner)
   StabilityEstimate stability;        // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors
 
