@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/atomic_file.hpp"
@@ -13,6 +14,7 @@
 #include "dloplan/io/trajectory.hpp"
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/evaluation.hpp"
+#include "dloplan/render/convergence.hpp"
 #include "dloplan/render/render.hpp"
 
 #include <unistd.h>
@@ -248,6 +250,27 @@ int runRender(const RenderArgs& args) {
   refuseOverwritingInput(args.output, {args.task, args.plan});
   const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
   renderPlanToFile(task, plan, options, args.output);
+  if (!args.quiet) {
+    fmt::print(stderr, "dloplan: wrote {} ({} × {})\n", args.output, options.width, options.height);
+  }
+  return 0;
+}
+
+int runConvergence(const ConvergenceArgs& args) {
+  ConvergenceOptions options;
+  options.width = args.width;
+  options.height = args.height;
+  renderFormatFor(args.output, "-o");
+  refuseOverwritingInput(args.output, {args.plan, args.compare});
+  const Plan plan = loadNamed(args.plan, [](const std::string& p) { return loadPlan(p); });
+  const ConvergenceSource source{&plan, std::filesystem::path(args.plan).filename().string(), args.plan};
+  std::optional<Plan> other;
+  ConvergenceSource compare;
+  if (!args.compare.empty()) {
+    other = loadNamed(args.compare, [](const std::string& p) { return loadPlan(p); });
+    compare = {&*other, std::filesystem::path(args.compare).filename().string(), args.compare};
+  }
+  renderConvergenceToFile(source, other ? &compare : nullptr, options, args.output);
   if (!args.quiet) {
     fmt::print(stderr, "dloplan: wrote {} ({} × {})\n", args.output, options.width, options.height);
   }

@@ -43,6 +43,15 @@ struct RenderArgs {
   bool quiet = false;
 };
 
+struct ConvergenceArgs {
+  std::string plan;
+  std::string compare;  // empty: none
+  std::string output;
+  int width = 1200;
+  int height = 800;
+  bool quiet = false;
+};
+
 struct ExportArgs {
   std::string task;
   std::string plan;
@@ -57,5 +66,6 @@ int runPlan(const PlanArgs& args);
 int runEvaluate(const EvaluateArgs& args);
 int runRender(const RenderArgs& args);
 int runExport(const ExportArgs& args);
+int runConvergence(const ConvergenceArgs& args);
 
 }  // namespace dloplan::cli

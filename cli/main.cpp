@@ -65,6 +65,19 @@ int main(int argc, char** argv) {
                  "scale, legend (default: all)");
   rd->add_flag("-q,--quiet", render.quiet, "Print nothing but errors");
 
+  dloplan::cli::ConvergenceArgs convergence;
+  CLI::App* cv = app.add_subcommand(
+      "convergence",
+      "Plot the cost per iteration from a plan's records: MPPI per sequence, then Gauss–Newton (PNG, SVG, "
+      "PDF; log scale).");
+  cv->add_option("plan", convergence.plan, "Plan file (JSON) written by `dloplan plan`")->required();
+  cv->add_option("--compare", convergence.compare,
+                 "Another plan of the same task whose Gauss–Newton curve is drawn from the same start");
+  cv->add_option("-o,--output", convergence.output, "Picture to write: .png, .svg or .pdf")->required();
+  cv->add_option("--width", convergence.width, "Width in pixels (default 1200)");
+  cv->add_option("--height", convergence.height, "Height in pixels (default 800)");
+  cv->add_flag("-q,--quiet", convergence.quiet, "Print nothing but errors");
+
   dloplan::cli::ExportArgs exporting;
   CLI::App* ex = app.add_subcommand(
       "export",
@@ -93,6 +106,7 @@ int main(int argc, char** argv) {
     if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
     if (rd->parsed()) return dloplan::cli::runRender(render);
     if (ex->parsed()) return dloplan::cli::runExport(exporting);
+    if (cv->parsed()) return dloplan::cli::runConvergence(convergence);
   } catch (const dloplan::InputError& e) {
     fmt::print(stderr, "dloplan: error: {}\n", e.what());
     return kInputErrorExit;

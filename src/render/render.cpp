@@ -1,7 +1,5 @@
 #include "dloplan/render/render.hpp"
 
-#include <cairo-pdf.h>
-#include <cairo-svg.h>
 #include <cairo.h>
 #include <fmt/format.h>
 
@@ -14,6 +12,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "cairo_picture.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/atomic_file.hpp"
@@ -22,6 +21,8 @@
 #include "dloplan/problem/ensemble.hpp"
 
 namespace dloplan {
+
+using namespace render_detail;
 
 namespace {
 
@@ -159,12 +160,6 @@ Scene buildScene(const Task& task, const Plan& plan) {
 
 // ---- drawing ----------------------------------------------------------------------------
 
-struct Rgb {
-  double r, g, b;
-};
-constexpr Rgb hex(unsigned v) {
-  return {((v >> 16) & 0xFF) / 255.0, ((v >> 8) & 0xFF) / 255.0, (v & 0xFF) / 255.0};
-}
 constexpr Rgb kInitialColour = hex(0xABABAB);
 constexpr Rgb kTargetColour = hex(0x0072B2);
 constexpr Rgb kFinalColour = hex(0x1E1E1E);
@@ -175,10 +170,6 @@ constexpr std::array<Rgb, 8> kStepColours{hex(0xE69F00), hex(0x009E73), hex(0xD5
                                           hex(0x9467BD), hex(0x8C564B), hex(0xBCBD22), hex(0x17BECF)};
 Rgb stepColour(int k) {
   return kStepColours[static_cast<std::size_t>(k) % kStepColours.size()];
-}
-
-void setColour(cairo_t* cr, Rgb c, double alpha = 1.0) {
-  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
 }
 
 // World (m, y up) → device (px, y down), uniform scale.
@@ -252,27 +243,6 @@ void arrowHead(cairo_t* cr, const Eigen::Vector2d& tip, const Eigen::Vector2d& f
   cairo_line_to(cr, b.x(), b.y());
   cairo_close_path(cr);
   cairo_fill(cr);
-}
-
-double textWidth(cairo_t* cr, const std::string& text) {
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, text.c_str(), &e);
-  return e.x_advance;
-}
-
-// Text with its left end at x and its middle (of the capitals) at y.
-void textLeftMiddle(cairo_t* cr, const std::string& text, double x, double y) {
-  cairo_font_extents_t f;
-  cairo_font_extents(cr, &f);
-  cairo_move_to(cr, x, y + 0.5 * (f.ascent - f.descent));
-  cairo_show_text(cr, text.c_str());
-}
-
-void textCentred(cairo_t* cr, const std::string& text, double x, double y) {
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, text.c_str(), &e);
-  cairo_move_to(cr, x - e.x_bearing - 0.5 * e.width, y - e.y_bearing - 0.5 * e.height);
-  cairo_show_text(cr, text.c_str());
 }
 
 std::string shortNumber(double v) {
@@ -561,54 +531,6 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
   }
 }
 
-cairo_status_t appendTo(void* closure, const unsigned char* data, unsigned int length) {
-  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
-  return CAIRO_STATUS_SUCCESS;
-}
-
-// cairo names an SVG's surfaces by a process-wide counter ("surface63"); renumber them in order
-// of appearance so that the same picture is the same bytes however many came before it.
-std::string renumberSvgSurfaces(const std::string& svg) {
-  static constexpr std::string_view kWord = "surface";
-  std::vector<std::string> seen;
-  std::string out;
-  out.reserve(svg.size());
-  std::size_t at = 0;
-  while (true) {
-    const std::size_t hit = svg.find(kWord, at);
-    if (hit == std::string::npos) break;
-    std::size_t end = hit + kWord.size();
-    while (end < svg.size() && std::isdigit(static_cast<unsigned char>(svg[end]))) ++end;
-    const bool named = end > hit + kWord.size() && hit > 0 && (svg[hit - 1] == '"' || svg[hit - 1] == '#');
-    out.append(svg, at, hit - at);
-    if (named) {
-      const std::string number = svg.substr(hit + kWord.size(), end - hit - kWord.size());
-      auto it = std::find(seen.begin(), seen.end(), number);
-      if (it == seen.end()) it = seen.insert(seen.end(), number);
-      out += fmt::format("{}{}", kWord, (it - seen.begin()) + 1);
-    } else {
-      out.append(svg, hit, end - hit);
-    }
-    at = end;
-  }
-  out.append(svg, at, std::string::npos);
-  return out;
-}
-
-void checkSize(int value, const char* field) {
-  constexpr int kMin = 16;
-  constexpr int kMax = 16384;
-  if (value < kMin || value > kMax) {
-    throw InputError(field, fmt::format("must be between {} and {} pixels, got {}", kMin, kMax, value));
-  }
-}
-
-void check(cairo_status_t status, const char* what) {
-  if (status != CAIRO_STATUS_SUCCESS) {
-    throw std::runtime_error(fmt::format("cairo: {}: {}", what, cairo_status_to_string(status)));
-  }
-}
-
 }  // namespace
 
 unsigned parseRenderLayers(std::string_view list, const std::string& field) {
@@ -650,41 +572,7 @@ std::string renderPlan(const Task& task, const Plan& plan, const RenderOptions& 
   checkSize(options.width, "--width");
   checkSize(options.height, "--height");
   const Scene scene = buildScene(task, plan);
-
-  std::string bytes;
-  cairo_surface_t* surface = nullptr;
-  switch (format) {
-    case RenderFormat::kPng:
-      surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, options.width, options.height);
-      break;
-    case RenderFormat::kSvg:
-      surface = cairo_svg_surface_create_for_stream(appendTo, &bytes, options.width, options.height);
-      cairo_svg_surface_set_document_unit(surface, CAIRO_SVG_UNIT_PX);
-      break;
-    case RenderFormat::kPdf:
-      surface = cairo_pdf_surface_create_for_stream(appendTo, &bytes, options.width, options.height);
-      // cairo stamps the current time by default; an empty date leaves it out.
-      cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATE_DATE, "");
-      cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR, "dloplan " DLOPLAN_VERSION);
-      break;
-  }
-  const std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> owned(surface,
-                                                                                 cairo_surface_destroy);
-  check(cairo_surface_status(surface), "cannot create the picture");
-  {
-    const std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface), cairo_destroy);
-    draw(cr.get(), scene, options);
-    check(cairo_status(cr.get()), "drawing failed");
-  }
-  if (format == RenderFormat::kPng) {
-    cairo_surface_flush(surface);
-    check(cairo_surface_write_to_png_stream(surface, appendTo, &bytes), "cannot encode the PNG");
-  } else {
-    cairo_surface_finish(surface);
-    check(cairo_surface_status(surface), "cannot finish the picture");
-    if (format == RenderFormat::kSvg) bytes = renumberSvgSurfaces(bytes);
-  }
-  return bytes;
+  return drawPicture(format, options.width, options.height, [&](cairo_t* cr) { draw(cr, scene, options); });
 }
 
 void renderPlanToFile(const Task& task, const Plan& plan, const RenderOptions& options,

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -459,6 +460,20 @@ TEST_F(Cli, ExportWarnsAboutTheTasksLimits) {
   EXPECT_NE(r.err.find("exceeds limits.max_speed 0.05"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("limits.workspace"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::exists(work_ / "g.csv"));
+}
+
+TEST_F(Cli, ConvergencePlotOfAPlan) {
+  json task = json::parse(kSmallTask);
+  task["mppi"] = {{"iterations", 3}, {"samples", 8}};
+  writeText(work_ / "task.json", task.dump());
+  ASSERT_EQ(run("plan task.json -o plan.json -q").code, 0);
+  const Result ok = run("convergence plan.json -o conv.png --width 300 --height 200");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(work_ / "conv.png"));
+  const Result bad = run("convergence plan.json -o conv.txt");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(work_ / "conv.txt"));
 }
 
 }  // namespace
