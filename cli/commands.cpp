@@ -126,6 +126,11 @@ void checkThreads(int threads) {
 int runPlan(const PlanArgs& args) {
   checkThreads(args.threads);
   refuseOverwritingInput(args.output, {args.task});
+  if (!args.render.empty()) {
+    renderFormatFor(args.render, "--render");  // before hours of planning, not after
+    refuseOverwritingInput(args.render, {args.task});
+    if (args.render == args.output) throw InputError("--render", "must differ from -o");
+  }
   Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
   if (args.seed) task.robust.seed = *args.seed;
   printWarnings(task, args.task, args.quiet);
@@ -187,6 +192,10 @@ int runPlan(const PlanArgs& args) {
   }
   const Plan result = makePlan(summary, planning, args.threads);
   writeFileAtomically(args.output, planToJson(result));
+  if (!args.render.empty()) {
+    renderPlanToFile(task, result, RenderOptions{}, args.render);
+    if (!args.quiet) fmt::print(stderr, "dloplan: wrote {}\n", args.render);
+  }
   if (!args.quiet) {
     const SequenceOutcome& best = summary.best();
     fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1,

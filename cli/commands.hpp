@@ -19,6 +19,7 @@ struct PlanArgs {
   std::string output;
   std::optional<std::uint64_t> seed;
   std::optional<double> time_limit;
+  std::string render;  // optional picture of the plan, written beside it
   int threads = 0;
   bool quiet = false;
 };

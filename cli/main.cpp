@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
   pl->add_option("-o,--output", plan.output, "Plan file to write (JSON)")->required();
   pl->add_option("--seed", plan.seed, "Seed of the perturbed systems (default: the task's robust.seed)");
   pl->add_option("--threads", plan.threads, "Worker threads (default: all cores)");
+  pl->add_option("--render", plan.render,
+                 "Also draw the plan into OUT.png|OUT.svg|OUT.pdf (as dloplan render)");
   pl->add_option("--time-limit", plan.time_limit,
                  "Stop the search and refinement after SECONDS and write the best plan so far");
   pl->add_flag("-q,--quiet", plan.quiet, "Print nothing but errors");

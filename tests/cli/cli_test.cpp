@@ -476,5 +476,17 @@ TEST_F(Cli, ConvergencePlotOfAPlan) {
   EXPECT_FALSE(fs::exists(work_ / "conv.txt"));
 }
 
+TEST_F(Cli, PlanCanWriteItsPictureToo) {
+  writeText(work_ / "task.json", kSmallTask);
+  const Result r = run("plan task.json -o plan.json --render plan.png -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(work_ / "plan.json"));
+  EXPECT_TRUE(fs::exists(work_ / "plan.png"));
+  const Result bad = run("plan task.json -o plan2.json --render plan.txt");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--render"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(work_ / "plan2.json"));  // refused before planning
+}
+
 }  // namespace
 }  // namespace dloplan
