@@ -4,6 +4,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -52,6 +54,13 @@ void writeFileAtomically(const std::filesystem::path& path, std::string_view con
     ::unlink(pattern.c_str());
     throw InputError("output", "cannot write " + path.string() + ": " + std::strerror(error));
   }
+}
+
+std::string lowercaseExtension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
 }
 
 std::string readFile(const std::filesystem::path& path, const std::string& field) {

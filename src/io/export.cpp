@@ -1,4 +1,5 @@
 #include "dloplan/io/export.hpp"
+#include "dloplan/io/atomic_file.hpp"
 
 #include <fmt/format.h>
 
@@ -349,8 +350,7 @@ std::vector<std::string> limitWarnings(const std::vector<LimitViolation>& violat
 }
 
 ExportFormat exportFormatFor(const std::filesystem::path& path, const std::string& field) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  const std::string ext = lowercaseExtension(path);
   if (ext == ".csv") return ExportFormat::kCsv;
   if (ext == ".json") return ExportFormat::kJson;
   throw InputError(field, fmt::format("{}: unknown export format \"{}\"; use .csv or .json", path.string(),

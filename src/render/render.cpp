@@ -558,8 +558,7 @@ unsigned parseRenderLayers(std::string_view list, const std::string& field) {
 }
 
 RenderFormat renderFormatFor(const std::filesystem::path& path, const std::string& field) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  const std::string ext = lowercaseExtension(path);
   if (ext == ".png") return RenderFormat::kPng;
   if (ext == ".svg") return RenderFormat::kSvg;
   if (ext == ".pdf") return RenderFormat::kPdf;

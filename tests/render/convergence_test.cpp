@@ -20,6 +20,7 @@
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/planner/planner.hpp"
+#include "support/png.hpp"
 
 namespace dloplan {
 namespace {
@@ -53,36 +54,9 @@ Plan smallPlan(int mppi_iterations) {
   return parsePlan(planToJson(makePlan(plan(planning, options), planning, 1)));
 }
 
-struct Decoded {
-  int width = 0;
-  int height = 0;
-  std::vector<unsigned char> pixels;  // rows of width × 4 bytes
-};
-
-Decoded decodePng(const fs::path& path) {
-  const std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface(
-      cairo_image_surface_create_from_png(path.c_str()), cairo_surface_destroy);
-  Decoded d;
-  EXPECT_EQ(cairo_surface_status(surface.get()), CAIRO_STATUS_SUCCESS) << path;
-  if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS) return d;
-  cairo_surface_flush(surface.get());
-  d.width = cairo_image_surface_get_width(surface.get());
-  d.height = cairo_image_surface_get_height(surface.get());
-  const int stride = cairo_image_surface_get_stride(surface.get());
-  const unsigned char* data = cairo_image_surface_get_data(surface.get());
-  for (int y = 0; y < d.height; ++y) {
-    d.pixels.insert(d.pixels.end(), data + static_cast<std::ptrdiff_t>(y) * stride,
-                    data + static_cast<std::ptrdiff_t>(y) * stride + 4 * d.width);
-  }
-  return d;
-}
-
-std::string readBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test::Decoded;
+using test::decodePng;
+using test::readBytes;
 
 class Convergence : public testing::Test {
  protected:

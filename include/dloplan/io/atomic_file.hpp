@@ -11,6 +11,9 @@ namespace dloplan {
 // leaving any earlier file at `path` as it was.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view content);
 
+// The file name's extension in lower case (".png"), empty when there is none.
+std::string lowercaseExtension(const std::filesystem::path& path);
+
 // The whole file, or InputError naming `field`.
 std::string readFile(const std::filesystem::path& path, const std::string& field);
 
