@@ -43,7 +43,7 @@ if [[ $what == table2 || $what == all ]]; then
   declare -A sequence=([line]='[[[0], [18], [0]]]' [curve]='[[[18], [12], [6]]]')
   for task in line curve; do
     common=("robust={\"systems\": 8, \"perturbation_std\": 0.2, \"seed\": 1}" "grasps={\"sequences\": ${sequence[$task]}}"
-      'refine={"gradient_tolerance": 1e-4, "max_iterations": 150}')
+      'refine={"gradient_tolerance": 1e-4, "function_tolerance": 0, "max_iterations": 150}')
     variant "$root/examples/$task.json" "$out/${task}_abstracted.json" abstracted "${common[@]}"
     variant "$root/examples/$task.json" "$out/${task}_full.json" full "${common[@]}" 'mppi={"iterations": 0}'
     "$dloplan" plan "$out/${task}_abstracted.json" -o "$out/${task}_abstracted.plan.json" --quiet
@@ -124,9 +124,9 @@ if [[ $what == fig5 || $what == all ]]; then
   declare -A seq5=([s_shape]='[[6], [0], [18]]' [pretzel]='[[6], [12], [6]]')
   for task in s_shape pretzel; do
     variant "$root/examples/$task.json" "$out/${task}_full.json" full "grasps={\"sequences\": [${seq5[$task]}]}" \
-      'refine={"max_iterations": 100}'
+      'refine={"function_tolerance": 0, "max_iterations": 100}'
     variant "$root/examples/$task.json" "$out/${task}_abstracted.json" abstracted \
-      "grasps={\"sequences\": [${seq5[$task]}]}" 'refine={"max_iterations": 100}'
+      "grasps={\"sequences\": [${seq5[$task]}]}" 'refine={"function_tolerance": 0, "max_iterations": 100}'
     "$dloplan" plan "$out/${task}_full.json" -o "$out/${task}_ours.plan.json" --quiet
     "$dloplan" plan "$out/${task}_abstracted.json" -o "$out/${task}_prior.plan.json" --quiet
     for plan in ours prior; do

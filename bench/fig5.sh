@@ -17,7 +17,7 @@ for start in warm zero; do
 import json, sys
 task = json.load(open(sys.argv[1]))
 task["grasps"] = dict(task.get("grasps", {}), sequences=[json.loads(sys.argv[3])])
-task["refine"] = {"max_iterations": int(sys.argv[4])}
+task["refine"] = {"function_tolerance": 0, "max_iterations": int(sys.argv[4])}  # every iteration, for the curve
 if sys.argv[5] == "zero":
     task["mppi"] = {"iterations": 0}
 json.dump(task, open(sys.argv[2], "w"))

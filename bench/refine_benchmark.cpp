@@ -1,9 +1,10 @@
 // Speed and memory of the Gauss-Newton refinement at the paper's settings (N_xi = 8,
 // dt = 1e-3, 3 grasps of 1 s): one derivative evaluation (forward sensitivities), one
 // iteration, the whole refinement from a zero control, and peak memory for 3 s and 30 s.
-// Usage: dloplan_bench_refine [TASK.json] [--max-iterations N] [--threads N]
+// Usage: dloplan_bench_refine [TASK.json] [--max-iterations N] [--threads N] [--sequence K]
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -59,11 +60,17 @@ int main(int argc, char** argv) {
   std::string path = std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json";
   int max_iterations = 200;
   int threads = 0;
+  // Into the task's sequences; -1: [[12], [18], [0]], the S task's choice of the exhaustive
+  // coarse search at seed 1 (docs/results.md), so that "from zero" means the paper's "for the
+  // same grasp sequence".
+  int sequence_index = -1;
   double memory_only = 0.0;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--max-iterations" && i + 1 < argc) {
       max_iterations = std::atoi(argv[++i]);
+    } else if (arg == "--sequence" && i + 1 < argc) {
+      sequence_index = std::atoi(argv[++i]);
     } else if (arg == "--threads" && i + 1 < argc) {
       threads = std::atoi(argv[++i]);
     } else if (arg == "--memory-only" && i + 1 < argc) {
@@ -74,8 +81,14 @@ int main(int argc, char** argv) {
   }
   const dloplan::Task task = dloplan::loadTask(path);
   dloplan::PlanningTask planning = task.planningTask();
-  const dloplan::GraspSequence sequence = {dloplan::GraspStep{{0}}, dloplan::GraspStep{{18}},
-                                           dloplan::GraspStep{{6}}};
+  const dloplan::GraspSequence sequence =
+      sequence_index >= 0 ? planning.sequences.at(static_cast<std::size_t>(sequence_index))
+                          : dloplan::GraspSequence{dloplan::GraspStep{{12}}, dloplan::GraspStep{{18}},
+                                                   dloplan::GraspStep{{0}}};
+  std::string sequence_text;
+  for (const dloplan::GraspStep& step : sequence) {
+    sequence_text += fmt::format("{}[{}]", sequence_text.empty() ? "" : ", ", fmt::join(step.points, ", "));
+  }
   if (memory_only > 0.0) {
     planning.duration = memory_only / static_cast<double>(sequence.size());
     const dloplan::RobustProblem longer = planning.problem(sequence);
@@ -89,10 +102,9 @@ int main(int argc, char** argv) {
 
   fmt::print("machine: {}, {} hardware threads, {} used\n", cpuModel(), std::thread::hardware_concurrency(),
              used_threads);
-  fmt::print(
-      "task: {} sequence [[0], [18], [6]], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n",
-      path, problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(), planning.nominal.cols(),
-      problem.parameterCount());
+  fmt::print("task: {} sequence [{}], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n", path,
+             sequence_text, problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(),
+             planning.nominal.cols(), problem.parameterCount());
 
   const Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e-3);
   std::vector<double> cost_times;
@@ -113,13 +125,33 @@ int main(int argc, char** argv) {
   fmt::print("cost + gradient + Gauss-Newton Hessian: median {:.4f} s = {:.1f} cost evaluations\n",
              derivative_s, derivative_s / cost_s);
 
+  // One run without the function tolerance, to the iteration limit; where the task's function
+  // tolerance would have stopped follows from its costs (the iterates do not depend on it).
   dloplan::GaussNewtonOptions options = task.refine;
   options.max_iterations = max_iterations;
+  options.function_tolerance = 0.0;
   options.threads = threads;
   Eigen::VectorXd zero = Eigen::VectorXd::Zero(problem.parameterCount());
   const dloplan::GaussNewtonSummary summary = dloplan::solveGaussNewton(problem, zero, options);
   const double per_iteration = summary.total_seconds / std::max<std::size_t>(1, summary.iterations.size());
-  fmt::print("refinement from zero: {}\n", summary.briefReport());
+  fmt::print("refinement from zero, function tolerance off: {}\n", summary.briefReport());
+  std::vector<double> costs{summary.initial_cost};
+  for (const dloplan::GaussNewtonIteration& it : summary.iterations) costs.push_back(it.cost);
+  const auto window = static_cast<std::size_t>(task.refine.function_window);
+  std::size_t stop = 0;
+  for (std::size_t i = window; i < costs.size() && stop == 0 && task.refine.function_tolerance > 0.0; ++i) {
+    if (costs[i - window] - costs[i] < task.refine.function_tolerance * costs[i - window]) stop = i;
+  }
+  if (stop > 0) {
+    fmt::print(
+        "  with the task's function tolerance ({:g} over {} iterations) it stops at iteration {}: cost "
+        "{:.6g}, "
+        "{:.2f} s\n",
+        task.refine.function_tolerance, window, stop, costs[stop], summary.iterations[stop - 1].seconds);
+  } else {
+    fmt::print("  the task's function tolerance ({:g} over {} iterations) would not have stopped it\n",
+               task.refine.function_tolerance, window);
+  }
   fmt::print("  {:.3f} s per iteration: derivatives {:.1f} s, trial costs {:.1f} s, linear solves {:.3f} s\n",
              per_iteration, summary.derivative_seconds, summary.trial_seconds, summary.linear_solver_seconds);
   fmt::print(

@@ -25,7 +25,7 @@ task = json.load(open(sys.argv[1]))
 task["robust"] = {"systems": int(sys.argv[3]), "perturbation_std": 0.2, "seed": 1}
 task["mppi"] = {"iterations": 0}
 task["grasps"] = {"sequences": json.loads(sys.argv[4])}
-task["refine"] = {"gradient_tolerance": 1e-4, "max_iterations": int(sys.argv[5])}
+task["refine"] = {"gradient_tolerance": 1e-4, "function_tolerance": 0, "max_iterations": int(sys.argv[5])}  # the paper's stop: |g| only
 json.dump(task, open(sys.argv[2], "w"), indent=2)
 PY
     "$dloplan" plan "$work/${task}_$systems.json" -o "$work/${task}_$systems.plan.json" --quiet
@@ -45,7 +45,7 @@ print(f"{'':6} {'':9} {'mean j_f':>12} {'avg sigma':>13} {'mean j_f':>12} {'avg 
 for task in ("line", "curve"):
     ev = {n: json.load(open(os.path.join(work, f"{task}_{n}.eval.json"))) for n in (1, 8)}
     pl = {n: json.load(open(os.path.join(work, f"{task}_{n}.plan.json"))) for n in (1, 8)}
-    row = lambda e: f"{e['mean_terminal_cost']:12.4g} {e['mean_position_std']:13.4g}"
+    row = lambda e: f"{e['mean_terminal_cost']:12.4g} {e['mean_position_std']:13.5g}"
     print(f"{task:6} {'dloplan':9} {row(ev[1])} {row(ev[8])}   ", end="")
     for n in (1, 8):
         r = pl[n]["stats"]["sequences"][0]["refine"]

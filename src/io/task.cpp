@@ -324,6 +324,9 @@ Task parseTask(std::string_view json_text) {
   ObjectReader refine(refine_value != nullptr ? *refine_value : kEmpty, "refine");
   task.refine.gradient_tolerance =
       refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
+  task.refine.function_tolerance =
+      refine.number("function_tolerance", task.refine.function_tolerance, 0.0, 1.0);
+  task.refine.function_window = refine.integer("function_window", task.refine.function_window, 1, 1000000);
   task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
   refine.finish();
   readLimits(top, task);

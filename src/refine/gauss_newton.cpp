@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <vector>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
@@ -18,6 +19,10 @@ bool GaussNewtonOptions::isValid(std::string* error) const {
   };
   if (!(gradient_tolerance > 0.0)) return fail("gradient_tolerance", "must be positive");
   if (max_iterations < 0) return fail("max_iterations", "must be zero or more");
+  if (!(function_tolerance >= 0.0 && function_tolerance <= 1.0)) {
+    return fail("function_tolerance", "must be between 0 and 1");
+  }
+  if (function_window < 1) return fail("function_window", "must be at least 1");
   if (!(initial_damping > 0.0) || !(max_damping > initial_damping)) {
     return fail("initial_damping", "must be positive and below max_damping");
   }
@@ -30,6 +35,8 @@ const char* toString(GaussNewtonTermination termination) {
   switch (termination) {
     case GaussNewtonTermination::kGradientTolerance:
       return "gradient_tolerance";
+    case GaussNewtonTermination::kFunctionTolerance:
+      return "function_tolerance";
     case GaussNewtonTermination::kMaxIterations:
       return "max_iterations";
     case GaussNewtonTermination::kNoProgress:
@@ -73,6 +80,7 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
     return summary;
   }
 
+  std::vector<double> costs{current.cost};  // after each iteration, for the function tolerance
   double damping = options.initial_damping;
   double growth = 2.0;
   const auto finish = [&](GaussNewtonTermination termination, std::string message) {
@@ -163,6 +171,18 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
       finish(GaussNewtonTermination::kNoProgress,
              fmt::format("relative decrease below {:g}", options.min_relative_decrease));
       break;
+    }
+    costs.push_back(current.cost);
+    const auto window = static_cast<std::size_t>(options.function_window);
+    if (options.function_tolerance > 0.0 && costs.size() > window) {
+      const double before = costs[costs.size() - 1 - window];
+      if (before - current.cost < options.function_tolerance * before) {
+        finish(GaussNewtonTermination::kFunctionTolerance,
+               fmt::format("cost fell by {:.2g} % over the last {} iterations (< {:g} %)",
+                           100.0 * (before - current.cost) / before, window,
+                           100.0 * options.function_tolerance));
+        break;
+      }
     }
   }
   summary.final_cost = current.cost;

@@ -58,6 +58,29 @@ struct SystemDerivatives {
   bool diverged = false;
 };
 
+// The velocity and acceleration terms' Gauss–Newton Hessian, Σ_s c_v V_sᵀV_s + c_a (V_s −
+// V_{s−1})ᵀ(V_s − V_{s−1}) over the velocity sensitivities V_1..V_T (V_0 = 0), is Vᵀ(K ⊗ I)V
+// with K = c_v I + c_a DᵀD tridiagonal. Its Cholesky factor L (K = LLᵀ) is bidiagonal, so
+// the sum is the Gram matrix of one block of rows per step, L_ss V_s + L_{s+1,s} V_{s+1}: half
+// the rows of the two terms taken apart (docs/refine.md).
+struct RunningFactor {
+  std::vector<double> diagonal;  // L_ss, s = 1..T at index s − 1
+  std::vector<double> below;     // L_{s+1,s}
+
+  RunningFactor(int steps, double c_vel, double c_acc)
+      : diagonal(static_cast<std::size_t>(steps), 0.0), below(static_cast<std::size_t>(steps), 0.0) {
+    if (!(c_vel > 0.0 || c_acc > 0.0)) return;  // no running terms: K = 0, no rows
+    double previous = 0.0;                      // L_{s−1,s−1}
+    for (int s = 0; s < steps; ++s) {
+      const double k = c_vel + (s + 1 < steps ? 2.0 : 1.0) * c_acc;  // K_ss
+      const double l_sub = s > 0 ? -c_acc / previous : 0.0;          // L_{s,s−1}
+      if (s > 0) below[static_cast<std::size_t>(s) - 1] = l_sub;
+      previous = std::sqrt(k - l_sub * l_sub);
+      diagonal[static_cast<std::size_t>(s)] = previous;
+    }
+  }
+};
+
 // Columns of θ that can be nonzero in S during time step t: those of grasp steps up to the
 // current one (causality), all while settling.
 int activeColumns(const ControlSchedule& schedule, int t) {
@@ -66,7 +89,8 @@ int activeColumns(const ControlSchedule& schedule, int t) {
   return schedule.offset(step + 1, 0, 0, 0);
 }
 
-SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, const Eigen::VectorXd& theta) {
+SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, const Eigen::VectorXd& theta,
+                                    const RunningFactor& factor) {
   const RodSystem& system = problem.systems()[static_cast<std::size_t>(index)];
   const ControlSchedule& schedule = problem.schedule();
   const Objective& objective = problem.objective();
@@ -86,7 +110,8 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   SystemDerivatives out;
   out.gradient = Eigen::VectorXd::Zero(params);
   constexpr int kStepsPerFlush = 16;
-  HessianAccumulator hessian(kStepsPerFlush * (2 * m + n) + m, params);
+  HessianAccumulator hessian(kStepsPerFlush * (m + n) + 2 * m, params);
+  const bool with_running = c_vel > 0.0 || c_acc > 0.0;
 
   RowMatrix sx = RowMatrix::Zero(m, params);
   RowMatrix sv = RowMatrix::Zero(m, params);
@@ -209,10 +234,13 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
     out.gradient.head(cols).noalias() += sv_next.leftCols(cols).transpose() * weighted_v;
     dv *= c_acc;
     out.gradient.head(cols).noalias() -= sv.leftCols(cols).transpose() * dv;
-    hessian.reserve(2 * m + n);
+    hessian.reserve(m + n);
     hessian.setActiveColumns(cols);
-    hessian.rows(m, cols) = std::sqrt(c_vel) * sv_next.leftCols(cols);
-    hessian.rows(m, cols) = std::sqrt(c_acc) * (sv_next.leftCols(cols) - sv.leftCols(cols));
+    if (with_running && t > 0) {  // the rows of V_t = sv (V_0 = 0 contributes none)
+      const auto s = static_cast<std::size_t>(t) - 1;
+      hessian.rows(m, cols) =
+          factor.diagonal[s] * sv.leftCols(cols) + factor.below[s] * sv_next.leftCols(cols);
+    }
     if (w_fold > 0.0) {
       objective.forEachFold(
           next.x, [&](int s, double, double d_rho, double d2_rho, const Eigen::Matrix<double, 6, 1>& dc) {
@@ -231,8 +259,9 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   const Eigen::Map<const Eigen::VectorXd> x_final(current.x.data(), m);
   const Eigen::Map<const Eigen::VectorXd> x_target(objective.target().data(), m);
   out.gradient.noalias() += sx.transpose() * (c_goal * (x_final - x_target));
-  hessian.reserve(m);
+  hessian.reserve(2 * m);
   hessian.setActiveColumns(params);
+  if (with_running && !factor.diagonal.empty()) hessian.rows(m, params) = factor.diagonal.back() * sv;  // V_T
   hessian.rows(m, params) = std::sqrt(c_goal) * sx;
   out.hessian = hessian.symmetric();
   return out;
@@ -244,9 +273,13 @@ RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::
                                      int threads) {
   DLOPLAN_ASSERT(theta.size() == problem.parameterCount(), "θ does not fit the problem");
   std::vector<SystemDerivatives> parts(static_cast<std::size_t>(problem.numSystems()));
+  const ObjectiveWeights& w = problem.objective().weights();
+  const double h = problem.integrator().dt();
+  const RunningFactor factor(problem.schedule().numTimeSteps(), 2.0 * h * w.velocity,
+                             2.0 * w.acceleration / h);
 #pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
   for (int i = 0; i < problem.numSystems(); ++i)
-    parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta);
+    parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta, factor);
 
   RobustDerivatives out;
   const int params = problem.parameterCount();

@@ -63,6 +63,8 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   EXPECT_EQ(task.weights.acceleration, 1e-4);
   EXPECT_EQ(task.weights.fold, 100.0);
   EXPECT_EQ(task.refine.gradient_tolerance, 1e-3);
+  EXPECT_EQ(task.refine.function_tolerance, 1e-3);
+  EXPECT_EQ(task.refine.function_window, 10);
   EXPECT_EQ(task.material.bending_stiffness, 1.4e-4);
   EXPECT_EQ(task.material.friction, 0.5);
   EXPECT_EQ(task.material.mass, 1.0);
@@ -288,6 +290,16 @@ const std::vector<Case> kCases = {
      "grasps.settle", "not a whole number of time steps"},
     {"UnknownModel", [](json& t) { t["model"] = "implicit"; }, "model", "must be \"full\" or \"abstracted\""},
     {"ModelNotAString", [](json& t) { t["model"] = 1; }, "model", "must be a string"},
+    {"FunctionToleranceAboveOne",
+     [](json& t) {
+       t["refine"] = {{"function_tolerance", 1.5}};
+     },
+     "refine.function_tolerance", "between 0 and 1"},
+    {"FunctionWindowZero",
+     [](json& t) {
+       t["refine"] = {{"function_window", 0}};
+     },
+     "refine.function_window", ""},
     {"AbstractedUnknownKey",
      [](json& t) {
        t["model"] = "abstracted";

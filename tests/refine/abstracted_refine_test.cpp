@@ -100,6 +100,7 @@ TEST(AbstractedGaussNewton, LowersTheCostTenfoldFromZeroAndNeverRaisesIt) {
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   GaussNewtonOptions options;
   options.gradient_tolerance = 1e-4;
+  options.function_tolerance = 0.0;  // run to the gradient tolerance
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
   EXPECT_TRUE(summary.termination == GaussNewtonTermination::kGradientTolerance ||
               summary.termination == GaussNewtonTermination::kNoProgress)

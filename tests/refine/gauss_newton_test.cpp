@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <vector>
 
 #include "support/problems.hpp"
 
@@ -18,6 +19,7 @@ TEST(GaussNewton, ConvergesToTheGradientToleranceAndNeverRaisesTheCost) {
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   GaussNewtonOptions options;
   options.gradient_tolerance = 1e-6;
+  options.function_tolerance = 0.0;
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
   EXPECT_EQ(summary.termination, GaussNewtonTermination::kGradientTolerance) << summary.briefReport();
   EXPECT_TRUE(summary.converged());
@@ -50,11 +52,41 @@ TEST(GaussNewton, StopsWithoutProgressWhenNoStepCanLowerTheCost) {
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   GaussNewtonOptions options;
   options.gradient_tolerance = 1e-14;
+  options.function_tolerance = 0.0;
   options.max_iterations = 1000;
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
   // At machine precision no step lowers the cost any more: a named stop, not a hang.
   EXPECT_EQ(summary.termination, GaussNewtonTermination::kNoProgress) << summary.briefReport();
   EXPECT_LT(summary.iterations.size(), 1000U);
+}
+
+TEST(GaussNewton, StopsWhenTheCostStopsMovingOverTheWindow) {
+  const RobustProblem problem = makeProblem(2);
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-14;
+  options.max_iterations = 40;
+  options.function_tolerance = 0.0;
+  Eigen::VectorXd free_run = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary reference = solveGaussNewton(problem, free_run, options);
+  std::vector<double> costs{reference.initial_cost};
+  for (const GaussNewtonIteration& it : reference.iterations) costs.push_back(it.cost);
+
+  // The same iterates with the stop on: it must end at the first iteration whose cost is less
+  // than 1e-4 below the cost three iterations earlier, and not before.
+  options.function_tolerance = 1e-4;
+  options.function_window = 3;
+  std::size_t expected = 0;
+  for (std::size_t i = 3; i < costs.size() && expected == 0; ++i) {
+    if (costs[i - 3] - costs[i] < 1e-4 * costs[i - 3]) expected = i;
+  }
+  ASSERT_GT(expected, 3U) << "the test needs a run that slows down after a few iterations";
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+  EXPECT_EQ(summary.termination, GaussNewtonTermination::kFunctionTolerance) << summary.briefReport();
+  EXPECT_TRUE(summary.converged());
+  EXPECT_EQ(summary.iterations.size(), expected);
+  EXPECT_EQ(summary.final_cost, costs[expected]);
+  EXPECT_NE(summary.message.find("over the last 3 iterations"), std::string::npos) << summary.message;
 }
 
 TEST(GaussNewton, DivergedStartIsReportedAndLeavesNoNaN) {
@@ -103,6 +135,14 @@ TEST(GaussNewton, OptionsAreValidated) {
   options.gradient_tolerance = -1.0;
   EXPECT_FALSE(options.isValid(&error));
   EXPECT_NE(error.find("gradient_tolerance"), std::string::npos);
+  options = GaussNewtonOptions{};
+  options.function_tolerance = -0.1;
+  EXPECT_FALSE(options.isValid(&error));
+  EXPECT_NE(error.find("function_tolerance"), std::string::npos);
+  options = GaussNewtonOptions{};
+  options.function_window = 0;
+  EXPECT_FALSE(options.isValid(&error));
+  EXPECT_NE(error.find("function_window"), std::string::npos);
 }
 
 }  // namespace

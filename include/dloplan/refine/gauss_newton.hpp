@@ -14,7 +14,12 @@ namespace dloplan {
 // Levenberg–Marquardt-globalized Gauss–Newton on a robust problem (the paper's "newton",
 // Sec. IV-E). A trial step that does not lower the cost is never accepted.
 struct GaussNewtonOptions {
-  double gradient_tolerance = 1e-3;      // stop when |g|₂ falls below
+  double gradient_tolerance = 1e-3;  // stop when |g|₂ falls below
+  // Stop when the cost fell by less than this fraction over the last `function_window`
+  // iterations (0: never). On a rough landscape |g| may never reach its tolerance while the
+  // cost has long stopped moving (docs/refine.md).
+  double function_tolerance = 1e-3;
+  int function_window = 10;
   int max_iterations = 200;              // derivative evaluations
   double initial_damping = 1e-4;         // λ relative to diag(H) (Marquardt scaling)
   double max_damping = 1e12;             // λ above which no descent step exists: no progress
@@ -29,6 +34,7 @@ struct GaussNewtonOptions {
 
 enum class GaussNewtonTermination {
   kGradientTolerance,  // converged
+  kFunctionTolerance,  // converged: the cost stopped moving
   kMaxIterations,
   kNoProgress,  // no cost-lowering step could be found, or steps gain nothing
   kTimeLimit,
@@ -62,7 +68,10 @@ struct GaussNewtonSummary {
   int trials = 0;           // trial steps evaluated
   int diverged_trials = 0;  // of those, how many diverged (+inf cost, rejected: a step back)
 
-  [[nodiscard]] bool converged() const { return termination == GaussNewtonTermination::kGradientTolerance; }
+  [[nodiscard]] bool converged() const {
+    return termination == GaussNewtonTermination::kGradientTolerance ||
+           termination == GaussNewtonTermination::kFunctionTolerance;
+  }
   [[nodiscard]] std::string briefReport() const;
 };
 
