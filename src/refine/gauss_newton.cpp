@@ -174,7 +174,9 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
     }
     costs.push_back(current.cost);
     const auto window = static_cast<std::size_t>(options.function_window);
-    if (options.function_tolerance > 0.0 && costs.size() > window) {
+    // A point that also meets the gradient tolerance is reported as such, at the next check.
+    if (options.function_tolerance > 0.0 && costs.size() > window &&
+        !(current.gradient.norm() < options.gradient_tolerance)) {
       const double before = costs[costs.size() - 1 - window];
       if (before - current.cost < options.function_tolerance * before) {
         finish(GaussNewtonTermination::kFunctionTolerance,

@@ -318,7 +318,7 @@ json longTask() {
   json task = json::parse(readText(kTask));
   task["grasps"] = {{"sequences", {{{0}, {18}, {6}}, {{18}, {6}, {0}}}}};
   task["mppi"] = {{"iterations", 2}, {"samples", 8}};
-  task["refine"] = {{"max_iterations", 100000}, {"gradient_tolerance", 1e-12}};
+  task["refine"] = {{"max_iterations", 100000}, {"gradient_tolerance", 1e-12}, {"function_tolerance", 0.0}};
   return task;
 }
 

@@ -299,7 +299,7 @@ const std::vector<Case> kCases = {
      [](json& t) {
        t["refine"] = {{"function_window", 0}};
      },
-     "refine.function_window", ""},
+     "refine.function_window", "between 1 and"},
     {"AbstractedUnknownKey",
      [](json& t) {
        t["model"] = "abstracted";

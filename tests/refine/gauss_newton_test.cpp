@@ -72,7 +72,8 @@ TEST(GaussNewton, StopsWhenTheCostStopsMovingOverTheWindow) {
   for (const GaussNewtonIteration& it : reference.iterations) costs.push_back(it.cost);
 
   // The same iterates with the stop on: it must end at the first iteration whose cost is less
-  // than 1e-4 below the cost three iterations earlier, and not before.
+  // than 1e-4 below the cost three iterations earlier, and not before. (The reference's costs
+  // are those of its accepted iterations; the stop is found well before its own end.)
   options.function_tolerance = 1e-4;
   options.function_window = 3;
   std::size_t expected = 0;
