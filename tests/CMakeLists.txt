@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB_RECURSE DLOPLAN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(dloplan_tests ${DLOPLAN_TEST_SOURCES} support/numdiff.cpp)
+add_executable(dloplan_tests ${DLOPLAN_TEST_SOURCES} support/numdiff.cpp support/reference_hessian.cpp)
 target_include_directories(dloplan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(dloplan_tests PRIVATE dloplan nlohmann_json::nlohmann_json fmt::fmt
   GTest::gtest GTest::gtest_main dloplan_warnings)

@@ -11,6 +11,7 @@
 #include "dloplan/refine/gauss_newton.hpp"
 #include "dloplan/refine/sensitivity.hpp"
 #include "support/numdiff.hpp"
+#include "support/reference_hessian.hpp"
 
 namespace dloplan {
 namespace {
@@ -49,6 +50,16 @@ ImplicitEulerOptions tight() {
   ImplicitEulerOptions options;
   options.tolerance = 1e-12;  // finite differences of the cost need the steps this exact
   return options;
+}
+
+TEST(AbstractedSensitivity, GaussNewtonHessianMatchesItsDefinition) {
+  const RobustProblem problem = makeProblem(tight());
+  const Eigen::VectorXd theta = randomTheta(problem.parameterCount(), 1);
+  const RobustDerivatives d = computeDerivatives(problem, theta);
+  ASSERT_FALSE(d.diverged);
+  ASSERT_GT(d.terms.acceleration, 0.0);
+  const Eigen::MatrixXd reference = test::referenceHessian(problem, theta);
+  EXPECT_LT((d.hessian - reference).norm(), 1e-10 * reference.norm());
 }
 
 TEST(AbstractedSensitivity, GradientMatchesFiniteDifferencesOfTheObjective) {
