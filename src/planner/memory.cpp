@@ -68,12 +68,13 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
                        systems * n * 16.0 + threads * BatchRollout::kLanes * n * 64.0});
   }
   // Per system a Hessian (kept until they are summed in a fixed order); per thread the
-  // sensitivities (x, v, now and next), the rank-update rows (16 steps of 5N rows) and the
-  // accumulating Hessian; Gauss-Newton's own Hessian, damped system and factorization.
+  // sensitivities (x, v, now and next), the rank-update rows (16 steps of 3N rows, 4N more at
+  // the end) and the accumulating Hessian; Gauss-Newton's own Hessian, damped system and
+  // factorization.
   e.parts.push_back(
       {"Gauss-Newton Hessians (one per system)", "robust.systems", systems * params * params * 8.0});
   e.parts.push_back({"sensitivities", "rod.num_masses",
-                     threads * (params * params + (8.0 * n + 16.0 * 5.0 * n + 2.0 * n) * params) * 8.0 +
+                     threads * (params * params + (8.0 * n + 16.0 * 3.0 * n + 4.0 * n) * params) * 8.0 +
                          4.0 * params * params * 8.0});
   // Every sequence's record: its control, MPPI's per-iteration costs and, where refined, the
   // refiner's iterations, in memory and as JSON.
