@@ -10,9 +10,9 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
-#include <random>
 #include <string>
 
+#include "dloplan/control/random_controls.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
@@ -20,28 +20,6 @@
 namespace {
 
 using namespace dloplan;
-
-// Gripper speeds of about `scale` m/s, turning rates of 6 × scale rad/s, smooth in time.
-Eigen::MatrixXf randomControls(const ControlSchedule& schedule, int count, float scale, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> normal;
-  Eigen::MatrixXf thetas(schedule.parameterCount(), count);
-  for (int k = 0; k < count; ++k) {
-    for (int step = 0; step < schedule.numSteps(); ++step) {
-      for (int g = 0; g < schedule.numGrippers(step); ++g) {
-        for (int c = 0; c < 3; ++c) {
-          for (int j = 0; j < schedule.pieces(); ++j) {
-            for (int a = 0; a < 4; ++a) {
-              thetas(schedule.offset(step, g, c, j) + a, k) =
-                  (c < 2 ? scale : 6.0F * scale) * normal(rng) / (1.0F + static_cast<float>(a));
-            }
-          }
-        }
-      }
-    }
-  }
-  return thetas;
-}
 
 // The double reference with its positions rounded to float32 (relative to `origin`, as the
 // kernel stores them) after every step.
@@ -104,7 +82,7 @@ int main(int argc, char** argv) {
   fmt::print("{:>8} | {:>10} {:>10} | {:>10} {:>10} | {:>10} {:>10}\n", "m/s", "median", "p99", "median",
              "p99", "median", "p99");
   for (const float scale : {0.0F, 0.003F, 0.01F, 0.02F, 0.05F}) {
-    const Eigen::MatrixXf thetas = randomControls(problem.schedule(), samples, scale, 1);
+    const Eigen::MatrixXf thetas = randomSmoothControls(problem.schedule(), samples, 1, scale);
     std::vector<Eigen::Matrix2Xd> positions;
     batch.finalPositions(thetas, positions);
     std::vector<double> kernel;

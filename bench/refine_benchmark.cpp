@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -137,10 +138,11 @@ int main(int argc, char** argv) {
   fmt::print("refinement from zero, function tolerance off: {}\n", summary.briefReport());
   std::vector<double> costs{summary.initial_cost};
   for (const dloplan::GaussNewtonIteration& it : summary.iterations) costs.push_back(it.cost);
-  const auto window = static_cast<std::size_t>(task.refine.function_window);
+  const int window = task.refine.function_window;
   std::size_t stop = 0;
-  for (std::size_t i = window; i < costs.size() && stop == 0 && task.refine.function_tolerance > 0.0; ++i) {
-    if (costs[i - window] - costs[i] < task.refine.function_tolerance * costs[i - window]) stop = i;
+  for (std::size_t i = 1; i < costs.size() && stop == 0; ++i) {
+    if (dloplan::costStoppedMoving(std::span(costs).first(i + 1), task.refine.function_tolerance, window))
+      stop = i;
   }
   if (stop > 0) {
     fmt::print(

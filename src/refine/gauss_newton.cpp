@@ -57,6 +57,13 @@ std::string GaussNewtonSummary::briefReport() const {
                      total_seconds, message);
 }
 
+bool costStoppedMoving(std::span<const double> costs, double tolerance, int window) {
+  const auto w = static_cast<std::size_t>(window);
+  if (!(tolerance > 0.0) || window < 1 || costs.size() <= w) return false;
+  const double before = costs[costs.size() - 1 - w];
+  return before - costs.back() < tolerance * before;
+}
+
 GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,
                                     const GaussNewtonOptions& options, const GaussNewtonCallback& callback) {
   std::string error;
@@ -173,18 +180,15 @@ GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorX
       break;
     }
     costs.push_back(current.cost);
-    const auto window = static_cast<std::size_t>(options.function_window);
     // A point that also meets the gradient tolerance is reported as such, at the next check.
-    if (options.function_tolerance > 0.0 && costs.size() > window &&
+    if (costStoppedMoving(costs, options.function_tolerance, options.function_window) &&
         !(current.gradient.norm() < options.gradient_tolerance)) {
-      const double before = costs[costs.size() - 1 - window];
-      if (before - current.cost < options.function_tolerance * before) {
-        finish(GaussNewtonTermination::kFunctionTolerance,
-               fmt::format("cost fell by {:.2g} % over the last {} iterations (< {:g} %)",
-                           100.0 * (before - current.cost) / before, window,
-                           100.0 * options.function_tolerance));
-        break;
-      }
+      const double before = costs[costs.size() - 1 - static_cast<std::size_t>(options.function_window)];
+      finish(GaussNewtonTermination::kFunctionTolerance,
+             fmt::format("cost fell by {:.2g} % over the last {} iterations (< {:g} %)",
+                         100.0 * (before - current.cost) / before, options.function_window,
+                         100.0 * options.function_tolerance));
+      break;
     }
   }
   summary.final_cost = current.cost;

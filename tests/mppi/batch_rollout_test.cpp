@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <random>
 
+#include "dloplan/control/random_controls.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"
 
@@ -20,25 +20,10 @@ RobustProblem paperProblem(double duration = 1.0) {
   return planning.problem({GraspStep{{0}}, GraspStep{{18}}, GraspStep{{6}}});
 }
 
-// Random smooth controls: gripper speeds of about `scale` m/s, turning rates of 6 × scale rad/s.
-Eigen::MatrixXf randomControls(const ControlSchedule& schedule, int count, unsigned seed, float scale = 0.05F) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> normal;
-  Eigen::MatrixXf thetas(schedule.parameterCount(), count);
-  for (int k = 0; k < count; ++k) {
-    for (int step = 0; step < schedule.numSteps(); ++step) {
-      for (int g = 0; g < schedule.numGrippers(step); ++g) {
-        for (int c = 0; c < 3; ++c) {
-          const float size = c < 2 ? scale : 6.0F * scale;
-          for (int j = 0; j < schedule.pieces(); ++j) {
-            for (int a = 0; a < 4; ++a)
-              thetas(schedule.offset(step, g, c, j) + a, k) = size * normal(rng) / (1.0F + a);
-          }
-        }
-      }
-    }
-  }
-  return thetas;
+// Random smooth controls of about `scale` m/s.
+Eigen::MatrixXf randomControls(const ControlSchedule& schedule, int count, unsigned seed,
+                               float scale = 0.05F) {
+  return randomSmoothControls(schedule, count, seed, scale);
 }
 
 // Final positions and costs of the float32 kernel against the double reference, for `samples`

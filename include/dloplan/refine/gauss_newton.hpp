@@ -4,6 +4,7 @@
 #include <atomic>
 #include <functional>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,10 @@ struct GaussNewtonSummary {
   }
   [[nodiscard]] std::string briefReport() const;
 };
+
+// The function-tolerance rule: given the cost before the first iteration and after each one,
+// whether the last fell by less than `tolerance` of its value `window` iterations earlier.
+[[nodiscard]] bool costStoppedMoving(std::span<const double> costs, double tolerance, int window);
 
 // Called after every iteration, e.g. for a progress line.
 using GaussNewtonCallback = std::function<void(const GaussNewtonIteration&)>;
