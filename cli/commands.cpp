@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -159,6 +160,7 @@ int runPlan(const PlanArgs& args) {
   PlannerOptions options;
   options.mppi = task.mppi;
   options.refine = task.refine;
+  options.screening = task.screening;
   options.threads = args.threads;
   options.interrupt = &g_interrupted;
   if (args.time_limit) {
@@ -205,6 +207,11 @@ int runPlan(const PlanArgs& args) {
             terminal ? "\r\033[K" : "", e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost,
             e.elapsed_seconds, remaining, terminal && e.sequence + 1 < e.num_sequences ? "" : "\n");
       }
+    } else if (e.kind == PlannerEvent::Kind::kScreened) {
+      fmt::print(stderr,
+                 "screened {}/{}: sequence {}/{} {}  cost {:.6g} after {} iterations  {:.1f} s elapsed\n",
+                 e.candidate + 1, e.num_candidates, e.sequence + 1, e.num_sequences, seq, e.sequence_cost,
+                 options.screening.iterations, e.elapsed_seconds);
     } else {
       fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n",
                  e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
@@ -249,6 +256,25 @@ int runPlan(const PlanArgs& args) {
                             best.refine.final_terms.goal, toString(best.refine.termination));
     }
     fmt::print(stderr, "dloplan: {}\n", stages);
+    if (best.coarse) {
+      // The screened candidates, best MPPI cost first.
+      std::vector<const SequenceOutcome*> screened;
+      for (const SequenceOutcome& o : summary.sequences) {
+        if (o.refined && &o != &best) screened.push_back(&o);
+      }
+      std::sort(screened.begin(), screened.end(), [](const SequenceOutcome* a, const SequenceOutcome* b) {
+        return a->mppi.final_cost < b->mppi.final_cost;
+      });
+      std::string others;
+      for (const SequenceOutcome* o : screened) {
+        others += fmt::format("{}{} {:.6g} → {:.6g}", others.empty() ? "" : ", ", sequenceText(o->sequence),
+                              o->mppi.final_cost, o->refine.final_cost);
+      }
+      if (!screened.empty()) {
+        fmt::print(stderr, "dloplan: also screened (MPPI → {} Gauss–Newton iterations): {}\n",
+                   options.screening.iterations, others);
+      }
+    }
     fmt::print(stderr,
                "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
                summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,

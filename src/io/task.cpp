@@ -328,6 +328,8 @@ Task parseTask(std::string_view json_text) {
       refine.number("function_tolerance", task.refine.function_tolerance, 0.0, 1.0);
   task.refine.function_window = refine.integer("function_window", task.refine.function_window, 1, 1000000);
   task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
+  task.screening.candidates = refine.integer("candidates", task.screening.candidates, 1, 1000000);
+  task.screening.iterations = refine.integer("screen_iterations", task.screening.iterations, 0, 1000000);
   refine.finish();
   readLimits(top, task);
   top.finish();

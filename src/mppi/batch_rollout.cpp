@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/common/floating_point.hpp"
 #include "dloplan/mppi/detail/rollout_kernel.hpp"
 
 namespace dloplan {
@@ -173,10 +174,15 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
                            b.coefficients.data(),
                            b.scratch.data(),
                            b.sums.data()};
-  if (avx512_) {
-    kernel::avx512::simulate(shared, data);
-  } else {
-    kernel::portable::simulate(shared, data);
+  {
+    // Subnormal floats (below 1.2e-38) arise from the geometric decay of velocities at rest
+    // under the smooth friction; flushing them made the kernel about 13 % faster (docs/mppi.md).
+    const ScopedFlushSubnormals flush;
+    if (avx512_) {
+      kernel::avx512::simulate(shared, data);
+    } else {
+      kernel::portable::simulate(shared, data);
+    }
   }
 
   const double h = schedule_.dt();

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <optional>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
@@ -59,31 +61,57 @@ RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
 
 namespace {
 
-// Gauss–Newton on one sequence from `outcome.theta`, reporting its iterations.
-void refineSequence(const PlanningTask& task, const PlannerOptions& options, int index, int count,
-                    double best, const Stopwatch& total, const PlannerCallback& callback,
-                    SequenceOutcome& outcome, PlannerSummary& summary) {
-  const RobustProblem problem = task.problem(outcome.sequence);
-  GaussNewtonOptions refine = options.refine;
-  refine.threads = options.threads;
-  refine.interrupt = options.interrupt;
-  refine.time_limit_seconds =
-      std::max(1e-9, std::min(refine.time_limit_seconds, options.time_limit_seconds - total.seconds()));
-  const Stopwatch refine_time;
-  outcome.refine = solveGaussNewton(problem, outcome.theta, refine, [&](const GaussNewtonIteration& it) {
-    if (!callback) return;
-    PlannerEvent event;
-    event.sequence = index;
-    event.num_sequences = count;
-    event.iteration = it;
-    event.best_cost = std::min(best, it.cost);
-    event.elapsed_seconds = total.seconds();
-    callback(event);
-  });
-  summary.refine_seconds += refine_time.seconds();
-  outcome.refined = true;
-  outcome.cost = outcome.refine.final_cost;
-}
+// Gauss–Newton on one sequence from `outcome.theta`, as a solver that can pause.
+class Refinement {
+ public:
+  Refinement(const PlanningTask& task, const PlannerOptions& options, int index, SequenceOutcome& outcome,
+             PlannerSummary& summary)
+      : index_(index), outcome_(outcome), problem_(task.problem(outcome.sequence)) {
+    const Stopwatch time;
+    GaussNewtonOptions refine = options.refine;
+    refine.threads = options.threads;
+    refine.interrupt = options.interrupt;
+    solver_.emplace(problem_, outcome.theta, refine);  // the derivatives at the start
+    summary.refine_seconds += time.seconds();
+  }
+  Refinement(const Refinement&) = delete;
+  Refinement& operator=(const Refinement&) = delete;
+  Refinement(Refinement&&) = delete;
+  Refinement& operator=(Refinement&&) = delete;
+  ~Refinement() = default;
+
+  // Up to `iterations` iterations in all, within what is left of the plan's time budget.
+  void run(int iterations, const PlannerOptions& options, int count, double best, const Stopwatch& total,
+           const PlannerCallback& callback, PlannerSummary& summary) {
+    const Stopwatch time;
+    solver_->run(
+        iterations,
+        [&](const GaussNewtonIteration& it) {
+          if (!callback) return;
+          PlannerEvent event;
+          event.sequence = index_;
+          event.num_sequences = count;
+          event.iteration = it;
+          event.best_cost = std::min(best, it.cost);
+          event.elapsed_seconds = total.seconds();
+          callback(event);
+        },
+        std::max(1e-9, options.time_limit_seconds - total.seconds()));
+    summary.refine_seconds += time.seconds();
+    outcome_.refined = true;
+    outcome_.refine = solver_->summary();
+    outcome_.theta = solver_->theta();
+    outcome_.cost = outcome_.refine.final_cost;
+  }
+  [[nodiscard]] int index() const { return index_; }
+  [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
+
+ private:
+  int index_;
+  SequenceOutcome& outcome_;
+  RobustProblem problem_;
+  std::optional<GaussNewtonSolver> solver_;  // refers to problem_, so Refinement never moves
+};
 
 }  // namespace
 
@@ -169,27 +197,66 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         std::sort(alive.begin(), alive.end());
       }
     }
-    // Algorithm 1 over the survivors, in task order: c <= c_min (after an interruption, over
-    // those that ran).
+    // Algorithm 1 over the survivors: the lowest MPPI cost, ties to the later sequence (the
+    // paper's c <= c_min); after an interruption, over those that ran.
+    std::vector<int> ranked;
     for (const int s : alive) {
-      const SequenceOutcome& o = summary.sequences[static_cast<std::size_t>(s)];
-      if (!o.coarse) continue;
-      if (summary.chosen < 0 || o.cost <= summary.sequences[static_cast<std::size_t>(summary.chosen)].cost) {
-        summary.chosen = s;
+      if (summary.sequences[static_cast<std::size_t>(s)].coarse) ranked.push_back(s);
+    }
+    std::stable_sort(ranked.begin(), ranked.end(), [&](int a, int b) {
+      const double ca = summary.sequences[static_cast<std::size_t>(a)].cost;
+      const double cb = summary.sequences[static_cast<std::size_t>(b)].cost;
+      return ca < cb || (ca == cb && a > b);
+    });
+    if (!ranked.empty()) summary.chosen = ranked.front();
+    summary.coarse_seconds = coarse_time.seconds();
+    // Screening (CandidateScreening): the best few by MPPI cost get a few Gauss–Newton
+    // iterations each; the lowest cost then (ties: the better MPPI rank) is refined to the end.
+    // An interruption keeps the best refined so far.
+    const auto candidates =
+        std::min(ranked.size(), static_cast<std::size_t>(std::max(1, options.screening.candidates)));
+    std::vector<std::unique_ptr<Refinement>> refinements;
+    Refinement* winner = nullptr;
+    for (std::size_t c = 0; c < candidates && !interrupted(); ++c) {
+      const int s = ranked[c];
+      refinements.push_back(std::make_unique<Refinement>(
+          task, options, s, summary.sequences[static_cast<std::size_t>(s)], summary));
+      Refinement& r = *refinements.back();
+      if (candidates == 1) {
+        winner = &r;
+        break;
+      }
+      r.run(options.screening.iterations, options, count, best, total, callback, summary);
+      if (winner == nullptr || r.outcome().cost < winner->outcome().cost) winner = &r;
+      best = std::min(best, r.outcome().cost);
+      if (callback) {
+        PlannerEvent event;
+        event.kind = PlannerEvent::Kind::kScreened;
+        event.sequence = s;
+        event.num_sequences = count;
+        event.candidate = static_cast<int>(c);
+        event.num_candidates = static_cast<int>(candidates);
+        event.sequence_cost = r.outcome().cost;
+        event.best_cost = best;
+        event.elapsed_seconds = total.seconds();
+        callback(event);
       }
     }
-    summary.coarse_seconds = coarse_time.seconds();
-    if (summary.chosen >= 0 && !interrupted()) {
-      SequenceOutcome& chosen = summary.sequences[static_cast<std::size_t>(summary.chosen)];
-      refineSequence(task, options, summary.chosen, count, best, total, callback, chosen, summary);
-      notify(PlannerEvent::Kind::kSequenceDone, summary.chosen, chosen.cost);
+    if (winner != nullptr) {
+      summary.chosen = winner->index();
+      if (!interrupted()) {
+        winner->run(options.refine.max_iterations, options, count, best, total, callback, summary);
+        best = std::min(best, winner->outcome().cost);
+        notify(PlannerEvent::Kind::kSequenceDone, winner->index(), winner->outcome().cost);
+      }
     }
   } else {
     for (int s = 0; s < count; ++s) {
       SequenceOutcome outcome;
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
       outcome.theta = Eigen::VectorXd::Zero(task.schedule(outcome.sequence).parameterCount());
-      refineSequence(task, options, s, count, best, total, callback, outcome, summary);
+      Refinement(task, options, s, outcome, summary)
+          .run(options.refine.max_iterations, options, count, best, total, callback, summary);
       outcome.initial_cost = outcome.refine.initial_cost;
       if (outcome.cost < best || summary.chosen < 0) {
         best = std::min(best, outcome.cost);

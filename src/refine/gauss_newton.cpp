@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "dloplan/common/error.hpp"
@@ -64,138 +66,166 @@ bool costStoppedMoving(std::span<const double> costs, double tolerance, int wind
   return before - costs.back() < tolerance * before;
 }
 
-GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,
-                                    const GaussNewtonOptions& options, const GaussNewtonCallback& callback) {
+GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::VectorXd theta,
+                                     const GaussNewtonOptions& options)
+    : problem_(problem), options_(options), theta_(std::move(theta)), damping_(options.initial_damping) {
   std::string error;
-  DLOPLAN_ASSERT(options.isValid(&error), "invalid Gauss-Newton options");
-  const Stopwatch total;
-  GaussNewtonSummary summary;
-
-  const auto derivativesAt = [&](const Eigen::VectorXd& th) {
-    const Stopwatch t0;
-    RobustDerivatives d = computeDerivatives(problem, th, options.threads);
-    summary.derivative_seconds += t0.seconds();
-    return d;
-  };
-  RobustDerivatives current = derivativesAt(theta);
-  summary.initial_cost = summary.final_cost = current.cost;
-  summary.final_terms = current.terms;
-  if (current.diverged) {
-    summary.termination = GaussNewtonTermination::kDiverged;
-    summary.message = "the rollout of the initial control diverged";
-    summary.total_seconds = total.seconds();
-    return summary;
+  DLOPLAN_ASSERT(options_.isValid(&error), "invalid Gauss-Newton options");
+  const Stopwatch watch;
+  current_ = derivativesAt(theta_);
+  summary_.initial_cost = summary_.final_cost = current_.cost;
+  summary_.final_terms = current_.terms;
+  summary_.final_gradient_norm = current_.gradient.norm();
+  summary_.message = "not run yet";
+  costs_.push_back(current_.cost);
+  if (current_.diverged) {
+    finish(GaussNewtonTermination::kDiverged, "the rollout of the initial control diverged");
   }
+  elapsed_ = watch.seconds();
+  summary_.total_seconds = elapsed_;
+}
 
-  std::vector<double> costs{current.cost};  // after each iteration, for the function tolerance
-  double damping = options.initial_damping;
-  double growth = 2.0;
-  const auto finish = [&](GaussNewtonTermination termination, std::string message) {
-    summary.termination = termination;
-    summary.message = std::move(message);
+RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
+  const Stopwatch watch;
+  RobustDerivatives d = computeDerivatives(problem_, theta, options_.threads);
+  summary_.derivative_seconds += watch.seconds();
+  return d;
+}
+
+void GaussNewtonSolver::finish(GaussNewtonTermination termination, std::string message) {
+  finished_ = true;
+  summary_.termination = termination;
+  summary_.message = std::move(message);
+}
+
+void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback, double time_limit_seconds) {
+  if (finished_) return;
+  const Stopwatch watch;
+  const double elapsed_before = elapsed_;
+  const auto seconds = [&] {
+    return elapsed_before + watch.seconds();
   };
+  const int cap = std::min(iterations, options_.max_iterations);
 
-  for (int iteration = 1;; ++iteration) {
-    const double gradient_norm = current.gradient.norm();
-    summary.final_gradient_norm = gradient_norm;
-    if (gradient_norm < options.gradient_tolerance) {
+  for (int iteration = static_cast<int>(summary_.iterations.size()) + 1;; ++iteration) {
+    const double gradient_norm = current_.gradient.norm();
+    summary_.final_gradient_norm = gradient_norm;
+    if (gradient_norm < options_.gradient_tolerance) {
       finish(GaussNewtonTermination::kGradientTolerance,
-             fmt::format("|g| = {:.3g} < {:.3g}", gradient_norm, options.gradient_tolerance));
+             fmt::format("|g| = {:.3g} < {:.3g}", gradient_norm, options_.gradient_tolerance));
       break;
     }
-    if (iteration > options.max_iterations) {
-      finish(GaussNewtonTermination::kMaxIterations, fmt::format("{} iterations", options.max_iterations));
+    if (iteration > options_.max_iterations) {
+      finish(GaussNewtonTermination::kMaxIterations, fmt::format("{} iterations", options_.max_iterations));
       break;
     }
-    if (total.seconds() > options.time_limit_seconds) {
-      finish(GaussNewtonTermination::kTimeLimit, fmt::format("{:g} s", options.time_limit_seconds));
+    if (iteration > cap) {  // paused: run() again goes on from here
+      summary_.termination = GaussNewtonTermination::kMaxIterations;
+      summary_.message = fmt::format("paused after {} iterations", cap);
       break;
     }
-    if (options.interrupt != nullptr && options.interrupt->load()) {
+    if (seconds() > options_.time_limit_seconds) {
+      finish(GaussNewtonTermination::kTimeLimit, fmt::format("{:g} s", options_.time_limit_seconds));
+      break;
+    }
+    if (watch.seconds() > time_limit_seconds) {
+      finish(GaussNewtonTermination::kTimeLimit,
+             fmt::format("{:g} s left in the caller's budget", time_limit_seconds));
+      break;
+    }
+    if (options_.interrupt != nullptr && options_.interrupt->load()) {
       finish(GaussNewtonTermination::kInterrupted, "interrupted");
       break;
     }
 
     // Marquardt's scaling: damp each coordinate in proportion to its curvature.
     const Eigen::VectorXd diagonal =
-        current.hessian.diagonal().cwiseMax(1e-12 * current.hessian.diagonal().maxCoeff());
+        current_.hessian.diagonal().cwiseMax(1e-12 * current_.hessian.diagonal().maxCoeff());
     GaussNewtonIteration record;
     record.iteration = iteration;
     record.gradient_norm = gradient_norm;
     bool accepted = false;
     bool stalled = false;
-    while (damping <= options.max_damping) {
-      Eigen::MatrixXd system = current.hessian;
-      system.diagonal() += damping * diagonal;
+    while (damping_ <= options_.max_damping) {
+      Eigen::MatrixXd system = current_.hessian;
+      system.diagonal() += damping_ * diagonal;
       const Stopwatch t_solve;
       const Eigen::LDLT<Eigen::MatrixXd> ldlt(system);
-      const Eigen::VectorXd step = ldlt.solve(-current.gradient);
-      summary.linear_solver_seconds += t_solve.seconds();
+      const Eigen::VectorXd step = ldlt.solve(-current_.gradient);
+      summary_.linear_solver_seconds += t_solve.seconds();
       record.step_norm = step.norm();
       ++record.trials;
       if (!step.allFinite()) {
-        damping *= growth;
-        growth *= 2.0;
+        damping_ *= growth_;
+        growth_ *= 2.0;
         continue;
       }
-      const double predicted = -(current.gradient.dot(step) + 0.5 * step.dot(current.hessian * step));
-      const Eigen::VectorXd candidate = theta + step;
+      const double predicted = -(current_.gradient.dot(step) + 0.5 * step.dot(current_.hessian * step));
+      const Eigen::VectorXd candidate = theta_ + step;
       const Stopwatch t_trial;
-      const double cost = problem.cost(candidate, nullptr, options.threads);
-      summary.trial_seconds += t_trial.seconds();
-      ++summary.trials;
-      if (!std::isfinite(cost)) ++summary.diverged_trials;
-      if (cost < current.cost) {
-        const double rho = (current.cost - cost) / std::max(predicted, 1e-300);
+      const double cost = problem_.cost(candidate, nullptr, options_.threads);
+      summary_.trial_seconds += t_trial.seconds();
+      ++summary_.trials;
+      if (!std::isfinite(cost)) ++summary_.diverged_trials;
+      if (cost < current_.cost) {
+        const double rho = (current_.cost - cost) / std::max(predicted, 1e-300);
         // Nielsen's update: shrink λ after good agreement, keep it after poor agreement.
-        damping *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3.0));
-        damping = std::max(damping, 1e-12);
-        growth = 2.0;
-        stalled = (current.cost - cost) <= options.min_relative_decrease * current.cost;
-        theta = candidate;
-        current = derivativesAt(theta);
+        damping_ *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3.0));
+        damping_ = std::max(damping_, 1e-12);
+        growth_ = 2.0;
+        stalled = (current_.cost - cost) <= options_.min_relative_decrease * current_.cost;
+        theta_ = candidate;
+        current_ = derivativesAt(theta_);
         accepted = true;
         break;
       }
-      damping *= growth;
-      growth *= 2.0;
+      damping_ *= growth_;
+      growth_ *= 2.0;
     }
-    record.cost = current.cost;
-    record.damping = damping;
-    record.seconds = total.seconds();
-    summary.iterations.push_back(record);
+    record.cost = current_.cost;
+    record.damping = damping_;
+    record.seconds = seconds();
+    summary_.iterations.push_back(record);
     if (callback) callback(record);
-    if (current.diverged) {  // cannot happen after an accepted finite cost; keep the invariant visible
+    if (current_.diverged) {  // cannot happen after an accepted finite cost; keep the invariant visible
       finish(GaussNewtonTermination::kNoProgress, "derivatives diverged at an accepted point");
       break;
     }
     if (!accepted) {
       finish(GaussNewtonTermination::kNoProgress,
-             fmt::format("no step lowers the cost (damping above {:g})", options.max_damping));
+             fmt::format("no step lowers the cost (damping above {:g})", options_.max_damping));
       break;
     }
     if (stalled) {
       finish(GaussNewtonTermination::kNoProgress,
-             fmt::format("relative decrease below {:g}", options.min_relative_decrease));
+             fmt::format("relative decrease below {:g}", options_.min_relative_decrease));
       break;
     }
-    costs.push_back(current.cost);
+    costs_.push_back(current_.cost);
     // A point that also meets the gradient tolerance is reported as such, at the next check.
-    if (costStoppedMoving(costs, options.function_tolerance, options.function_window) &&
-        !(current.gradient.norm() < options.gradient_tolerance)) {
-      const double before = costs[costs.size() - 1 - static_cast<std::size_t>(options.function_window)];
+    if (costStoppedMoving(costs_, options_.function_tolerance, options_.function_window) &&
+        !(current_.gradient.norm() < options_.gradient_tolerance)) {
+      const double before = costs_[costs_.size() - 1 - static_cast<std::size_t>(options_.function_window)];
       finish(GaussNewtonTermination::kFunctionTolerance,
              fmt::format("cost fell by {:.2g} % over the last {} iterations (< {:g} %)",
-                         100.0 * (before - current.cost) / before, options.function_window,
-                         100.0 * options.function_tolerance));
+                         100.0 * (before - current_.cost) / before, options_.function_window,
+                         100.0 * options_.function_tolerance));
       break;
     }
   }
-  summary.final_cost = current.cost;
-  summary.final_terms = current.terms;
-  summary.final_gradient_norm = current.gradient.norm();
-  summary.total_seconds = total.seconds();
-  return summary;
+  summary_.final_cost = current_.cost;
+  summary_.final_terms = current_.terms;
+  summary_.final_gradient_norm = current_.gradient.norm();
+  elapsed_ = seconds();
+  summary_.total_seconds = elapsed_;
+}
+
+GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,
+                                    const GaussNewtonOptions& options, const GaussNewtonCallback& callback) {
+  GaussNewtonSolver solver(problem, theta, options);
+  solver.run(options.max_iterations, callback);
+  theta = solver.theta();
+  return solver.summary();
 }
 
 }  // namespace dloplan

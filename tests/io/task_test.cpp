@@ -65,6 +65,8 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   EXPECT_EQ(task.refine.gradient_tolerance, 1e-3);
   EXPECT_EQ(task.refine.function_tolerance, 1e-3);
   EXPECT_EQ(task.refine.function_window, 10);
+  EXPECT_EQ(task.screening.candidates, 5);
+  EXPECT_EQ(task.screening.iterations, 10);
   EXPECT_EQ(task.material.bending_stiffness, 1.4e-4);
   EXPECT_EQ(task.material.friction, 0.5);
   EXPECT_EQ(task.material.mass, 1.0);
@@ -300,6 +302,16 @@ const std::vector<Case> kCases = {
        t["refine"] = {{"function_window", 0}};
      },
      "refine.function_window", "between 1 and"},
+    {"RefineCandidatesZero",
+     [](json& t) {
+       t["refine"] = {{"candidates", 0}};
+     },
+     "refine.candidates", "between 1 and"},
+    {"ScreenIterationsNegative",
+     [](json& t) {
+       t["refine"] = {{"screen_iterations", -1}};
+     },
+     "refine.screen_iterations", "between 0 and"},
     {"AbstractedUnknownKey",
      [](json& t) {
        t["model"] = "abstracted";

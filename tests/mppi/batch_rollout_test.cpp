@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 
+#include "dloplan/common/floating_point.hpp"
 #include "dloplan/control/random_controls.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"
@@ -118,6 +122,30 @@ TEST(BatchRollout, PortableAndAvx512BuildsAgree) {
   // Lane-wise the same IEEE operations; only the register width differs.
   for (Eigen::Index k = 0; k < a.size(); ++k) EXPECT_NEAR(a(k), b(k), 1e-9 * a(k));
 }
+
+#if defined(__SSE2__)
+// The kernel flushes subnormals whatever the caller's floating-point mode, and gives the
+// caller's mode back (ScopedFlushSubnormals is tested on its own).
+TEST(BatchRollout, ResultDoesNotDependOnTheCallersFloatingPointModeAndRestoresIt) {
+  const RobustProblem problem = paperProblem();
+  const BatchRollout batch(problem);
+  const Eigen::MatrixXf thetas = randomControls(problem.schedule(), 3, 11);
+  constexpr unsigned int kControl = ~0x3FU;  // MXCSR without the sticky exception flags
+  constexpr unsigned int kFlush =
+      ScopedFlushSubnormals::kFlushToZero | ScopedFlushSubnormals::kDenormalsAreZero;
+  const unsigned int original = _mm_getcsr();
+  _mm_setcsr(original & ~kFlush);
+  Eigen::VectorXd plain;
+  batch.evaluate(thetas, plain, 1);
+  EXPECT_EQ(_mm_getcsr() & kControl, (original & ~kFlush) & kControl);
+  _mm_setcsr(original | kFlush);  // the caller flushes subnormals itself
+  Eigen::VectorXd flushed;
+  batch.evaluate(thetas, flushed, 1);
+  EXPECT_EQ(_mm_getcsr() & kControl, (original | kFlush) & kControl);
+  _mm_setcsr(original);
+  EXPECT_EQ(plain, flushed);
+}
+#endif
 
 TEST(BatchRollout, DivergedRolloutCostsInfinityAndDoesNotTouchOthers) {
   const RobustProblem problem = paperProblem();

@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "dloplan/model/polyline.hpp"
 
@@ -37,7 +39,9 @@ PlannerOptions smallOptions() {
 }
 
 TEST(Planner, ExhaustiveSearchRefinesTheSequenceWithTheLowestMppiCost) {
-  const PlannerSummary summary = plan(smallTask(), smallOptions());
+  PlannerOptions options = smallOptions();
+  options.screening.candidates = 1;  // the paper's Algorithm 1
+  const PlannerSummary summary = plan(smallTask(), options);
   ASSERT_EQ(summary.sequences.size(), 4U);
   for (const SequenceOutcome& o : summary.sequences) {
     EXPECT_TRUE(o.coarse);
@@ -53,6 +57,64 @@ TEST(Planner, ExhaustiveSearchRefinesTheSequenceWithTheLowestMppiCost) {
   EXPECT_TRUE(best.refined);
   EXPECT_LE(best.cost, best.mppi.final_cost * (1.0 + 1e-4));  // refinement never makes it worse
   EXPECT_GT(summary.rollout_mass_steps, 0.0);
+}
+
+TEST(Planner, ScreensTheBestFewSequencesAndRefinesTheBestOfThem) {
+  const PlanningTask task = smallTask();
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 8;
+  options.refine.function_tolerance = 0.0;
+  options.refine.gradient_tolerance = 1e-12;
+  options.screening = {3, 2};
+  std::vector<int> screened_order;
+  const PlannerSummary summary = plan(task, options, [&](const PlannerEvent& e) {
+    if (e.kind == PlannerEvent::Kind::kScreened) {
+      EXPECT_EQ(e.candidate, static_cast<int>(screened_order.size()));
+      EXPECT_EQ(e.num_candidates, 3);
+      screened_order.push_back(e.sequence);
+    }
+  });
+  ASSERT_EQ(summary.sequences.size(), 4U);
+  // The candidates are the three lowest MPPI costs, screened best first.
+  ASSERT_EQ(screened_order.size(), 3U);
+  for (std::size_t c = 0; c + 1 < screened_order.size(); ++c) {
+    EXPECT_LE(summary.sequences[static_cast<std::size_t>(screened_order[c])].mppi.final_cost,
+              summary.sequences[static_cast<std::size_t>(screened_order[c + 1])].mppi.final_cost);
+  }
+  const SequenceOutcome& winner = summary.best();
+  ASSERT_TRUE(winner.refined);
+  ASSERT_GE(winner.refine.iterations.size(), 2U);
+  const double winner_screened = winner.refine.iterations[1].cost;
+  for (std::size_t s = 0; s < summary.sequences.size(); ++s) {
+    const SequenceOutcome& o = summary.sequences[s];
+    const bool candidate =
+        std::find(screened_order.begin(), screened_order.end(), static_cast<int>(s)) != screened_order.end();
+    EXPECT_EQ(o.refined, candidate) << s;
+    if (!candidate) {
+      EXPECT_GE(o.mppi.final_cost,
+                summary.sequences[static_cast<std::size_t>(screened_order[2])].mppi.final_cost);
+      EXPECT_EQ(o.cost, o.mppi.final_cost);
+    } else if (&o != &winner) {
+      // Screened only: 2 iterations from its own MPPI control (the double cost of the float
+      // search's best, to 1e-3), and no lower than the winner after its 2.
+      EXPECT_EQ(o.refine.iterations.size(), 2U);
+      EXPECT_NEAR(o.refine.initial_cost, o.mppi.final_cost, 1e-3 * o.mppi.final_cost);
+      EXPECT_GE(o.cost, winner_screened);
+    }
+  }
+  // The winner went on to the full refinement.
+  EXPECT_EQ(winner.refine.iterations.size(), 8U) << winner.refine.briefReport();
+  EXPECT_LE(winner.cost, winner_screened);
+  EXPECT_GT(summary.refine_seconds, 0.0);
+
+  // candidates = 1 is the paper's: the lowest MPPI cost, refined alone; MPPI is the same.
+  options.screening.candidates = 1;
+  const PlannerSummary single = plan(task, options);
+  EXPECT_EQ(single.chosen, screened_order.front());
+  for (std::size_t s = 0; s < 4; ++s) {
+    EXPECT_EQ(summary.sequences[s].mppi.final_cost, single.sequences[s].mppi.final_cost);
+    EXPECT_EQ(single.sequences[s].refined, static_cast<int>(s) == single.chosen);
+  }
 }
 
 TEST(Planner, SuccessiveHalvingPrunesAndSavesWork) {

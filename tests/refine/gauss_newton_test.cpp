@@ -90,6 +90,50 @@ TEST(GaussNewton, StopsWhenTheCostStopsMovingOverTheWindow) {
   EXPECT_NE(summary.message.find("over the last 3 iterations"), std::string::npos) << summary.message;
 }
 
+// Paused after 3 and after 7 iterations and run on, the solver takes the same iterates, damping
+// and stop as one uninterrupted solve: the pause loses nothing, not even the function
+// tolerance's window that spans it.
+TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
+  const RobustProblem problem = makeProblem(2);
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-14;
+  options.max_iterations = 40;
+  options.function_tolerance = 1e-4;
+  options.function_window = 3;
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary reference = solveGaussNewton(problem, theta, options);
+  ASSERT_GT(reference.iterations.size(), 8U) << reference.briefReport();
+  ASSERT_EQ(reference.termination, GaussNewtonTermination::kFunctionTolerance) << reference.briefReport();
+
+  GaussNewtonSolver solver(problem, Eigen::VectorXd::Zero(problem.parameterCount()), options);
+  solver.run(3);
+  EXPECT_FALSE(solver.finished());
+  EXPECT_EQ(solver.summary().iterations.size(), 3U);
+  EXPECT_EQ(solver.summary().final_cost, reference.iterations[2].cost);
+  solver.run(7);
+  EXPECT_EQ(solver.summary().iterations.size(), 7U);
+  int calls = 0;
+  solver.run(1000, [&](const GaussNewtonIteration& it) {
+    EXPECT_EQ(it.iteration, 8 + calls);
+    ++calls;
+  });
+  EXPECT_TRUE(solver.finished());
+  const GaussNewtonSummary& continued = solver.summary();
+  EXPECT_EQ(continued.termination, reference.termination);
+  EXPECT_EQ(continued.message, reference.message);
+  ASSERT_EQ(continued.iterations.size(), reference.iterations.size());
+  EXPECT_EQ(calls, static_cast<int>(reference.iterations.size()) - 7);
+  for (std::size_t i = 0; i < reference.iterations.size(); ++i) {
+    EXPECT_EQ(continued.iterations[i].cost, reference.iterations[i].cost) << i;
+    EXPECT_EQ(continued.iterations[i].damping, reference.iterations[i].damping) << i;
+    EXPECT_EQ(continued.iterations[i].trials, reference.iterations[i].trials) << i;
+  }
+  EXPECT_EQ(continued.trials, reference.trials);
+  EXPECT_EQ(solver.theta(), theta);
+  solver.run(1000);  // finished: nothing more happens
+  EXPECT_EQ(solver.summary().iterations.size(), reference.iterations.size());
+}
+
 TEST(GaussNewton, DivergedStartIsReportedAndLeavesNoNaN) {
   const RobustProblem problem = makeProblem(2);
   Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e200);

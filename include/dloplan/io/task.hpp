@@ -60,6 +60,7 @@ struct Task {
   MppiOptions mppi;
   ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
+  CandidateScreening screening;       // refine.candidates and refine.screen_iterations
   Limits limits;                      // optional robot limits (not used by the planner)
   StabilityEstimate stability;        // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors

@@ -41,9 +41,20 @@ struct PlanningTask {
   [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
 };
 
+// Which of the coarse search's sequences Gauss–Newton refines (beyond the paper, which refines
+// the one with the lowest MPPI cost). MPPI's ranking near the top is noisy, so the
+// `candidates` lowest MPPI costs are each refined for `iterations` Gauss–Newton iterations,
+// and the lowest cost then goes on to the full refinement (docs/mppi.md). candidates = 1 is
+// the paper's Algorithm 1.
+struct CandidateScreening {
+  int candidates = 5;
+  int iterations = 10;
+};
+
 struct PlannerOptions {
   MppiOptions mppi;
   GaussNewtonOptions refine;
+  CandidateScreening screening;
   int threads = 0;
   // Stop conditions (OMPL-style): a flag another thread or a signal handler sets, and a time
   // budget for the whole plan. Either way the best result so far is returned, with
@@ -54,9 +65,11 @@ struct PlannerOptions {
 
 // Progress of a plan, for a terminal.
 struct PlannerEvent {
-  enum class Kind { kCoarseDone, kRefineIteration, kSequenceDone } kind = Kind::kRefineIteration;
+  enum class Kind { kCoarseDone, kRefineIteration, kScreened, kSequenceDone } kind = Kind::kRefineIteration;
   int sequence = 0;  // index into PlanningTask::sequences
   int num_sequences = 0;
+  int candidate = 0;  // for kScreened: rank of the sequence's MPPI cost among the candidates
+  int num_candidates = 0;
   GaussNewtonIteration iteration;  // for kRefineIteration
   double sequence_cost = 0.0;      // for kCoarseDone (MPPI cost) and kSequenceDone
   double best_cost = 0.0;
@@ -71,7 +84,7 @@ struct SequenceOutcome {
   double cost = 0.0;          // after the last stage run on this sequence
   bool coarse = false;        // MPPI ran on it
   MppiSummary mppi;
-  bool refined = false;  // Gauss–Newton ran on it
+  bool refined = false;  // Gauss–Newton ran on it (maybe only the screening's iterations)
   GaussNewtonSummary refine;
 };
 
@@ -91,8 +104,9 @@ struct PlannerSummary {
   [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
 };
 
-// Algorithm 1: MPPI on every sequence from a zero control, then Gauss–Newton on the sequence
-// with the lowest MPPI cost, warm-started from its MPPI control. With mppi.iterations == 0
+// Algorithm 1: MPPI on every sequence from a zero control, then Gauss–Newton warm-started
+// from the MPPI control of the sequence with the lowest MPPI cost, or of the best of the
+// screened candidates (CandidateScreening). With mppi.iterations == 0
 // every sequence is refined from a zero control instead (the paper's "gradient based
 // optimization starting from a zero guess") and the best is kept.
 PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dloplan/problem/robust_problem.hpp"
+#include "dloplan/refine/sensitivity.hpp"
 
 namespace dloplan {
 
@@ -82,6 +83,40 @@ struct GaussNewtonSummary {
 
 // Called after every iteration, e.g. for a progress line.
 using GaussNewtonCallback = std::function<void(const GaussNewtonIteration&)>;
+
+// One solve as an object that can pause after some iterations and go on exactly as one
+// uninterrupted solve would (same iterates, damping and stops): the planner screens several
+// sequences for a few iterations and continues the best. `problem` must outlive the solver.
+class GaussNewtonSolver {
+ public:
+  // Evaluates the derivatives at `theta`; a diverged rollout there finishes the solve.
+  GaussNewtonSolver(const RobustProblem& problem, Eigen::VectorXd theta, const GaussNewtonOptions& options);
+  // Iterates until a stop or until `iterations` iterations in all (at most max_iterations).
+  // `time_limit_seconds` also stops the solve (kTimeLimit) once this call has run so long,
+  // for a caller whose budget spans several solves.
+  void run(int iterations, const GaussNewtonCallback& callback = {},
+           double time_limit_seconds = std::numeric_limits<double>::infinity());
+  // A stop was reached (not only a pause); run() then does nothing.
+  [[nodiscard]] bool finished() const { return finished_; }
+  [[nodiscard]] const Eigen::VectorXd& theta() const { return theta_; }
+  // So far; total_seconds counts the time spent inside the constructor and run().
+  [[nodiscard]] const GaussNewtonSummary& summary() const { return summary_; }
+
+ private:
+  RobustDerivatives derivativesAt(const Eigen::VectorXd& theta);
+  void finish(GaussNewtonTermination termination, std::string message);
+
+  const RobustProblem& problem_;
+  GaussNewtonOptions options_;
+  Eigen::VectorXd theta_;
+  RobustDerivatives current_;
+  std::vector<double> costs_;  // before the first iteration and after each, for the function tolerance
+  double damping_;
+  double growth_ = 2.0;
+  double elapsed_ = 0.0;
+  bool finished_ = false;
+  GaussNewtonSummary summary_;
+};
 
 // Minimizes the robust cost over θ, starting from and overwriting `theta`.
 GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,
