@@ -211,7 +211,7 @@ int runPlan(const PlanArgs& args) {
       fmt::print(stderr,
                  "screened {}/{}: sequence {}/{} {}  cost {:.6g} after {} iterations  {:.1f} s elapsed\n",
                  e.candidate + 1, e.num_candidates, e.sequence + 1, e.num_sequences, seq, e.sequence_cost,
-                 options.screening.iterations, e.elapsed_seconds);
+                 e.iteration.iteration, e.elapsed_seconds);
     } else {
       fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n",
                  e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
@@ -267,12 +267,12 @@ int runPlan(const PlanArgs& args) {
       });
       std::string others;
       for (const SequenceOutcome* o : screened) {
-        others += fmt::format("{}{} {:.6g} → {:.6g}", others.empty() ? "" : ", ", sequenceText(o->sequence),
-                              o->mppi.final_cost, o->refine.final_cost);
+        others +=
+            fmt::format("{}{} {:.6g} → {:.6g} ({} it)", others.empty() ? "" : ", ", sequenceText(o->sequence),
+                        o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size());
       }
       if (!screened.empty()) {
-        fmt::print(stderr, "dloplan: also screened (MPPI → {} Gauss–Newton iterations): {}\n",
-                   options.screening.iterations, others);
+        fmt::print(stderr, "dloplan: also screened (MPPI → Gauss–Newton): {}\n", others);
       }
     }
     fmt::print(stderr,

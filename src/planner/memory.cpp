@@ -57,7 +57,11 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   const double threads = resolveThreads(options.threads);
   const bool coarse = options.mppi.iterations > 0;
   const double samples = coarse ? options.mppi.samples : 0.0;
-  const double refined = coarse ? 1.0 : sequences;  // sequences Gauss-Newton runs on
+  // Sequences Gauss-Newton runs on (their records); the screening keeps a second solver
+  // (its Hessian) alive beside the best so far.
+  const double screened =
+      coarse ? std::min(sequences, static_cast<double>(std::max(1, options.screening.candidates))) : 0.0;
+  const double refined = coarse ? 1.0 : sequences;
   const double gn_iterations = options.refine.max_iterations;
 
   MemoryEstimate e;
@@ -75,11 +79,12 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
       {"Gauss-Newton Hessians (one per system)", "robust.systems", systems * params * params * 8.0});
   e.parts.push_back({"sensitivities", "rod.num_masses",
                      threads * (params * params + (8.0 * n + 16.0 * 3.0 * n + 4.0 * n) * params) * 8.0 +
-                         4.0 * params * params * 8.0});
+                         (screened > 1.0 ? 5.0 : 4.0) * params * params * 8.0});
   // Every sequence's record: its control, MPPI's per-iteration costs and, where refined, the
   // refiner's iterations, in memory and as JSON.
-  const double record_numbers =
-      sequences * (3.0 * options.mppi.iterations + 20.0) + refined * gn_iterations * 7.0;
+  const double record_numbers = sequences * (3.0 * options.mppi.iterations + 20.0) +
+                                refined * gn_iterations * 7.0 +
+                                std::max(0.0, screened - 1.0) * options.screening.iterations * 7.0;
   e.parts.push_back({"record of every sequence searched", "grasps.sequence_length",
                      sequences * params * 8.0 + record_numbers * kJsonNumberBytes * 2.0});
   e.bytes = kProgramBytes;

@@ -212,23 +212,24 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
     summary.coarse_seconds = coarse_time.seconds();
     // Screening (CandidateScreening): the best few by MPPI cost get a few Gauss–Newton
     // iterations each; the lowest cost then (ties: the better MPPI rank) is refined to the end.
-    // An interruption keeps the best refined so far.
-    const auto candidates =
-        std::min(ranked.size(), static_cast<std::size_t>(std::max(1, options.screening.candidates)));
-    std::vector<std::unique_ptr<Refinement>> refinements;
-    Refinement* winner = nullptr;
+    // A candidate that loses is dropped at once (its outcome keeps its screened result), so at
+    // most two solvers are alive. An interruption keeps the best screened so far. Without
+    // Gauss–Newton iterations there is nothing to screen with.
+    const std::size_t candidates =
+        options.refine.max_iterations == 0
+            ? std::min<std::size_t>(ranked.size(), 1)
+            : std::min(ranked.size(), static_cast<std::size_t>(std::max(1, options.screening.candidates)));
+    std::unique_ptr<Refinement> winner;
     for (std::size_t c = 0; c < candidates && !interrupted(); ++c) {
       const int s = ranked[c];
-      refinements.push_back(std::make_unique<Refinement>(
-          task, options, s, summary.sequences[static_cast<std::size_t>(s)], summary));
-      Refinement& r = *refinements.back();
+      auto r = std::make_unique<Refinement>(task, options, s, summary.sequences[static_cast<std::size_t>(s)],
+                                            summary);
       if (candidates == 1) {
-        winner = &r;
+        winner = std::move(r);
         break;
       }
-      r.run(options.screening.iterations, options, count, best, total, callback, summary);
-      if (winner == nullptr || r.outcome().cost < winner->outcome().cost) winner = &r;
-      best = std::min(best, r.outcome().cost);
+      r->run(options.screening.iterations, options, count, best, total, callback, summary);
+      best = std::min(best, r->outcome().cost);
       if (callback) {
         PlannerEvent event;
         event.kind = PlannerEvent::Kind::kScreened;
@@ -236,13 +237,15 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         event.num_sequences = count;
         event.candidate = static_cast<int>(c);
         event.num_candidates = static_cast<int>(candidates);
-        event.sequence_cost = r.outcome().cost;
+        event.iteration.iteration = static_cast<int>(r->outcome().refine.iterations.size());
+        event.sequence_cost = r->outcome().cost;
         event.best_cost = best;
         event.elapsed_seconds = total.seconds();
         callback(event);
       }
+      if (!winner || r->outcome().cost < winner->outcome().cost) winner = std::move(r);
     }
-    if (winner != nullptr) {
+    if (winner) {
       summary.chosen = winner->index();
       if (!interrupted()) {
         winner->run(options.refine.max_iterations, options, count, best, total, callback, summary);

@@ -49,6 +49,8 @@ const char* toString(GaussNewtonTermination termination) {
       return "interrupted";
     case GaussNewtonTermination::kDiverged:
       return "diverged";
+    case GaussNewtonTermination::kPaused:
+      return "paused";
   }
   return "unknown";
 }
@@ -76,7 +78,8 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
   summary_.initial_cost = summary_.final_cost = current_.cost;
   summary_.final_terms = current_.terms;
   summary_.final_gradient_norm = current_.gradient.norm();
-  summary_.message = "not run yet";
+  summary_.termination = GaussNewtonTermination::kPaused;
+  summary_.message = "paused after 0 iterations";
   costs_.push_back(current_.cost);
   if (current_.diverged) {
     finish(GaussNewtonTermination::kDiverged, "the rollout of the initial control diverged");
@@ -120,8 +123,8 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback,
       break;
     }
     if (iteration > cap) {  // paused: run() again goes on from here
-      summary_.termination = GaussNewtonTermination::kMaxIterations;
-      summary_.message = fmt::format("paused after {} iterations", cap);
+      summary_.termination = GaussNewtonTermination::kPaused;
+      summary_.message = fmt::format("paused after {} iterations", summary_.iterations.size());
       break;
     }
     if (seconds() > options_.time_limit_seconds) {

@@ -288,7 +288,7 @@ TEST_F(Cli, PlanWritesTheBestSequencesPlanWithStatsAndItRunsThroughSimulateAndEv
 TEST_F(Cli, PlanRunsMppiOnEverySequenceThenRefinesTheBest) {
   json task = json::parse(kSmallTask);
   task["mppi"] = {{"iterations", 4}, {"samples", 16}};
-  task["refine"] = {{"candidates", 1}};  // the paper's Algorithm 1
+  task["refine"]["candidates"] = 1;  // the paper's Algorithm 1
   writeText(work_ / "task.json", task.dump());
   const Result planned = run("plan task.json -o plan.json");
   ASSERT_EQ(planned.code, 0) << planned.err;
@@ -316,14 +316,17 @@ TEST_F(Cli, PlanRunsMppiOnEverySequenceThenRefinesTheBest) {
 TEST_F(Cli, PlanScreensTheBestSequencesAndSaysSo) {
   json task = json::parse(kSmallTask);
   task["mppi"] = {{"iterations", 4}, {"samples", 16}};
-  task["refine"] = {{"screen_iterations", 2}, {"gradient_tolerance", 1e-12}, {"function_tolerance", 0}};
+  task["refine"]["screen_iterations"] = 2;
+  task["refine"]["gradient_tolerance"] = 1e-12;
+  task["refine"]["function_tolerance"] = 0;
   writeText(work_ / "task.json", task.dump());
   const Result planned = run("plan task.json -o plan.json");
   ASSERT_EQ(planned.code, 0) << planned.err;
   EXPECT_NE(planned.err.find("screened 1/2: sequence"), std::string::npos) << planned.err;
   EXPECT_NE(planned.err.find("screened 2/2: sequence"), std::string::npos) << planned.err;
-  EXPECT_NE(planned.err.find("also screened (MPPI → 2 Gauss–Newton iterations): "), std::string::npos)
-      << planned.err;
+  EXPECT_NE(planned.err.find("after 2 iterations"), std::string::npos) << planned.err;
+  EXPECT_NE(planned.err.find("also screened (MPPI → Gauss–Newton): "), std::string::npos) << planned.err;
+  EXPECT_NE(planned.err.find(" (2 it)"), std::string::npos) << planned.err;
   const json plan = json::parse(readText(work_ / "plan.json"));
   const json& seqs = plan["stats"]["sequences"];
   const int chosen = plan["stats"]["chosen"].get<int>();
@@ -333,10 +336,11 @@ TEST_F(Cli, PlanScreensTheBestSequencesAndSaysSo) {
   ASSERT_TRUE(seqs[chosen].contains("refine"));
   ASSERT_TRUE(seqs[1 - chosen].contains("refine"));
   const json& mine = seqs[chosen]["refine"]["iterations"];
-  ASSERT_GT(mine.size(), 2U);
+  EXPECT_EQ(mine.size(), 8U);  // the task's max_iterations
   EXPECT_EQ(seqs[1 - chosen]["refine"]["iterations"].size(), 2U);
+  EXPECT_EQ(seqs[1 - chosen]["refine"]["termination"], "paused");
+  EXPECT_EQ(seqs[1 - chosen]["refine"]["message"], "paused after 2 iterations");
   EXPECT_LE(mine[1]["cost"].get<double>(), seqs[1 - chosen]["cost"].get<double>());
-  EXPECT_EQ(plan["stats"]["cost"], seqs[chosen]["cost"]);
 }
 
 // A plan that would run for minutes: the S task, two sequences, a short coarse search and a

@@ -15,6 +15,9 @@ float product(float a, float b) {
 }
 
 TEST(ScopedFlushSubnormals, FlushesOnlyInsideItsScope) {
+#if !defined(__SSE2__)
+  GTEST_SKIP() << "no SSE control register on this target: the guard does nothing";
+#else
   const float tiny = std::numeric_limits<float>::min();  // smallest normal, 1.2e-38
   const float before = product(tiny, 0.5F);
   {
@@ -22,12 +25,10 @@ TEST(ScopedFlushSubnormals, FlushesOnlyInsideItsScope) {
     EXPECT_EQ(product(tiny, 0.5F), 0.0F);
     EXPECT_EQ(product(tiny, 2.0F), 2.0F * tiny);  // normal results are untouched
   }
-  const float after = product(tiny, 0.5F);
-#if defined(__SSE2__)
   EXPECT_GT(before, 0.0F);  // subnormal, not flushed outside the scope
   EXPECT_LT(before, tiny);
+  EXPECT_EQ(product(tiny, 0.5F), before);
 #endif
-  EXPECT_EQ(after, before);
 }
 
 #if defined(__SSE2__)

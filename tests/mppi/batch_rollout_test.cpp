@@ -124,8 +124,8 @@ TEST(BatchRollout, PortableAndAvx512BuildsAgree) {
 }
 
 #if defined(__SSE2__)
-// The kernel flushes subnormals whatever the caller's floating-point mode, and gives the
-// caller's mode back (ScopedFlushSubnormals is tested on its own).
+// The kernel runs in the same floating-point mode whatever the caller's (subnormals flushed),
+// and gives the caller's mode back (ScopedFlushSubnormals is tested on its own).
 TEST(BatchRollout, ResultDoesNotDependOnTheCallersFloatingPointModeAndRestoresIt) {
   const RobustProblem problem = paperProblem();
   const BatchRollout batch(problem);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
@@ -115,6 +116,35 @@ TEST(Planner, ScreensTheBestFewSequencesAndRefinesTheBestOfThem) {
     EXPECT_EQ(summary.sequences[s].mppi.final_cost, single.sequences[s].mppi.final_cost);
     EXPECT_EQ(single.sequences[s].refined, static_cast<int>(s) == single.chosen);
   }
+}
+
+// Stopped during the screening, the plan is the best screened so far, and its control, cost
+// and sequence belong together.
+TEST(Planner, InterruptedScreeningKeepsTheBestScreenedSoFar) {
+  const PlanningTask task = smallTask();
+  PlannerOptions options = smallOptions();
+  options.screening = {4, 2};
+  std::atomic<bool> stop{false};
+  options.interrupt = &stop;
+  std::vector<int> screened;
+  const PlannerSummary summary = plan(task, options, [&](const PlannerEvent& e) {
+    if (e.kind != PlannerEvent::Kind::kScreened) return;
+    screened.push_back(e.sequence);
+    if (e.candidate == 1) stop = true;
+  });
+  ASSERT_EQ(screened.size(), 2U);
+  EXPECT_FALSE(summary.complete);
+  const auto& a = summary.sequences[static_cast<std::size_t>(screened[0])];
+  const auto& b = summary.sequences[static_cast<std::size_t>(screened[1])];
+  EXPECT_EQ(summary.chosen, b.cost < a.cost ? screened[1] : screened[0]);
+  const SequenceOutcome& best = summary.best();
+  EXPECT_TRUE(best.refined);
+  EXPECT_EQ(best.refine.iterations.size(), 2U);  // not refined further
+  EXPECT_EQ(best.cost, best.refine.final_cost);
+  EXPECT_NEAR(task.problem(best.sequence).cost(best.theta), best.cost, 1e-12 * best.cost);
+  int refined = 0;
+  for (const SequenceOutcome& o : summary.sequences) refined += o.refined ? 1 : 0;
+  EXPECT_EQ(refined, 2);
 }
 
 TEST(Planner, SuccessiveHalvingPrunesAndSavesWork) {

@@ -90,9 +90,9 @@ TEST(GaussNewton, StopsWhenTheCostStopsMovingOverTheWindow) {
   EXPECT_NE(summary.message.find("over the last 3 iterations"), std::string::npos) << summary.message;
 }
 
-// Paused after 3 and after 7 iterations and run on, the solver takes the same iterates, damping
-// and stop as one uninterrupted solve: the pause loses nothing, not even the function
-// tolerance's window that spans it.
+// Paused after 3 iterations and one before the stop, then run on, the solver takes the same
+// iterates, damping and stop as one uninterrupted solve: the pause loses nothing, not even the
+// function tolerance's window, which spans the second pause.
 TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
   const RobustProblem problem = makeProblem(2);
   GaussNewtonOptions options;
@@ -105,16 +105,20 @@ TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
   ASSERT_GT(reference.iterations.size(), 8U) << reference.briefReport();
   ASSERT_EQ(reference.termination, GaussNewtonTermination::kFunctionTolerance) << reference.briefReport();
 
+  const int last_pause = static_cast<int>(reference.iterations.size()) - 1;
   GaussNewtonSolver solver(problem, Eigen::VectorXd::Zero(problem.parameterCount()), options);
   solver.run(3);
   EXPECT_FALSE(solver.finished());
+  EXPECT_EQ(solver.summary().termination, GaussNewtonTermination::kPaused);
+  EXPECT_EQ(solver.summary().message, "paused after 3 iterations");
   EXPECT_EQ(solver.summary().iterations.size(), 3U);
   EXPECT_EQ(solver.summary().final_cost, reference.iterations[2].cost);
-  solver.run(7);
-  EXPECT_EQ(solver.summary().iterations.size(), 7U);
+  solver.run(last_pause);
+  EXPECT_FALSE(solver.finished());
+  EXPECT_EQ(solver.summary().iterations.size(), static_cast<std::size_t>(last_pause));
   int calls = 0;
   solver.run(1000, [&](const GaussNewtonIteration& it) {
-    EXPECT_EQ(it.iteration, 8 + calls);
+    EXPECT_EQ(it.iteration, last_pause + 1 + calls);
     ++calls;
   });
   EXPECT_TRUE(solver.finished());
@@ -122,7 +126,7 @@ TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
   EXPECT_EQ(continued.termination, reference.termination);
   EXPECT_EQ(continued.message, reference.message);
   ASSERT_EQ(continued.iterations.size(), reference.iterations.size());
-  EXPECT_EQ(calls, static_cast<int>(reference.iterations.size()) - 7);
+  EXPECT_EQ(calls, 1);
   for (std::size_t i = 0; i < reference.iterations.size(); ++i) {
     EXPECT_EQ(continued.iterations[i].cost, reference.iterations[i].cost) << i;
     EXPECT_EQ(continued.iterations[i].damping, reference.iterations[i].damping) << i;

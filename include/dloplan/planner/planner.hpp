@@ -70,7 +70,7 @@ struct PlannerEvent {
   int num_sequences = 0;
   int candidate = 0;  // for kScreened: rank of the sequence's MPPI cost among the candidates
   int num_candidates = 0;
-  GaussNewtonIteration iteration;  // for kRefineIteration
+  GaussNewtonIteration iteration;  // for kRefineIteration; for kScreened its iteration count
   double sequence_cost = 0.0;      // for kCoarseDone (MPPI cost) and kSequenceDone
   double best_cost = 0.0;
   double elapsed_seconds = 0.0;

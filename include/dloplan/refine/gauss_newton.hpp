@@ -42,6 +42,7 @@ enum class GaussNewtonTermination {
   kTimeLimit,
   kInterrupted,
   kDiverged,  // the initial control's rollout diverged
+  kPaused,    // GaussNewtonSolver::run stopped at its own iteration count; run() again goes on
 };
 const char* toString(GaussNewtonTermination termination);
 
@@ -91,6 +92,8 @@ class GaussNewtonSolver {
  public:
   // Evaluates the derivatives at `theta`; a diverged rollout there finishes the solve.
   GaussNewtonSolver(const RobustProblem& problem, Eigen::VectorXd theta, const GaussNewtonOptions& options);
+  GaussNewtonSolver(RobustProblem&& problem, Eigen::VectorXd theta,
+                    const GaussNewtonOptions& options) = delete;
   // Iterates until a stop or until `iterations` iterations in all (at most max_iterations).
   // `time_limit_seconds` also stops the solve (kTimeLimit) once this call has run so long,
   // for a caller whose budget spans several solves.
