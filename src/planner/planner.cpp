@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <optional>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
@@ -61,18 +60,24 @@ RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
 
 namespace {
 
-// Gauss–Newton on one sequence from `outcome.theta`, as a solver that can pause.
+GaussNewtonOptions refineOptions(const PlannerOptions& options) {
+  GaussNewtonOptions refine = options.refine;
+  refine.threads = options.threads;
+  refine.interrupt = options.interrupt;
+  return refine;
+}
+
+// Gauss–Newton on one sequence from `outcome.theta`, as a solver that can pause. Its time
+// counts into PlannerSummary::refine_seconds as the solver's own (constructor and runs).
 class Refinement {
  public:
   Refinement(const PlanningTask& task, const PlannerOptions& options, int index, SequenceOutcome& outcome,
              PlannerSummary& summary)
-      : index_(index), outcome_(outcome), problem_(task.problem(outcome.sequence)) {
-    const Stopwatch time;
-    GaussNewtonOptions refine = options.refine;
-    refine.threads = options.threads;
-    refine.interrupt = options.interrupt;
-    solver_.emplace(problem_, outcome.theta, refine);  // the derivatives at the start
-    summary.refine_seconds += time.seconds();
+      : index_(index),
+        outcome_(outcome),
+        problem_(task.problem(outcome.sequence)),
+        solver_(problem_, outcome.theta, refineOptions(options)) {
+    summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
   }
   Refinement(const Refinement&) = delete;
   Refinement& operator=(const Refinement&) = delete;
@@ -83,8 +88,8 @@ class Refinement {
   // Up to `iterations` iterations in all, within what is left of the plan's time budget.
   void run(int iterations, const PlannerOptions& options, int count, double best, const Stopwatch& total,
            const PlannerCallback& callback, PlannerSummary& summary) {
-    const Stopwatch time;
-    solver_->run(
+    const double before = solver_.summary().total_seconds;
+    solver_.run(
         iterations,
         [&](const GaussNewtonIteration& it) {
           if (!callback) return;
@@ -97,10 +102,10 @@ class Refinement {
           callback(event);
         },
         std::max(1e-9, options.time_limit_seconds - total.seconds()));
-    summary.refine_seconds += time.seconds();
+    summary.refine_seconds += solver_.summary().total_seconds - before;
     outcome_.refined = true;
-    outcome_.refine = solver_->summary();
-    outcome_.theta = solver_->theta();
+    outcome_.refine = solver_.summary();
+    outcome_.theta = solver_.theta();
     outcome_.cost = outcome_.refine.final_cost;
   }
   [[nodiscard]] int index() const { return index_; }
@@ -110,7 +115,7 @@ class Refinement {
   int index_;
   SequenceOutcome& outcome_;
   RobustProblem problem_;
-  std::optional<GaussNewtonSolver> solver_;  // refers to problem_, so Refinement never moves
+  GaussNewtonSolver solver_;  // refers to problem_ (declared before it), so Refinement never moves
 };
 
 }  // namespace
@@ -129,16 +134,18 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
     return (options.interrupt != nullptr && options.interrupt->load()) ||
            total.seconds() > options.time_limit_seconds;
   };
+  const auto event = [&](PlannerEvent::Kind kind, int s, double cost) {
+    PlannerEvent e;
+    e.kind = kind;
+    e.sequence = s;
+    e.num_sequences = count;
+    e.sequence_cost = cost;
+    e.best_cost = best;
+    e.elapsed_seconds = total.seconds();
+    return e;
+  };
   const auto notify = [&](PlannerEvent::Kind kind, int s, double cost) {
-    if (!callback) return;
-    PlannerEvent event;
-    event.kind = kind;
-    event.sequence = s;
-    event.num_sequences = count;
-    event.sequence_cost = cost;
-    event.best_cost = best;
-    event.elapsed_seconds = total.seconds();
-    callback(event);
+    if (callback) callback(event(kind, s, cost));
   };
 
   if (options.mppi.iterations > 0) {
@@ -231,17 +238,11 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       r->run(options.screening.iterations, options, count, best, total, callback, summary);
       best = std::min(best, r->outcome().cost);
       if (callback) {
-        PlannerEvent event;
-        event.kind = PlannerEvent::Kind::kScreened;
-        event.sequence = s;
-        event.num_sequences = count;
-        event.candidate = static_cast<int>(c);
-        event.num_candidates = static_cast<int>(candidates);
-        event.iteration.iteration = static_cast<int>(r->outcome().refine.iterations.size());
-        event.sequence_cost = r->outcome().cost;
-        event.best_cost = best;
-        event.elapsed_seconds = total.seconds();
-        callback(event);
+        PlannerEvent screened = event(PlannerEvent::Kind::kScreened, s, r->outcome().cost);
+        screened.candidate = static_cast<int>(c);
+        screened.num_candidates = static_cast<int>(candidates);
+        screened.iteration.iteration = static_cast<int>(r->outcome().refine.iterations.size());
+        callback(screened);
       }
       if (!winner || r->outcome().cost < winner->outcome().cost) winner = std::move(r);
     }

@@ -84,8 +84,7 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
   if (current_.diverged) {
     finish(GaussNewtonTermination::kDiverged, "the rollout of the initial control diverged");
   }
-  elapsed_ = watch.seconds();
-  summary_.total_seconds = elapsed_;
+  summary_.total_seconds = watch.seconds();
 }
 
 RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
@@ -96,15 +95,14 @@ RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta)
 }
 
 void GaussNewtonSolver::finish(GaussNewtonTermination termination, std::string message) {
-  finished_ = true;
   summary_.termination = termination;
   summary_.message = std::move(message);
 }
 
 void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback, double time_limit_seconds) {
-  if (finished_) return;
+  if (finished()) return;
   const Stopwatch watch;
-  const double elapsed_before = elapsed_;
+  const double elapsed_before = summary_.total_seconds;
   const auto seconds = [&] {
     return elapsed_before + watch.seconds();
   };
@@ -219,8 +217,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback,
   summary_.final_cost = current_.cost;
   summary_.final_terms = current_.terms;
   summary_.final_gradient_norm = current_.gradient.norm();
-  elapsed_ = seconds();
-  summary_.total_seconds = elapsed_;
+  summary_.total_seconds = seconds();
 }
 
 GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,

@@ -100,7 +100,7 @@ class GaussNewtonSolver {
   void run(int iterations, const GaussNewtonCallback& callback = {},
            double time_limit_seconds = std::numeric_limits<double>::infinity());
   // A stop was reached (not only a pause); run() then does nothing.
-  [[nodiscard]] bool finished() const { return finished_; }
+  [[nodiscard]] bool finished() const { return summary_.termination != GaussNewtonTermination::kPaused; }
   [[nodiscard]] const Eigen::VectorXd& theta() const { return theta_; }
   // So far; total_seconds counts the time spent inside the constructor and run().
   [[nodiscard]] const GaussNewtonSummary& summary() const { return summary_; }
@@ -116,9 +116,7 @@ class GaussNewtonSolver {
   std::vector<double> costs_;  // before the first iteration and after each, for the function tolerance
   double damping_;
   double growth_ = 2.0;
-  double elapsed_ = 0.0;
-  bool finished_ = false;
-  GaussNewtonSummary summary_;
+  GaussNewtonSummary summary_;  // its termination is kPaused until a stop
 };
 
 // Minimizes the robust cost over θ, starting from and overwriting `theta`.
