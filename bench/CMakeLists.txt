@@ -27,3 +27,10 @@ target_compile_definitions(dloplan_bench_coarse PRIVATE DLOPLAN_SOURCE_DIR="${PR
 add_executable(dloplan_bench_float_agreement float_agreement.cpp)
 target_link_libraries(dloplan_bench_float_agreement PRIVATE dloplan fmt::fmt dloplan_warnings)
 target_compile_definitions(dloplan_bench_float_agreement PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(dloplan_bench_regime regime.cpp)
+target_link_libraries(dloplan_bench_regime PRIVATE dloplan fmt::fmt dloplan_warnings)
+
+add_executable(dloplan_bench_robustness robustness.cpp)
+target_link_libraries(dloplan_bench_robustness PRIVATE dloplan fmt::fmt nlohmann_json::nlohmann_json dloplan_warnings)
+target_compile_definitions(dloplan_bench_robustness PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

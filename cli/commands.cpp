@@ -10,6 +10,7 @@
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/system_memory.hpp"
 #include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/evaluation_file.hpp"
 #include "dloplan/io/export.hpp"
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
@@ -20,6 +21,7 @@
 #include "dloplan/render/animation.hpp"
 #include "dloplan/render/convergence.hpp"
 #include "dloplan/render/render.hpp"
+#include "dloplan/render/sweep.hpp"
 
 #include <unistd.h>
 
@@ -208,9 +210,11 @@ int runPlan(const PlanArgs& args) {
             e.elapsed_seconds, remaining, terminal && e.sequence + 1 < e.num_sequences ? "" : "\n");
       }
     } else if (e.kind == PlannerEvent::Kind::kScreened) {
+      const double held_out = e.validation_cost;
       fmt::print(stderr,
-                 "screened {}/{}: sequence {}/{} {}  cost {:.6g} after {} iterations  {:.1f} s elapsed\n",
+                 "screened {}/{}: sequence {}/{} {}  cost {:.6g}{} after {} iterations  {:.1f} s elapsed\n",
                  e.candidate + 1, e.num_candidates, e.sequence + 1, e.num_sequences, seq, e.sequence_cost,
+                 std::isfinite(held_out) ? fmt::format(" (held-out {:.6g})", held_out) : std::string(),
                  e.iteration.iteration, e.elapsed_seconds);
     } else {
       fmt::print(stderr, "sequence {}/{} {} done: cost {:.6g} (best {:.6g}), {:.1f} s elapsed\n",
@@ -267,9 +271,11 @@ int runPlan(const PlanArgs& args) {
       });
       std::string others;
       for (const SequenceOutcome* o : screened) {
-        others +=
-            fmt::format("{}{} {:.6g} → {:.6g} ({} it)", others.empty() ? "" : ", ", sequenceText(o->sequence),
-                        o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size());
+        others += fmt::format("{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
+                              o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size(),
+                              std::isfinite(o->validation_cost)
+                                  ? fmt::format(", held-out {:.6g}", o->validation_cost)
+                                  : std::string());
       }
       if (!screened.empty()) {
         fmt::print(stderr, "dloplan: also screened (MPPI → Gauss–Newton): {}\n", others);
@@ -287,18 +293,69 @@ int runPlan(const PlanArgs& args) {
   return stopped_exit;
 }
 
+namespace {
+
+std::string millimetres(double metres) {
+  return std::isfinite(metres) ? fmt::format("{:.3g} mm", 1e3 * metres) : std::string("-");
+}
+
+// One line of `evaluate`'s summary.
+std::string evaluationLine(const EvaluationResult& r) {
+  const int successes = static_cast<int>(std::lround(r.success_rate * r.systems));
+  return fmt::format(
+      "success {:.0f} % ({} of {} within {} RMS), RMS median {}, p90 {}, max {}; terminal cost {:.4g} ± "
+      "{:.4g}{}",
+      100.0 * r.success_rate, successes, r.systems, millimetres(r.tolerance), millimetres(r.median_rms),
+      millimetres(r.p90_rms), millimetres(r.max_rms), r.mean_terminal_cost, r.std_terminal_cost,
+      r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
+}
+
+}  // namespace
+
 int runEvaluate(const EvaluateArgs& args) {
   checkThreads(args.threads);
   if (args.systems < 1 || args.systems > 100000) {
     throw InputError("--systems", fmt::format("must be between 1 and 100000, got {}", args.systems));
   }
-  refuseOverwritingInput(args.output, {args.task, args.plan});
+  if (args.perturbation_std && !(*args.perturbation_std >= 0.0 && *args.perturbation_std <= M_PI)) {
+    throw InputError("--perturbation-std",
+                     fmt::format("must be between 0 and pi rad, got {}", *args.perturbation_std));
+  }
+  if (args.material_std && !(*args.material_std >= 0.0 && *args.material_std <= 2.0)) {
+    throw InputError("--material-std", fmt::format("must be between 0 and 2, got {}", *args.material_std));
+  }
+  if (!(args.tolerance > 0.0) || !std::isfinite(args.tolerance)) {
+    throw InputError("--tolerance", fmt::format("must be a positive distance in m, got {}", args.tolerance));
+  }
+  std::optional<Placement> placement;
+  if (!args.placement.empty()) placement = readPlacement(args.placement, "--placement");
+  if (!args.plot.empty()) {
+    if (!args.sweep) throw InputError("--plot", "draws a sweep: add --sweep");
+    renderFormatFor(args.plot, "--plot");
+    refuseOverwritingInput(args.plot, {args.task, args.plan, args.compare});
+    if (args.plot == args.output) throw InputError("--plot", "must differ from -o");
+  }
+  if (!args.compare.empty() && args.plot.empty()) throw InputError("--compare", "is drawn by --plot: add it");
+  refuseOverwritingInput(args.output, {args.task, args.plan, args.compare});
   const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
-  EnsembleOptions systems = task.robust;
-  systems.systems = args.systems;
-  if (args.seed) systems.seed = *args.seed;
-  const EvaluationResult r = evaluateControl(task.dynamics(), task.material, task.nominal, task.target,
-                                             task.weights.goal, schedule, plan.theta, systems, args.threads);
+  std::vector<SweepPoint> compared;
+  if (!args.compare.empty()) compared = loadNamed(args.compare, [](const std::string& p) { return loadSweep(p); });
+
+  EvaluationReport report;
+  report.dt = task.dt;
+  EvaluationOptions& options = report.options;
+  options.systems = task.robust;
+  options.systems.systems = args.systems;
+  if (args.seed) options.systems.seed = *args.seed;
+  if (args.perturbation_std) options.systems.perturbation_std = *args.perturbation_std;
+  if (args.material_std) options.systems.bending_std = options.systems.friction_std = *args.material_std;
+  if (placement) options.systems.placement = *placement;
+  options.tolerance = args.tolerance;
+  options.threads = args.threads;
+  const Dynamics dynamics = task.dynamics();
+  report.result = evaluateControl(dynamics, task.material, task.nominal, task.target, task.weights.goal, schedule,
+                                  plan.theta, options);
+  const EvaluationResult& r = report.result;
   const std::string what = fmt::format("evaluate (worst of {} systems)", r.systems);
   printHealth(r.health, task.dt, what, args.quiet);
   if (r.diverged == r.systems) {
@@ -309,26 +366,25 @@ int runEvaluate(const EvaluateArgs& args) {
         r.systems);
     return 3;
   }
-  nlohmann::json costs = nlohmann::json::array();
-  for (const double c : r.terminal_costs)
-    costs.push_back(std::isfinite(c) ? nlohmann::json(c) : nlohmann::json());
-  const nlohmann::json out = {{"systems", r.systems},
-                              {"seed", systems.seed},
-                              {"perturbation_std", systems.perturbation_std},
-                              {"mean_terminal_cost", r.mean_terminal_cost},
-                              {"std_terminal_cost", r.std_terminal_cost},
-                              {"mean_position_std", r.mean_position_std},
-                              {"diverged", r.diverged},
-                              {"warnings", r.health.describe(task.dt)},
-                              {"terminal_costs", std::move(costs)}};
-  // A diverged system's cost is null (JSON has no infinity); the statistics are over the
-  // others and "diverged" counts them.
-  writeFileAtomically(args.output, out.dump(2) + "\n");
+  if (args.sweep) {
+    report.sweep = evaluateSweep(dynamics, task.material, task.nominal, task.target, task.weights.goal, schedule,
+                                 plan.theta, options, kDefaultSweep);
+  }
+  writeFileAtomically(args.output, evaluationToJson(report));
+  if (!args.plot.empty()) {
+    std::vector<SweepCurve> curves{{std::filesystem::path(args.plan).filename().string(), report.sweep}};
+    if (!compared.empty()) curves.push_back({std::filesystem::path(args.compare).filename().string(), compared});
+    renderSweepToFile(curves, SweepPlotOptions{}, args.plot);
+  }
   if (!args.quiet) {
-    fmt::print(stderr,
-               "dloplan: {} new systems: terminal cost {:.4g} ± {:.4g}, mean position std {:.4g} m{}\n",
-               r.systems, r.mean_terminal_cost, r.std_terminal_cost, r.mean_position_std,
-               r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
+    const EnsembleOptions& s = options.systems;
+    fmt::print("{} new ropes (σ {:g} rad, α std {:g}, μ std {:g}, {}, seed {}): {}\n", r.systems,
+               s.perturbation_std, s.bending_std, s.friction_std, toString(s.placement), s.seed,
+               evaluationLine(r));
+    for (const SweepPoint& p : report.sweep) {
+      fmt::print("  σ {:<6g} {}\n", p.perturbation_std, evaluationLine(p.result));
+    }
+    fmt::print(stderr, "dloplan: wrote {}{}\n", args.output, args.plot.empty() ? "" : " and " + args.plot);
   }
   return 0;
 }

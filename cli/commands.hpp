@@ -31,6 +31,13 @@ struct EvaluateArgs {
   std::string output;
   int systems = 32;
   std::optional<std::uint64_t> seed;
+  std::optional<double> perturbation_std;  // default: the task's robust.perturbation_std
+  std::optional<double> material_std;      // default: the task's robust.bending_std, friction_std
+  std::string placement;                   // default: the task's robust.placement
+  double tolerance = 0.01;                 // m
+  bool sweep = false;
+  std::string plot;     // sweep picture (.png, .svg, .pdf); needs --sweep
+  std::string compare;  // an earlier evaluation file with a sweep, drawn beside this one
   int threads = 0;
   bool quiet = false;
 };

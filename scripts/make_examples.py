@@ -276,6 +276,49 @@ def ex_steel_wire():
     }
 
 
+def ex_c_shape():
+    # Not from the paper: a held-out target of our own for the robustness study.  Target:
+    # the letter C, a circular arc turning 270 deg (radius ~8 cm) opening to the right.
+    # Initial: the straight band, tilted 20 deg.
+    turn = 270 * DEG
+    target = from_theta(lambda s: -90 * DEG - turn * (s / L - 0.5) + 180 * DEG)
+    target = transform(target, center=(0.0, 0.0), about="bbox")
+    initial = straight(angle=20 * DEG)
+    return {
+        "description": "Held-out shape of our own (not in the paper): drag a straight pearl band "
+                       "into a letter C, an arc turning 270 degrees.",
+        "rod": {"bending_stiffness": 1e-5, "friction": 0.3},
+        "initial": initial,
+        "target": target,
+    }
+
+
+def ex_u_shape():
+    # Not from the paper: a held-out target of our own for the robustness study.  Target: a
+    # U (hairpin) whose two legs, 9 cm long and 8 cm apart, are joined by a semicircle at
+    # the bottom.  Initial: a gently curved rope (40 deg total turn) lying across the table.
+    r = 0.04
+    leg = (L - math.pi * r) / 2
+
+    def theta(s):
+        if s < leg:
+            return -90 * DEG
+        if s < leg + math.pi * r:
+            return -90 * DEG + (s - leg) / r
+        return 90 * DEG
+
+    target = transform(from_theta(theta), center=(0.0, 0.0), about="bbox")
+    initial = from_theta(lambda s: 40 * DEG * (s / L - 0.5))
+    initial = transform(initial, rotate=10 * DEG, center=(0.0, 0.02))
+    return {
+        "description": "Held-out shape of our own (not in the paper): bend a gently curved "
+                       "rope into a U, two parallel legs joined by a semicircle.",
+        "rod": {"bending_stiffness": 1.4e-4, "friction": 0.5},
+        "initial": initial,
+        "target": target,
+    }
+
+
 EXAMPLES = [
     ("line", ex_line),
     ("curve", ex_curve),
@@ -283,6 +326,8 @@ EXAMPLES = [
     ("pretzel", ex_pretzel),
     ("rubber_rope", ex_rubber_rope),
     ("steel_wire", ex_steel_wire),
+    ("c_shape", ex_c_shape),
+    ("u_shape", ex_u_shape),
 ]
 
 

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/atomic_file.hpp"
 #include "dloplan/io/task.hpp"
@@ -107,6 +109,7 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
                        {"diverged", o.mppi.diverged}};
     }
     if (o.refined) entry["refine"] = refineJson(o.refine);
+    if (std::isfinite(o.validation_cost)) entry["validation_cost"] = o.validation_cost;
     sequences.push_back(std::move(entry));
   }
   json stats = {{"cost", best.cost},
@@ -120,6 +123,8 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
                 {"threads", resolveThreads(threads)},
                 {"seed", task.ensemble.seed},
                 {"systems", task.ensemble.systems},
+                {"refine_systems", task.refine_systems > 0 ? task.refine_systems : task.ensemble.systems},
+                {"validation_systems", task.validation_systems},
                 {"version", DLOPLAN_VERSION},
                 {"warnings", summary.warnings},
                 {"sequences", std::move(sequences)}};

@@ -206,6 +206,12 @@ void readModel(ObjectReader& top, Task& task) {
 
 }  // namespace
 
+Placement readPlacement(const std::string& text, const std::string& field) {
+  if (text == toString(Placement::kRigidFit)) return Placement::kRigidFit;
+  if (text == toString(Placement::kFromStart)) return Placement::kFromStart;
+  throw InputError(field, fmt::format("must be \"rigid_fit\" or \"from_start\", got \"{}\"", text));
+}
+
 std::vector<int> defaultGraspPoints(int num_masses) {
   std::vector<int> points;
   const int last = num_masses - 2;
@@ -232,6 +238,8 @@ Task parseTask(std::string_view json_text) {
   m.bending_stiffness = rod.number("bending_stiffness", m.bending_stiffness, 0.0, kInf);
   m.friction = rod.number("friction", m.friction, 0.0, kInf);
   m.friction_smoothing = rod.positiveNumber("friction_smoothing", m.friction_smoothing);
+  m.bending_damping = rod.number("bending_damping", m.bending_damping, 0.0, kInf);
+  m.stretch_damping = rod.number("stretch_damping", m.stretch_damping, 0.0, kInf);
 
   const int n = task.num_masses;
   const Eigen::Matrix2Xd initial_points = readPolyline(top.find("initial"), "initial");
@@ -291,6 +299,20 @@ Task parseTask(std::string_view json_text) {
   if (seed != std::floor(seed))
     throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
   task.robust.seed = static_cast<std::uint64_t>(seed);
+  // One std for both parameters, or each its own (the latter win).
+  const double material_std = robust.number("material_std", 0.0, 0.0, 2.0);
+  task.robust.bending_std = robust.number("bending_std", material_std, 0.0, 2.0);
+  task.robust.friction_std = robust.number("friction_std", material_std, 0.0, 2.0);
+  task.robust.placement = readPlacement(robust.string("placement", toString(task.robust.placement)),
+                                        "robust.placement");
+  task.refine_systems = robust.integer("refine_systems", task.robust.systems, 1, 4096);
+  if (task.refine_systems < task.robust.systems) {
+    throw InputError("robust.refine_systems",
+                     fmt::format("must be at least robust.systems ({}): the refinement's systems include the "
+                                 "coarse search's, got {}",
+                                 task.robust.systems, task.refine_systems));
+  }
+  task.validation_systems = robust.integer("validation_systems", task.validation_systems, 0, 4096);
   robust.finish();
 
   const json* mppi_value = top.find("mppi");
@@ -355,9 +377,9 @@ Task parseTask(std::string_view json_text) {
         "dt",
         fmt::format("{:g} s is unstable for this rod: the largest stable time step is {:.3g} s (highest "
                     "frequency {:.4g} rad/s from stretch_stiffness {:g} N/m, bending_stiffness {:g} N·m², "
-                    "mass {:g} kg)",
+                    "mass {:g} kg; damping rate {:.4g} 1/s)",
                     task.dt, task.stability.max_dt, task.stability.omega_max, m.stretch_stiffness,
-                    m.bending_stiffness, m.mass));
+                    m.bending_stiffness, m.mass, task.stability.damping));
   }
   if (task.dt > 0.5 * task.stability.max_dt) {
     task.warnings.push_back(
@@ -379,6 +401,8 @@ PlanningTask Task::planningTask() const {
   p.settle = grasps.settle;
   p.dt = dt;
   p.ensemble = robust;
+  p.refine_systems = refine_systems;
+  p.validation_systems = validation_systems;
   p.weights = weights;
   p.model = model;
   return p;

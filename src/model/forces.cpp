@@ -1,6 +1,7 @@
 #include "dloplan/model/forces.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <array>
 #include <cmath>
 
 namespace dloplan {
@@ -161,6 +162,85 @@ void FrictionForce::addForce(const Rod& rod, const RodState& state, Eigen::Matri
     if (jacobians != nullptr) {
       jacobians->dv(i, i) -= mu * inv_s * (Matrix2d::Identity() - v * v.transpose() / s2);
     }
+  }
+}
+
+namespace {
+
+// ∂φ/∂x of the turning angle at node i for masses i − 1, i, i + 1 (a = x_i − x_{i−1},
+// b = x_{i+1} − x_i): ∂φ/∂a = −J a/|a|², ∂φ/∂b = J b/|b|².
+std::array<Vector2d, 3> turningAngleGradient(const Vector2d& a, const Vector2d& b) {
+  const Vector2d dphi_da = -perp(a) / a.squaredNorm();
+  const Vector2d dphi_db = perp(b) / b.squaredNorm();
+  return {-dphi_da, dphi_da - dphi_db, dphi_db};
+}
+
+}  // namespace
+
+void BendingDampingForce::addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                                   ForceJacobians* jacobians) const {
+  const double beta = rod.material().bending_damping;
+  if (beta == 0.0) return;
+  for (int i = 1; i + 1 < rod.numMasses(); ++i) {
+    const Vector2d a = state.x.col(i) - state.x.col(i - 1);
+    const Vector2d b = state.x.col(i + 1) - state.x.col(i);
+    const std::array<Vector2d, 3> q = turningAngleGradient(a, b);
+    double rate = 0.0;  // φ̇ = ∇φ · v
+    for (int m = 0; m < 3; ++m) rate += q[static_cast<std::size_t>(m)].dot(state.v.col(i - 1 + m));
+    const double weight = 2.0 * beta / rod.nodeLengths()(i - 1);
+    for (int m = 0; m < 3; ++m) force.col(i - 1 + m) -= weight * rate * q[static_cast<std::size_t>(m)];
+    if (jacobians == nullptr) continue;
+    // ∂²φ/∂x_m∂x_n = ca_m ca_n Φ_aa + cb_m cb_n Φ_bb with Φ_aa = −H(a), Φ_bb = H(b) (no a–b
+    // cross term), a and b entering mass m with the coefficients ca = (−1, 1, 0), cb = (0, −1, 1).
+    const Matrix2d phi_aa = -angleHessian(a);
+    const Matrix2d phi_bb = angleHessian(b);
+    constexpr double ca[3] = {-1.0, 1.0, 0.0};
+    constexpr double cb[3] = {0.0, -1.0, 1.0};
+    const auto hessian = [&](int m, int n) -> Matrix2d { return ca[m] * ca[n] * phi_aa + cb[m] * cb[n] * phi_bb; };
+    // ∂φ̇/∂x_n = Σ_k ∂²φ/∂x_n∂x_k v_k.
+    std::array<Vector2d, 3> drate_dx;
+    for (int n = 0; n < 3; ++n) {
+      drate_dx[static_cast<std::size_t>(n)] = Vector2d::Zero();
+      for (int k = 0; k < 3; ++k) drate_dx[static_cast<std::size_t>(n)] += hessian(n, k) * state.v.col(i - 1 + k);
+    }
+    for (int m = 0; m < 3; ++m) {
+      const Vector2d& qm = q[static_cast<std::size_t>(m)];
+      for (int n = 0; n < 3; ++n) {
+        const Vector2d& qn = q[static_cast<std::size_t>(n)];
+        jacobians->dv(i - 1 + m, i - 1 + n) -= weight * qm * qn.transpose();
+        jacobians->dx(i - 1 + m, i - 1 + n) -=
+            weight * (qm * drate_dx[static_cast<std::size_t>(n)].transpose() + rate * hessian(m, n));
+      }
+    }
+  }
+}
+
+void StretchDampingForce::addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                                   ForceJacobians* jacobians) const {
+  const double c = rod.material().stretch_damping;
+  if (c == 0.0) return;
+  for (int e = 0; e < rod.numEdges(); ++e) {
+    const Vector2d d = state.x.col(e + 1) - state.x.col(e);
+    const double length = d.norm();
+    const Vector2d u = d / length;
+    const Vector2d w = state.v.col(e + 1) - state.v.col(e);
+    const double rate = u.dot(w);  // d|e|/dt
+    const Vector2d f = c * rate * u;
+    force.col(e) += f;
+    force.col(e + 1) -= f;
+    if (jacobians == nullptr) continue;
+    // ∂f/∂w = c u uᵀ; ∂f/∂d = (c/|d|) (u wᵀ + rate I) P with P = I − u uᵀ.
+    const Matrix2d projector = Matrix2d::Identity() - u * u.transpose();
+    const Matrix2d df_dd = (c / length) * (u * w.transpose() + rate * Matrix2d::Identity()) * projector;
+    const Matrix2d df_dw = c * u * u.transpose();
+    jacobians->dx(e, e) -= df_dd;
+    jacobians->dx(e, e + 1) += df_dd;
+    jacobians->dx(e + 1, e) += df_dd;
+    jacobians->dx(e + 1, e + 1) -= df_dd;
+    jacobians->dv(e, e) -= df_dw;
+    jacobians->dv(e, e + 1) += df_dw;
+    jacobians->dv(e + 1, e) += df_dw;
+    jacobians->dv(e + 1, e + 1) -= df_dw;
   }
 }
 

@@ -58,4 +58,24 @@ Eigen::Matrix2Xd polylineFromAngles(const Eigen::Vector2d& start, const Eigen::V
   return out;
 }
 
+RigidMotion bestRigidFit(const Eigen::Matrix2Xd& points, const Eigen::Matrix2Xd& onto) {
+  DLOPLAN_ASSERT(points.cols() == onto.cols() && points.cols() >= 1, "a rigid fit pairs point i with point i");
+  const Eigen::Vector2d from_centre = points.rowwise().mean();
+  const Eigen::Vector2d onto_centre = onto.rowwise().mean();
+  // In 2D the optimal angle maximizes Σ (p' · q') cos + (p' × q') sin over the centred pairs.
+  double dot = 0.0;
+  double cross = 0.0;
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    const Eigen::Vector2d p = points.col(i) - from_centre;
+    const Eigen::Vector2d q = onto.col(i) - onto_centre;
+    dot += p.dot(q);
+    cross += p.x() * q.y() - p.y() * q.x();
+  }
+  const double angle = std::atan2(cross, dot);
+  RigidMotion motion;
+  motion.rotation << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+  motion.translation = onto_centre - motion.rotation * from_centre;
+  return motion;
+}
+
 }  // namespace dloplan

@@ -35,7 +35,8 @@ void moveGraspedPair(const Vector2d& xp, const Vector2d& xq, const Eigen::Vector
 
 SymplecticEuler::SymplecticEuler(double dt)
     : SymplecticEuler(dt, {std::make_shared<StretchForce>(), std::make_shared<BendingForce>(),
-                           std::make_shared<FrictionForce>()}) {}
+                           std::make_shared<FrictionForce>(), std::make_shared<BendingDampingForce>(),
+                           std::make_shared<StretchDampingForce>()}) {}
 
 SymplecticEuler::SymplecticEuler(double dt, std::vector<std::shared_ptr<const ForceTerm>> terms)
     : dt_(dt), terms_(std::move(terms)) {

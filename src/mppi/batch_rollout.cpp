@@ -29,7 +29,7 @@ bool BatchRollout::cpuHasAvx512() {
 
 // Scratch of one block of lanes; one per thread.
 struct BatchRollout::Block {
-  std::vector<float> x, y, vx, vy, edge_x, edge_y, rest_curvature, coefficients, scratch;
+  std::vector<float> x, y, vx, vy, edge_x, edge_y, rest_curvature, bend_weights, friction, coefficients, scratch;
   std::vector<double> sums;
 
   Block(int n, int parameters)
@@ -40,6 +40,8 @@ struct BatchRollout::Block {
         edge_x(static_cast<std::size_t>(n - 1) * L),
         edge_y(edge_x.size()),
         rest_curvature(static_cast<std::size_t>(n - 2) * L),
+        bend_weights(rest_curvature.size()),
+        friction(L),
         coefficients(static_cast<std::size_t>(parameters) * L),
         scratch(static_cast<std::size_t>(2 * n + 4 * (n - 1)) * L),
         sums(4 * L) {}
@@ -58,16 +60,18 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
   dt_ = static_cast<float>(problem.integrator().dt());
   stiffness_ = static_cast<float>(m.stretch_stiffness);
   inv_mass_ = static_cast<float>(1.0 / m.mass);
-  friction_ = static_cast<float>(m.friction);
   smoothing2_ = static_cast<float>(m.friction_smoothing * m.friction_smoothing);
   weights_ = problem.objective().weights();
   DLOPLAN_ASSERT(
-      problem.integrator().symplectic() != nullptr && problem.integrator().symplectic()->terms().size() == 3,
+      problem.integrator().symplectic() != nullptr && problem.integrator().symplectic()->terms().size() == 5,
       "the batch kernel implements the full model only");
   for (int e = 0; e < first.rod.numEdges(); ++e)
     rest_lengths_.push_back(static_cast<float>(first.rod.restLengths()(e)));
-  for (int i = 0; i + 2 < masses_; ++i) {
-    bend_weights_.push_back(static_cast<float>(m.bending_stiffness / first.rod.nodeLengths()(i)));
+  stretch_damping_ = static_cast<float>(m.stretch_damping);
+  if (m.bending_damping != 0.0) {
+    for (int i = 0; i + 2 < masses_; ++i) {
+      damping_weights_.push_back(static_cast<float>(2.0 * m.bending_damping / first.rod.nodeLengths()(i)));
+    }
   }
   for (int i = 0; i < masses_; ++i) {
     target_.push_back(problem.objective().target()(0, i));
@@ -90,6 +94,20 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
   }
   for (const RodSystem& s : problem.systems()) {
     DLOPLAN_ASSERT(s.initial.v.isZero(0.0), "the batch kernel starts every system at rest");
+    // Systems may differ in α and μ (material perturbations), not in what the kernel shares.
+    const RodMaterial& sm = s.rod.material();
+    DLOPLAN_ASSERT(sm.mass == m.mass && sm.stretch_stiffness == m.stretch_stiffness &&
+                       sm.friction_smoothing == m.friction_smoothing,
+                   "systems share mass, stretch stiffness and friction smoothing");
+    DLOPLAN_ASSERT(sm.bending_damping == m.bending_damping && sm.stretch_damping == m.stretch_damping,
+                   "systems share their damping");
+    friction_.push_back(static_cast<float>(sm.friction));
+    std::vector<float> weights;
+    for (int i = 0; i + 2 < masses_; ++i) {
+      // 2 α / l̄ as 2 × float(α / l̄): exact, so the products are those of the reference's order.
+      weights.push_back(2.0F * static_cast<float>(sm.bending_stiffness / s.rod.nodeLengths()(i)));
+    }
+    bend_weights_.push_back(std::move(weights));
     // Perturbed copies are rebuilt with the same rest lengths; they differ only by rounding.
     DLOPLAN_ASSERT(
         (s.rod.restLengths() - first.rod.restLengths()).cwiseAbs().maxCoeff() <= 1e-12 * first.rod.length(),
@@ -147,7 +165,9 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     for (int i = 0; i + 2 < n; ++i) {
       b.rest_curvature[static_cast<std::size_t>(i * L + l)] =
           rest_curvature_[system][static_cast<std::size_t>(i)];
+      b.bend_weights[static_cast<std::size_t>(i * L + l)] = bend_weights_[system][static_cast<std::size_t>(i)];
     }
+    b.friction[static_cast<std::size_t>(l)] = friction_[system];
     for (int p = 0; p < parameters_; ++p)
       b.coefficients[static_cast<std::size_t>(p * L + l)] = thetas(p, sample);
   }
@@ -158,11 +178,11 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
   shared.h = dt_;
   shared.h_m = dt_ * inv_mass_;
   shared.stiffness = stiffness_;
-  shared.friction = friction_;
   shared.smoothing2 = smoothing2_;
   shared.fold = weights_.fold > 0.0;
   shared.rest_lengths = rest_lengths_.data();
-  shared.bend_weights = bend_weights_.data();
+  shared.stretch_damping = stretch_damping_;
+  shared.damping_weights = damping_weights_.empty() ? nullptr : damping_weights_.data();
   shared.schedule = steps_.data();
   const kernel::Lanes data{b.x.data(),
                            b.y.data(),
@@ -171,6 +191,8 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
                            b.edge_x.data(),
                            b.edge_y.data(),
                            b.rest_curvature.data(),
+                           b.bend_weights.data(),
+                           b.friction.data(),
                            b.coefficients.data(),
                            b.scratch.data(),
                            b.sums.data()};

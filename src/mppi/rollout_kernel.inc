@@ -47,7 +47,7 @@ typedef float vf __attribute__((vector_size(4 * W)));
 }
 
 // Symplectic Euler for free mass j, with its velocity and acceleration terms.
-[[gnu::always_inline]] inline void integrateFree(const Shared& k, const Lanes& b, int j, vf fx, vf fy,
+[[gnu::always_inline]] inline void integrateFree(const Shared& k, const Lanes& b, vf mu, int j, vf fx, vf fy,
                                                  vf& velocity, vf& acceleration) {
   float* px = b.x + j * L;
   float* py = b.y + j * L;
@@ -55,7 +55,7 @@ typedef float vf __attribute__((vector_size(4 * W)));
   float* pvy = b.vy + j * L;
   const vf vx = load(pvx);
   const vf vy = load(pvy);
-  const vf friction = k.friction / vsqrt(vx * vx + vy * vy + k.smoothing2);
+  const vf friction = mu / vsqrt(vx * vx + vy * vy + k.smoothing2);
   const vf nvx = vx + k.h_m * (fx - friction * vx);
   const vf nvy = vy + k.h_m * (fy - friction * vy);
   acceleration += (nvx - vx) * (nvx - vx) + (nvy - vy) * (nvy - vy);
@@ -72,10 +72,14 @@ typedef float vf __attribute__((vector_size(4 * W)));
 // accumulators) in registers: stretch of edge i, fold and bending at node i; then mass i − 1
 // has all its forces and is integrated in place (later nodes no longer read it). Grasped
 // masses are skipped and moved afterwards by their rigid motion from their old positions.
+// kBendingDamping / kStretchDamping: the internal damping terms are compiled in only when the
+// material has them, so a rope without damping runs the paper's model at its own cost.
+template <bool kBendingDamping, bool kStretchDamping>
 void simulateLanes(const Shared& k, const Lanes& b) {
   const int n = k.masses;
   const float h = k.h;
   const float inv_h = 1.0F / k.h;
+  const vf mu = load(b.friction);
   vf velocity = {};
   vf acceleration = {};
   vf control = {};
@@ -111,6 +115,15 @@ void simulateLanes(const Shared& k, const Lanes& b) {
     vf a_len = (ax * ax + ay * ay) * a_inv;
     vf a_inv2 = a_inv * a_inv;
     vf tension = k.stiffness * (a_len - k.rest_lengths[0]) * a_inv;
+    // Velocities of mass i and the relative velocity of edge a (for the damping terms only).
+    vf v1x = {}, v1y = {}, dvax = {}, dvay = {};
+    if constexpr (kBendingDamping || kStretchDamping) {
+      v1x = load(b.vx + L);
+      v1y = load(b.vy + L);
+      dvax = v1x - load(b.vx);
+      dvay = v1y - load(b.vy);
+    }
+    if constexpr (kStretchDamping) tension += k.stretch_damping * (dvax * ax + dvay * ay) * a_inv2;
     vf f0x = tension * ax;
     vf f0y = tension * ay;
     vf f1x = -f0x;
@@ -124,7 +137,15 @@ void simulateLanes(const Shared& k, const Lanes& b) {
       const vf b_inv = 1.0F / vsqrt(b_len2);
       const vf b_len = b_len2 * b_inv;
       const vf b_inv2 = b_inv * b_inv;
-      const vf tb = k.stiffness * (b_len - k.rest_lengths[i]) * b_inv;
+      vf tb = k.stiffness * (b_len - k.rest_lengths[i]) * b_inv;
+      vf v2x = {}, v2y = {}, dvbx = {}, dvby = {};
+      if constexpr (kBendingDamping || kStretchDamping) {
+        v2x = load(b.vx + (i + 1) * L);
+        v2y = load(b.vy + (i + 1) * L);
+        dvbx = v2x - v1x;
+        dvby = v2y - v1y;
+      }
+      if constexpr (kStretchDamping) tb += k.stretch_damping * (dvbx * bx + dvby * by) * b_inv2;
       f1x += tb * bx;
       f1y += tb * by;
       vf f2x = -tb * bx;
@@ -138,21 +159,32 @@ void simulateLanes(const Shared& k, const Lanes& b) {
       }
       // Bending at node i: q_a = J a/|a|² = −∂φ/∂a, q_b = J b/|b|² = ∂φ/∂b.
       const vf kappa = 2.0F * cross / (a_len * b_len + dot);
-      const vf de_dphi = (2.0F * k.bend_weights[i - 1]) * (kappa - load(b.rest_curvature + (i - 1) * L)) *
-                         (1.0F + 0.25F * kappa * kappa);
+      vf de_dphi = load(b.bend_weights + (i - 1) * L) * (kappa - load(b.rest_curvature + (i - 1) * L)) *
+                   (1.0F + 0.25F * kappa * kappa);
       const vf qax = -ay * a_inv2;
       const vf qay = ax * a_inv2;
       const vf qbx = -by * b_inv2;
       const vf qby = bx * b_inv2;
+      // Bending damping: −(2β/l̄) φ̇ ∇φ with φ̇ = q_b · Δv_b − q_a · Δv_a, the same direction as the
+      // bending force, so it adds to de/dφ.
+      if constexpr (kBendingDamping) {
+        de_dphi += k.damping_weights[i - 1] * (qbx * dvbx + qby * dvby - qax * dvax - qay * dvay);
+      }
       f0x -= de_dphi * qax;
       f0y -= de_dphi * qay;
       f1x += de_dphi * (qax + qbx);
       f1y += de_dphi * (qay + qby);
       f2x -= de_dphi * qbx;
       f2y -= de_dphi * qby;
-      if (free(i - 1)) integrateFree(k, b, i - 1, f0x, f0y, velocity, acceleration);
+      if (free(i - 1)) integrateFree(k, b, mu, i - 1, f0x, f0y, velocity, acceleration);
       x1 = x2;
       y1 = y2;
+      if constexpr (kBendingDamping || kStretchDamping) {
+        v1x = v2x;
+        v1y = v2y;
+        dvax = dvbx;
+        dvay = dvby;
+      }
       ax = bx;
       ay = by;
       a_len = b_len;
@@ -163,8 +195,8 @@ void simulateLanes(const Shared& k, const Lanes& b) {
       f1x = f2x;
       f1y = f2y;
     }
-    if (free(n - 2)) integrateFree(k, b, n - 2, f0x, f0y, velocity, acceleration);
-    if (free(n - 1)) integrateFree(k, b, n - 1, f1x, f1y, velocity, acceleration);
+    if (free(n - 2)) integrateFree(k, b, mu, n - 2, f0x, f0y, velocity, acceleration);
+    if (free(n - 1)) integrateFree(k, b, mu, n - 1, f1x, f1y, velocity, acceleration);
     if (last) break;
 
     // Grasped pairs: exact rigid motion by each lane's twist, from their old positions.
@@ -224,10 +256,20 @@ void simulate(const Shared& k, const Lanes& b) {
                      b.edge_x + offset,
                      b.edge_y + offset,
                      b.rest_curvature + offset,
+                     b.bend_weights + offset,
+                     b.friction + offset,
                      b.coefficients + offset,
                      b.scratch,
                      b.sums + offset};
-    simulateLanes(k, part);
+    if (k.damping_weights != nullptr && k.stretch_damping != 0.0F) {
+      simulateLanes<true, true>(k, part);
+    } else if (k.damping_weights != nullptr) {
+      simulateLanes<true, false>(k, part);
+    } else if (k.stretch_damping != 0.0F) {
+      simulateLanes<false, true>(k, part);
+    } else {
+      simulateLanes<false, false>(k, part);
+    }
   }
 }
 

@@ -53,6 +53,7 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   }
   const double n = static_cast<double>(task.nominal.cols());
   const double systems = task.ensemble.systems;
+  const double refine_systems = std::max(systems, static_cast<double>(task.refine_systems));
   const double sequences = static_cast<double>(task.sequences.size());
   const double threads = resolveThreads(options.threads);
   const bool coarse = options.mppi.iterations > 0;
@@ -75,8 +76,9 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   // sensitivities (x, v, now and next), the rank-update rows (16 steps of 3N rows, 4N more at
   // the end) and the accumulating Hessian; Gauss-Newton's own Hessian, damped system and
   // factorization.
-  e.parts.push_back(
-      {"Gauss-Newton Hessians (one per system)", "robust.systems", systems * params * params * 8.0});
+  e.parts.push_back({"Gauss-Newton Hessians (one per system)",
+                     task.refine_systems > task.ensemble.systems ? "robust.refine_systems" : "robust.systems",
+                     refine_systems * params * params * 8.0});
   e.parts.push_back({"sensitivities", "rod.num_masses",
                      threads * (params * params + (8.0 * n + 16.0 * 3.0 * n + 4.0 * n) * params) * 8.0 +
                          (screened > 1.0 ? 5.0 : 4.0) * params * params * 8.0});

@@ -58,6 +58,21 @@ RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
           Objective(weights, target, dt), dynamics()};
 }
 
+RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence) const {
+  EnsembleOptions refine = ensemble;
+  if (refine_systems > 0) refine.systems = refine_systems;
+  return {makeEnsemble(material, nominal, refine, EnsemblePurpose::kOptimization), schedule(sequence),
+          Objective(weights, target, dt), dynamics()};
+}
+
+RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence) const {
+  DLOPLAN_ASSERT(validation_systems > 0, "no validation systems");
+  EnsembleOptions held_out = ensemble;
+  held_out.systems = validation_systems;
+  return {makeEnsemble(material, nominal, held_out, EnsemblePurpose::kValidation), schedule(sequence),
+          Objective(weights, target, dt), dynamics()};
+}
+
 namespace {
 
 GaussNewtonOptions refineOptions(const PlannerOptions& options) {
@@ -75,7 +90,7 @@ class Refinement {
              PlannerSummary& summary)
       : index_(index),
         outcome_(outcome),
-        problem_(task.problem(outcome.sequence)),
+        problem_(task.refineProblem(outcome.sequence)),
         solver_(problem_, outcome.theta, refineOptions(options)) {
     summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
   }
@@ -107,6 +122,10 @@ class Refinement {
     outcome_.refine = solver_.summary();
     outcome_.theta = solver_.theta();
     outcome_.cost = outcome_.refine.final_cost;
+  }
+  // The current control's mean cost on the held-out systems (+inf when one diverges).
+  void validate(const PlanningTask& task, const PlannerOptions& options) {
+    outcome_.validation_cost = task.validationProblem(outcome_.sequence).cost(outcome_.theta, nullptr, options.threads);
   }
   [[nodiscard]] int index() const { return index_; }
   [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
@@ -227,6 +246,12 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
             ? std::min<std::size_t>(ranked.size(), 1)
             : std::min(ranked.size(), static_cast<std::size_t>(std::max(1, options.screening.candidates)));
     std::unique_ptr<Refinement> winner;
+    // The screened candidates are compared on held-out systems when the task has them: the
+    // optimized systems flatter the candidate that fits them best (docs/robustness.md).
+    const auto rankingCost = [&](const Refinement& r) {
+      const SequenceOutcome& o = r.outcome();
+      return task.validation_systems > 0 ? o.validation_cost : o.cost;
+    };
     for (std::size_t c = 0; c < candidates && !interrupted(); ++c) {
       const int s = ranked[c];
       auto r = std::make_unique<Refinement>(task, options, s, summary.sequences[static_cast<std::size_t>(s)],
@@ -236,15 +261,17 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         break;
       }
       r->run(options.screening.iterations, options, count, best, total, callback, summary);
+      if (task.validation_systems > 0) r->validate(task, options);
       best = std::min(best, r->outcome().cost);
       if (callback) {
         PlannerEvent screened = event(PlannerEvent::Kind::kScreened, s, r->outcome().cost);
         screened.candidate = static_cast<int>(c);
         screened.num_candidates = static_cast<int>(candidates);
         screened.iteration.iteration = static_cast<int>(r->outcome().refine.iterations.size());
+        screened.validation_cost = r->outcome().validation_cost;
         callback(screened);
       }
-      if (!winner || r->outcome().cost < winner->outcome().cost) winner = std::move(r);
+      if (!winner || rankingCost(*r) < rankingCost(*winner)) winner = std::move(r);
     }
     if (winner) {
       summary.chosen = winner->index();

@@ -285,6 +285,57 @@ TEST_F(Cli, PlanWritesTheBestSequencesPlanWithStatsAndItRunsThroughSimulateAndEv
   }
 }
 
+TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
+  writeText(work_ / "task.json", kSmallTask);
+  ASSERT_EQ(run("plan task.json -o plan.json -q").code, 0);
+  Result r = run(
+      "evaluate task.json --plan plan.json --systems 6 --perturbation-std 0.05 --material-std 0.2 --placement "
+      "rigid_fit --tolerance 0.02 -o eval.json --sweep --plot sweep.png");
+  ASSERT_EQ(r.code, 0) << r.err;
+  // One summary line and one per scale on stdout; the success rate in each.
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 6) << r.out;
+  EXPECT_NE(r.out.find("6 new ropes (σ 0.05 rad, α std 0.2, μ std 0.2, rigid_fit, seed 1): success"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("  σ 0.0001 success"), std::string::npos) << r.out;
+  const json eval = json::parse(readText(work_ / "eval.json"));
+  for (const char* key : {"success_rate", "median_rms", "p90_rms", "max_rms", "mean_rms", "tolerance"}) {
+    EXPECT_TRUE(eval.contains(key)) << key;
+  }
+  EXPECT_EQ(eval["tolerance"], 0.02);
+  EXPECT_EQ(eval["placement"], "rigid_fit");
+  EXPECT_EQ(eval["bending_std"], 0.2);
+  EXPECT_EQ(eval["perturbation_std"], 0.05);
+  ASSERT_EQ(eval["rms"].size(), 6U);
+  int within = 0;
+  for (const json& rms : eval["rms"]) within += rms.get<double>() < 0.02 ? 1 : 0;
+  EXPECT_DOUBLE_EQ(eval["success_rate"].get<double>(), within / 6.0);
+  ASSERT_EQ(eval["sweep"].size(), 5U);
+  EXPECT_EQ(eval["sweep"][0]["perturbation_std"], 1e-4);
+  EXPECT_EQ(eval["sweep"][4]["perturbation_std"], 0.2);
+  EXPECT_EQ(readText(work_ / "sweep.png").substr(1, 3), "PNG");
+  // A second plot compares the first evaluation's sweep with this one.
+  r = run("evaluate task.json --plan plan.json --systems 4 -o eval2.json --sweep --plot both.svg --compare eval.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(run("evaluate task.json --plan plan.json --systems 4 -o eval3.json --sweep --plot one.svg").code, 0);
+  EXPECT_EQ(readText(work_ / "eval2.json"), readText(work_ / "eval3.json"));
+  EXPECT_NE(readText(work_ / "both.svg"), readText(work_ / "one.svg"));
+
+  // Bad arguments: one line naming the option, nothing written.
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --placement camera"),
+                     "--placement: must be \"rigid_fit\" or \"from_start\"");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --tolerance 0"), "--tolerance");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --material-std -1"), "--material-std");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --perturbation-std 5"),
+                     "--perturbation-std");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --plot p.png"), "--plot: draws a sweep");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --sweep --plot p.gif"), "--plot");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --sweep --plot p.png --compare task.json"),
+                     "sweep");
+  EXPECT_FALSE(fs::exists(work_ / "e.json"));
+  EXPECT_FALSE(fs::exists(work_ / "p.png"));
+}
+
 TEST_F(Cli, PlanRunsMppiOnEverySequenceThenRefinesTheBest) {
   json task = json::parse(kSmallTask);
   task["mppi"] = {{"iterations", 4}, {"samples", 16}};

@@ -69,7 +69,10 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   EXPECT_EQ(task.screening.iterations, 10);
   EXPECT_EQ(task.material.bending_stiffness, 1.4e-4);
   EXPECT_EQ(task.material.friction, 0.5);
-  EXPECT_EQ(task.material.mass, 1.0);
+  EXPECT_EQ(task.material.mass, 0.1);
+  EXPECT_EQ(task.material.stretch_stiffness, 2e4);
+  EXPECT_EQ(task.material.bending_damping, 2e-6);
+  EXPECT_EQ(task.material.stretch_damping, 0.0);
   EXPECT_EQ(task.grasps.points, (std::vector<int>{0, 6, 12, 18}));
   EXPECT_EQ(task.grasps.sequence_length, 3);
   EXPECT_EQ(task.grasps.duration, 1.0);
@@ -92,6 +95,27 @@ TEST(TaskDefaults, SixtyFourSequencesInOdometerOrderLastStepFastest) {
 TEST(TaskDefaults, GraspPointsAreFourEvenlySpacedPairsIncludingTheEnds) {
   EXPECT_EQ(defaultGraspPoints(20), (std::vector<int>{0, 6, 12, 18}));
   EXPECT_EQ(defaultGraspPoints(3), (std::vector<int>{0, 1}));
+}
+
+TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
+  json task_json = minimalTask();
+  task_json["robust"] = {{"material_std", 0.2},       {"friction_std", 0.05},        {"placement", "from_start"},
+                         {"systems", 6},              {"refine_systems", 12},        {"validation_systems", 9}};
+  task_json["rod"] = {{"bending_damping", 3e-6}, {"stretch_damping", 1.5}};
+  const Task task = parseTask(task_json.dump());
+  EXPECT_EQ(task.robust.bending_std, 0.2);
+  EXPECT_EQ(task.robust.friction_std, 0.05);
+  EXPECT_EQ(task.robust.placement, Placement::kFromStart);
+  EXPECT_EQ(task.refine_systems, 12);
+  EXPECT_EQ(task.validation_systems, 9);
+  EXPECT_EQ(task.material.bending_damping, 3e-6);
+  EXPECT_EQ(task.material.stretch_damping, 1.5);
+  const PlanningTask planning = task.planningTask();
+  EXPECT_EQ(planning.refine_systems, 12);
+  EXPECT_EQ(planning.validation_systems, 9);
+  EXPECT_EQ(planning.ensemble.bending_std, 0.2);
+  task_json["robust"] = {{"placement", "rigid_fit"}};
+  EXPECT_EQ(parseTask(task_json.dump()).robust.placement, Placement::kRigidFit);
 }
 
 TEST(TaskDefaults, WholeNumbersWrittenWithAFractionAreIntegers) {
@@ -202,6 +226,46 @@ const std::vector<Case> kCases = {
        t["robust"] = {{"seed", 1.5}};
      },
      "robust.seed", "must be a whole number, got 1.5"},
+    {"NegativeBendingDamping",
+     [](json& t) {
+       t["rod"] = {{"bending_damping", -1e-6}};
+     },
+     "rod.bending_damping", "must be >= 0"},
+    {"NegativeStretchDamping",
+     [](json& t) {
+       t["rod"] = {{"stretch_damping", -2}};
+     },
+     "rod.stretch_damping", "must be >= 0"},
+    {"MaterialStdOutOfRange",
+     [](json& t) {
+       t["robust"] = {{"material_std", 3}};
+     },
+     "robust.material_std", "between 0 and 2"},
+    {"BendingStdNegative",
+     [](json& t) {
+       t["robust"] = {{"bending_std", -0.1}};
+     },
+     "robust.bending_std", "between 0 and 2"},
+    {"FrictionStdNotANumber",
+     [](json& t) {
+       t["robust"] = {{"friction_std", "high"}};
+     },
+     "robust.friction_std", "must be a number"},
+    {"UnknownPlacement",
+     [](json& t) {
+       t["robust"] = {{"placement", "camera"}};
+     },
+     "robust.placement", "must be \"rigid_fit\" or \"from_start\", got \"camera\""},
+    {"FewerRefineSystemsThanCoarse",
+     [](json& t) {
+       t["robust"] = {{"systems", 8}, {"refine_systems", 4}};
+     },
+     "robust.refine_systems", "must be at least robust.systems (8)"},
+    {"NegativeValidationSystems",
+     [](json& t) {
+       t["robust"] = {{"validation_systems", -1}};
+     },
+     "robust.validation_systems", "between 0 and"},
     {"SectionNotAnObject", [](json& t) { t["mppi"] = 3; }, "mppi", "must be an object"},
     {"DescriptionNotAString", [](json& t) { t["description"] = 3; }, "description", "must be a string"},
     {"UnknownKeySuggestsTheNearest",

@@ -167,6 +167,7 @@ TEST(ImplicitEuler, StepSolvesTheBackwardEulerEquations) {
 // spring, c = 0) every step multiplies the energy by 1 / (1 + ω²Δt²), ω² = 2k/m.
 TEST(ImplicitEuler, DampsALinearOscillatorByOnePlusOmegaDtSquaredPerStep) {
   RodMaterial material;
+  material.mass = 1.0;
   material.stretch_stiffness = 4.0;
   material.bending_stiffness = 0.0;
   const Rod rod = Rod::restingIn(material, straightRope(2, 0.1));

@@ -26,6 +26,8 @@ RodMaterial testMaterial() {
   RodMaterial m;
   m.bending_stiffness = 2e-4;
   m.friction = 0.4;
+  m.bending_damping = 3e-6;
+  m.stretch_damping = 4.0;
   return m;
 }
 
@@ -35,10 +37,16 @@ std::shared_ptr<const ForceTerm> makeTerm(int which) {
       return std::make_shared<StretchForce>();
     case 1:
       return std::make_shared<BendingForce>();
-    default:
+    case 2:
       return std::make_shared<FrictionForce>();
+    case 3:
+      return std::make_shared<BendingDampingForce>();
+    default:
+      return std::make_shared<StretchDampingForce>();
   }
 }
+
+constexpr const char* kTermNames[] = {"stretch", "bending", "friction", "bending_damping", "stretch_damping"};
 
 class ForceTermDerivatives : public ::testing::TestWithParam<std::tuple<int, Shape, unsigned>> {};
 
@@ -55,14 +63,17 @@ TEST_P(ForceTermDerivatives, JacobiansMatchFiniteDifferences) {
   EXPECT_LT(check.dx_error, kTolerance) << term->name();
   EXPECT_LT(check.dv_error, kTolerance) << term->name();
   // Each term has the derivative it should have: positions for the elastic ones, velocities
-  // for friction.
+  // for the dissipative ones (the damping terms depend on both).
   EXPECT_GT((which != 2 ? check.dx : check.dv).norm(), 0.0);
+  if (which >= 3) {
+    EXPECT_GT(check.dv.norm(), 0.0);
+  }
 }
 
 TEST_P(ForceTermDerivatives, ConservativeForceIsMinusEnergyGradient) {
   const auto [which, shape, seed] = GetParam();
   const auto term = makeTerm(which);
-  if (!term->isConservative()) GTEST_SKIP() << "friction has no potential";
+  if (!term->isConservative()) GTEST_SKIP() << term->name() << " has no potential";
   const Rod rod = test::makeRod(testMaterial(), kMasses, seed);
   EXPECT_LT(test::energyGradientError(*term, rod, test::makeShape(shape, kMasses, 0.02, seed), kStep),
             kTolerance);
@@ -70,12 +81,12 @@ TEST_P(ForceTermDerivatives, ConservativeForceIsMinusEnergyGradient) {
 
 std::string termCaseName(const ::testing::TestParamInfo<std::tuple<int, Shape, unsigned>>& p) {
   const int which = std::get<0>(p.param);
-  const std::string term = which == 0 ? "stretch" : (which == 1 ? "bending" : "friction");
+  const std::string term = kTermNames[which];
   return term + "_" + test::shapeName(std::get<1>(p.param)) + "_" + std::to_string(std::get<2>(p.param));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllTerms, ForceTermDerivatives,
-                         ::testing::Combine(::testing::Values(0, 1, 2),
+                         ::testing::Combine(::testing::Values(0, 1, 2, 3, 4),
                                             ::testing::Values(Shape::kRandom, Shape::kNearlyStraight,
                                                               Shape::kStronglyBent),
                                             ::testing::Values(1U, 2U, 3U)),

@@ -84,6 +84,7 @@ struct EnergyRecord {
 EnergyRecord energyRun(double dt, int steps) {
   RodMaterial material;
   material.friction = 0.0;
+  material.bending_damping = 0.0;
   material.bending_stiffness = 1e-3;
   const Rod rod = Rod::restingIn(material, arcShape(20, 0.02, 1.0));
   // Released from a deformed shape: more bent than at rest, and stretched by 0.5 %.
@@ -227,10 +228,12 @@ double growth(const Rod& rod, const Eigen::Matrix2Xd& shape, double dt, int step
 }
 
 TEST(Physics, StepIsStableBelowAndUnstableAboveTheComputedBound) {
+  // Friction alone commutes with the stiffness: the bound is exact.
   for (const double friction : {0.0, 0.5}) {
     RodMaterial material;
     material.friction = friction;
     material.bending_stiffness = 1e-2;
+    material.bending_damping = 0.0;
     const Eigen::Matrix2Xd shape = arcShape(20, 0.02, 2.0);
     const Rod rod = Rod::restingIn(material, shape);
     const StabilityEstimate estimate = estimateStability(rod, shape);
@@ -243,21 +246,45 @@ TEST(Physics, StepIsStableBelowAndUnstableAboveTheComputedBound) {
   }
 }
 
+TEST(Physics, InternalDampingKeepsTheBoundSafeAndCloseToTheTrueLimit) {
+  // With internal damping the bound pairs the largest frequency with the largest damping rate:
+  // stable below it, and the true limit less than 30 % above (measured: 0–24 %, docs/model.md).
+  for (const double bending_damping : {2e-6, 2e-5}) {
+    for (const double stretch_damping : {0.0, 5.0, 20.0}) {
+      RodMaterial material;
+      material.bending_stiffness = 1e-2;
+      material.bending_damping = bending_damping;
+      material.stretch_damping = stretch_damping;
+      const Eigen::Matrix2Xd shape = arcShape(20, 0.02, 2.0);
+      const Rod rod = Rod::restingIn(material, shape);
+      const StabilityEstimate estimate = estimateStability(rod, shape);
+      EXPECT_GT(estimate.damping, material.friction / (material.mass * material.friction_smoothing));
+      EXPECT_LT(growth(rod, shape, 0.98 * estimate.max_dt, 20000), 100.0)
+          << "β = " << bending_damping << ", c = " << stretch_damping;
+      EXPECT_GT(growth(rod, shape, 1.3 * estimate.max_dt, 4000), 1e6)
+          << "β = " << bending_damping << ", c = " << stretch_damping;
+    }
+  }
+}
+
 TEST(Physics, DefaultMaterialLeavesAStabilityMargin) {
-  // docs/model.md: the default stiffness keeps Δt = 1e-3 s four times inside the bound,
-  // even for the paper's steel wire.
+  // docs/model.md: the default mass and stiffness keep Δt = 1e-3 s about twice inside the
+  // bound, even for the paper's steel wire.
   RodMaterial material;
   material.bending_stiffness = 1.2e-2;
   const Eigen::Matrix2Xd shape = straightShape(20, 0.02);
   const StabilityEstimate estimate = estimateStability(Rod::restingIn(material, shape), shape);
-  EXPECT_GT(estimate.max_dt, 3.5e-3);
-  EXPECT_LT(estimate.max_dt, 4.5e-3);
+  EXPECT_GT(estimate.max_dt, 2.0e-3);
+  EXPECT_LT(estimate.max_dt, 2.5e-3);
 }
 
 // ---- Friction --------------------------------------------------------------------------
 
 TEST(Physics, SlidingRopeStopsAsTheFrictionLawPredicts) {
+  // A heavy rope (1 kg per mass) slides long enough to resolve the law at Δt = 1e-3; the
+  // default mass only shortens the time scale m d / μ.
   RodMaterial material;
+  material.mass = 1.0;
   material.friction = 0.3;
   const double m = material.mass;
   const double mu = material.friction;

@@ -15,12 +15,24 @@
 namespace dloplan {
 namespace {
 
+// What a test problem adds to the bundled S task's defaults.
+struct Variant {
+  bool material_perturbations = false;  // α and μ differ per system
+  double stretch_damping = 0.0;
+  double bending_damping = RodMaterial{}.bending_damping;
+  Placement placement = Placement::kFromStart;
+};
+
 // The paper's setting: S task, 8 systems, 3 grasps (of 1 s unless `duration` says otherwise)
 // at Δt = 1 ms.
-RobustProblem paperProblem(double duration = 1.0) {
+RobustProblem paperProblem(double duration = 1.0, const Variant& variant = {}) {
   const Task task = loadTask(std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json");
   PlanningTask planning = task.planningTask();
   planning.duration = duration;
+  planning.material.stretch_damping = variant.stretch_damping;
+  planning.material.bending_damping = variant.bending_damping;
+  planning.ensemble.placement = variant.placement;
+  if (variant.material_perturbations) planning.ensemble.bending_std = planning.ensemble.friction_std = 0.3;
   return planning.problem({GraspStep{{0}}, GraspStep{{18}}, GraspStep{{6}}});
 }
 
@@ -38,8 +50,8 @@ struct Agreement {
   double worst = 0.0;
   double worst_cost = 0.0;  // relative
 };
-Agreement agreement(double duration, int samples, float scale) {
-  const RobustProblem problem = paperProblem(duration);
+Agreement agreement(double duration, int samples, float scale, const Variant& variant = {}) {
+  const RobustProblem problem = paperProblem(duration, variant);
   const BatchRollout batch(problem);
   const Eigen::MatrixXf thetas = randomControls(problem.schedule(), samples, 1, scale);
   std::vector<Eigen::Matrix2Xd> positions;
@@ -91,6 +103,27 @@ TEST(BatchRollout, Float32MatchesTheDoubleReferenceOverTheWholeHorizon) {
   EXPECT_LT(a.median, 1e-5);
   EXPECT_LT(a.p99, 1e-4);
   EXPECT_LT(a.worst_cost, 1e-3);
+}
+
+// Each system's own α and μ, both damping terms, with and without bending damping, and copies
+// placed by rigid fit: the same agreement.
+TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariant) {
+  const Variant variants[] = {
+      {true, 0.0, 2e-6, Placement::kFromStart},
+      {true, 5.0, 2e-6, Placement::kRigidFit},
+      {false, 5.0, 0.0, Placement::kRigidFit},
+      {false, 0.0, 0.0, Placement::kFromStart},
+  };
+  for (const Variant& v : variants) {
+    const Agreement a = agreement(0.02, 16, 0.05F, v);
+    EXPECT_LT(a.median, 1e-7) << v.material_perturbations << " " << v.stretch_damping << " " << v.bending_damping;
+    EXPECT_LT(a.worst, 1e-6);
+    EXPECT_LT(a.worst_cost, 1e-5);
+  }
+  // The systems really differ in α and μ.
+  const RobustProblem problem = paperProblem(0.02, variants[0]);
+  EXPECT_NE(problem.systems()[1].rod.material().friction, problem.systems()[2].rod.material().friction);
+  EXPECT_NE(problem.systems()[1].rod.material().bending_stiffness, problem.systems()[2].rod.material().bending_stiffness);
 }
 
 TEST(BatchRollout, SameCostsOnOneAndTwoThreadsAndForAnyBatchSplit) {

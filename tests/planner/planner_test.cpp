@@ -60,6 +60,65 @@ TEST(Planner, ExhaustiveSearchRefinesTheSequenceWithTheLowestMppiCost) {
   EXPECT_GT(summary.rollout_mass_steps, 0.0);
 }
 
+// With held-out validation systems the screened candidates are ranked on them: the winner is
+// the candidate with the lowest cost on systems it was never optimized over, each screened
+// candidate's held-out cost is the mean cost of its screened control on those systems, and the
+// refinement runs on its own (larger) ensemble.
+TEST(Planner, HeldOutValidationRanksTheScreenedCandidates) {
+  PlanningTask task = smallTask();
+  task.validation_systems = 6;
+  task.refine_systems = 4;
+  task.ensemble.perturbation_std = 0.5;
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 6;
+  options.screening = {3, 2};
+  std::vector<double> reported;
+  const PlannerSummary summary = plan(task, options, [&](const PlannerEvent& e) {
+    if (e.kind == PlannerEvent::Kind::kScreened) reported.push_back(e.validation_cost);
+  });
+  ASSERT_EQ(reported.size(), 3U);
+  double lowest = std::numeric_limits<double>::infinity();
+  int screened = 0;
+  for (const SequenceOutcome& o : summary.sequences) {
+    if (!o.refined) {
+      EXPECT_TRUE(std::isnan(o.validation_cost));
+      continue;
+    }
+    ++screened;
+    ASSERT_TRUE(std::isfinite(o.validation_cost));
+    lowest = std::min(lowest, o.validation_cost);
+  }
+  EXPECT_EQ(screened, 3);
+  const SequenceOutcome& winner = summary.best();
+  EXPECT_EQ(winner.validation_cost, lowest);
+  // The held-out cost is that of the screened control (the winner's: after its 2 screening
+  // iterations) on the validation systems, which are none of the optimized ones.
+  const RobustProblem held_out = task.validationProblem(winner.sequence);
+  const RobustProblem optimized = task.refineProblem(winner.sequence);
+  ASSERT_EQ(held_out.numSystems(), 6);
+  ASSERT_EQ(optimized.numSystems(), 4);
+  for (const RodSystem& v : held_out.systems()) {
+    for (const RodSystem& o : optimized.systems()) EXPECT_GT((v.initial.x - o.initial.x).norm(), 1e-3);
+  }
+  // The refinement's ensemble starts with the coarse search's systems.
+  const RobustProblem coarse = task.problem(winner.sequence);
+  for (int i = 0; i < coarse.numSystems(); ++i) {
+    EXPECT_EQ(coarse.systems()[static_cast<std::size_t>(i)].initial.x,
+              optimized.systems()[static_cast<std::size_t>(i)].initial.x);
+  }
+  // Without validation the same candidates are ranked on their own costs.
+  task.validation_systems = 0;
+  const PlannerSummary plain = plan(task, options);
+  for (const SequenceOutcome& o : plain.sequences) EXPECT_TRUE(std::isnan(o.validation_cost));
+  // On this task the two rankings disagree: the held-out one changed the choice.
+  EXPECT_NE(summary.chosen, plain.chosen);
+  for (const SequenceOutcome& o : plain.sequences) {
+    if (o.refined && &o != &plain.best()) {
+      EXPECT_GE(o.cost, plain.best().refine.iterations[1].cost);
+    }
+  }
+}
+
 TEST(Planner, ScreensTheBestFewSequencesAndRefinesTheBestOfThem) {
   const PlanningTask task = smallTask();
   PlannerOptions options = smallOptions();

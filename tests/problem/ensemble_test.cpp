@@ -81,5 +81,96 @@ TEST(Ensemble, NominalShapeKeepsDirectionsAndSetsRestLength) {
   for (int e = 0; e < 3; ++e) EXPECT_NEAR((nominal.col(e + 1) - nominal.col(e)).norm(), 0.02, 1e-15);
 }
 
+TEST(Ensemble, MaterialFactorsAreTheDrawnLogNormalsAndTheNominalKeepsItsMaterial) {
+  const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
+  RodMaterial material;
+  material.bending_stiffness = 1e-5;
+  material.friction = 0.3;
+  EnsembleOptions options{400, 0.2, 6};
+  options.bending_std = 0.2;
+  options.friction_std = 0.1;
+  const auto systems = makeEnsemble(material, nominal, options, EnsemblePurpose::kOptimization);
+  EXPECT_EQ(systems[0].rod.material().bending_stiffness, 1e-5);
+  EXPECT_EQ(systems[0].rod.material().friction, 0.3);
+  double sum_a = 0.0, sum_a2 = 0.0, sum_m2 = 0.0, cross = 0.0;
+  for (std::size_t i = 1; i < systems.size(); ++i) {
+    const RodMaterial& m = systems[i].rod.material();
+    // Exactly the factors drawn for this system: the function that draws them is the same.
+    EXPECT_EQ(m.bending_stiffness,
+              perturbedMaterial(material, options, EnsemblePurpose::kOptimization, static_cast<int>(i))
+                  .bending_stiffness);
+    // Only α and μ are perturbed.
+    EXPECT_EQ(m.mass, material.mass);
+    EXPECT_EQ(m.stretch_stiffness, material.stretch_stiffness);
+    EXPECT_EQ(m.bending_damping, material.bending_damping);
+    const double za = std::log(m.bending_stiffness / material.bending_stiffness) / 0.2;
+    const double zm = std::log(m.friction / material.friction) / 0.1;
+    sum_a += za;
+    sum_a2 += za * za;
+    sum_m2 += zm * zm;
+    cross += za * zm;
+  }
+  const double n = static_cast<double>(systems.size() - 1);
+  // Standard normals: mean 0 (standard error 0.05), variance 1 (0.07), independent; 4 errors.
+  EXPECT_NEAR(sum_a / n, 0.0, 0.2);
+  EXPECT_NEAR(sum_a2 / n, 1.0, 0.28);
+  EXPECT_NEAR(sum_m2 / n, 1.0, 0.28);
+  EXPECT_NEAR(cross / n, 0.0, 0.2);
+  // The material draws do not move the shape draws: the same shapes as without them.
+  EnsembleOptions shapes_only = options;
+  shapes_only.bending_std = shapes_only.friction_std = 0.0;
+  const auto plain = makeEnsemble(material, nominal, shapes_only, EnsemblePurpose::kOptimization);
+  for (std::size_t i = 0; i < 10; ++i) EXPECT_EQ(plain[i].initial.x, systems[i].initial.x);
+  EXPECT_EQ(plain[3].rod.material().bending_stiffness, material.bending_stiffness);
+}
+
+TEST(Ensemble, RigidFitPlacesACopyOnTheNominalRopeAndFromStartRebuildsItFromMassZero) {
+  const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
+  EnsembleOptions from_start{64, 0.2, 8};
+  EnsembleOptions fitted = from_start;
+  fitted.placement = Placement::kRigidFit;
+  double end_offset_start = 0.0;
+  double end_offset_fitted = 0.0;
+  for (int i = 1; i < 64; ++i) {
+    const Eigen::Matrix2Xd a = perturbedShape(nominal, from_start, EnsemblePurpose::kEvaluation, i);
+    const Eigen::Matrix2Xd b = perturbedShape(nominal, fitted, EnsemblePurpose::kEvaluation, i);
+    EXPECT_EQ(a.col(0), nominal.col(0));
+    // The same rope (same edge lengths and turning angles), moved rigidly...
+    for (int e = 0; e + 1 < 20; ++e) {
+      EXPECT_NEAR((b.col(e + 1) - b.col(e)).norm(), 0.02, 1e-14);
+    }
+    EXPECT_NEAR((edgeAngles(b).tail(18) - edgeAngles(b).head(18) - edgeAngles(a).tail(18) + edgeAngles(a).head(18))
+                    .cwiseAbs()
+                    .maxCoeff(),
+                0.0, 1e-12);
+    // ...onto the nominal rope: same centroid, and no rotation lowers the squared distance.
+    EXPECT_LT((b.rowwise().mean() - nominal.rowwise().mean()).norm(), 1e-15);
+    const auto spread = [&](double angle) {
+      Eigen::Matrix2d r;
+      r << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+      const Eigen::Vector2d c = b.rowwise().mean();
+      return ((r * (b.colwise() - c)).colwise() + c - nominal).squaredNorm();
+    };
+    EXPECT_LE(spread(0.0), spread(1e-3));
+    EXPECT_LE(spread(0.0), spread(-1e-3));
+    end_offset_start += (a.col(19) - nominal.col(19)).norm() / 63.0;
+    end_offset_fitted += (b.col(19) - nominal.col(19)).norm() / 63.0;
+  }
+  // From mass 0 the far end wanders off by centimetres; fitted it stays closer.
+  EXPECT_GT(end_offset_start, 0.01);
+  EXPECT_LT(end_offset_fitted, 0.5 * end_offset_start);
+}
+
+TEST(Polyline, BestRigidFitRecoversAKnownMotion) {
+  const Eigen::Matrix2Xd points = sampleInitial();
+  RigidMotion motion;
+  motion.rotation << std::cos(0.7), -std::sin(0.7), std::sin(0.7), std::cos(0.7);
+  motion.translation = Eigen::Vector2d(0.3, -0.1);
+  const RigidMotion found = bestRigidFit(points, motion.apply(points));
+  EXPECT_LT((found.rotation - motion.rotation).norm(), 1e-14);
+  EXPECT_LT((found.translation - motion.translation).norm(), 1e-14);
+  EXPECT_LT((found.apply(points) - motion.apply(points)).norm(), 1e-14);
+}
+
 }  // namespace
 }  // namespace dloplan

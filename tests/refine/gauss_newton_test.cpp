@@ -98,7 +98,7 @@ TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
   GaussNewtonOptions options;
   options.gradient_tolerance = 1e-14;
   options.max_iterations = 40;
-  options.function_tolerance = 1e-4;
+  options.function_tolerance = 1e-5;
   options.function_window = 3;
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   const GaussNewtonSummary reference = solveGaussNewton(problem, theta, options);

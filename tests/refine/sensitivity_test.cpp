@@ -18,8 +18,14 @@ namespace {
 // fold term is active), one- and two-gripper steps, several pieces, a settle phase.
 RobustProblem makeProblem(double fold_weight = 100.0, double velocity_weight = 0.1,
                           double acceleration_weight = 1e-2) {
+  // A heavy rope (1 kg per mass, stiff springs): the zigzag of 126° turns is stable at Δt =
+  // 1e-3 only with masses of order one. Both internal damping terms are on.
   RodMaterial material;
+  material.mass = 1.0;
+  material.stretch_stiffness = 5e4;
   material.bending_stiffness = 2e-4;
+  material.bending_damping = 2e-6;
+  material.stretch_damping = 2.0;
   Eigen::VectorXd angles(11);
   for (int e = 0; e < 11; ++e) angles(e) = (e % 2 == 0 ? 0.0 : 1.0) * 2.2 + 0.05 * e;
   const Eigen::Matrix2Xd initial =

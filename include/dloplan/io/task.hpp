@@ -57,6 +57,8 @@ struct Task {
   double dt = 1e-3;
   ModelSettings model;  // "model" and the abstracted model's "abstracted" settings
   EnsembleOptions robust;
+  int refine_systems = 0;      // robust.refine_systems (0: robust.systems)
+  int validation_systems = 0;  // robust.validation_systems
   MppiOptions mppi;
   ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
@@ -77,6 +79,9 @@ struct Task {
 // Throw InputError with the offending field ("rod.friction: must be >= 0, got -1").
 Task parseTask(std::string_view json_text);
 Task loadTask(const std::filesystem::path& path);
+
+// "rigid_fit" or "from_start", or InputError naming `field`.
+Placement readPlacement(const std::string& text, const std::string& field);
 
 // The "4 evenly spaced including the ends" grasp points for a rod of n masses.
 std::vector<int> defaultGraspPoints(int num_masses);

@@ -77,4 +77,31 @@ class FrictionForce final : public ForceTerm {
                 ForceJacobians* jacobians) const override;
 };
 
+// Internal damping of bending (a viscous rod, Rayleigh dissipation D = Σ_i β φ̇_i² / l̄_i, the
+// rate analogue of the bending energy): f = −(2β / l̄_i) φ̇_i ∇φ_i per interior node. It damps
+// the rope's own bending motion and nothing else: a rigid motion has φ̇ = 0 (docs/model.md).
+class BendingDampingForce final : public ForceTerm {
+ public:
+  [[nodiscard]] const char* name() const override { return "bending damping"; }
+  [[nodiscard]] double energy(const Rod& /*rod*/, const Eigen::Matrix2Xd& /*x*/) const override {
+    return 0.0;
+  }
+  [[nodiscard]] bool isConservative() const override { return false; }
+  void addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                ForceJacobians* jacobians) const override;
+};
+
+// Internal damping of stretch (a dashpot beside each spring, D = Σ_e ½ c (d|e|/dt)²):
+// f = c ((v_{e+1} − v_e) · û) û on mass e and its opposite on mass e + 1.
+class StretchDampingForce final : public ForceTerm {
+ public:
+  [[nodiscard]] const char* name() const override { return "stretch damping"; }
+  [[nodiscard]] double energy(const Rod& /*rod*/, const Eigen::Matrix2Xd& /*x*/) const override {
+    return 0.0;
+  }
+  [[nodiscard]] bool isConservative() const override { return false; }
+  void addForce(const Rod& rod, const RodState& state, Eigen::Matrix2Xd& force,
+                ForceJacobians* jacobians) const override;
+};
+
 }  // namespace dloplan

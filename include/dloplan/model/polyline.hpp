@@ -19,4 +19,16 @@ namespace dloplan {
 [[nodiscard]] Eigen::Matrix2Xd polylineFromAngles(const Eigen::Vector2d& start, const Eigen::VectorXd& angles,
                                                   const Eigen::VectorXd& lengths);
 
+// The rigid motion (rotation R, translation t) that moves `points` closest to `onto` in the
+// least-squares sense, Σ_i |R p_i + t − q_i|², point i onto point i (2D Procrustes without
+// scaling or reflection).
+struct RigidMotion {
+  Eigen::Matrix2d rotation = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d translation = Eigen::Vector2d::Zero();
+  [[nodiscard]] Eigen::Matrix2Xd apply(const Eigen::Matrix2Xd& points) const {
+    return (rotation * points).colwise() + translation;
+  }
+};
+[[nodiscard]] RigidMotion bestRigidFit(const Eigen::Matrix2Xd& points, const Eigen::Matrix2Xd& onto);
+
 }  // namespace dloplan

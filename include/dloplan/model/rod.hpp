@@ -7,11 +7,13 @@ namespace dloplan {
 // Material of a mass-spring rod in SI units. Defaults: the paper's Table I and line rope,
 // and our choices where the paper is silent (docs/model.md gives the reasoning).
 struct RodMaterial {
-  double mass = 1.0;                  // kg per mass point
-  double stretch_stiffness = 5e4;     // N/m per spring (1 % strain under full friction load)
+  double mass = 0.1;                  // kg per mass point: its weight, ~1 N, makes μ the Coulomb coefficient
+  double stretch_stiffness = 2e4;     // N/m per spring (about 2 % strain under full friction load)
   double bending_stiffness = 1.4e-4;  // α, N·m²; equals the continuum EI (docs/model.md)
   double friction = 0.5;              // μ, N: Coulomb force on a sliding mass point
   double friction_smoothing = 0.1;    // d, m/s: speed below which friction turns viscous
+  double bending_damping = 2e-6;      // β, N·m²·s: viscosity of the turning angles' rates
+  double stretch_damping = 0.0;       // c, N·s/m: viscosity of the springs' rates of extension
 };
 
 // Positions and velocities of all masses; column i is mass i.

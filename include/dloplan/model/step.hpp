@@ -66,7 +66,8 @@ struct StepData {
 // whose velocity becomes their displacement over Δt. Immutable; share it between threads.
 class SymplecticEuler {
  public:
-  // The full model of the paper: stretch, bending, friction.
+  // The full model: stretch, bending, friction (the paper's) and internal damping of bending and
+  // stretch (ours; each term is idle when its coefficient is zero).
   explicit SymplecticEuler(double dt);
   SymplecticEuler(double dt, std::vector<std::shared_ptr<const ForceTerm>> terms);
 

@@ -55,10 +55,10 @@ class BatchRollout {
   float dt_ = 0.0F;
   float stiffness_ = 0.0F;
   float inv_mass_ = 0.0F;
-  float friction_ = 0.0F;
   float smoothing2_ = 0.0F;
-  std::vector<float> rest_lengths_;  // per edge
-  std::vector<float> bend_weights_;  // α / l̄_i per interior node
+  float stretch_damping_ = 0.0F;
+  std::vector<float> rest_lengths_;     // per edge
+  std::vector<float> damping_weights_;  // 2 β / l̄_i per interior node; empty without bending damping
   ObjectiveWeights weights_;
   std::vector<double> target_;  // 2N, interleaved
   ControlSchedule schedule_;
@@ -69,6 +69,8 @@ class BatchRollout {
   // initial shape's in the kernel's own float arithmetic, so that the initial state is an
   // exact float equilibrium as it is a double one.
   std::vector<std::vector<float>> rest_curvature_;  // [system][node]
+  std::vector<std::vector<float>> bend_weights_;    // [system][node]: 2 α / l̄, α the system's own
+  std::vector<float> friction_;                     // [system]: μ
   std::vector<std::vector<float>> initial_edges_;   // [system][2(N−1)], interleaved
   std::vector<Eigen::Matrix2Xd> initial_x_;         // [system]
 };

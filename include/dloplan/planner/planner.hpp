@@ -29,7 +29,13 @@ struct PlanningTask {
   int pieces = 2;
   double settle = 0.0;
   double dt = 1e-3;
-  EnsembleOptions ensemble;
+  EnsembleOptions ensemble;  // the coarse search's systems
+  // Systems of the refinement: the coarse search's first, then more of the same draws
+  // (0: as many as the coarse search).
+  int refine_systems = 0;
+  // Held-out systems (their own draws) on which the screened candidates are ranked; 0: ranked
+  // on the optimized systems, as the paper does (docs/robustness.md).
+  int validation_systems = 0;
   ObjectiveWeights weights;
   ModelSettings model;  // full (default) or abstracted
 
@@ -37,8 +43,12 @@ struct PlanningTask {
     return {sequence, duration, pieces, dt, settle};
   }
   [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
-  // The robust problem of one sequence over the optimization ensemble.
+  // The robust problem of one sequence over the coarse search's ensemble.
   [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
+  // The same over the refinement's ensemble.
+  [[nodiscard]] RobustProblem refineProblem(const GraspSequence& sequence) const;
+  // The same over the held-out validation systems (needs validation_systems > 0).
+  [[nodiscard]] RobustProblem validationProblem(const GraspSequence& sequence) const;
 };
 
 // Which of the coarse search's sequences Gauss–Newton refines (beyond the paper, which refines
@@ -72,6 +82,7 @@ struct PlannerEvent {
   int num_candidates = 0;
   GaussNewtonIteration iteration;  // for kRefineIteration; for kScreened its iteration count
   double sequence_cost = 0.0;      // for kCoarseDone (MPPI cost) and kSequenceDone
+  double validation_cost = std::numeric_limits<double>::quiet_NaN();  // kScreened: on held-out systems
   double best_cost = 0.0;
   double elapsed_seconds = 0.0;
 };
@@ -86,6 +97,8 @@ struct SequenceOutcome {
   MppiSummary mppi;
   bool refined = false;  // Gauss–Newton ran on it (maybe only the screening's iterations)
   GaussNewtonSummary refine;
+  // Mean cost on the held-out validation systems after screening (NaN: not validated).
+  double validation_cost = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct PlannerSummary {

@@ -23,12 +23,12 @@ struct Shared {
   float h = 0.0F;    // Δt
   float h_m = 0.0F;  // Δt / m
   float stiffness = 0.0F;
-  float friction = 0.0F;
   float smoothing2 = 0.0F;
   bool fold = true;
-  const float* rest_lengths = nullptr;  // per edge
-  const float* bend_weights = nullptr;  // α / l̄ per interior node
-  const StepInfo* schedule = nullptr;   // per time step
+  float stretch_damping = 0.0F;           // c, N·s/m; 0: the term is not compiled in
+  const float* rest_lengths = nullptr;     // per edge
+  const float* damping_weights = nullptr;  // per interior node: 2 β / l̄; null: no bending damping
+  const StepInfo* schedule = nullptr;      // per time step
 };
 
 // One block of kLanes lanes; every array is [index][lane].
@@ -40,6 +40,8 @@ struct Lanes {
   const float* edge_x;  // per edge: initial x_{e+1} − x_e
   const float* edge_y;
   const float* rest_curvature;  // per interior node
+  const float* bend_weights;    // per interior node: 2 α / l̄ (α is the lane's own)
+  const float* friction;        // [kLanes]: μ, the lane's own
   const float* coefficients;    // per θ entry
   float* scratch;               // 2 masses + 4 (masses − 1) rows of kLanes
   double* sums;                 // [4][kLanes]: Σ|v|², Σ|Δv|², Σ|u|², Σρ over the run
