@@ -27,8 +27,16 @@ double since(Clock::time_point t) {
 
 // Flops of one mass-step of the kernel, counted by hand from src/mppi/rollout_kernel.inc (an
 // FMA counts 2; sqrt and divide 1 each): stretch 22 (the edge is the initial edge plus the
-// change of the displacements), fold 8, bending 31, free-mass update 28.
+// change of the displacements), fold 8, bending 31, free-mass update 28. The internal damping
+// adds, when the material has it: bending damping 8 (the edge's relative velocity 2, the rate
+// of its direction 3, φ̇ as the difference of two such rates 1, into de/dφ 2), stretch damping
+// 6 (its rate of extension into the tension), plus the relative velocity's 2 when alone.
 constexpr double kFlopsPerMassStep = 89.0;
+double flopsPerMassStep(const dloplan::RodMaterial& m) {
+  const bool bend = m.bending_damping != 0.0;
+  const bool stretch = m.stretch_damping != 0.0;
+  return kFlopsPerMassStep + (bend ? 8.0 : 0.0) + (stretch ? (bend ? 6.0 : 8.0) : 0.0);
+}
 
 std::string cpuModel() {
   std::ifstream in("/proc/cpuinfo");
@@ -128,6 +136,7 @@ int main(int argc, char** argv) {
   fmt::print("double reference rollout: {:.3g} mass-steps/s (1 thread)\n", reference);
 
   const dloplan::BatchRollout batch(problem);
+  const double flops = flopsPerMassStep(task.material);
   const Eigen::MatrixXf thetas =
       Eigen::MatrixXf::Constant(problem.parameterCount(), task.mppi.samples, 0.01F);
   Eigen::VectorXd costs;
@@ -144,8 +153,8 @@ int main(int argc, char** argv) {
     fmt::print(
         "float32 batch kernel, {} thread(s): {:.3g} mass-steps/s = {:.0f} GFLOP/s at {:.0f} flops per "
         "mass-step, {:.0f} % of peak, {:.1f}x the double reference on as many threads\n",
-        n, rate, rate * kFlopsPerMassStep / 1e9, kFlopsPerMassStep,
-        100.0 * rate * kFlopsPerMassStep / 1e9 / peak, rate / (reference * (n == 1 ? 1 : n)));
+        n, rate, rate * flops / 1e9, flops, 100.0 * rate * flops / 1e9 / peak,
+        rate / (reference * (n == 1 ? 1 : n)));
   }
   if (quick) return 0;
 

@@ -85,7 +85,8 @@ Outcome run(const Variant& variant, const Motion& motion, int ropes, double std_
       if (resting && out.rest_time < 0.0) out.rest_time = (t - release) * variant.dt;
     }
   };
-  const RolloutResult reference = simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta, observe);
+  const RolloutResult reference =
+      simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta, observe);
   nominal_release = at_release;
   out.diverged = reference.diverged;
 
@@ -105,8 +106,8 @@ Outcome run(const Variant& variant, const Motion& motion, int ropes, double std_
     out.diverged = out.diverged || r.diverged;
     out.release_deviation =
         std::max(out.release_deviation, (x_release - nominal_release).colwise().norm().maxCoeff());
-    out.final_deviation =
-        std::max(out.final_deviation, (r.final_state.x - reference.final_state.x).colwise().norm().maxCoeff());
+    out.final_deviation = std::max(out.final_deviation,
+                                   (r.final_state.x - reference.final_state.x).colwise().norm().maxCoeff());
   }
   return out;
 }
@@ -118,9 +119,12 @@ int main(int argc, char** argv) {
   double std_rad = 1e-4;
   double settle = 1.0;
   for (int a = 1; a + 1 < argc; a += 2) {
-    if (std::strcmp(argv[a], "--ropes") == 0) ropes = std::atoi(argv[a + 1]);
-    else if (std::strcmp(argv[a], "--std") == 0) std_rad = std::atof(argv[a + 1]);
-    else if (std::strcmp(argv[a], "--settle") == 0) settle = std::atof(argv[a + 1]);
+    if (std::strcmp(argv[a], "--ropes") == 0)
+      ropes = std::atoi(argv[a + 1]);
+    else if (std::strcmp(argv[a], "--std") == 0)
+      std_rad = std::atof(argv[a + 1]);
+    else if (std::strcmp(argv[a], "--settle") == 0)
+      settle = std::atof(argv[a + 1]);
   }
   RodMaterial band;
   band.bending_stiffness = 1e-5;
@@ -154,18 +158,20 @@ int main(int argc, char** argv) {
                             {"fast", Eigen::Vector3d(0.3, 0.2, 0.0)},
                             {"turn", Eigen::Vector3d(0.0, 0.15, 1.0)},
                             {"push", Eigen::Vector3d(-0.1, 0.0, 0.0)}};
-  fmt::print("straight band α 1e-5, μ 0.3, grasp point 18 for 1 s, settle {} s; {} ropes off by σ = {:g} rad\n",
-             settle, ropes, std_rad);
+  fmt::print(
+      "straight band α 1e-5, μ 0.3, grasp point 18 for 1 s, settle {} s; {} ropes off by σ = {:g} rad\n",
+      settle, ropes, std_rad);
   fmt::print("{:<28} {:<5} {:>10} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9}\n", "material", "move", "dev rel mm",
              "dev end mm", "amplif", "slide mm", "rest s", "strain%", "max dt ms");
   for (const Variant& v : variants) {
-    const StabilityEstimate stability = estimateStability(Rod::restingIn(v.material, straightBand()), straightBand());
+    const StabilityEstimate stability =
+        estimateStability(Rod::restingIn(v.material, straightBand()), straightBand());
     for (const Motion& m : motions) {
       const Outcome o = run(v, m, ropes, std_rad, settle);
-      fmt::print("{:<28} {:<5} {:>10.3f} {:>10.3f} {:>8.3g} {:>9.2f} {:>9.3f} {:>8.2f} {:>9.2f}{}\n", v.name, m.name,
-                 1e3 * o.release_deviation, 1e3 * o.final_deviation, o.final_deviation / o.initial_offset,
-                 1e3 * o.slide, o.rest_time, 100.0 * o.max_strain, 1e3 * stability.max_dt,
-                 o.diverged ? "  DIVERGED" : "");
+      fmt::print("{:<28} {:<5} {:>10.3f} {:>10.3f} {:>8.3g} {:>9.2f} {:>9.3f} {:>8.2f} {:>9.2f}{}\n", v.name,
+                 m.name, 1e3 * o.release_deviation, 1e3 * o.final_deviation,
+                 o.final_deviation / o.initial_offset, 1e3 * o.slide, o.rest_time, 100.0 * o.max_strain,
+                 1e3 * stability.max_dt, o.diverged ? "  DIVERGED" : "");
     }
   }
   return 0;

@@ -78,6 +78,7 @@ struct Row {
   double success = 0.0;
   double mean = 0.0;
   double chaos = 0.0;
+  double paper_success = 0.0;  // on ropes rebuilt from mass 0 (the paper's placement)
   double seconds = 0.0;
 };
 
@@ -93,12 +94,18 @@ int main(int argc, char** argv) {
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     const std::string value = argv[a + 1];
-    if (flag == "--tasks") tasks = split(value);
-    else if (flag == "--seeds") seeds = split(value);
-    else if (flag == "--set") sets.push_back(value);
-    else if (flag == "--label") label = value;
-    else if (flag == "--threads") threads = std::stoi(value);
-    else if (flag == "--jsonl") jsonl = value;
+    if (flag == "--tasks")
+      tasks = split(value);
+    else if (flag == "--seeds")
+      seeds = split(value);
+    else if (flag == "--set")
+      sets.push_back(value);
+    else if (flag == "--label")
+      label = value;
+    else if (flag == "--threads")
+      threads = std::stoi(value);
+    else if (flag == "--jsonl")
+      jsonl = value;
     else {
       fmt::print(stderr, "unknown option {}\n", flag);
       return 2;
@@ -107,9 +114,11 @@ int main(int argc, char** argv) {
   fmt::print("machine: {}, {} hardware threads; threads {}; label {}; overrides:{}\n", cpuModel(),
              std::thread::hardware_concurrency(), threads, label, sets.empty() ? " none" : "");
   for (const std::string& s : sets) fmt::print("  {}\n", s);
-  fmt::print("held out: 32 ropes σ 0.2 rad, α and μ std 0.2, rigid fit; chaos: 16 ropes σ 1e-3 rad\n");
-  fmt::print("{:<10} {:>5} {:<14} {:>9} {:>8} {:>9} {:>7} {:>9} {:>7} {:>7}\n", "task", "seed", "sequence",
-             "nominal", "success", "held-out", "ratio", "σ 1e-3", "ratio", "time s");
+  fmt::print(
+      "held out: 32 ropes σ 0.2 rad, α and μ std 0.2, rigid fit (success, mean cost, ratio to nominal); the same "
+      "rebuilt from mass 0 (success); chaos: 16 ropes σ 1e-3 rad (mean cost, ratio)\n");
+  fmt::print("{:<10} {:>5} {:<14} {:>9} {:>8} {:>9} {:>7} {:>8} {:>9} {:>7} {:>7}\n", "task", "seed", "sequence",
+             "nominal", "success", "held-out", "ratio", "from 0", "σ 1e-3", "ratio", "time s");
   std::ofstream out;
   if (!jsonl.empty()) out.open(jsonl, std::ios::app);
   std::vector<Row> all;
@@ -156,18 +165,31 @@ int main(int argc, char** argv) {
       tiny.systems.bending_std = tiny.systems.friction_std = 0.0;
       const EvaluationResult c = evaluateControl(task.dynamics(), task.material, task.nominal, task.target,
                                                  task.weights.goal, schedule, best.theta, tiny);
+      EvaluationOptions paper = held_out;
+      paper.systems.placement = Placement::kFromStart;
+      const EvaluationResult p = evaluateControl(task.dynamics(), task.material, task.nominal, task.target,
+                                                 task.weights.goal, schedule, best.theta, paper);
       row.success = e.success_rate;
       row.mean = e.mean_terminal_cost;
       row.chaos = c.mean_terminal_cost;
-      fmt::print("{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>9.4f} {:>7.2f} {:>7.1f}\n", name, seed,
-                 sequenceText(best.sequence), row.nominal, 100.0 * row.success, row.mean, row.mean / row.nominal,
-                 row.chaos, row.chaos / row.nominal, row.seconds);
+      row.paper_success = p.success_rate;
+      fmt::print("{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.1f}\n",
+                 name, seed, sequenceText(best.sequence), row.nominal, 100.0 * row.success, row.mean,
+                 row.mean / row.nominal, 100.0 * row.paper_success, row.chaos, row.chaos / row.nominal,
+                 row.seconds);
       std::fflush(stdout);
       if (out) {
-        out << json{{"label", label},         {"task", name},        {"seed", seed},
-                    {"sets", sets},           {"sequence", sequenceText(best.sequence)},
-                    {"nominal", row.nominal}, {"success", row.success}, {"held_out", row.mean},
-                    {"chaos", row.chaos},     {"seconds", row.seconds}}
+        out << json{{"label", label},
+                    {"task", name},
+                    {"seed", seed},
+                    {"sets", sets},
+                    {"sequence", sequenceText(best.sequence)},
+                    {"nominal", row.nominal},
+                    {"success", row.success},
+                    {"held_out", row.mean},
+                    {"chaos", row.chaos},
+                    {"paper_success", row.paper_success},
+                    {"seconds", row.seconds}}
                    .dump()
             << "\n";
       }
@@ -180,11 +202,12 @@ int main(int argc, char** argv) {
       mean.success += r.success / rows.size();
       mean.mean += r.mean / rows.size();
       mean.chaos += r.chaos / rows.size();
+      mean.paper_success += r.paper_success / rows.size();
       mean.seconds += r.seconds / rows.size();
     }
-    fmt::print("{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>9.4f} {:>7.2f} {:>7.1f}\n", name, "mean",
-               "", mean.nominal, 100.0 * mean.success, mean.mean, mean.mean / mean.nominal, mean.chaos,
-               mean.chaos / mean.nominal, mean.seconds);
+    fmt::print("{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.1f}\n", name,
+               "mean", "", mean.nominal, 100.0 * mean.success, mean.mean, mean.mean / mean.nominal,
+               100.0 * mean.paper_success, mean.chaos, mean.chaos / mean.nominal, mean.seconds);
   }
   double success = 0.0, seconds = 0.0, worst = 1.0;
   for (const Row& r : all) {
@@ -192,7 +215,7 @@ int main(int argc, char** argv) {
     seconds += r.seconds / all.size();
     worst = std::min(worst, r.success);
   }
-  fmt::print("{}: mean success {:.1f} % (worst plan {:.0f} %) over {} plans, mean plan time {:.1f} s\n", label,
-             100.0 * success, 100.0 * worst, all.size(), seconds);
+  fmt::print("{}: mean success {:.1f} % (worst plan {:.0f} %) over {} plans, mean plan time {:.1f} s\n",
+             label, 100.0 * success, 100.0 * worst, all.size(), seconds);
   return 0;
 }

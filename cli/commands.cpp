@@ -271,11 +271,11 @@ int runPlan(const PlanArgs& args) {
       });
       std::string others;
       for (const SequenceOutcome* o : screened) {
-        others += fmt::format("{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
-                              o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size(),
-                              std::isfinite(o->validation_cost)
-                                  ? fmt::format(", held-out {:.6g}", o->validation_cost)
-                                  : std::string());
+        others += fmt::format(
+            "{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
+            o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size(),
+            std::isfinite(o->validation_cost) ? fmt::format(", held-out {:.6g}", o->validation_cost)
+                                              : std::string());
       }
       if (!screened.empty()) {
         fmt::print(stderr, "dloplan: also screened (MPPI → Gauss–Newton): {}\n", others);
@@ -339,7 +339,8 @@ int runEvaluate(const EvaluateArgs& args) {
   refuseOverwritingInput(args.output, {args.task, args.plan, args.compare});
   const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
   std::vector<SweepPoint> compared;
-  if (!args.compare.empty()) compared = loadNamed(args.compare, [](const std::string& p) { return loadSweep(p); });
+  if (!args.compare.empty())
+    compared = loadNamed(args.compare, [](const std::string& p) { return loadSweep(p); });
 
   EvaluationReport report;
   report.dt = task.dt;
@@ -353,8 +354,8 @@ int runEvaluate(const EvaluateArgs& args) {
   options.tolerance = args.tolerance;
   options.threads = args.threads;
   const Dynamics dynamics = task.dynamics();
-  report.result = evaluateControl(dynamics, task.material, task.nominal, task.target, task.weights.goal, schedule,
-                                  plan.theta, options);
+  report.result = evaluateControl(dynamics, task.material, task.nominal, task.target, task.weights.goal,
+                                  schedule, plan.theta, options);
   const EvaluationResult& r = report.result;
   const std::string what = fmt::format("evaluate (worst of {} systems)", r.systems);
   printHealth(r.health, task.dt, what, args.quiet);
@@ -367,13 +368,14 @@ int runEvaluate(const EvaluateArgs& args) {
     return 3;
   }
   if (args.sweep) {
-    report.sweep = evaluateSweep(dynamics, task.material, task.nominal, task.target, task.weights.goal, schedule,
-                                 plan.theta, options, kDefaultSweep);
+    report.sweep = evaluateSweep(dynamics, task.material, task.nominal, task.target, task.weights.goal,
+                                 schedule, plan.theta, options, kDefaultSweep);
   }
   writeFileAtomically(args.output, evaluationToJson(report));
   if (!args.plot.empty()) {
     std::vector<SweepCurve> curves{{std::filesystem::path(args.plan).filename().string(), report.sweep}};
-    if (!compared.empty()) curves.push_back({std::filesystem::path(args.compare).filename().string(), compared});
+    if (!compared.empty())
+      curves.push_back({std::filesystem::path(args.compare).filename().string(), compared});
     renderSweepToFile(curves, SweepPlotOptions{}, args.plot);
   }
   if (!args.quiet) {

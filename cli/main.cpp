@@ -74,14 +74,16 @@ int main(int argc, char** argv) {
   ev->add_option("--systems", evaluate.systems, "Number of new perturbed systems");
   ev->add_option("--seed", evaluate.seed, "Seed of the new systems (default: the task's robust.seed)")
       ->check(kSeed);
-  ev->add_option("--perturbation-std", evaluate.perturbation_std,
-                 "Std of the new ropes' edge-direction offsets, rad (default: the task's robust.perturbation_std)");
+  ev->add_option(
+      "--perturbation-std", evaluate.perturbation_std,
+      "Std of the new ropes' edge-direction offsets, rad (default: the task's robust.perturbation_std)");
   ev->add_option("--material-std", evaluate.material_std,
                  "Relative (log-normal) std of the new ropes' bending stiffness and friction (default: the "
                  "task's robust.bending_std and robust.friction_std)");
-  ev->add_option("--placement", evaluate.placement,
-                 "Where a new rope lies: rigid_fit (best rigid fit onto the task's rope) or from_start (rebuilt "
-                 "from mass 0, the paper's) (default: the task's robust.placement)");
+  ev->add_option(
+      "--placement", evaluate.placement,
+      "Where a new rope lies: rigid_fit (best rigid fit onto the task's rope) or from_start (rebuilt "
+      "from mass 0, the paper's) (default: the task's robust.placement)");
   ev->add_option("--tolerance", evaluate.tolerance,
                  "RMS distance to the target, m, within which a rope counts as a success (default 0.01)");
   ev->add_flag("--sweep", evaluate.sweep,

@@ -88,11 +88,13 @@ std::vector<SweepPoint> loadSweep(const std::filesystem::path& path) {
     SweepPoint p;
     p.perturbation_std = number("perturbation_std", false);
     if (!(p.perturbation_std > 0.0)) {
-      throw InputError(field + ".perturbation_std", fmt::format("must be positive, got {}", p.perturbation_std));
+      throw InputError(field + ".perturbation_std",
+                       fmt::format("must be positive, got {}", p.perturbation_std));
     }
     p.result.success_rate = number("success_rate", false);
     if (!(p.result.success_rate >= 0.0 && p.result.success_rate <= 1.0)) {
-      throw InputError(field + ".success_rate", fmt::format("must be between 0 and 1, got {}", p.result.success_rate));
+      throw InputError(field + ".success_rate",
+                       fmt::format("must be between 0 and 1, got {}", p.result.success_rate));
     }
     p.result.mean_terminal_cost = number("mean_terminal_cost", true);
     p.result.median_rms = number("median_rms", true);

@@ -110,6 +110,9 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
     }
     if (o.refined) entry["refine"] = refineJson(o.refine);
     if (std::isfinite(o.validation_cost)) entry["validation_cost"] = o.validation_cost;
+    if (o.validation_costs.size() > 1) {
+      entry["validation"] = {{"costs", o.validation_costs}, {"kept_iteration", o.kept_iteration}};
+    }
     sequences.push_back(std::move(entry));
   }
   json stats = {{"cost", best.cost},

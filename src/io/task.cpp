@@ -300,11 +300,11 @@ Task parseTask(std::string_view json_text) {
     throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
   task.robust.seed = static_cast<std::uint64_t>(seed);
   // One std for both parameters, or each its own (the latter win).
-  const double material_std = robust.number("material_std", 0.0, 0.0, 2.0);
+  const double material_std = robust.number("material_std", task.robust.bending_std, 0.0, 2.0);
   task.robust.bending_std = robust.number("bending_std", material_std, 0.0, 2.0);
   task.robust.friction_std = robust.number("friction_std", material_std, 0.0, 2.0);
-  task.robust.placement = readPlacement(robust.string("placement", toString(task.robust.placement)),
-                                        "robust.placement");
+  task.robust.placement =
+      readPlacement(robust.string("placement", toString(task.robust.placement)), "robust.placement");
   task.refine_systems = robust.integer("refine_systems", task.robust.systems, 1, 4096);
   if (task.refine_systems < task.robust.systems) {
     throw InputError("robust.refine_systems",
@@ -352,6 +352,7 @@ Task parseTask(std::string_view json_text) {
   task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
   task.screening.candidates = refine.integer("candidates", task.screening.candidates, 1, 1000000);
   task.screening.iterations = refine.integer("screen_iterations", task.screening.iterations, 0, 1000000);
+  task.early_stopping = refine.boolean("early_stopping", task.early_stopping);
   refine.finish();
   readLimits(top, task);
   top.finish();
@@ -403,6 +404,7 @@ PlanningTask Task::planningTask() const {
   p.ensemble = robust;
   p.refine_systems = refine_systems;
   p.validation_systems = validation_systems;
+  p.early_stopping = early_stopping;
   p.weights = weights;
   p.model = model;
   return p;

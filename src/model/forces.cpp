@@ -196,12 +196,15 @@ void BendingDampingForce::addForce(const Rod& rod, const RodState& state, Eigen:
     const Matrix2d phi_bb = angleHessian(b);
     constexpr double ca[3] = {-1.0, 1.0, 0.0};
     constexpr double cb[3] = {0.0, -1.0, 1.0};
-    const auto hessian = [&](int m, int n) -> Matrix2d { return ca[m] * ca[n] * phi_aa + cb[m] * cb[n] * phi_bb; };
+    const auto hessian = [&](int m, int n) -> Matrix2d {
+      return ca[m] * ca[n] * phi_aa + cb[m] * cb[n] * phi_bb;
+    };
     // ∂φ̇/∂x_n = Σ_k ∂²φ/∂x_n∂x_k v_k.
     std::array<Vector2d, 3> drate_dx;
     for (int n = 0; n < 3; ++n) {
       drate_dx[static_cast<std::size_t>(n)] = Vector2d::Zero();
-      for (int k = 0; k < 3; ++k) drate_dx[static_cast<std::size_t>(n)] += hessian(n, k) * state.v.col(i - 1 + k);
+      for (int k = 0; k < 3; ++k)
+        drate_dx[static_cast<std::size_t>(n)] += hessian(n, k) * state.v.col(i - 1 + k);
     }
     for (int m = 0; m < 3; ++m) {
       const Vector2d& qm = q[static_cast<std::size_t>(m)];

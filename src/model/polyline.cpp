@@ -59,7 +59,8 @@ Eigen::Matrix2Xd polylineFromAngles(const Eigen::Vector2d& start, const Eigen::V
 }
 
 RigidMotion bestRigidFit(const Eigen::Matrix2Xd& points, const Eigen::Matrix2Xd& onto) {
-  DLOPLAN_ASSERT(points.cols() == onto.cols() && points.cols() >= 1, "a rigid fit pairs point i with point i");
+  DLOPLAN_ASSERT(points.cols() == onto.cols() && points.cols() >= 1,
+                 "a rigid fit pairs point i with point i");
   const Eigen::Vector2d from_centre = points.rowwise().mean();
   const Eigen::Vector2d onto_centre = onto.rowwise().mean();
   // In 2D the optimal angle maximizes Σ (p' · q') cos + (p' × q') sin over the centred pairs.

@@ -29,7 +29,8 @@ bool BatchRollout::cpuHasAvx512() {
 
 // Scratch of one block of lanes; one per thread.
 struct BatchRollout::Block {
-  std::vector<float> x, y, vx, vy, edge_x, edge_y, rest_curvature, bend_weights, friction, coefficients, scratch;
+  std::vector<float> x, y, vx, vy, edge_x, edge_y, rest_curvature, bend_weights, friction, coefficients,
+      scratch;
   std::vector<double> sums;
 
   Block(int n, int parameters)
@@ -165,7 +166,8 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     for (int i = 0; i + 2 < n; ++i) {
       b.rest_curvature[static_cast<std::size_t>(i * L + l)] =
           rest_curvature_[system][static_cast<std::size_t>(i)];
-      b.bend_weights[static_cast<std::size_t>(i * L + l)] = bend_weights_[system][static_cast<std::size_t>(i)];
+      b.bend_weights[static_cast<std::size_t>(i * L + l)] =
+          bend_weights_[system][static_cast<std::size_t>(i)];
     }
     b.friction[static_cast<std::size_t>(l)] = friction_[system];
     for (int p = 0; p < parameters_; ++p)

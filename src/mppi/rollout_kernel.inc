@@ -115,14 +115,16 @@ void simulateLanes(const Shared& k, const Lanes& b) {
     vf a_len = (ax * ax + ay * ay) * a_inv;
     vf a_inv2 = a_inv * a_inv;
     vf tension = k.stiffness * (a_len - k.rest_lengths[0]) * a_inv;
-    // Velocities of mass i and the relative velocity of edge a (for the damping terms only).
-    vf v1x = {}, v1y = {}, dvax = {}, dvay = {};
+    // For the damping terms only: the velocity of mass i, the relative velocity of edge a and
+    // the rate of its direction angle, ω_a = (J a / |a|²) · Δv_a (φ̇ at node i is ω_b − ω_a).
+    vf v1x = {}, v1y = {}, dvax = {}, dvay = {}, rate_a = {};
     if constexpr (kBendingDamping || kStretchDamping) {
       v1x = load(b.vx + L);
       v1y = load(b.vy + L);
       dvax = v1x - load(b.vx);
       dvay = v1y - load(b.vy);
     }
+    if constexpr (kBendingDamping) rate_a = (ax * dvay - ay * dvax) * a_inv2;
     if constexpr (kStretchDamping) tension += k.stretch_damping * (dvax * ax + dvay * ay) * a_inv2;
     vf f0x = tension * ax;
     vf f0y = tension * ay;
@@ -165,10 +167,12 @@ void simulateLanes(const Shared& k, const Lanes& b) {
       const vf qay = ax * a_inv2;
       const vf qbx = -by * b_inv2;
       const vf qby = bx * b_inv2;
-      // Bending damping: −(2β/l̄) φ̇ ∇φ with φ̇ = q_b · Δv_b − q_a · Δv_a, the same direction as the
-      // bending force, so it adds to de/dφ.
+      // Bending damping: −(2β/l̄) φ̇ ∇φ with φ̇ = ω_b − ω_a (ω_b = q_b · Δv_b), the same direction
+      // as the bending force, so it adds to de/dφ.
+      vf rate_b = {};
       if constexpr (kBendingDamping) {
-        de_dphi += k.damping_weights[i - 1] * (qbx * dvbx + qby * dvby - qax * dvax - qay * dvay);
+        rate_b = qbx * dvbx + qby * dvby;
+        de_dphi += k.damping_weights[i - 1] * (rate_b - rate_a);
       }
       f0x -= de_dphi * qax;
       f0y -= de_dphi * qay;
@@ -184,6 +188,7 @@ void simulateLanes(const Shared& k, const Lanes& b) {
         v1y = v2y;
         dvax = dvbx;
         dvay = dvby;
+        rate_a = rate_b;
       }
       ax = bx;
       ay = by;

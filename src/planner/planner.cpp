@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
@@ -83,7 +84,9 @@ GaussNewtonOptions refineOptions(const PlannerOptions& options) {
 }
 
 // Gauss–Newton on one sequence from `outcome.theta`, as a solver that can pause. Its time
-// counts into PlannerSummary::refine_seconds as the solver's own (constructor and runs).
+// counts into PlannerSummary::refine_seconds as the solver's own (constructor and runs). With
+// validation systems it also knows each iterate's held-out cost; with early stopping it keeps
+// the iterate (the starting one included) whose held-out cost is lowest.
 class Refinement {
  public:
   Refinement(const PlanningTask& task, const PlannerOptions& options, int index, SequenceOutcome& outcome,
@@ -91,8 +94,18 @@ class Refinement {
       : index_(index),
         outcome_(outcome),
         problem_(task.refineProblem(outcome.sequence)),
-        solver_(problem_, outcome.theta, refineOptions(options)) {
+        solver_(problem_, outcome.theta, refineOptions(options)),
+        early_stopping_(task.early_stopping && task.validation_systems > 0) {
     summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
+    if (task.validation_systems > 0) {
+      const Stopwatch watch;
+      validation_.emplace(task.validationProblem(outcome.sequence));
+      best_theta_ = solver_.theta();
+      best_cost_ = solver_.summary().initial_cost;
+      best_validation_ = validation_->cost(best_theta_, nullptr, options.threads);
+      outcome_.validation_costs.assign(1, best_validation_);
+      summary.refine_seconds += watch.seconds();
+    }
   }
   Refinement(const Refinement&) = delete;
   Refinement& operator=(const Refinement&) = delete;
@@ -107,6 +120,17 @@ class Refinement {
     solver_.run(
         iterations,
         [&](const GaussNewtonIteration& it) {
+          if (early_stopping_) {
+            // Inside the solver's run, so its time counts as the refinement's.
+            const double held_out = validation_->cost(solver_.theta(), nullptr, options.threads);
+            outcome_.validation_costs.push_back(held_out);
+            if (held_out < best_validation_) {
+              best_validation_ = held_out;
+              best_theta_ = solver_.theta();
+              best_cost_ = it.cost;
+              best_iteration_ = it.iteration;
+            }
+          }
           if (!callback) return;
           PlannerEvent event;
           event.sequence = index_;
@@ -120,12 +144,17 @@ class Refinement {
     summary.refine_seconds += solver_.summary().total_seconds - before;
     outcome_.refined = true;
     outcome_.refine = solver_.summary();
+    if (early_stopping_) {
+      outcome_.theta = best_theta_;
+      outcome_.cost = best_cost_;
+      outcome_.validation_cost = best_validation_;
+      outcome_.kept_iteration = best_iteration_;
+      return;
+    }
     outcome_.theta = solver_.theta();
     outcome_.cost = outcome_.refine.final_cost;
-  }
-  // The current control's mean cost on the held-out systems (+inf when one diverges).
-  void validate(const PlanningTask& task, const PlannerOptions& options) {
-    outcome_.validation_cost = task.validationProblem(outcome_.sequence).cost(outcome_.theta, nullptr, options.threads);
+    outcome_.kept_iteration = static_cast<int>(outcome_.refine.iterations.size());
+    if (validation_) outcome_.validation_cost = validation_->cost(outcome_.theta, nullptr, options.threads);
   }
   [[nodiscard]] int index() const { return index_; }
   [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
@@ -135,6 +164,12 @@ class Refinement {
   SequenceOutcome& outcome_;
   RobustProblem problem_;
   GaussNewtonSolver solver_;  // refers to problem_ (declared before it), so Refinement never moves
+  std::optional<RobustProblem> validation_;
+  bool early_stopping_ = false;
+  Eigen::VectorXd best_theta_;  // with early stopping: the iterate of the lowest held-out cost
+  double best_cost_ = 0.0;
+  double best_validation_ = std::numeric_limits<double>::infinity();
+  int best_iteration_ = 0;
 };
 
 }  // namespace
@@ -261,7 +296,6 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         break;
       }
       r->run(options.screening.iterations, options, count, best, total, callback, summary);
-      if (task.validation_systems > 0) r->validate(task, options);
       best = std::min(best, r->outcome().cost);
       if (callback) {
         PlannerEvent screened = event(PlannerEvent::Kind::kScreened, s, r->outcome().cost);

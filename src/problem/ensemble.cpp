@@ -38,8 +38,8 @@ RodSystem restingSystem(const RodMaterial& material, const Eigen::Matrix2Xd& sha
 Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleOptions& options,
                                 EnsemblePurpose purpose, int index) {
   DLOPLAN_ASSERT(index >= 0, "system index must be non-negative");
-  const NormalStream stream(options.seed, static_cast<std::uint32_t>(purpose), static_cast<std::uint32_t>(index),
-                            kShapeStream);
+  const NormalStream stream(options.seed, static_cast<std::uint32_t>(purpose),
+                            static_cast<std::uint32_t>(index), kShapeStream);
   Eigen::VectorXd angles = edgeAngles(nominal);
   Eigen::VectorXd lengths(angles.size());
   for (Eigen::Index e = 0; e < angles.size(); ++e) {
@@ -54,8 +54,8 @@ Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleO
 RodMaterial perturbedMaterial(const RodMaterial& material, const EnsembleOptions& options,
                               EnsemblePurpose purpose, int index) {
   DLOPLAN_ASSERT(index >= 0, "system index must be non-negative");
-  const NormalStream stream(options.seed, static_cast<std::uint32_t>(purpose), static_cast<std::uint32_t>(index),
-                            kMaterialStream);
+  const NormalStream stream(options.seed, static_cast<std::uint32_t>(purpose),
+                            static_cast<std::uint32_t>(index), kMaterialStream);
   RodMaterial perturbed = material;
   perturbed.bending_stiffness *= std::exp(options.bending_std * stream.normal(0));
   perturbed.friction *= std::exp(options.friction_std * stream.normal(1));

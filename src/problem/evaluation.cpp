@@ -112,7 +112,8 @@ std::vector<SweepPoint> evaluateSweep(const Dynamics& integrator, const RodMater
   for (const double std : perturbation_stds) {
     EvaluationOptions at = options;
     at.systems.perturbation_std = std;
-    points.push_back({std, evaluateControl(integrator, material, nominal, target, goal_weight, schedule, theta, at)});
+    points.push_back(
+        {std, evaluateControl(integrator, material, nominal, target, goal_weight, schedule, theta, at)});
   }
   return points;
 }

@@ -19,9 +19,9 @@ constexpr Rgb kGrid = hex(0xE4E4E4);
 constexpr std::array<Rgb, 4> kCurveColours = {hex(0x0072B2), hex(0xE69F00), hex(0x009E73), hex(0xD55E00)};
 
 struct Panel {
-  double x0, y0, x1, y1;        // frame, px
-  int dmin, dmax;               // x decades
-  double ylo, yhi;              // y range (log10 of it when `log`)
+  double x0, y0, x1, y1;  // frame, px
+  int dmin, dmax;         // x decades
+  double ylo, yhi;        // y range (log10 of it when `log`)
   bool log = false;
   [[nodiscard]] double px(double sigma) const {
     return x0 + (std::log10(sigma) - dmin) / (dmax - dmin) * (x1 - x0);
@@ -58,7 +58,8 @@ void drawFrame(cairo_t* cr, const Panel& p, double u, double font, const std::st
     textLeftMiddle(cr, label, p.x0 - 0.5 * font - textWidth(cr, label), p.py(y));
   }
   if (xlabels) {
-    for (int d = p.dmin; d <= p.dmax; ++d) textCentred(cr, decadeLabel(d), p.px(std::pow(10.0, d)), p.y1 + font);
+    for (int d = p.dmin; d <= p.dmax; ++d)
+      textCentred(cr, decadeLabel(d), p.px(std::pow(10.0, d)), p.y1 + font);
   }
   textLeftMiddle(cr, title, p.x0, p.y0 - 0.8 * font);
 }
@@ -136,13 +137,27 @@ void draw(cairo_t* cr, std::span<const SweepCurve> curves, const SweepPlotOption
   const double gap = 3.0 * font;
   const double panel_h = std::max(8.0, 0.5 * (bottom - top - gap));
   Panel success{left, top, right, top + panel_h, dmin, dmax, 0.0, 100.0, false};
-  Panel cost{left, top + panel_h + gap, right, top + 2.0 * panel_h + gap, dmin, dmax,
-             static_cast<double>(cdmin), static_cast<double>(cdmax), true};
+  Panel cost{left,
+             top + panel_h + gap,
+             right,
+             top + 2.0 * panel_h + gap,
+             dmin,
+             dmax,
+             static_cast<double>(cdmin),
+             static_cast<double>(cdmax),
+             true};
 
   drawFrame(cr, success, u, font, fmt::format("ropes within {:g} mm RMS of the target (%)", 1e3 * tolerance),
             {{0.0, "0"}, {25.0, "25"}, {50.0, "50"}, {75.0, "75"}, {100.0, "100"}}, false);
   std::vector<std::pair<double, std::string>> cost_ticks;
-  for (int d = cdmin; d <= cdmax; ++d) cost_ticks.emplace_back(std::pow(10.0, d), decadeLabel(d));
+  for (int d = cdmin; d <= cdmax; ++d) {
+    cost_ticks.emplace_back(std::pow(10.0, d), decadeLabel(d));
+    // Two decades or fewer: 2 and 5 between the powers of ten.
+    if (d < cdmax && cdmax - cdmin <= 2) {
+      for (const int m : {2, 5})
+        cost_ticks.emplace_back(m * std::pow(10.0, d), fmt::format("{:g}", m * std::pow(10.0, d)));
+    }
+  }
   drawFrame(cr, cost, u, font, "mean terminal cost (log scale)", cost_ticks, true);
   textCentred(cr, "perturbation std of the initial edge directions σ (rad, log scale)", 0.5 * (left + right),
               H - 1.2 * font);
@@ -166,7 +181,8 @@ void draw(cairo_t* cr, std::span<const SweepCurve> curves, const SweepPlotOption
 
 }  // namespace
 
-std::string renderSweep(std::span<const SweepCurve> curves, const SweepPlotOptions& options, RenderFormat format) {
+std::string renderSweep(std::span<const SweepCurve> curves, const SweepPlotOptions& options,
+                        RenderFormat format) {
   checkSize(options.width, "--width");
   checkSize(options.height, "--height");
   return drawPicture(format, options.width, options.height, [&](cairo_t* cr) { draw(cr, curves, options); });

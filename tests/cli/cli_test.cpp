@@ -288,9 +288,10 @@ TEST_F(Cli, PlanWritesTheBestSequencesPlanWithStatsAndItRunsThroughSimulateAndEv
 TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
   writeText(work_ / "task.json", kSmallTask);
   ASSERT_EQ(run("plan task.json -o plan.json -q").code, 0);
-  Result r = run(
-      "evaluate task.json --plan plan.json --systems 6 --perturbation-std 0.05 --material-std 0.2 --placement "
-      "rigid_fit --tolerance 0.02 -o eval.json --sweep --plot sweep.png");
+  Result r =
+      run("evaluate task.json --plan plan.json --systems 6 --perturbation-std 0.05 --material-std 0.2 "
+          "--placement "
+          "rigid_fit --tolerance 0.02 -o eval.json --sweep --plot sweep.png");
   ASSERT_EQ(r.code, 0) << r.err;
   // One summary line and one per scale on stdout; the success rate in each.
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 6) << r.out;
@@ -315,9 +316,12 @@ TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
   EXPECT_EQ(eval["sweep"][4]["perturbation_std"], 0.2);
   EXPECT_EQ(readText(work_ / "sweep.png").substr(1, 3), "PNG");
   // A second plot compares the first evaluation's sweep with this one.
-  r = run("evaluate task.json --plan plan.json --systems 4 -o eval2.json --sweep --plot both.svg --compare eval.json");
+  r =
+      run("evaluate task.json --plan plan.json --systems 4 -o eval2.json --sweep --plot both.svg --compare "
+          "eval.json");
   ASSERT_EQ(r.code, 0) << r.err;
-  ASSERT_EQ(run("evaluate task.json --plan plan.json --systems 4 -o eval3.json --sweep --plot one.svg").code, 0);
+  ASSERT_EQ(run("evaluate task.json --plan plan.json --systems 4 -o eval3.json --sweep --plot one.svg").code,
+            0);
   EXPECT_EQ(readText(work_ / "eval2.json"), readText(work_ / "eval3.json"));
   EXPECT_NE(readText(work_ / "both.svg"), readText(work_ / "one.svg"));
 
@@ -325,13 +329,15 @@ TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
   expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --placement camera"),
                      "--placement: must be \"rigid_fit\" or \"from_start\"");
   expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --tolerance 0"), "--tolerance");
-  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --material-std -1"), "--material-std");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --material-std -1"),
+                     "--material-std");
   expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --perturbation-std 5"),
                      "--perturbation-std");
-  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --plot p.png"), "--plot: draws a sweep");
+  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --plot p.png"),
+                     "--plot: draws a sweep");
   expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --sweep --plot p.gif"), "--plot");
-  expectOneErrorLine(run("evaluate task.json --plan plan.json -o e.json --sweep --plot p.png --compare task.json"),
-                     "sweep");
+  expectOneErrorLine(
+      run("evaluate task.json --plan plan.json -o e.json --sweep --plot p.png --compare task.json"), "sweep");
   EXPECT_FALSE(fs::exists(work_ / "e.json"));
   EXPECT_FALSE(fs::exists(work_ / "p.png"));
 }
@@ -377,13 +383,14 @@ TEST_F(Cli, PlanScreensTheBestSequencesAndSaysSo) {
   EXPECT_NE(planned.err.find("screened 2/2: sequence"), std::string::npos) << planned.err;
   EXPECT_NE(planned.err.find("after 2 iterations"), std::string::npos) << planned.err;
   EXPECT_NE(planned.err.find("also screened (MPPI → Gauss–Newton): "), std::string::npos) << planned.err;
-  EXPECT_NE(planned.err.find(" (2 it)"), std::string::npos) << planned.err;
+  EXPECT_NE(planned.err.find(" (2 it, held-out "), std::string::npos) << planned.err;
+  EXPECT_NE(planned.err.find("(held-out "), std::string::npos) << planned.err;
   const json plan = json::parse(readText(work_ / "plan.json"));
   const json& seqs = plan["stats"]["sequences"];
   const int chosen = plan["stats"]["chosen"].get<int>();
   ASSERT_EQ(seqs.size(), 2U);
   // Both (the default's 5 candidates, capped at 2 sequences) were screened; the chosen one had
-  // the lower cost after 2 iterations and went on.
+  // the lower cost on the held-out validation systems after 2 iterations and went on.
   ASSERT_TRUE(seqs[chosen].contains("refine"));
   ASSERT_TRUE(seqs[1 - chosen].contains("refine"));
   const json& mine = seqs[chosen]["refine"]["iterations"];
@@ -391,7 +398,9 @@ TEST_F(Cli, PlanScreensTheBestSequencesAndSaysSo) {
   EXPECT_EQ(seqs[1 - chosen]["refine"]["iterations"].size(), 2U);
   EXPECT_EQ(seqs[1 - chosen]["refine"]["termination"], "paused");
   EXPECT_EQ(seqs[1 - chosen]["refine"]["message"], "paused after 2 iterations");
-  EXPECT_LE(mine[1]["cost"].get<double>(), seqs[1 - chosen]["cost"].get<double>());
+  ASSERT_TRUE(seqs[1 - chosen].contains("validation_cost"));
+  ASSERT_TRUE(seqs[chosen].contains("validation_cost"));
+  EXPECT_EQ(plan["stats"]["validation_systems"], 16);
 }
 
 // A plan that would run for minutes: the S task, two sequences, a short coarse search and a

@@ -99,8 +99,8 @@ TEST(TaskDefaults, GraspPointsAreFourEvenlySpacedPairsIncludingTheEnds) {
 
 TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
   json task_json = minimalTask();
-  task_json["robust"] = {{"material_std", 0.2},       {"friction_std", 0.05},        {"placement", "from_start"},
-                         {"systems", 6},              {"refine_systems", 12},        {"validation_systems", 9}};
+  task_json["robust"] = {{"material_std", 0.2}, {"friction_std", 0.05}, {"placement", "from_start"},
+                         {"systems", 6},        {"refine_systems", 12}, {"validation_systems", 9}};
   task_json["rod"] = {{"bending_damping", 3e-6}, {"stretch_damping", 1.5}};
   const Task task = parseTask(task_json.dump());
   EXPECT_EQ(task.robust.bending_std, 0.2);

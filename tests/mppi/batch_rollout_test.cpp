@@ -116,14 +116,16 @@ TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariant) {
   };
   for (const Variant& v : variants) {
     const Agreement a = agreement(0.02, 16, 0.05F, v);
-    EXPECT_LT(a.median, 1e-7) << v.material_perturbations << " " << v.stretch_damping << " " << v.bending_damping;
+    EXPECT_LT(a.median, 1e-7) << v.material_perturbations << " " << v.stretch_damping << " "
+                              << v.bending_damping;
     EXPECT_LT(a.worst, 1e-6);
     EXPECT_LT(a.worst_cost, 1e-5);
   }
   // The systems really differ in α and μ.
   const RobustProblem problem = paperProblem(0.02, variants[0]);
   EXPECT_NE(problem.systems()[1].rod.material().friction, problem.systems()[2].rod.material().friction);
-  EXPECT_NE(problem.systems()[1].rod.material().bending_stiffness, problem.systems()[2].rod.material().bending_stiffness);
+  EXPECT_NE(problem.systems()[1].rod.material().bending_stiffness,
+            problem.systems()[2].rod.material().bending_stiffness);
 }
 
 TEST(BatchRollout, SameCostsOnOneAndTwoThreadsAndForAnyBatchSplit) {

@@ -69,6 +69,10 @@ TEST(Planner, HeldOutValidationRanksTheScreenedCandidates) {
   task.validation_systems = 6;
   task.refine_systems = 4;
   task.ensemble.perturbation_std = 0.5;
+  // The paper's ensemble (copies from mass 0, one material), on which the two rankings of this
+  // task disagree.
+  task.ensemble.placement = Placement::kFromStart;
+  task.ensemble.bending_std = task.ensemble.friction_std = 0.0;
   PlannerOptions options = smallOptions();
   options.refine.max_iterations = 6;
   options.screening = {3, 2};
@@ -119,8 +123,46 @@ TEST(Planner, HeldOutValidationRanksTheScreenedCandidates) {
   }
 }
 
+// Early stopping keeps, of the starting control and every Gauss–Newton iterate, the one with the
+// lowest held-out cost; without it the refinement's last iterate is kept.
+TEST(Planner, EarlyStoppingKeepsTheIterateWithTheLowestHeldOutCost) {
+  PlanningTask task = smallTask();
+  task.validation_systems = 6;
+  task.ensemble.perturbation_std = 0.3;
+  task.early_stopping = true;
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 12;
+  options.refine.function_tolerance = 0.0;
+  options.refine.gradient_tolerance = 1e-14;
+  options.screening.candidates = 1;
+  const PlannerSummary summary = plan(task, options);
+  const SequenceOutcome& best = summary.best();
+  ASSERT_EQ(best.validation_costs.size(), best.refine.iterations.size() + 1);
+  const auto lowest = std::min_element(best.validation_costs.begin(), best.validation_costs.end());
+  EXPECT_EQ(best.kept_iteration, lowest - best.validation_costs.begin());
+  // On this task the held-out cost rises again after a few iterations (overfitting).
+  EXPECT_LT(best.kept_iteration, static_cast<int>(best.refine.iterations.size()));
+  EXPECT_EQ(best.validation_cost, *lowest);
+  const RobustProblem held_out = task.validationProblem(best.sequence);
+  EXPECT_DOUBLE_EQ(held_out.cost(best.theta), *lowest);
+  const double training =
+      best.kept_iteration == 0
+          ? best.refine.initial_cost
+          : best.refine.iterations[static_cast<std::size_t>(best.kept_iteration) - 1].cost;
+  EXPECT_EQ(best.cost, training);
+  EXPECT_DOUBLE_EQ(task.refineProblem(best.sequence).cost(best.theta), training);
+
+  task.early_stopping = false;
+  const PlannerSummary last = plan(task, options);
+  EXPECT_EQ(last.best().kept_iteration, static_cast<int>(last.best().refine.iterations.size()));
+  EXPECT_EQ(last.best().cost, last.best().refine.final_cost);
+  EXPECT_DOUBLE_EQ(held_out.cost(last.best().theta), last.best().validation_cost);
+  EXPECT_LE(best.validation_cost, last.best().validation_cost);
+}
+
 TEST(Planner, ScreensTheBestFewSequencesAndRefinesTheBestOfThem) {
-  const PlanningTask task = smallTask();
+  PlanningTask task = smallTask();
+  task.validation_systems = 0;  // ranked on the optimized systems' costs
   PlannerOptions options = smallOptions();
   options.refine.max_iterations = 8;
   options.refine.function_tolerance = 0.0;

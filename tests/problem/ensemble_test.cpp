@@ -18,7 +18,8 @@ Eigen::Matrix2Xd sampleInitial() {
 
 TEST(Ensemble, NominalFirstThenPerturbedCopiesAllAtRest) {
   const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
-  const EnsembleOptions options{8, 0.2, 3};
+  EnsembleOptions options{8, 0.2, 3};
+  options.placement = Placement::kFromStart;  // the paper's: every copy starts at mass 0
   const auto systems = makeEnsemble(RodMaterial{}, nominal, options, EnsemblePurpose::kOptimization);
   ASSERT_EQ(systems.size(), 8U);
   EXPECT_EQ(systems[0].initial.x, nominal);
@@ -127,6 +128,7 @@ TEST(Ensemble, MaterialFactorsAreTheDrawnLogNormalsAndTheNominalKeepsItsMaterial
 TEST(Ensemble, RigidFitPlacesACopyOnTheNominalRopeAndFromStartRebuildsItFromMassZero) {
   const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
   EnsembleOptions from_start{64, 0.2, 8};
+  from_start.placement = Placement::kFromStart;
   EnsembleOptions fitted = from_start;
   fitted.placement = Placement::kRigidFit;
   double end_offset_start = 0.0;
@@ -139,10 +141,11 @@ TEST(Ensemble, RigidFitPlacesACopyOnTheNominalRopeAndFromStartRebuildsItFromMass
     for (int e = 0; e + 1 < 20; ++e) {
       EXPECT_NEAR((b.col(e + 1) - b.col(e)).norm(), 0.02, 1e-14);
     }
-    EXPECT_NEAR((edgeAngles(b).tail(18) - edgeAngles(b).head(18) - edgeAngles(a).tail(18) + edgeAngles(a).head(18))
-                    .cwiseAbs()
-                    .maxCoeff(),
-                0.0, 1e-12);
+    EXPECT_NEAR(
+        (edgeAngles(b).tail(18) - edgeAngles(b).head(18) - edgeAngles(a).tail(18) + edgeAngles(a).head(18))
+            .cwiseAbs()
+            .maxCoeff(),
+        0.0, 1e-12);
     // ...onto the nominal rope: same centroid, and no rotation lowers the squared distance.
     EXPECT_LT((b.rowwise().mean() - nominal.rowwise().mean()).norm(), 1e-15);
     const auto spread = [&](double angle) {

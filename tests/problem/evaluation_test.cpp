@@ -10,7 +10,8 @@ namespace dloplan {
 namespace {
 
 Eigen::Matrix2Xd straightRope() {
-  return polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Zero(19), Eigen::VectorXd::Constant(19, 0.02));
+  return polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Zero(19),
+                            Eigen::VectorXd::Constant(19, 0.02));
 }
 
 // A rope at rest under a zero control stays where it lies, so every system's final shape is
@@ -58,7 +59,7 @@ TEST(Evaluation, ADivergedRopeFailsAndIsLeftOutOfTheStatistics) {
   ASSERT_EQ(e.diverged, 1);
   EXPECT_TRUE(std::isinf(e.rms[1]));
   EXPECT_DOUBLE_EQ(e.success_rate, 0.5);  // over all systems: the diverged one failed
-  EXPECT_EQ(e.max_rms, 0.0);               // over the others
+  EXPECT_EQ(e.max_rms, 0.0);              // over the others
   EXPECT_EQ(e.mean_terminal_cost, 0.0);
 }
 
@@ -69,8 +70,8 @@ TEST(Evaluation, SweepEvaluatesEveryScaleOnNewRopesAndGrowsWithIt) {
   options.systems = EnsembleOptions{16, 0.2, 3};
   options.systems.placement = Placement::kRigidFit;
   options.tolerance = 0.002;
-  const std::vector<SweepPoint> sweep =
-      evaluateSweep(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, options, kDefaultSweep);
+  const std::vector<SweepPoint> sweep = evaluateSweep(r.dynamics, RodMaterial{}, target, target, 100.0,
+                                                      r.schedule, r.theta, options, kDefaultSweep);
   ASSERT_EQ(sweep.size(), 5U);
   for (std::size_t k = 0; k < sweep.size(); ++k) {
     EXPECT_EQ(sweep[k].perturbation_std, kDefaultSweep[k]);
@@ -86,7 +87,8 @@ TEST(Evaluation, SweepEvaluatesEveryScaleOnNewRopesAndGrowsWithIt) {
   // The same as one evaluation at that scale.
   EvaluationOptions at = options;
   at.systems.perturbation_std = 1e-2;
-  const EvaluationResult one = evaluateControl(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, at);
+  const EvaluationResult one =
+      evaluateControl(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, at);
   EXPECT_EQ(one.terminal_costs, sweep[2].result.terminal_costs);
 }
 
@@ -97,9 +99,11 @@ TEST(Evaluation, ResultDoesNotDependOnThreads) {
   options.systems = EnsembleOptions{9, 0.1, 5};
   options.systems.bending_std = options.systems.friction_std = 0.2;
   options.threads = 1;
-  const EvaluationResult one = evaluateControl(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, options);
+  const EvaluationResult one =
+      evaluateControl(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, options);
   options.threads = 2;
-  const EvaluationResult two = evaluateControl(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, options);
+  const EvaluationResult two =
+      evaluateControl(r.dynamics, RodMaterial{}, target, target, 100.0, r.schedule, r.theta, options);
   EXPECT_EQ(one.rms, two.rms);
   EXPECT_EQ(one.mean_terminal_cost, two.mean_terminal_cost);
   EXPECT_EQ(one.p90_rms, two.p90_rms);

@@ -57,8 +57,9 @@ struct Task {
   double dt = 1e-3;
   ModelSettings model;  // "model" and the abstracted model's "abstracted" settings
   EnsembleOptions robust;
-  int refine_systems = 0;      // robust.refine_systems (0: robust.systems)
-  int validation_systems = 0;  // robust.validation_systems
+  int refine_systems = 0;       // robust.refine_systems (0: robust.systems)
+  int validation_systems = PlanningTask{}.validation_systems;  // robust.validation_systems
+  bool early_stopping = false;  // refine.early_stopping
   MppiOptions mppi;
   ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file

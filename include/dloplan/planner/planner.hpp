@@ -35,7 +35,10 @@ struct PlanningTask {
   int refine_systems = 0;
   // Held-out systems (their own draws) on which the screened candidates are ranked; 0: ranked
   // on the optimized systems, as the paper does (docs/robustness.md).
-  int validation_systems = 0;
+  int validation_systems = 16;
+  // With validation systems: Gauss–Newton keeps the iterate whose held-out cost is lowest
+  // (early stopping), not its last.
+  bool early_stopping = false;
   ObjectiveWeights weights;
   ModelSettings model;  // full (default) or abstracted
 
@@ -97,8 +100,12 @@ struct SequenceOutcome {
   MppiSummary mppi;
   bool refined = false;  // Gauss–Newton ran on it (maybe only the screening's iterations)
   GaussNewtonSummary refine;
-  // Mean cost on the held-out validation systems after screening (NaN: not validated).
+  // Mean cost on the held-out validation systems of the control kept (NaN: not validated).
   double validation_cost = std::numeric_limits<double>::quiet_NaN();
+  // With early stopping, the held-out cost of the starting control and of every iterate after
+  // it; `kept_iteration` is the one kept (0: the starting control). Without, the last.
+  std::vector<double> validation_costs;
+  int kept_iteration = 0;
 };
 
 struct PlannerSummary {

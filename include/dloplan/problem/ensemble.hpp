@@ -26,9 +26,9 @@ struct EnsembleOptions {
   int systems = 8;                // N_ξ, the nominal one included
   double perturbation_std = 0.2;  // σ_ξ, rad
   std::uint64_t seed = 1;
-  double bending_std = 0.0;   // s of α's factor (0.2: about ±20 % at 1σ)
-  double friction_std = 0.0;  // s of μ's factor
-  Placement placement = Placement::kFromStart;
+  double bending_std = 0.2;   // s of α's factor (about ±20 % at 1σ); 0: the paper's ensemble
+  double friction_std = 0.2;  // s of μ's factor
+  Placement placement = Placement::kRigidFit;  // kFromStart: the paper's
 };
 
 // Which random draws a set of systems uses. Optimization, validation (held-out systems the

@@ -24,7 +24,8 @@ struct SweepCurve {
 // How a plan degrades with the perturbation of the initial shape (`dloplan evaluate --sweep`):
 // the success rate (within the tolerance) above, the mean terminal cost (log scale) below,
 // against σ_ξ on a log axis, one colour per curve. Deterministic bytes.
-std::string renderSweep(std::span<const SweepCurve> curves, const SweepPlotOptions& options, RenderFormat format);
+std::string renderSweep(std::span<const SweepCurve> curves, const SweepPlotOptions& options,
+                        RenderFormat format);
 void renderSweepToFile(std::span<const SweepCurve> curves, const SweepPlotOptions& options,
                        const std::filesystem::path& path);
 

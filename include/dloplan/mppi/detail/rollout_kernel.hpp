@@ -25,7 +25,7 @@ struct Shared {
   float stiffness = 0.0F;
   float smoothing2 = 0.0F;
   bool fold = true;
-  float stretch_damping = 0.0F;           // c, N·s/m; 0: the term is not compiled in
+  float stretch_damping = 0.0F;            // c, N·s/m; 0: the term is not compiled in
   const float* rest_lengths = nullptr;     // per edge
   const float* damping_weights = nullptr;  // per interior node: 2 β / l̄; null: no bending damping
   const StepInfo* schedule = nullptr;      // per time step
