@@ -34,3 +34,7 @@ target_link_libraries(dloplan_bench_regime PRIVATE dloplan fmt::fmt dloplan_warn
 add_executable(dloplan_bench_robustness robustness.cpp)
 target_link_libraries(dloplan_bench_robustness PRIVATE dloplan fmt::fmt nlohmann_json::nlohmann_json dloplan_warnings)
 target_compile_definitions(dloplan_bench_robustness PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(dloplan_bench_closed_loop closed_loop.cpp)
+target_link_libraries(dloplan_bench_closed_loop PRIVATE dloplan fmt::fmt dloplan_warnings)
+target_compile_definitions(dloplan_bench_closed_loop PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -13,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "bench_support.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
@@ -36,14 +37,6 @@ double flopsPerMassStep(const dloplan::RodMaterial& m) {
   const bool bend = m.bending_damping != 0.0;
   const bool stretch = m.stretch_damping != 0.0;
   return kFlopsPerMassStep + (bend ? 8.0 : 0.0) + (stretch ? (bend ? 6.0 : 8.0) : 0.0);
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
 }
 
 // Peak float32 FMA throughput of one core: 12 independent chains of 16-lane FMAs (enough to
@@ -108,7 +101,7 @@ int main(int argc, char** argv) {
   const dloplan::RobustProblem problem = planning.problem(planning.sequences.front());
   const bool avx512 = dloplan::BatchRollout::cpuHasAvx512();
 
-  fmt::print("machine: {}, {} hardware threads; kernel build: {}\n", cpuModel(),
+  fmt::print("machine: {}, {} hardware threads; kernel build: {}\n", dloplan::bench::cpuModel(),
              std::thread::hardware_concurrency(),
              avx512 ? "avx512 (16 lanes per register)" : "portable (8 lanes per register)");
   fmt::print("task: {}: {} sequences, {} masses, {} steps, {} systems, {} samples, {} iterations\n", path,

@@ -13,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "bench_support.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/io/task.hpp"
@@ -105,18 +106,6 @@ void BM_NominalRollout(benchmark::State& state) {
 }
 BENCHMARK(BM_NominalRollout)->ArgName("masses")->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kMillisecond);
 
-std::string cpuModel() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(cpuinfo, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  }
-  return "unknown";
-}
-
 #if defined(__clang__)
 constexpr const char* kCompiler = "clang " __VERSION__;
 #elif defined(__GNUC__)
@@ -130,7 +119,7 @@ constexpr const char* kCompiler = __VERSION__;
 int main(int argc, char** argv) {
   // Google Benchmark prints CPU count, MHz and caches; this adds what it cannot know. (Its
   // "Library was built as DEBUG" warning is about Debian's libbenchmark, not this code.)
-  benchmark::AddCustomContext("cpu_model", cpuModel());
+  benchmark::AddCustomContext("cpu_model", dloplan::bench::cpuModel());
   benchmark::AddCustomContext("hardware_threads", fmt::format("{}", std::thread::hardware_concurrency()));
   benchmark::AddCustomContext("compiler", kCompiler);
   benchmark::AddCustomContext("build_type", DLOPLAN_BUILD_TYPE);

@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/refine/gauss_newton.hpp"
 #include "dloplan/refine/sensitivity.hpp"
@@ -26,14 +27,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
 }
 
 double peakMegabytes() {
@@ -101,8 +94,8 @@ int main(int argc, char** argv) {
   const dloplan::RobustProblem problem = planning.problem(sequence);
   const int used_threads = dloplan::resolveThreads(threads);
 
-  fmt::print("machine: {}, {} hardware threads, {} used\n", cpuModel(), std::thread::hardware_concurrency(),
-             used_threads);
+  fmt::print("machine: {}, {} hardware threads, {} used\n", dloplan::bench::cpuModel(),
+             std::thread::hardware_concurrency(), used_threads);
   fmt::print("task: {} sequence [{}], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n", path,
              sequence_text, problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(),
              planning.nominal.cols(), problem.parameterCount());

@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/planner/planner.hpp"
@@ -33,23 +34,6 @@ namespace {
 
 using namespace dloplan;
 using nlohmann::json;
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  for (std::string item; std::getline(in, item, ',');) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-std::string cpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  }
-  return "unknown";
-}
 
 void setField(json& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
@@ -95,9 +79,9 @@ int main(int argc, char** argv) {
     const std::string flag = argv[a];
     const std::string value = argv[a + 1];
     if (flag == "--tasks")
-      tasks = split(value);
+      tasks = dloplan::bench::splitList(value);
     else if (flag == "--seeds")
-      seeds = split(value);
+      seeds = dloplan::bench::splitList(value);
     else if (flag == "--set")
       sets.push_back(value);
     else if (flag == "--label")
@@ -111,14 +95,16 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  fmt::print("machine: {}, {} hardware threads; threads {}; label {}; overrides:{}\n", cpuModel(),
-             std::thread::hardware_concurrency(), threads, label, sets.empty() ? " none" : "");
+  fmt::print("machine: {}, {} hardware threads; threads {}; label {}; overrides:{}\n",
+             dloplan::bench::cpuModel(), std::thread::hardware_concurrency(), threads, label,
+             sets.empty() ? " none" : "");
   for (const std::string& s : sets) fmt::print("  {}\n", s);
   fmt::print(
-      "held out: 32 ropes σ 0.2 rad, α and μ std 0.2, rigid fit (success, mean cost, ratio to nominal); the same "
+      "held out: 32 ropes σ 0.2 rad, α and μ std 0.2, rigid fit (success, mean cost, ratio to nominal); the "
+      "same "
       "rebuilt from mass 0 (success); chaos: 16 ropes σ 1e-3 rad (mean cost, ratio)\n");
-  fmt::print("{:<10} {:>5} {:<14} {:>9} {:>8} {:>9} {:>7} {:>8} {:>9} {:>7} {:>7}\n", "task", "seed", "sequence",
-             "nominal", "success", "held-out", "ratio", "from 0", "σ 1e-3", "ratio", "time s");
+  fmt::print("{:<10} {:>5} {:<14} {:>9} {:>8} {:>9} {:>7} {:>8} {:>9} {:>7} {:>7}\n", "task", "seed",
+             "sequence", "nominal", "success", "held-out", "ratio", "from 0", "σ 1e-3", "ratio", "time s");
   std::ofstream out;
   if (!jsonl.empty()) out.open(jsonl, std::ios::app);
   std::vector<Row> all;
@@ -134,18 +120,14 @@ int main(int argc, char** argv) {
       setField(root, "robust.seed=" + seed);
       const Task task = parseTask(root.dump());
       const PlanningTask planning = task.planningTask();
-      PlannerOptions options;
-      options.mppi = task.mppi;
-      options.refine = task.refine;
-      options.screening = task.screening;
-      options.threads = threads;
+      const PlannerOptions options = task.plannerOptions(threads);
       const auto start = std::chrono::steady_clock::now();
       const PlannerSummary summary = plan(planning, options);
       Row row;
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const SequenceOutcome& best = summary.best();
       const ControlSchedule schedule = task.schedule(best.sequence);
-      const RodSystem nominal = restingSystem(task.material, task.nominal);
+      const RodSystem nominal = nominalSystem(task.material, task.rope());
       const RolloutResult r =
           simulateRollout(task.dynamics(), nominal.rod, nominal.initial, schedule, best.theta);
       row.nominal = task.weights.goal * (r.final_state.x - task.target).squaredNorm();
@@ -157,26 +139,26 @@ int main(int argc, char** argv) {
       held_out.systems.bending_std = held_out.systems.friction_std = 0.2;
       held_out.systems.placement = Placement::kRigidFit;
       held_out.threads = threads;
-      const EvaluationResult e = evaluateControl(task.dynamics(), task.material, task.nominal, task.target,
+      const EvaluationResult e = evaluateControl(task.dynamics(), task.material, task.rope(), task.target,
                                                  task.weights.goal, schedule, best.theta, held_out);
       EvaluationOptions tiny = held_out;
       tiny.systems.systems = 16;
       tiny.systems.perturbation_std = 1e-3;
       tiny.systems.bending_std = tiny.systems.friction_std = 0.0;
-      const EvaluationResult c = evaluateControl(task.dynamics(), task.material, task.nominal, task.target,
+      const EvaluationResult c = evaluateControl(task.dynamics(), task.material, task.rope(), task.target,
                                                  task.weights.goal, schedule, best.theta, tiny);
       EvaluationOptions paper = held_out;
       paper.systems.placement = Placement::kFromStart;
-      const EvaluationResult p = evaluateControl(task.dynamics(), task.material, task.nominal, task.target,
+      const EvaluationResult p = evaluateControl(task.dynamics(), task.material, task.rope(), task.target,
                                                  task.weights.goal, schedule, best.theta, paper);
       row.success = e.success_rate;
       row.mean = e.mean_terminal_cost;
       row.chaos = c.mean_terminal_cost;
       row.paper_success = p.success_rate;
-      fmt::print("{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.1f}\n",
-                 name, seed, sequenceText(best.sequence), row.nominal, 100.0 * row.success, row.mean,
-                 row.mean / row.nominal, 100.0 * row.paper_success, row.chaos, row.chaos / row.nominal,
-                 row.seconds);
+      fmt::print(
+          "{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.1f}\n",
+          name, seed, sequenceText(best.sequence), row.nominal, 100.0 * row.success, row.mean,
+          row.mean / row.nominal, 100.0 * row.paper_success, row.chaos, row.chaos / row.nominal, row.seconds);
       std::fflush(stdout);
       if (out) {
         out << json{{"label", label},
@@ -205,9 +187,10 @@ int main(int argc, char** argv) {
       mean.paper_success += r.paper_success / rows.size();
       mean.seconds += r.seconds / rows.size();
     }
-    fmt::print("{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.1f}\n", name,
-               "mean", "", mean.nominal, 100.0 * mean.success, mean.mean, mean.mean / mean.nominal,
-               100.0 * mean.paper_success, mean.chaos, mean.chaos / mean.nominal, mean.seconds);
+    fmt::print(
+        "{:<10} {:>5} {:<14} {:>9.4f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.0f}% {:>9.4f} {:>7.2f} {:>7.1f}\n",
+        name, "mean", "", mean.nominal, 100.0 * mean.success, mean.mean, mean.mean / mean.nominal,
+        100.0 * mean.paper_success, mean.chaos, mean.chaos / mean.nominal, mean.seconds);
   }
   double success = 0.0, seconds = 0.0, worst = 1.0;
   for (const Row& r : all) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <optional>
 
 #include "dloplan/common/error.hpp"
@@ -12,10 +13,12 @@
 #include "dloplan/io/atomic_file.hpp"
 #include "dloplan/io/evaluation_file.hpp"
 #include "dloplan/io/export.hpp"
+#include "dloplan/io/observation.hpp"
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/io/trajectory.hpp"
 #include "dloplan/planner/memory.hpp"
+#include "dloplan/planner/replan.hpp"
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/evaluation.hpp"
 #include "dloplan/render/animation.hpp"
@@ -101,7 +104,7 @@ int runSimulate(const SimulateArgs& args) {
   refuseOverwritingInput(args.output, {args.task, args.plan});
   const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
 
-  const RodSystem system = restingSystem(task.material, task.nominal);
+  const RodSystem system = nominalSystem(task.material, task.rope());
   const Dynamics integrator = task.dynamics();
   const Trajectory trajectory =
       recordTrajectory(integrator, system.rod, system.initial, schedule, plan.theta, args.every);
@@ -147,23 +150,29 @@ void checkThreads(int threads) {
 
 }  // namespace
 
-int runPlan(const PlanArgs& args) {
-  checkThreads(args.threads);
-  refuseOverwritingInput(args.output, {args.task});
-  if (!args.render.empty()) {
-    if (!isAnimationPath(args.render)) pictureOrAnimation(args.render, "--render");  // before planning
-    refuseOverwritingInput(args.render, {args.task});
-    if (args.render == args.output) throw InputError("--render", "must differ from -o");
-  }
-  Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
-  if (args.seed) task.robust.seed = *args.seed;
-  printWarnings(task, args.task, args.quiet);
-  const PlanningTask planning = task.planningTask();
-  PlannerOptions options;
-  options.mppi = task.mppi;
-  options.refine = task.refine;
-  options.screening = task.screening;
-  options.threads = args.threads;
+namespace {
+
+// What `plan` and `replan` share: how the planner runs and where its plan goes.
+struct PlannerRun {
+  std::string task_path;
+  std::string output;
+  std::string render;
+  int threads = 0;
+  std::optional<double> time_limit;
+  bool quiet = false;
+  bool reproducible = false;
+};
+using Solve =
+    std::function<PlannerSummary(const PlanningTask&, const PlannerOptions&, const PlannerCallback&)>;
+
+// Runs `solve` on `planning` with the task's solver settings, Ctrl-C and the time limit,
+// prints progress and the outcome, writes the plan (with `extra_stats` under "stats") and its
+// picture. `render_task` is the task the picture is drawn for.
+int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask& planning,
+                  const PlannerRun& args, const Solve& solve,
+                  const nlohmann::json& extra_stats = nlohmann::json::object(),
+                  const std::function<void()>& after_writing = {}) {
+  PlannerOptions options = task.plannerOptions(args.threads);
   options.interrupt = &g_interrupted;
   if (args.time_limit) {
     if (!(*args.time_limit > 0.0)) {
@@ -176,7 +185,7 @@ int runPlan(const PlanArgs& args) {
   const MemoryEstimate memory = estimatePlanMemory(planning, options);
   if (const auto available = availableMemoryBytes();
       available && memory.bytes > static_cast<double>(*available)) {
-    loadNamed(args.task, [&](const std::string&) -> int {
+    loadNamed(args.task_path, [&](const std::string&) -> int {
       throw InputError(memory.largest().field,
                        fmt::format("the plan needs about {} of memory ({}), more than the {} available "
                                    "here; lower {}",
@@ -221,7 +230,7 @@ int runPlan(const PlanArgs& args) {
                  e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
     }
   };
-  const PlannerSummary summary = plan(planning, options, progress);
+  const PlannerSummary summary = solve(planning, options, progress);
   const int stopped_exit = g_interrupted.load() ? 130 : 0;
   if (!summary.hasResult()) {
     fmt::print(stderr, "dloplan: error: stopped before any grasp sequence was searched; no plan written\n");
@@ -236,16 +245,22 @@ int runPlan(const PlanArgs& args) {
   }
   PlanMemory recorded{memory.bytes, std::nullopt};
   if (const auto peak = peakResidentBytes()) recorded.peak_bytes = *peak;
-  const Plan result = makePlan(summary, planning, args.threads, args.reproducible, recorded);
+  Plan result = makePlan(summary, planning, args.threads, args.reproducible, recorded);
+  if (!extra_stats.empty()) {
+    nlohmann::json stats = nlohmann::json::parse(result.stats_json);
+    stats.update(extra_stats);
+    result.stats_json = stats.dump();
+  }
   writeFileAtomically(args.output, planToJson(result));
+  if (after_writing) after_writing();
   if (!args.quiet) {
     for (const std::string& line : summary.warnings) fmt::print(stderr, "dloplan: warning: plan: {}\n", line);
   }
   if (!args.render.empty()) {
     if (isAnimationPath(args.render)) {
-      renderAnimationToFile(task, result, AnimationOptions{}, args.render);
+      renderAnimationToFile(render_task, result, AnimationOptions{}, args.render);
     } else {
-      renderPlanToFile(task, result, RenderOptions{}, args.render);
+      renderPlanToFile(render_task, result, RenderOptions{}, args.render);
     }
     if (!args.quiet) fmt::print(stderr, "dloplan: wrote {}\n", args.render);
   }
@@ -253,7 +268,10 @@ int runPlan(const PlanArgs& args) {
     const SequenceOutcome& best = summary.best();
     fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1,
                summary.sequences.size(), sequenceText(best.sequence));
-    std::string stages = fmt::format("cost {:.6g} at zero control", best.initial_cost);
+    const auto chosen = static_cast<std::size_t>(summary.chosen);
+    const bool warm = chosen < planning.warm_starts.size() && planning.warm_starts[chosen].size() != 0;
+    std::string stages = fmt::format("cost {:.6g} at {}", best.initial_cost,
+                                     warm ? "the plan's own controls" : "zero control");
     if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost);
     if (best.refined) {
       stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})", best.refine.final_cost,
@@ -291,6 +309,105 @@ int runPlan(const PlanArgs& args) {
     }
   }
   return stopped_exit;
+}
+
+void checkRenderPath(const std::string& render, const std::string& output,
+                     std::initializer_list<std::string> inputs) {
+  if (render.empty()) return;
+  if (!isAnimationPath(render)) pictureOrAnimation(render, "--render");  // before planning
+  refuseOverwritingInput(render, inputs);
+  if (render == output) throw InputError("--render", "must differ from -o");
+}
+
+}  // namespace
+
+int runPlan(const PlanArgs& args) {
+  checkThreads(args.threads);
+  refuseOverwritingInput(args.output, {args.task});
+  checkRenderPath(args.render, args.output, {args.task});
+  Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
+  if (args.seed) task.robust.seed = *args.seed;
+  printWarnings(task, args.task, args.quiet);
+  const PlannerRun run{args.task,       args.output, args.render,      args.threads,
+                       args.time_limit, args.quiet,  args.reproducible};
+  return solveAndWrite(task, task, task.planningTask(), run,
+                       [](const PlanningTask& planning, const PlannerOptions& options,
+                          const PlannerCallback& progress) { return plan(planning, options, progress); });
+}
+
+int runReplan(const ReplanArgs& args) {
+  checkThreads(args.threads);
+  refuseOverwritingInput(args.output, {args.task, args.plan, args.observed});
+  if (!args.task_output.empty()) {
+    refuseOverwritingInput(args.task_output, {args.task, args.plan, args.observed});
+    if (args.task_output == args.output) throw InputError("--task-out", "must differ from -o");
+  }
+  checkRenderPath(args.render, args.output, {args.task, args.plan, args.observed});
+  auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  if (args.seed) task.robust.seed = *args.seed;
+  if (args.perturbation_std && !(*args.perturbation_std >= 0.0 && *args.perturbation_std <= M_PI)) {
+    throw InputError("--perturbation-std",
+                     fmt::format("must be between 0 and π rad, got {}", *args.perturbation_std));
+  }
+  if (args.after < 1 || args.after >= schedule.numSteps()) {
+    throw InputError("--after",
+                     fmt::format("the plan has {} grasp steps, so 1 to {} of them can have run; got {}",
+                                 schedule.numSteps(), schedule.numSteps() - 1, args.after));
+  }
+  const double rope_length = task.rest_length * (task.num_masses - 1);
+  const RopeObservation observation =
+      loadNamed(args.observed, [&](const std::string& p) { return loadObservation(p, rope_length); });
+
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const RodState expected = stateAfterSteps(task.dynamics(), nominal, schedule, plan.theta, args.after);
+  const Eigen::Matrix2Xd rest = task.rope().restShape();
+  const ObservedRope observed = observeRope(observation, expected.x, rest, task.rest_length);
+  if (!args.quiet) {
+    if (observed.flipped) {
+      fmt::print(stderr, "dloplan: {}: the positions run from the rope's other end; reversed them\n",
+                 args.observed);
+    }
+    fmt::print(
+        stderr,
+        "dloplan: observed rope after {} of {} steps: {:.3g} mm RMS from where the plan expected it{}\n",
+        args.after, schedule.numSteps(), 1e3 * observed.rms_to_expected,
+        observation.previous ? ", velocities from the earlier frame" : ", at rest");
+  }
+
+  const RemainingPlan remaining = remainingSteps(schedule, plan.theta, args.after);
+  ReplanOptions replan_options;
+  replan_options.search = args.search;
+  if (args.perturbation_std) replan_options.perturbation_std = *args.perturbation_std;
+  const PlanningTask original = task.planningTask();
+  const PlanningTask next = replanningTask(original, observed.rope, remaining, replan_options);
+  // The task of the observed rope: what simulate, evaluate and render need for the new plan.
+  Task observed_task = task;
+  observed_task.initial = observed.rope.shape;
+  observed_task.nominal = observed.rope.shape;
+  observed_task.rest = rest;
+  const nlohmann::json replan_stats = {
+      {"replan",
+       {{"after", args.after},
+        {"search", args.search},
+        {"flipped", observed.flipped},
+        {"velocity", observation.previous ? "from the earlier frame" : "at rest"},
+        {"observed_rms_to_expected", observed.rms_to_expected},
+        {"perturbation_std", next.ensemble.perturbation_std}}}};
+  const PlannerRun run{args.task,       args.output, args.render,      args.threads,
+                       args.time_limit, args.quiet,  args.reproducible};
+  return solveAndWrite(
+      task, observed_task, next, run,
+      [&](const PlanningTask& /*planning*/, const PlannerOptions& options, const PlannerCallback& progress) {
+        return replan(original, observed.rope, remaining, replan_options, options, progress);
+      },
+      replan_stats,
+      [&] {
+        if (args.task_output.empty()) return;
+        writeFileAtomically(args.task_output,
+                            taskWithRope(readFile(args.task, args.task), observed.rope.shape, rest));
+        if (!args.quiet)
+          fmt::print(stderr, "dloplan: wrote {} (the task of the observed rope)\n", args.task_output);
+      });
 }
 
 namespace {
@@ -354,7 +471,7 @@ int runEvaluate(const EvaluateArgs& args) {
   options.tolerance = args.tolerance;
   options.threads = args.threads;
   const Dynamics dynamics = task.dynamics();
-  report.result = evaluateControl(dynamics, task.material, task.nominal, task.target, task.weights.goal,
+  report.result = evaluateControl(dynamics, task.material, task.rope(), task.target, task.weights.goal,
                                   schedule, plan.theta, options);
   const EvaluationResult& r = report.result;
   const std::string what = fmt::format("evaluate (worst of {} systems)", r.systems);
@@ -368,7 +485,7 @@ int runEvaluate(const EvaluateArgs& args) {
     return 3;
   }
   if (args.sweep) {
-    report.sweep = evaluateSweep(dynamics, task.material, task.nominal, task.target, task.weights.goal,
+    report.sweep = evaluateSweep(dynamics, task.material, task.rope(), task.target, task.weights.goal,
                                  schedule, plan.theta, options, kDefaultSweep);
   }
   writeFileAtomically(args.output, evaluationToJson(report));
@@ -453,7 +570,7 @@ int runExport(const ExportArgs& args) {
   refuseOverwritingInput(args.output, {args.task, args.plan});
   const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
 
-  const RodSystem system = restingSystem(task.material, task.nominal);
+  const RodSystem system = nominalSystem(task.material, task.rope());
   const Dynamics integrator = task.dynamics();
   const GripperExport exported =
       exportGrippers(integrator, system.rod, system.initial, schedule, plan.theta, args.rate, "--rate");

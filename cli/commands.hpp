@@ -25,6 +25,23 @@ struct PlanArgs {
   bool reproducible = false;  // no wall-clock times or thread count in the plan
 };
 
+struct ReplanArgs {
+  std::string task;
+  std::string plan;
+  std::string observed;
+  int after = 0;  // grasp steps of the plan already executed
+  std::string output;
+  std::string task_output;  // optional: the task of the observed rope, for simulate/evaluate/render
+  bool search = false;
+  std::optional<double> perturbation_std;  // default: ReplanOptions'
+  std::optional<std::uint64_t> seed;
+  std::optional<double> time_limit;
+  std::string render;
+  int threads = 0;
+  bool quiet = false;
+  bool reproducible = false;
+};
+
 struct EvaluateArgs {
   std::string task;
   std::string plan;
@@ -73,6 +90,7 @@ struct ExportArgs {
 // Each returns the process exit code; input errors are thrown as InputError.
 int runSimulate(const SimulateArgs& args);
 int runPlan(const PlanArgs& args);
+int runReplan(const ReplanArgs& args);
 int runEvaluate(const EvaluateArgs& args);
 int runRender(const RenderArgs& args);
 int runExport(const ExportArgs& args);

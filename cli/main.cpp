@@ -65,6 +65,32 @@ int main(int argc, char** argv) {
                "and seed give a byte-identical plan");
   pl->add_flag("-q,--quiet", plan.quiet, "Print nothing but errors");
 
+  dloplan::cli::ReplanArgs replan;
+  CLI::App* rp = app.add_subcommand(
+      "replan",
+      "After some grasp steps of a plan have run: refine the rest of it from where the camera saw the rope "
+      "(docs/closed_loop.md).");
+  rp->add_option("task", replan.task, "Task file (JSON) of the plan")->required();
+  rp->add_option("--plan", replan.plan, "Plan file (JSON) being executed")->required();
+  rp->add_option("--observed", replan.observed,
+                 "Observation file (JSON): {\"positions\": [[x, y], ...]}, optionally an earlier frame")
+      ->required();
+  rp->add_option("--after", replan.after, "How many grasp steps of the plan have run")->required();
+  rp->add_option("-o,--output", replan.output, "Plan of the remaining steps to write (JSON)")->required();
+  rp->add_option("--task-out", replan.task_output,
+                 "Also write the task of the observed rope (for simulate, evaluate, render of the new plan)");
+  rp->add_flag("--search", replan.search, "Also re-choose the remaining grasp points (MPPI over them first)");
+  rp->add_option(
+      "--perturbation-std", replan.perturbation_std,
+      "σ (rad) of the perturbed copies around the observed rope (default 0.05: the camera's uncertainty)");
+  rp->add_option("--seed", replan.seed, "Seed of the perturbed systems (default: the task's robust.seed)")
+      ->check(kSeed);
+  rp->add_option("--threads", replan.threads, "Worker threads (default: all cores)");
+  rp->add_option("--time-limit", replan.time_limit, "Stop after S seconds and write the best plan so far");
+  rp->add_option("--render", replan.render, "Also draw the new plan into OUT.png|OUT.svg|OUT.pdf|OUT.html");
+  rp->add_flag("--reproducible", replan.reproducible, "No wall-clock times in the plan: byte-identical runs");
+  rp->add_flag("-q,--quiet", replan.quiet, "Print nothing but errors");
+
   dloplan::cli::EvaluateArgs evaluate;
   CLI::App* ev =
       app.add_subcommand("evaluate", "Apply a plan to new perturbed ropes and report its robustness.");
@@ -152,6 +178,7 @@ int main(int argc, char** argv) {
   try {
     if (sim->parsed()) return dloplan::cli::runSimulate(simulate);
     if (pl->parsed()) return dloplan::cli::runPlan(plan);
+    if (rp->parsed()) return dloplan::cli::runReplan(replan);
     if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
     if (rd->parsed()) return dloplan::cli::runRender(render);
     if (ex->parsed()) return dloplan::cli::runExport(exporting);

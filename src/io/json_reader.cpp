@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/model/polyline.hpp"
 
 namespace dloplan::detail {
 
@@ -200,6 +201,29 @@ void ObjectReader::finish() const {
       message += fmt::format("; known here: {}", fmt::join(known_, ", "));
     throw InputError(field(key), message);
   }
+}
+
+Eigen::Matrix2Xd readPolyline(const json* value, const std::string& field) {
+  if (value == nullptr) throw InputError(field, "is required: a list of points [[x, y], ...]");
+  if (!value->is_array())
+    throw InputError(field, "must be a list of points [[x, y], ...], got " + detail::describe(*value));
+  if (value->size() < 2)
+    throw InputError(field, fmt::format("needs at least 2 points, got {}", value->size()));
+  Eigen::Matrix2Xd points(2, static_cast<Eigen::Index>(value->size()));
+  for (std::size_t i = 0; i < value->size(); ++i) {
+    const json& p = (*value)[i];
+    const std::string name = fmt::format("{}[{}]", field, i);
+    if (!p.is_array() || p.size() != 2)
+      throw InputError(name, "must be a point [x, y], got " + detail::describe(p));
+    points(0, static_cast<Eigen::Index>(i)) = detail::toNumber(p[0], name + "[0]");
+    points(1, static_cast<Eigen::Index>(i)) = detail::toNumber(p[1], name + "[1]");
+  }
+  const double length = arcLength(points);
+  if (!(length > 0.0)) throw InputError(field, "has zero length: all points coincide");
+  // Coordinates of about 1e154 m overflow the edge lengths; resampling would then make NaN.
+  if (!std::isfinite(length))
+    throw InputError(field, "is too long: its length overflows (coordinates are in m)");
+  return points;
 }
 
 }  // namespace dloplan::detail

@@ -24,6 +24,10 @@ double toNumber(const json& value, const std::string& field);
 // A whole number within [min, max].
 int toInteger(const json& value, const std::string& field, int min, int max);
 
+// A polyline [[x, y], ...] of at least 2 points, of finite non-zero length; `value` nullptr:
+// the field is missing.
+Eigen::Matrix2Xd readPolyline(const json* value, const std::string& field);
+
 // One grasp step: 1 or 2 grasp points in [0, max_point] whose pairs do not share a mass.
 GraspStep readGraspStep(const json& value, const std::string& field, int max_point);
 

@@ -15,11 +15,13 @@ namespace {
 
 using detail::json;
 using detail::ObjectReader;
+using detail::readPolyline;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMaxMasses = 10000;
 constexpr std::size_t kMaxSequences = 100000;
 constexpr double kLengthWarning = 0.02;
 constexpr double kAbstractedDt = 0.05;
+constexpr double kSameRope = 0.1;  // lengths further apart than this are not the same rope
 
 // Where node i of the rope comes from in the file: the point itself when the file has one per
 // mass, else the polyline as a whole.
@@ -27,27 +29,32 @@ std::string polylineFieldAt(const char* field, Eigen::Index file_points, int n, 
   return file_points == n ? fmt::format("{}[{}]", field, i) : std::string(field);
 }
 
-Eigen::Matrix2Xd readPolyline(const json* value, const std::string& field) {
-  if (value == nullptr) throw InputError(field, "is required: a list of points [[x, y], ...]");
-  if (!value->is_array())
-    throw InputError(field, "must be a list of points [[x, y], ...], got " + detail::describe(*value));
-  if (value->size() < 2)
-    throw InputError(field, fmt::format("needs at least 2 points, got {}", value->size()));
-  Eigen::Matrix2Xd points(2, static_cast<Eigen::Index>(value->size()));
-  for (std::size_t i = 0; i < value->size(); ++i) {
-    const json& p = (*value)[i];
-    const std::string name = fmt::format("{}[{}]", field, i);
-    if (!p.is_array() || p.size() != 2)
-      throw InputError(name, "must be a point [x, y], got " + detail::describe(p));
-    points(0, static_cast<Eigen::Index>(i)) = detail::toNumber(p[0], name + "[0]");
-    points(1, static_cast<Eigen::Index>(i)) = detail::toNumber(p[1], name + "[1]");
+// A rope rebuilt from a file's polyline must be a real polyline: finite, no edge lost to
+// rounding (a tiny rest length far from the origin), and never turning back on itself
+// (κ = 2 tan(φ/2) is infinite at φ = ±180°).
+void checkRebuilt(const Eigen::Matrix2Xd& rope, double rest_length, const char* field,
+                  Eigen::Index file_points) {
+  const int n = static_cast<int>(rope.cols());
+  for (int e = 0; e + 1 < n; ++e) {
+    const double edge = (rope.col(e + 1) - rope.col(e)).norm();
+    if (!std::isfinite(edge) || !(edge > 0.5 * rest_length)) {
+      throw InputError("rod.rest_length", fmt::format("{:g} m cannot be represented at the rope's "
+                                                      "coordinates (edge {} comes out {:g} m long)",
+                                                      rest_length, e, edge));
+    }
   }
-  const double length = arcLength(points);
-  if (!(length > 0.0)) throw InputError(field, "has zero length: all points coincide");
-  // Coordinates of about 1e154 m overflow the edge lengths; resampling would then make NaN.
-  if (!std::isfinite(length))
-    throw InputError(field, "is too long: its length overflows (coordinates are in m)");
-  return points;
+  for (int i = 1; i + 1 < n; ++i) {
+    // By the cosine of the turn: κ itself is 0/0 there and its rounding is arbitrary.
+    const Eigen::Vector2d a = rope.col(i) - rope.col(i - 1);
+    const Eigen::Vector2d b = rope.col(i + 1) - rope.col(i);
+    if (!(a.dot(b) > std::cos(179.0 * M_PI / 180.0) * a.norm() * b.norm())) {
+      throw InputError(
+          polylineFieldAt(field, file_points, n, i),
+          fmt::format("the rope turns back on itself at mass {} (a bend of about 180°), where its "
+                      "bending energy is singular; open the fold a little",
+                      i));
+    }
+  }
 }
 
 // `polyline` with exactly n points: as given, or resampled by arc length.
@@ -247,31 +254,26 @@ Task parseTask(std::string_view json_text) {
   task.initial = toMassCount(initial_points, n, "initial", task.warnings);
   task.target = toMassCount(target_points, n, "target", task.warnings);
   const double initial_length = arcLength(initial_points);
-  task.rest_length = rod.positiveNumber("rest_length", initial_length / (n - 1));
+  // A rope moved by earlier steps rests in another shape than it lies in; its length is the
+  // rest shape's.
+  const json* rest_value = top.find("rest");
+  const Eigen::Matrix2Xd rest_points =
+      rest_value != nullptr ? readPolyline(rest_value, "rest") : Eigen::Matrix2Xd();
+  const double own_length = rest_value != nullptr ? arcLength(rest_points) : initial_length;
+  task.rest_length = rod.positiveNumber("rest_length", own_length / (n - 1));
   rod.finish();
   task.nominal = nominalShape(task.initial, task.rest_length);
-  // The rebuilt rope must be a real polyline: finite, no edge lost to rounding (a tiny rest
-  // length far from the origin), and never turning back on itself (κ = 2 tan(φ/2) is infinite
-  // at φ = ±180°).
-  for (int e = 0; e + 1 < n; ++e) {
-    const double edge = (task.nominal.col(e + 1) - task.nominal.col(e)).norm();
-    if (!std::isfinite(edge) || !(edge > 0.5 * task.rest_length)) {
-      throw InputError("rod.rest_length", fmt::format("{:g} m cannot be represented at the rope's "
-                                                      "coordinates (edge {} comes out {:g} m long)",
-                                                      task.rest_length, e, edge));
+  checkRebuilt(task.nominal, task.rest_length, "initial", initial_points.cols());
+  if (rest_value != nullptr) {
+    const double apart = initial_length / arcLength(rest_points) - 1.0;
+    if (std::abs(apart) > kSameRope) {
+      throw InputError("rest",
+                       fmt::format("is {:.4g} m long, the rope lies {:.4g} m long in `initial` ({:+.0f} %): "
+                                   "more than {:.0f} % apart, so not the same rope",
+                                   arcLength(rest_points), initial_length, 100.0 * apart, 100.0 * kSameRope));
     }
-  }
-  for (int i = 1; i + 1 < n; ++i) {
-    // By the cosine of the turn: κ itself is 0/0 there and its rounding is arbitrary.
-    const Eigen::Vector2d a = task.nominal.col(i) - task.nominal.col(i - 1);
-    const Eigen::Vector2d b = task.nominal.col(i + 1) - task.nominal.col(i);
-    if (!(a.dot(b) > std::cos(179.0 * M_PI / 180.0) * a.norm() * b.norm())) {
-      throw InputError(
-          polylineFieldAt("initial", initial_points.cols(), n, i),
-          fmt::format("the rope turns back on itself at mass {} (a bend of about 180°), where its "
-                      "bending energy is singular; open the fold a little",
-                      i));
-    }
+    task.rest = nominalShape(toMassCount(rest_points, n, "rest", task.warnings), task.rest_length);
+    checkRebuilt(task.rest, task.rest_length, "rest", rest_points.cols());
   }
 
   const double rope_length = task.rest_length * (n - 1);
@@ -364,7 +366,8 @@ Task parseTask(std::string_view json_text) {
     throw InputError("grasps." + e.field(), std::string(e.what()).substr(e.field().size() + 2));
   }
 
-  task.stability = estimateStability(Rod::restingIn(task.material, task.nominal), task.nominal);
+  const Eigen::Matrix2Xd& rest_shape = task.rest.size() != 0 ? task.rest : task.nominal;
+  task.stability = estimateStability(Rod::restingIn(task.material, rest_shape), rest_shape);
   // Implicit Euler is stable at any step; the explicit bound concerns the full model only.
   if (abstracted) return task;
   if (!(task.stability.max_dt > 0.0)) {
@@ -395,6 +398,7 @@ PlanningTask Task::planningTask() const {
   PlanningTask p;
   p.material = material;
   p.nominal = nominal;
+  p.rest = rest;
   p.target = target;
   p.sequences = grasps.sequences;
   p.duration = grasps.duration;
@@ -408,6 +412,28 @@ PlanningTask Task::planningTask() const {
   p.weights = weights;
   p.model = model;
   return p;
+}
+
+std::string taskWithRope(std::string_view task_json, const Eigen::Matrix2Xd& initial,
+                         const Eigen::Matrix2Xd& rest) {
+  json root = detail::parseJson(task_json);
+  const auto points = [](const Eigen::Matrix2Xd& polyline) {
+    json out = json::array();
+    for (Eigen::Index i = 0; i < polyline.cols(); ++i) out.push_back({polyline(0, i), polyline(1, i)});
+    return out;
+  };
+  root["initial"] = points(initial);
+  root["rest"] = points(rest);
+  return root.dump(2) + "\n";
+}
+
+PlannerOptions Task::plannerOptions(int threads) const {
+  PlannerOptions options;
+  options.mppi = mppi;
+  options.refine = refine;
+  options.screening = screening;
+  options.threads = threads;
+  return options;
 }
 
 Task loadTask(const std::filesystem::path& path) {

@@ -43,7 +43,7 @@ void collectWarnings(const PlanningTask& task, PlannerSummary& summary) {
   }
   if (!summary.hasResult() || !std::isfinite(summary.best().cost)) return;
   const SequenceOutcome& best = summary.best();
-  const RodSystem nominal = restingSystem(task.material, task.nominal);
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
   RolloutHealth health;
   (void)simulateRollout(task.dynamics(), nominal.rod, nominal.initial, task.schedule(best.sequence),
                         best.theta, {}, &health);
@@ -54,15 +54,26 @@ void collectWarnings(const PlanningTask& task, PlannerSummary& summary) {
 
 }  // namespace
 
+Eigen::VectorXd PlanningTask::startingControl(int index) const {
+  const int size = schedule(sequences.at(static_cast<std::size_t>(index))).parameterCount();
+  if (static_cast<std::size_t>(index) < warm_starts.size() &&
+      warm_starts[static_cast<std::size_t>(index)].size() != 0) {
+    const Eigen::VectorXd& warm = warm_starts[static_cast<std::size_t>(index)];
+    DLOPLAN_ASSERT(warm.size() == size, "a warm start must fit its sequence's schedule");
+    return warm;
+  }
+  return Eigen::VectorXd::Zero(size);
+}
+
 RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
-  return {makeEnsemble(material, nominal, ensemble, EnsemblePurpose::kOptimization), schedule(sequence),
+  return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization), schedule(sequence),
           Objective(weights, target, dt), dynamics()};
 }
 
 RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence) const {
   EnsembleOptions refine = ensemble;
   if (refine_systems > 0) refine.systems = refine_systems;
-  return {makeEnsemble(material, nominal, refine, EnsemblePurpose::kOptimization), schedule(sequence),
+  return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization), schedule(sequence),
           Objective(weights, target, dt), dynamics()};
 }
 
@@ -70,7 +81,7 @@ RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence) con
   DLOPLAN_ASSERT(validation_systems > 0, "no validation systems");
   EnsembleOptions held_out = ensemble;
   held_out.systems = validation_systems;
-  return {makeEnsemble(material, nominal, held_out, EnsemblePurpose::kValidation), schedule(sequence),
+  return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation), schedule(sequence),
           Objective(weights, target, dt), dynamics()};
 }
 
@@ -226,8 +237,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       alive[static_cast<std::size_t>(s)] = s;
       SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
-      states[static_cast<std::size_t>(s)].mean =
-          Eigen::VectorXd::Zero(task.schedule(outcome.sequence).parameterCount());
+      states[static_cast<std::size_t>(s)].mean = task.startingControl(s);
     }
     for (int r = 0; r < rounds && !interrupted(); ++r) {
       for (const int s : alive) {
@@ -319,7 +329,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
     for (int s = 0; s < count; ++s) {
       SequenceOutcome outcome;
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
-      outcome.theta = Eigen::VectorXd::Zero(task.schedule(outcome.sequence).parameterCount());
+      outcome.theta = task.startingControl(s);
       Refinement(task, options, s, outcome, summary)
           .run(options.refine.max_iterations, options, count, best, total, callback, summary);
       outcome.initial_cost = outcome.refine.initial_cost;

@@ -35,20 +35,55 @@ RodSystem restingSystem(const RodMaterial& material, const Eigen::Matrix2Xd& sha
   return system;
 }
 
-Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleOptions& options,
-                                EnsemblePurpose purpose, int index) {
-  DLOPLAN_ASSERT(index >= 0, "system index must be non-negative");
-  const NormalStream stream(options.seed, static_cast<std::uint32_t>(purpose),
-                            static_cast<std::uint32_t>(index), kShapeStream);
-  Eigen::VectorXd angles = edgeAngles(nominal);
+RodSystem nominalSystem(const RodMaterial& material, const NominalRope& rope) {
+  if (rope.relaxed() && rope.velocity.size() == 0) return restingSystem(material, rope.shape);
+  DLOPLAN_ASSERT(rope.restShape().cols() == rope.shape.cols(), "rest and current shape differ in size");
+  RodSystem system{Rod::restingIn(material, rope.restShape()), RodState(static_cast<int>(rope.shape.cols()))};
+  system.initial.x = rope.shape;
+  if (rope.velocity.size() != 0) {
+    DLOPLAN_ASSERT(rope.velocity.cols() == rope.shape.cols(), "velocity and shape differ in size");
+    system.initial.v = rope.velocity;
+  }
+  return system;
+}
+
+namespace {
+
+// `shape` rebuilt from mass 0 with every edge angle offset by the draws of `stream`.
+Eigen::Matrix2Xd offsetAngles(const Eigen::Matrix2Xd& shape, double std, const NormalStream& stream) {
+  Eigen::VectorXd angles = edgeAngles(shape);
   Eigen::VectorXd lengths(angles.size());
   for (Eigen::Index e = 0; e < angles.size(); ++e) {
-    angles(e) += options.perturbation_std * stream.normal(static_cast<std::uint32_t>(e));
-    lengths(e) = (nominal.col(e + 1) - nominal.col(e)).norm();
+    angles(e) += std * stream.normal(static_cast<std::uint32_t>(e));
+    lengths(e) = (shape.col(e + 1) - shape.col(e)).norm();
   }
-  const Eigen::Matrix2Xd rebuilt = polylineFromAngles(nominal.col(0), angles, lengths);
+  return polylineFromAngles(shape.col(0), angles, lengths);
+}
+
+NormalStream shapeStream(const EnsembleOptions& options, EnsemblePurpose purpose, int index) {
+  DLOPLAN_ASSERT(index >= 0, "system index must be non-negative");
+  return {options.seed, static_cast<std::uint32_t>(purpose), static_cast<std::uint32_t>(index), kShapeStream};
+}
+
+}  // namespace
+
+Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleOptions& options,
+                                EnsemblePurpose purpose, int index) {
+  const Eigen::Matrix2Xd rebuilt =
+      offsetAngles(nominal, options.perturbation_std, shapeStream(options, purpose, index));
   if (options.placement == Placement::kFromStart) return rebuilt;
   return bestRigidFit(rebuilt, nominal).apply(rebuilt);
+}
+
+RodSystem perturbedSystem(const RodMaterial& material, const NominalRope& rope,
+                          const EnsembleOptions& options, EnsemblePurpose purpose, int index) {
+  const RodMaterial perturbed = perturbedMaterial(material, options, purpose, index);
+  const Eigen::Matrix2Xd shape = perturbedShape(rope.shape, options, purpose, index);
+  if (rope.relaxed() && rope.velocity.size() == 0) return restingSystem(perturbed, shape);
+  const Eigen::Matrix2Xd rest = rope.relaxed() ? shape
+                                               : offsetAngles(rope.rest, options.perturbation_std,
+                                                              shapeStream(options, purpose, index));
+  return nominalSystem(perturbed, NominalRope(shape, rest, rope.velocity));
 }
 
 RodMaterial perturbedMaterial(const RodMaterial& material, const EnsembleOptions& options,
@@ -62,19 +97,15 @@ RodMaterial perturbedMaterial(const RodMaterial& material, const EnsembleOptions
   return perturbed;
 }
 
-std::vector<RodSystem> makeEnsemble(const RodMaterial& material, const Eigen::Matrix2Xd& nominal,
+std::vector<RodSystem> makeEnsemble(const RodMaterial& material, const NominalRope& rope,
                                     const EnsembleOptions& options, EnsemblePurpose purpose) {
   DLOPLAN_ASSERT(options.systems >= 1, "an ensemble needs at least one system");
   std::vector<RodSystem> systems;
   systems.reserve(static_cast<std::size_t>(options.systems));
   const bool with_nominal = purpose == EnsemblePurpose::kOptimization;
   for (int i = 0; i < options.systems; ++i) {
-    if (with_nominal && i == 0) {
-      systems.push_back(restingSystem(material, nominal));
-    } else {
-      systems.push_back(restingSystem(perturbedMaterial(material, options, purpose, i),
-                                      perturbedShape(nominal, options, purpose, i)));
-    }
+    systems.push_back(with_nominal && i == 0 ? nominalSystem(material, rope)
+                                             : perturbedSystem(material, rope, options, purpose, i));
   }
   return systems;
 }

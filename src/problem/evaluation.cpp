@@ -95,16 +95,16 @@ EvaluationResult evaluateSystems(const Dynamics& integrator, const std::vector<R
 }
 
 EvaluationResult evaluateControl(const Dynamics& integrator, const RodMaterial& material,
-                                 const Eigen::Matrix2Xd& nominal, const Eigen::Matrix2Xd& target,
-                                 double goal_weight, const ControlSchedule& schedule,
-                                 const Eigen::VectorXd& theta, const EvaluationOptions& options) {
-  const auto systems = makeEnsemble(material, nominal, options.systems, EnsemblePurpose::kEvaluation);
+                                 const NominalRope& rope, const Eigen::Matrix2Xd& target, double goal_weight,
+                                 const ControlSchedule& schedule, const Eigen::VectorXd& theta,
+                                 const EvaluationOptions& options) {
+  const auto systems = makeEnsemble(material, rope, options.systems, EnsemblePurpose::kEvaluation);
   return evaluateSystems(integrator, systems, target, goal_weight, schedule, theta, options.tolerance,
                          options.threads);
 }
 
 std::vector<SweepPoint> evaluateSweep(const Dynamics& integrator, const RodMaterial& material,
-                                      const Eigen::Matrix2Xd& nominal, const Eigen::Matrix2Xd& target,
+                                      const NominalRope& rope, const Eigen::Matrix2Xd& target,
                                       double goal_weight, const ControlSchedule& schedule,
                                       const Eigen::VectorXd& theta, const EvaluationOptions& options,
                                       std::span<const double> perturbation_stds) {
@@ -113,7 +113,7 @@ std::vector<SweepPoint> evaluateSweep(const Dynamics& integrator, const RodMater
     EvaluationOptions at = options;
     at.systems.perturbation_std = std;
     points.push_back(
-        {std, evaluateControl(integrator, material, nominal, target, goal_weight, schedule, theta, at)});
+        {std, evaluateControl(integrator, material, rope, target, goal_weight, schedule, theta, at)});
   }
   return points;
 }

@@ -490,7 +490,7 @@ Animation buildAnimation(const Task& task, const Plan& plan, const AnimationOpti
   const ControlSchedule schedule = plan.schedule(task);
   const SymplecticEuler integrator(task.dt);
   const std::vector<RodSystem> ensemble =
-      makeEnsemble(task.material, task.nominal, task.robust, EnsemblePurpose::kOptimization);
+      makeEnsemble(task.material, task.rope(), task.robust, EnsemblePurpose::kOptimization);
 
   Animation a;
   a.description = task.description;

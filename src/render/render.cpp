@@ -101,7 +101,7 @@ Scene buildScene(const Task& task, const Plan& plan) {
   const ControlSchedule schedule = plan.schedule(task);
   const Dynamics integrator = task.dynamics();
   const std::vector<RodSystem> systems =
-      makeEnsemble(task.material, task.nominal, task.robust, EnsemblePurpose::kOptimization);
+      makeEnsemble(task.material, task.rope(), task.robust, EnsemblePurpose::kOptimization);
 
   Scene scene;
   scene.initial = task.nominal;

@@ -490,6 +490,137 @@ TEST_F(Cli, PlanAndEvaluateRefuseBadArguments) {
   EXPECT_FALSE(fs::exists(work_ / "eval.json"));
 }
 
+// ---- replan ----------------------------------------------------------------------------
+
+// Three short grasp steps on 8 masses; `replan` after one or two of them.
+const char* kThreeStepTask = R"({
+  "rod": {"num_masses": 8},
+  "initial": [[0.0, 0.0], [0.14, 0.0]],
+  "target": [[0.0, 0.006], [0.14, 0.006]],
+  "grasps": {"points": [0, 3, 6], "sequences": [[[0], [6], [3]], [[6], [0], [3]]], "duration": 0.05},
+  "robust": {"systems": 2, "validation_systems": 2},
+  "mppi": {"iterations": 0},
+  "refine": {"max_iterations": 4}
+})";
+
+class CliReplan : public Cli {
+ protected:
+  void SetUp() override {
+    Cli::SetUp();
+    writeText(work_ / "task.json", kThreeStepTask);
+    ASSERT_EQ(run("plan task.json -o plan.json -q").code, 0);
+    ASSERT_EQ(run("simulate task.json --plan plan.json -o traj.json -q").code, 0);
+    // What the camera sees after step 1 (t = 0.05 s): the masses, and 10 ms before.
+    const json traj = json::parse(readText(work_ / "traj.json"));
+    const json& times = traj["times"];
+    for (std::size_t f = 0; f < times.size(); ++f) {
+      if (std::abs(times[f].get<double>() - 0.05) < 1e-9) after_one_ = traj["positions"][f];
+      if (std::abs(times[f].get<double>() - 0.04) < 1e-9) before_ = traj["positions"][f];
+    }
+    ASSERT_FALSE(after_one_.is_null());
+    ASSERT_FALSE(before_.is_null());
+    writeText(work_ / "obs.json", json({{"positions", after_one_}}).dump());
+  }
+  json after_one_;
+  json before_;
+};
+
+TEST_F(CliReplan, ReplansTheRemainingStepsFromTheObservedRope) {
+  const Result r =
+      run("replan task.json --plan plan.json --observed obs.json --after 1 -o next.json "
+          "--task-out next_task.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("observed rope after 1 of 3 steps"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("at the plan's own controls"), std::string::npos) << r.err;
+  const json plan = json::parse(readText(work_ / "plan.json"));
+  const json next = json::parse(readText(work_ / "next.json"));
+  ASSERT_EQ(next["sequence"].size(), 2U);
+  EXPECT_EQ(next["sequence"][0], plan["sequence"][1]);
+  const json& stats = next["stats"]["replan"];
+  EXPECT_EQ(stats["after"], 1);
+  EXPECT_EQ(stats["flipped"], false);
+  EXPECT_EQ(stats["velocity"], "at rest");
+  EXPECT_LT(stats["observed_rms_to_expected"].get<double>(), 1e-3);
+  // Refined from the remaining controls, never worse on its own ensemble.
+  const json& outcome = next["stats"]["sequences"][0];
+  EXPECT_LE(outcome["cost"].get<double>(), outcome["initial_cost"].get<double>());
+  // The task of the observed rope runs the new plan.
+  const Task observed = loadTask(work_ / "next_task.json");
+  ASSERT_EQ(observed.rest.cols(), 8);
+  EXPECT_NEAR(observed.nominal(0, 7), after_one_[7][0].get<double>(), 1e-3);
+  EXPECT_EQ(run("simulate next_task.json --plan next.json -o next_traj.json -q").code, 0);
+  EXPECT_EQ(run("evaluate next_task.json --plan next.json --systems 3 -o next_eval.json -q").code, 0);
+}
+
+TEST_F(CliReplan, AReversedObservationWithAnEarlierFrameIsRecognised) {
+  json reversed = after_one_;
+  std::reverse(reversed.begin(), reversed.end());
+  writeText(work_ / "rev.json",
+            json({{"positions", reversed}, {"previous", {{"positions", before_}, {"seconds_before", 0.01}}}})
+                .dump());
+  const Result r = run("replan task.json --plan plan.json --observed rev.json --after 1 -o next.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("rev.json: the positions run from the rope's other end; reversed them"),
+            std::string::npos)
+      << r.err;
+  const json next = json::parse(readText(work_ / "next.json"));
+  EXPECT_EQ(next["stats"]["replan"]["flipped"], true);
+  EXPECT_EQ(next["stats"]["replan"]["velocity"], "from the earlier frame");
+}
+
+TEST_F(CliReplan, SearchReChoosesTheRemainingGraspPoints) {
+  const Result r =
+      run("replan task.json --plan plan.json --observed obs.json --after 1 --search -o next.json -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json next = json::parse(readText(work_ / "next.json"));
+  // Endings of the task's sequences with two steps: [6][3] and [0][3].
+  EXPECT_EQ(next["stats"]["sequences"].size(), 2U);
+  EXPECT_EQ(next["stats"]["replan"]["search"], true);
+}
+
+TEST_F(CliReplan, BadArgumentsAndObservationsAreRefusedWithNoOutput) {
+  const std::set<std::string> before = workFiles();
+  const auto replan = [&](const std::string& extra) {
+    return run("replan task.json --plan plan.json -o next.json --task-out t.json " + extra);
+  };
+  expectOneErrorLine(replan("--observed obs.json --after 0"),
+                     "--after: the plan has 3 grasp steps, so 1 to 2");
+  expectOneErrorLine(replan("--observed obs.json --after 3"), "--after");
+  expectOneErrorLine(replan("--observed absent.json --after 1"), "absent.json");
+  json few = json::array({after_one_[0], after_one_[3], after_one_[7]});
+  writeText(work_ / "few.json", json({{"positions", few}}).dump());
+  expectOneErrorLine(replan("--observed few.json --after 1"),
+                     "few.json: positions: has 3 points; at least 5");
+  json longer = after_one_;
+  for (json& p : longer) p[0] = 1.5 * p[0].get<double>();
+  writeText(work_ / "long.json", json({{"positions", longer}}).dump());
+  expectOneErrorLine(replan("--observed long.json --after 1"),
+                     "long.json: positions: is 0.2098 m long, the rope 0.14 m (+50 %): more than 10 % off");
+  writeText(work_ / "typo.json", json({{"positions", after_one_}, {"previus", 1}}).dump());
+  expectOneErrorLine(replan("--observed typo.json --after 1"), "typo.json: previus: unknown field");
+  writeText(work_ / "nodt.json",
+            json({{"positions", after_one_}, {"previous", {{"positions", before_}}}}).dump());
+  expectOneErrorLine(replan("--observed nodt.json --after 1"),
+                     "nodt.json: previous.seconds_before: is required");
+  writeText(work_ / "zerodt.json",
+            json({{"positions", after_one_}, {"previous", {{"positions", before_}, {"seconds_before", 0}}}})
+                .dump());
+  expectOneErrorLine(replan("--observed zerodt.json --after 1"),
+                     "previous.seconds_before: must be a positive");
+  writeText(work_ / "bad.json", json({{"positions", "here"}}).dump());
+  expectOneErrorLine(replan("--observed bad.json --after 1"),
+                     "bad.json: positions: must be a list of points");
+  expectOneErrorLine(run("replan task.json --plan plan.json --observed obs.json --after 1 -o obs.json"),
+                     "-o");
+  expectOneErrorLine(
+      run("replan task.json --plan plan.json --observed obs.json --after 1 -o n.json --task-out n.json"),
+      "--task-out: must differ from -o");
+  std::set<std::string> expected = before;
+  for (const char* f : {"few.json", "long.json", "typo.json", "nodt.json", "zerodt.json", "bad.json"})
+    expected.insert(f);
+  EXPECT_EQ(workFiles(), expected);
+}
+
 // ---- render ----------------------------------------------------------------------------
 
 TEST_F(Cli, RenderWritesAPictureAndRefusesAnUnknownFormat) {

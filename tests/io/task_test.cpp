@@ -11,6 +11,8 @@
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/model/polyline.hpp"
+#include "dloplan/model/rod.hpp"
+#include "dloplan/problem/ensemble.hpp"
 #include "support/fixtures.hpp"
 
 namespace dloplan {
@@ -169,6 +171,53 @@ TEST(TaskShape, NominalHasRestLengthEdgesAndTheInitialsDirections) {
   }
 }
 
+TEST(TaskShape, NoRestFieldMeansTheRopeRestsWhereItLies) {
+  const Task task = parseTask(minimalTask().dump());
+  EXPECT_EQ(task.rest.size(), 0);
+  EXPECT_TRUE(task.rope().relaxed());
+}
+
+TEST(TaskShape, RestShapeIsResampledRebuiltAndSetsTheRestLength) {
+  // A rope bent into a quarter circle, at rest when straight (its rest shape, 0.38 m long).
+  json task_json = minimalTask();
+  json bent = json::array();
+  const double radius = 0.38 / (0.5 * M_PI);
+  for (int i = 0; i < 20; ++i) {
+    const double a = 0.5 * M_PI * i / 19.0;
+    bent.push_back({radius * std::sin(a), radius * (1.0 - std::cos(a))});
+  }
+  task_json["initial"] = bent;
+  task_json["rest"] = straightLine(7, 0.38);
+  const Task task = parseTask(task_json.dump());
+  ASSERT_EQ(task.rest.cols(), 20);
+  EXPECT_NEAR(task.rest_length, 0.38 / 19, 1e-15);
+  for (int e = 0; e + 1 < 20; ++e) {
+    EXPECT_NEAR((task.rest.col(e + 1) - task.rest.col(e)).norm(), task.rest_length, 1e-14);
+    EXPECT_NEAR(task.rest(1, e + 1), task.rest(1, 0), 1e-15);  // straight
+  }
+  // The nominal system rests straight but lies bent: its springs are at rest length, its
+  // bending force is not zero.
+  const RodSystem system = nominalSystem(task.material, task.rope());
+  EXPECT_EQ(system.initial.x, task.nominal);
+  EXPECT_NEAR(system.rod.restCurvature().cwiseAbs().maxCoeff(), 0.0, 1e-12);
+  EXPECT_GT(std::abs(curvatureBinormal(task.nominal.col(1) - task.nominal.col(0),
+                                       task.nominal.col(2) - task.nominal.col(1))),
+            0.05);
+}
+
+TEST(TaskShape, TaskWithRopeReplacesInitialAndRestAndKeepsTheRest) {
+  json task_json = minimalTask();
+  task_json["rod"] = {{"friction", 0.4}};
+  const Task task = parseTask(task_json.dump());
+  Eigen::Matrix2Xd moved = task.nominal;
+  moved.row(1).array() += 0.01;
+  const Task next = parseTask(taskWithRope(task_json.dump(), moved, task.nominal));
+  EXPECT_EQ(next.material.friction, 0.4);
+  EXPECT_NEAR((next.nominal - moved).cwiseAbs().maxCoeff(), 0.0, 1e-15);
+  EXPECT_NEAR((next.rest - task.nominal).cwiseAbs().maxCoeff(), 0.0, 1e-15);
+  EXPECT_EQ(next.target, task.target);
+}
+
 TEST(TaskShape, ExplicitRestLengthOverridesTheInitialsLength) {
   json task_json = minimalTask();
   task_json["rod"] = {{"rest_length", 0.019}};
@@ -279,6 +328,21 @@ const std::vector<Case> kCases = {
        t["weights"] = {{"zzzzzzzz", 1}};
      },
      "weights.zzzzzzzz", "known here:"},
+    {"RestNotAList", [](json& t) { t["rest"] = 3; }, "rest", "must be a list of points"},
+    {"RestPointNotXY",
+     [](json& t) {
+       t["rest"] = straightLine(20, 0.38);
+       t["rest"][4] = {0.1};
+     },
+     "rest[4]", "must be a point [x, y]"},
+    {"RestOfAnotherRope", [](json& t) { t["rest"] = straightLine(20, 0.5); }, "rest",
+     "more than 10 % apart, so not the same rope"},
+    {"RestFoldedBackOnItself",
+     [](json& t) {
+       t["rest"] = json::array();
+       for (int i = 0; i < 20; ++i) t["rest"].push_back({i <= 9 ? 0.02 * i : 0.18 - 0.02 * (i - 9), 0.0});
+     },
+     "rest[9]", "turns back on itself at mass 9"},
     {"MissingInitial", [](json& t) { t.erase("initial"); }, "initial", "is required"},
     {"MissingTarget", [](json& t) { t.erase("target"); }, "target", "is required"},
     {"PolylineNotAList", [](json& t) { t["target"] = "S"; }, "target", "must be a list of points"},

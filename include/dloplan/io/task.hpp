@@ -52,14 +52,15 @@ struct Task {
   double rest_length = 0.0;  // m, uniform; default: the initial polyline's length / (N − 1)
   Eigen::Matrix2Xd initial;  // N points: the file's, resampled by arc length if needed
   Eigen::Matrix2Xd nominal;  // the nominal rope: `initial` rebuilt with the rest length
+  Eigen::Matrix2Xd rest;     // `rest` rebuilt the same way; empty: the rope rests in `nominal`
   Eigen::Matrix2Xd target;   // N points
   GraspSettings grasps;
   double dt = 1e-3;
   ModelSettings model;  // "model" and the abstracted model's "abstracted" settings
   EnsembleOptions robust;
-  int refine_systems = 0;       // robust.refine_systems (0: robust.systems)
+  int refine_systems = 0;                                      // robust.refine_systems (0: robust.systems)
   int validation_systems = PlanningTask{}.validation_systems;  // robust.validation_systems
-  bool early_stopping = false;  // refine.early_stopping
+  bool early_stopping = false;                                 // refine.early_stopping
   MppiOptions mppi;
   ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
@@ -73,13 +74,21 @@ struct Task {
   }
   // The integrator of the task's model at its dt.
   [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
-  // What Algorithm 1 needs from the task.
+  // The rope as the task describes it: where it lies and the shape it rests in.
+  [[nodiscard]] NominalRope rope() const { return {nominal, rest}; }
+  // What Algorithm 1 needs from the task, and how its solvers run (on `threads`; 0: all).
   [[nodiscard]] PlanningTask planningTask() const;
+  [[nodiscard]] PlannerOptions plannerOptions(int threads = 0) const;
 };
 
 // Throw InputError with the offending field ("rod.friction: must be >= 0, got -1").
 Task parseTask(std::string_view json_text);
 Task loadTask(const std::filesystem::path& path);
+
+// The task file `task_json` with its rope replaced: `initial` and `rest` set to the given
+// polylines (N points each), everything else as written. The task of a rope observed mid-plan.
+std::string taskWithRope(std::string_view task_json, const Eigen::Matrix2Xd& initial,
+                         const Eigen::Matrix2Xd& rest);
 
 // "rigid_fit" or "from_start", or InputError naming `field`.
 Placement readPlacement(const std::string& text, const std::string& field);

@@ -22,9 +22,14 @@ namespace dloplan {
 // Everything Algorithm 1 needs to know about a task (the task file's content, validated).
 struct PlanningTask {
   RodMaterial material;
-  Eigen::Matrix2Xd nominal;  // the nominal rope's initial shape
+  Eigen::Matrix2Xd nominal;   // the nominal rope's initial shape
+  Eigen::Matrix2Xd rest;      // its rest shape; empty: it rests in `nominal`
+  Eigen::Matrix2Xd velocity;  // its initial velocity; empty: at rest
   Eigen::Matrix2Xd target;
   std::vector<GraspSequence> sequences;
+  // Controls to start from, per sequence (a replan's remaining plan); missing or empty: zero.
+  // MPPI starts its mean there, Gauss–Newton without MPPI its iterate.
+  std::vector<Eigen::VectorXd> warm_starts;
   double duration = 1.0;
   int pieces = 2;
   double settle = 0.0;
@@ -46,6 +51,9 @@ struct PlanningTask {
     return {sequence, duration, pieces, dt, settle};
   }
   [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
+  [[nodiscard]] NominalRope rope() const { return {nominal, rest, velocity}; }
+  // Sequence `index`'s starting control: its warm start, or zero.
+  [[nodiscard]] Eigen::VectorXd startingControl(int index) const;
   // The robust problem of one sequence over the coarse search's ensemble.
   [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
   // The same over the refinement's ensemble.

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "dloplan/model/rod.hpp"
@@ -38,8 +39,27 @@ enum class EnsemblePurpose : std::uint32_t { kOptimization = 1, kEvaluation = 2,
 
 struct RodSystem {
   Rod rod;
-  RodState initial;  // at rest: zero velocity
+  RodState initial;  // zero velocity unless the nominal rope was observed moving
 };
+
+// The rope a plan starts from: where it lies, and the shape it rests in. A relaxed rope (the
+// default) rests where it lies; one already moved by earlier grasp steps does not (the task's
+// `rest`, docs/closed_loop.md). Implicit from a shape: a relaxed rope lying there.
+struct NominalRope {
+  Eigen::Matrix2Xd shape;     // positions now, one column per mass
+  Eigen::Matrix2Xd rest;      // rest shape (same size); empty: rests in `shape`
+  Eigen::Matrix2Xd velocity;  // m/s per mass; empty: at rest
+
+  NominalRope(Eigen::Matrix2Xd shape_now,
+              Eigen::Matrix2Xd rest_shape = {},  // NOLINT(google-explicit-constructor)
+              Eigen::Matrix2Xd velocity_now = {})
+      : shape(std::move(shape_now)), rest(std::move(rest_shape)), velocity(std::move(velocity_now)) {}
+  [[nodiscard]] bool relaxed() const { return rest.size() == 0; }
+  [[nodiscard]] const Eigen::Matrix2Xd& restShape() const { return relaxed() ? shape : rest; }
+};
+
+// The nominal system: a rod resting in the rope's rest shape, lying in its current shape.
+RodSystem nominalSystem(const RodMaterial& material, const NominalRope& rope);
 
 // The nominal rope's shape: `initial` rebuilt from mass 0 with its own edge directions and
 // the given uniform rest length (so every system, nominal included, is built the same way).
@@ -51,13 +71,19 @@ RodSystem restingSystem(const RodMaterial& material, const Eigen::Matrix2Xd& sha
 // The shape of perturbed copy `index` (>= 1 for optimization; any for the other purposes).
 Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleOptions& options,
                                 EnsemblePurpose purpose, int index);
+// Perturbed copy `index` of a rope: its current shape as perturbedShape's, its rest shape
+// rebuilt with the same edge-angle offsets (so a relaxed rope's copy is relaxed too, and a
+// moved one's keeps the same strain), its material as perturbedMaterial's, its velocity the
+// nominal one's.
+RodSystem perturbedSystem(const RodMaterial& material, const NominalRope& rope,
+                          const EnsembleOptions& options, EnsemblePurpose purpose, int index);
 // The material of perturbed copy `index`: α and μ times their drawn factors.
 RodMaterial perturbedMaterial(const RodMaterial& material, const EnsembleOptions& options,
                               EnsemblePurpose purpose, int index);
 
 // Optimization: nominal + systems − 1 perturbed. Evaluation and validation: `options.systems`
 // perturbed.
-std::vector<RodSystem> makeEnsemble(const RodMaterial& material, const Eigen::Matrix2Xd& nominal,
+std::vector<RodSystem> makeEnsemble(const RodMaterial& material, const NominalRope& rope,
                                     const EnsembleOptions& options, EnsemblePurpose purpose);
 
 }  // namespace dloplan

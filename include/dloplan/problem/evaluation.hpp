@@ -50,12 +50,12 @@ EvaluationResult evaluateSystems(const Dynamics& dynamics, const std::vector<Rod
                                  const ControlSchedule& schedule, const Eigen::VectorXd& theta,
                                  double tolerance, int threads = 0);
 
-// A control applied to `options.systems.systems` new perturbed systems of the task's rope (the
+// A control applied to `options.systems.systems` new perturbed copies of the rope (the
 // evaluation purpose). The dynamics' dt must be the schedule's.
 EvaluationResult evaluateControl(const Dynamics& dynamics, const RodMaterial& material,
-                                 const Eigen::Matrix2Xd& nominal, const Eigen::Matrix2Xd& target,
-                                 double goal_weight, const ControlSchedule& schedule,
-                                 const Eigen::VectorXd& theta, const EvaluationOptions& options);
+                                 const NominalRope& rope, const Eigen::Matrix2Xd& target, double goal_weight,
+                                 const ControlSchedule& schedule, const Eigen::VectorXd& theta,
+                                 const EvaluationOptions& options);
 
 // The same at several perturbation scales σ_ξ (everything else as in `options`): how the plan
 // degrades from tiny (chaos) to large (robustness) differences of the initial shape.
@@ -65,7 +65,7 @@ struct SweepPoint {
 };
 inline constexpr double kDefaultSweep[] = {1e-4, 1e-3, 1e-2, 0.1, 0.2};
 std::vector<SweepPoint> evaluateSweep(const Dynamics& dynamics, const RodMaterial& material,
-                                      const Eigen::Matrix2Xd& nominal, const Eigen::Matrix2Xd& target,
+                                      const NominalRope& rope, const Eigen::Matrix2Xd& target,
                                       double goal_weight, const ControlSchedule& schedule,
                                       const Eigen::VectorXd& theta, const EvaluationOptions& options,
                                       std::span<const double> perturbation_stds);

@@ -1,0 +1,75 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "dloplan/control/schedule.hpp"
+#include "dloplan/model/dynamics.hpp"
+#include "dloplan/planner/planner.hpp"
+#include "dloplan/problem/ensemble.hpp"
+
+namespace dloplan {
+
+// Closing the loop (docs/closed_loop.md): after some grasp steps of a plan have run, the
+// camera sees where the rope lies; the rest of the plan is refined, or searched again, from
+// there.
+
+// The steps of a plan after the first `executed`: their grasps and their controls (a tail of
+// θ, which is in step order).
+struct RemainingPlan {
+  int executed = 0;  // steps already run
+  GraspSequence sequence;
+  Eigen::VectorXd theta;
+};
+RemainingPlan remainingSteps(const ControlSchedule& schedule, const Eigen::VectorXd& theta, int executed);
+
+// The state of `system` when the first `steps` grasp steps of the plan have run (its nominal
+// rollout up to then): where the model expects the rope at an observation.
+RodState stateAfterSteps(const Dynamics& dynamics, const RodSystem& system, const ControlSchedule& schedule,
+                         const Eigen::VectorXd& theta, int steps);
+
+// What the camera saw, as the model's rope. `points` is the observed polyline (any count,
+// in either direction); `expected` where the model expects the rope's N masses (the plan's
+// nominal rollout), which tells the direction; `rest` the rope's rest shape (N masses).
+struct RopeObservation {
+  Eigen::Matrix2Xd points;
+  // An earlier frame, `seconds_before` before `points`, from which velocities are estimated;
+  // absent: the rope is taken as at rest.
+  std::optional<Eigen::Matrix2Xd> previous;
+  double seconds_before = 0.0;
+};
+struct ObservedRope {
+  NominalRope rope;              // shape: N masses, rest: the task's, velocity: estimated or empty
+  bool flipped = false;          // the points were listed from the rope's other end
+  double rms_to_expected = 0.0;  // m, how far the observation is from where the model expected it
+};
+// The observed points resampled by arc length to N masses, reversed when that lies closer to
+// `expected`, then rebuilt with the rope's rest length along the observed edge directions and
+// laid by rigid fit onto the resampled points (so the rope keeps its length under camera noise).
+// The caller validates the observation (length, point count) first.
+ObservedRope observeRope(const RopeObservation& observation, const Eigen::Matrix2Xd& expected,
+                         const Eigen::Matrix2Xd& rest, double rest_length);
+
+struct ReplanOptions {
+  bool search = false;  // also re-choose the remaining grasp points (MPPI over the remainders)
+  // σ of the edge-angle perturbations around the observed rope, rad: what the camera leaves
+  // uncertain (1 mm of noise at both ends of a 2 cm edge is about 0.07 rad), far less than the
+  // task's σ for a rope not yet seen (docs/closed_loop.md). Negative: the task's.
+  double perturbation_std = 0.05;
+};
+
+// The planning task of the remaining steps from the observed rope. Without search: the
+// remaining sequence alone, warm-started from its controls. With search: every distinct
+// ending of the task's sequences with as many steps as remain (so the task of the first plan
+// serves every replan of the loop), the remaining plan's own sequence first and warm-started.
+PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observed,
+                            const RemainingPlan& remaining, const ReplanOptions& options);
+
+// Replans: without search, Gauss–Newton from the remaining controls (the screening and MPPI
+// are skipped); with search, Algorithm 1 over the remainders. `options` as for plan().
+PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
+                      const ReplanOptions& replan_options, PlannerOptions options,
+                      const PlannerCallback& callback = {});
+
+}  // namespace dloplan

@@ -1,0 +1,107 @@
+#include "dloplan/planner/replan.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/control/rollout.hpp"
+#include "dloplan/model/polyline.hpp"
+
+namespace dloplan {
+
+RemainingPlan remainingSteps(const ControlSchedule& schedule, const Eigen::VectorXd& theta, int executed) {
+  DLOPLAN_ASSERT(executed >= 0 && executed < schedule.numSteps(), "executed steps out of range");
+  DLOPLAN_ASSERT(theta.size() == schedule.parameterCount(), "θ does not fit the schedule");
+  RemainingPlan remaining;
+  remaining.executed = executed;
+  remaining.sequence.assign(schedule.sequence().begin() + executed, schedule.sequence().end());
+  const int start = executed == 0 ? 0 : schedule.offset(executed, 0, 0, 0);
+  remaining.theta = theta.tail(theta.size() - start);
+  return remaining;
+}
+
+RodState stateAfterSteps(const Dynamics& dynamics, const RodSystem& system, const ControlSchedule& schedule,
+                         const Eigen::VectorXd& theta, int steps) {
+  DLOPLAN_ASSERT(steps >= 0 && steps <= schedule.numSteps(), "steps out of range");
+  const int until = steps * schedule.stepsPerGrasp();
+  RodState at = system.initial;
+  (void)simulateRollout(dynamics, system.rod, system.initial, schedule, theta,
+                        [&](int t, const RodState& state, std::span<const GripperCommand> /*commands*/) {
+                          if (t == until) at = state;
+                        });
+  return at;
+}
+
+namespace {
+
+// The resampled points as N masses with the rope's rest length, laid onto the points.
+Eigen::Matrix2Xd ropeOnto(const Eigen::Matrix2Xd& points, double rest_length) {
+  const Eigen::Matrix2Xd rebuilt = nominalShape(points, rest_length);
+  return bestRigidFit(rebuilt, points).apply(rebuilt);
+}
+
+double rms(const Eigen::Matrix2Xd& a, const Eigen::Matrix2Xd& b) {
+  return std::sqrt((a - b).squaredNorm() / static_cast<double>(a.cols()));
+}
+
+}  // namespace
+
+ObservedRope observeRope(const RopeObservation& observation, const Eigen::Matrix2Xd& expected,
+                         const Eigen::Matrix2Xd& rest, double rest_length) {
+  const int n = static_cast<int>(expected.cols());
+  DLOPLAN_ASSERT(rest.cols() == n, "the rest shape must have the rope's masses");
+  Eigen::Matrix2Xd points = resampleByArcLength(observation.points, n);
+  const Eigen::Matrix2Xd reversed = points.rowwise().reverse();
+  ObservedRope observed{NominalRope(Eigen::Matrix2Xd()), false, 0.0};
+  if (rms(reversed, expected) < rms(points, expected)) {
+    points = reversed;
+    observed.flipped = true;
+  }
+  const Eigen::Matrix2Xd shape = ropeOnto(points, rest_length);
+  Eigen::Matrix2Xd velocity;
+  if (observation.previous) {
+    DLOPLAN_ASSERT(observation.seconds_before > 0.0, "the earlier frame needs a positive time before");
+    Eigen::Matrix2Xd before = resampleByArcLength(*observation.previous, n);
+    // The same direction as the current frame: the one closer to it.
+    const Eigen::Matrix2Xd before_reversed = before.rowwise().reverse();
+    if (rms(before_reversed, shape) < rms(before, shape)) before = before_reversed;
+    velocity = (shape - ropeOnto(before, rest_length)) / observation.seconds_before;
+  }
+  observed.rms_to_expected = rms(shape, expected);
+  observed.rope = NominalRope(shape, rest, velocity);
+  return observed;
+}
+
+PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observed,
+                            const RemainingPlan& remaining, const ReplanOptions& options) {
+  DLOPLAN_ASSERT(!remaining.sequence.empty(), "nothing left to replan");
+  PlanningTask next = task;
+  next.nominal = observed.shape;
+  next.rest = observed.rest;
+  next.velocity = observed.velocity;
+  next.sequences = {remaining.sequence};
+  next.warm_starts = {remaining.theta};
+  if (options.perturbation_std >= 0.0) next.ensemble.perturbation_std = options.perturbation_std;
+  if (options.search) {
+    const std::size_t left = remaining.sequence.size();
+    for (const GraspSequence& sequence : task.sequences) {
+      if (sequence.size() < left) continue;
+      GraspSequence tail(sequence.end() - static_cast<std::ptrdiff_t>(left), sequence.end());
+      if (std::find(next.sequences.begin(), next.sequences.end(), tail) == next.sequences.end()) {
+        next.sequences.push_back(std::move(tail));
+      }
+    }
+  }
+  return next;
+}
+
+PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
+                      const ReplanOptions& replan_options, PlannerOptions options,
+                      const PlannerCallback& callback) {
+  const PlanningTask next = replanningTask(task, observed, remaining, replan_options);
+  // Without search there is one sequence and a good start: Gauss–Newton alone.
+  if (!replan_options.search) options.mppi.iterations = 0;
+  return plan(next, options, callback);
+}
+
+}  // namespace dloplan

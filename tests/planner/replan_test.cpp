@@ -1,0 +1,191 @@
+#include "dloplan/planner/replan.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "dloplan/control/rollout.hpp"
+#include "dloplan/model/polyline.hpp"
+#include "dloplan/problem/objective.hpp"
+
+namespace dloplan {
+namespace {
+
+// A gently curved rope of 8 masses and one three-step sequence of short grasps.
+PlanningTask threeStepTask() {
+  PlanningTask task;
+  task.material.bending_stiffness = 2e-4;
+  Eigen::VectorXd angles(7);
+  for (int e = 0; e < 7; ++e) angles(e) = 0.1 * e;
+  task.nominal = polylineFromAngles(Eigen::Vector2d::Zero(), angles, Eigen::VectorXd::Constant(7, 0.02));
+  task.target = task.nominal;
+  task.target.row(1).array() += 0.01;
+  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}, GraspStep{{3}}}};
+  task.duration = 0.05;
+  task.ensemble = EnsembleOptions{1, 0.2, 3};
+  task.validation_systems = 0;
+  return task;
+}
+
+// Some control that moves every gripper: a few coefficients of each cubic.
+Eigen::VectorXd someControl(const ControlSchedule& schedule) {
+  Eigen::VectorXd theta(schedule.parameterCount());
+  for (Eigen::Index i = 0; i < theta.size(); ++i)
+    theta(i) = 0.05 * std::sin(1.7 * static_cast<double>(i) + 0.3);
+  return theta;
+}
+
+TEST(Replan, RemainingStepsAreTheTailOfTheSequenceAndOfTheControls) {
+  const PlanningTask task = threeStepTask();
+  const ControlSchedule schedule = task.schedule(task.sequences[0]);
+  const Eigen::VectorXd theta = someControl(schedule);
+  const RemainingPlan all = remainingSteps(schedule, theta, 0);
+  EXPECT_EQ(all.sequence, task.sequences[0]);
+  EXPECT_EQ(all.theta, theta);
+  const RemainingPlan two = remainingSteps(schedule, theta, 1);
+  EXPECT_EQ(two.executed, 1);
+  ASSERT_EQ(two.sequence.size(), 2U);
+  EXPECT_EQ(two.sequence[0].points, std::vector<int>{6});
+  const int offset = schedule.offset(1, 0, 0, 0);
+  EXPECT_EQ(two.theta, theta.tail(theta.size() - offset));
+  EXPECT_EQ(two.theta.size(), task.schedule(two.sequence).parameterCount());
+}
+
+TEST(Replan, FromTheExactStateTheRemainingPlanEndsWhereThePlanEnds) {
+  const PlanningTask task = threeStepTask();
+  const ControlSchedule schedule = task.schedule(task.sequences[0]);
+  const Eigen::VectorXd theta = someControl(schedule);
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const Dynamics dynamics = task.dynamics();
+  const RolloutResult whole = simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta);
+  ASSERT_FALSE(whole.diverged);
+  for (int k = 1; k < 3; ++k) {
+    const RodState at = stateAfterSteps(dynamics, nominal, schedule, theta, k);
+    EXPECT_GT(at.v.norm(), 0.0);  // the rope is moving when a step ends
+    const RemainingPlan remaining = remainingSteps(schedule, theta, k);
+    // The observation is exact: positions and velocities, rest shape the task's.
+    const PlanningTask next = replanningTask(task, NominalRope(at.x, task.nominal, at.v), remaining, {});
+    ASSERT_EQ(next.sequences.size(), 1U);
+    EXPECT_EQ(next.startingControl(0), remaining.theta);
+    const RobustProblem problem = next.problem(next.sequences[0]);
+    const RobustProblem::SystemResult r = problem.evaluateSystem(0, remaining.theta);
+    EXPECT_LT((r.final_state.x - whole.final_state.x).cwiseAbs().maxCoeff(), 1e-12) << "after step " << k;
+    // So the replan's terminal cost is the plan's.
+    const Objective objective(task.weights, task.target, task.dt);
+    CostTerms plan_terms;
+    objective.addTerminal(whole.final_state, plan_terms);
+    EXPECT_NEAR(r.terms.goal, plan_terms.goal, 1e-12 * plan_terms.goal);
+  }
+}
+
+TEST(Replan, ReplanningFromTheExactStateNeverRaisesTheRemainingCost) {
+  const PlanningTask task = threeStepTask();
+  const ControlSchedule schedule = task.schedule(task.sequences[0]);
+  const Eigen::VectorXd theta = someControl(schedule);
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const RodState at = stateAfterSteps(task.dynamics(), nominal, schedule, theta, 1);
+  const RemainingPlan remaining = remainingSteps(schedule, theta, 1);
+  const NominalRope observed(at.x, task.nominal, at.v);
+  PlannerOptions options;
+  options.refine.max_iterations = 5;
+  const PlannerSummary summary = replan(task, observed, remaining, {}, options);
+  ASSERT_TRUE(summary.hasResult());
+  const SequenceOutcome& best = summary.best();
+  EXPECT_FALSE(best.coarse);  // no search: Gauss–Newton from the plan's own controls
+  const double warm =
+      replanningTask(task, observed, remaining, {}).problem(remaining.sequence).cost(remaining.theta);
+  EXPECT_DOUBLE_EQ(best.initial_cost, warm);
+  EXPECT_LT(best.cost, warm);
+}
+
+TEST(Replan, SearchTriesEveryEndingOfTheTasksSequencesThePlansOwnFirst) {
+  PlanningTask task = threeStepTask();
+  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}, GraspStep{{3}}},
+                    {GraspStep{{6}}, GraspStep{{6}}, GraspStep{{3}}},
+                    {GraspStep{{0}}, GraspStep{{3}}, GraspStep{{6}}},
+                    {GraspStep{{0, 4}}}};
+  const ControlSchedule schedule = task.schedule(task.sequences[0]);
+  const RemainingPlan remaining = remainingSteps(schedule, someControl(schedule), 1);
+  ReplanOptions options;
+  options.search = true;
+  const PlanningTask next = replanningTask(task, NominalRope(task.nominal), remaining, options);
+  ASSERT_EQ(next.sequences.size(), 2U);  // [6][3] once, [3][6]; the one-step sequence is too short
+  EXPECT_EQ(next.sequences[0], remaining.sequence);
+  EXPECT_EQ(next.sequences[1][0].points, std::vector<int>{3});
+  EXPECT_EQ(next.startingControl(0), remaining.theta);
+  EXPECT_EQ(next.startingControl(1),
+            Eigen::VectorXd::Zero(task.schedule(next.sequences[1]).parameterCount()));
+  // The ensemble around the observation has the replan's σ (the camera's uncertainty), or the
+  // task's when asked.
+  EXPECT_EQ(next.ensemble.perturbation_std, 0.05);
+  options.perturbation_std = -1.0;
+  EXPECT_EQ(replanningTask(task, NominalRope(task.nominal), remaining, options).ensemble.perturbation_std,
+            0.2);
+}
+
+TEST(Replan, ObservationIsResampledFlippedRebuiltAndKeepsTheRopesLength) {
+  const PlanningTask task = threeStepTask();
+  const double rest_length = 0.02;
+  // The camera sees the rope as 29 points along it, listed from the other end.
+  const Eigen::Matrix2Xd seen = resampleByArcLength(task.nominal, 29).rowwise().reverse();
+  RopeObservation observation;
+  observation.points = seen;
+  const ObservedRope observed = observeRope(observation, task.nominal, task.nominal, rest_length);
+  EXPECT_TRUE(observed.flipped);
+  ASSERT_EQ(observed.rope.shape.cols(), 8);
+  for (int e = 0; e < 7; ++e) {
+    EXPECT_NEAR((observed.rope.shape.col(e + 1) - observed.rope.shape.col(e)).norm(), rest_length, 1e-12);
+  }
+  // Resampling a polyline's points between its corners cuts them by well under a millimetre.
+  EXPECT_LT(observed.rms_to_expected, 5e-4);
+  EXPECT_EQ(observed.rope.rest, task.nominal);
+  EXPECT_EQ(observed.rope.velocity.size(), 0);  // one frame: at rest
+  // Listed the right way round it is not flipped and lies at the same place.
+  observation.points = seen.rowwise().reverse();
+  const ObservedRope straight = observeRope(observation, task.nominal, task.nominal, rest_length);
+  EXPECT_FALSE(straight.flipped);
+  EXPECT_LT((straight.rope.shape - observed.rope.shape).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Replan, VelocityFromAnEarlierFrameOfARopeSlidingSideways) {
+  const PlanningTask task = threeStepTask();
+  RopeObservation observation;
+  observation.points = task.nominal;
+  Eigen::Matrix2Xd before = task.nominal;
+  before.row(1).array() -= 0.003;                            // 3 mm lower 1/30 s earlier: 0.09 m/s upwards
+  observation.previous = before.rowwise().reverse().eval();  // listed from the other end
+  observation.seconds_before = 1.0 / 30.0;
+  const ObservedRope observed = observeRope(observation, task.nominal, task.nominal, 0.02);
+  ASSERT_EQ(observed.rope.velocity.cols(), 8);
+  EXPECT_LT((observed.rope.velocity.row(0)).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((observed.rope.velocity.row(1).array() - 0.09).abs().maxCoeff(), 1e-9);
+  const RodSystem system = nominalSystem(task.material, observed.rope);
+  EXPECT_EQ(system.initial.v, observed.rope.velocity);
+}
+
+TEST(Replan, PerturbedCopiesOfAMovedRopeKeepItsStrain) {
+  // A rope that rests straight but lies bent: every copy is bent against its own rest shape by
+  // the same turning angles, since shape and rest shape get the same edge-angle offsets.
+  PlanningTask task = threeStepTask();
+  task.rest = polylineFromAngles(Eigen::Vector2d::Zero(), Eigen::VectorXd::Zero(7),
+                                 Eigen::VectorXd::Constant(7, 0.02));
+  const std::vector<RodSystem> systems =
+      makeEnsemble(task.material, task.rope(), EnsembleOptions{6, 0.2, 9}, EnsemblePurpose::kOptimization);
+  const auto turning = [](const Eigen::Matrix2Xd& x) {
+    const Eigen::VectorXd a = edgeAngles(x);
+    return Eigen::VectorXd(a.tail(a.size() - 1) - a.head(a.size() - 1));
+  };
+  const Eigen::VectorXd strain = turning(task.nominal) - turning(task.rest);
+  for (const RodSystem& s : systems) {
+    // The rest curvature is 2 tan(φ̄/2) of the copy's rest turning angles.
+    Eigen::VectorXd rest_turning(6);
+    for (int i = 0; i < 6; ++i) rest_turning(i) = 2.0 * std::atan(0.5 * s.rod.restCurvature()(i));
+    EXPECT_LT((turning(s.initial.x) - rest_turning - strain).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((s.rod.restLengths().array() - 0.02).abs().maxCoeff(), 1e-15);
+  }
+  EXPECT_GT((systems[1].initial.x - systems[0].initial.x).norm(), 1e-3);  // perturbed at all
+}
+
+}  // namespace
+}  // namespace dloplan
