@@ -14,11 +14,13 @@
 // coarse pair's edge. The camera sees its masses with Gaussian noise of --noise m per
 // coordinate. Modes: "open" runs the plan as planned; "replan" replans without search after
 // every step from the observed positions, rope at rest; "velocity" the same with velocities
-// from a second frame 1/30 s earlier; "search" replans with --search. First, the motion study:
-// how far the nominal rope's final shape moves when a step is restarted from its positions at
-// rest instead of continuing the motion. --replan-std is the σ of the ensemble around each
-// observation (default ReplanOptions'); --spread scales the real ropes' differences (0: the
-// nominal rope itself, a check of the loop).
+// from a second frame 1/30 s earlier; "search" replans with --search; "calibrated" first fits α
+// and μ to three exploratory drags of the rope (dloplan_bench_calibration's), refines the whole
+// plan for them from the observed rope, then replans as "replan" does with that material. First, the motion
+// study: how far the nominal rope's final shape moves when a step is restarted from its positions at rest
+// instead of continuing the motion. --replan-std is the σ of the ensemble around each observation (default
+// ReplanOptions'); --spread scales the real ropes' differences (0: the nominal rope itself, a check of the
+// loop).
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -39,6 +41,8 @@
 #include "dloplan/model/stability.hpp"
 #include "dloplan/planner/planner.hpp"
 #include "dloplan/planner/replan.hpp"
+#include "dloplan/refine/calibration.hpp"
+#include "exploration.hpp"
 
 namespace {
 
@@ -107,6 +111,7 @@ Eigen::Matrix2Xd noisy(const Eigen::Matrix2Xd& x, double noise, std::uint64_t se
 
 struct Outcome {
   double rms = 0.0;
+  double calibrate_seconds = 0.0;
   double cost = 0.0;
   double replan_seconds = 0.0;
   int replans = 0;
@@ -116,14 +121,53 @@ struct Outcome {
 Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequence& sequence,
                 const Eigen::VectorXd& theta, const RealRope& real, const std::string& mode, double noise,
                 double replan_std, std::uint64_t seed, int rope) {
-  const PlanningTask planning = task.planningTask();
+  PlanningTask planning = task.planningTask();
   const Dynamics real_dynamics = Dynamics::make(ModelSettings{}, real.dt);
   RodSystem state = real.system;
   ControlSchedule schedule = task.schedule(sequence);
   Eigen::VectorXd controls = theta;
   NominalRope model_rope = task.rope();
+  // The rest shape the replans assume: the task's (the model's rope), or the rope as the camera
+  // saw it at rest before the plan (calibrated).
+  Eigen::Matrix2Xd rest = task.nominal;
   Outcome outcome;
   const int frame_gap = static_cast<int>(std::lround(1.0 / 30.0 / real.dt));
+  ReplanOptions replan_options;
+  replan_options.search = mode == "search";
+  replan_options.perturbation_std = replan_std;
+  if (mode == "calibrated") {
+    // Three exploratory drags of the rope as it lies (laid back the same way after each), α and
+    // μ fitted to them, then the whole plan refined for that material from the observed rope.
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<CalibrationTrial> trials;
+    const std::vector<dloplan::bench::ExplorationMotion> motions = dloplan::bench::explorationMotions();
+    for (std::size_t k = 0; k < motions.size(); ++k) {
+      trials.push_back(dloplan::bench::recordExploration(real.system, real.dt, real.scale, task.num_masses,
+                                                         task.rest_length, task.dt, motions[k], noise, seed,
+                                                         1000 * rope + static_cast<int>(k)));
+    }
+    CalibrationOptions calibration;
+    calibration.noise = std::max(noise, 1e-6);
+    planning.material = calibrate(task.material, task.dt, trials, calibration).material;
+    outcome.calibrate_seconds = seconds(start);
+    RopeObservation observation;
+    Eigen::Matrix2Xd still = Eigen::Matrix2Xd::Zero(2, real.system.initial.x.cols());
+    for (int k = 0; k < dloplan::bench::kStillFrames; ++k) {
+      still += noisy(real.system.initial.x, noise, seed, rope, 100 + k) / dloplan::bench::kStillFrames;
+    }
+    observation.points = still;
+    // The rope lies at rest: the observed shape is its rest shape too, for this replan and the
+    // later ones.
+    const ObservedRope observed = observeRope(observation, task.nominal, task.nominal, task.rest_length);
+    rest = observed.rope.shape;
+    model_rope = NominalRope(rest);
+    const auto replan_start = std::chrono::steady_clock::now();
+    const PlannerSummary summary =
+        replan(planning, model_rope, remainingSteps(schedule, controls, 0), replan_options, options);
+    outcome.replan_seconds += seconds(replan_start);
+    ++outcome.replans;
+    controls = summary.best().theta;
+  }
   for (int step = 0; mode != "open" && step + 1 < static_cast<int>(sequence.size()); ++step) {
     // One step on the real rope, remembering the frame 1/30 s before its end.
     const ControlSchedule on_real = realSchedule(schedule, real);
@@ -144,13 +188,10 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
     }
     // Where the model expects the rope (which tells the observation's direction).
     const RodState expected =
-        stateAfterSteps(task.dynamics(), nominalSystem(task.material, model_rope), schedule, controls, 1);
-    const ObservedRope observed = observeRope(observation, expected.x, task.nominal, task.rest_length);
+        stateAfterSteps(task.dynamics(), nominalSystem(planning.material, model_rope), schedule, controls, 1);
+    const ObservedRope observed = observeRope(observation, expected.x, rest, task.rest_length);
     model_rope = observed.rope;
     const RemainingPlan remaining = remainingSteps(schedule, controls, 1);
-    ReplanOptions replan_options;
-    replan_options.search = mode == "search";
-    replan_options.perturbation_std = replan_std;
     const auto start = std::chrono::steady_clock::now();
     const PlannerSummary summary = replan(planning, observed.rope, remaining, replan_options, options);
     outcome.replan_seconds += seconds(start);
@@ -263,11 +304,11 @@ int main(int argc, char** argv) {
     fmt::print("\n{}: plan {} in {:.1f} s, cost {:.4g}\n", name, sequence, plan_seconds, best.cost);
     fmt::print("motion study (nominal rope):\n");
     motionStudy(task, best.sequence, best.theta);
-    fmt::print("{:<10} {:>8} {:>10} {:>10} {:>10} {:>12} {:>14}\n", "mode", "success", "mean cost",
-               "mean rms", "max rms", "replan s", "replan/plan");
+    fmt::print("{:<10} {:>8} {:>10} {:>10} {:>10} {:>12} {:>14} {:>10}\n", "mode", "success", "mean cost",
+               "mean rms", "max rms", "replan s", "replan/plan", "calib s");
     for (const std::string& mode : modes) {
       int successes = 0;
-      double cost = 0.0, mean_rms = 0.0, max_rms = 0.0, replan_seconds = 0.0;
+      double cost = 0.0, mean_rms = 0.0, max_rms = 0.0, replan_seconds = 0.0, calibrate_seconds = 0.0;
       int replans = 0;
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
@@ -278,12 +319,13 @@ int main(int argc, char** argv) {
         mean_rms += o.rms / ropes;
         max_rms = std::max(max_rms, o.rms);
         replan_seconds += o.replan_seconds;
+        calibrate_seconds += o.calibrate_seconds / ropes;
         replans += o.replans;
       }
       const double per_replan = replans > 0 ? replan_seconds / replans : 0.0;
-      fmt::print("{:<10} {:>7.0f}% {:>10.4g} {:>9.2f}mm {:>9.2f}mm {:>12.2f} {:>13.1f}%\n", mode,
+      fmt::print("{:<10} {:>7.0f}% {:>10.4g} {:>9.2f}mm {:>9.2f}mm {:>12.2f} {:>13.1f}% {:>10.2f}\n", mode,
                  100.0 * successes / ropes, cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan,
-                 100.0 * per_replan / plan_seconds);
+                 100.0 * per_replan / plan_seconds, calibrate_seconds);
       std::fflush(stdout);
     }
   }

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The closed-loop study (docs/closed_loop.md): the S and pretzel plans run open loop and with a
 # replan after every grasp step on 16 "real" ropes the planner does not know (shape, α and μ
-# off, twice the masses), observed with 1 mm of noise. About 15 minutes on two cores.
+# off, twice the masses), observed with 1 mm of noise; also with α and μ first calibrated from
+# three exploratory drags. About 20 minutes on two cores.
 # Usage: bench/closed_loop.sh [options of dloplan_bench_closed_loop, e.g. --ropes 8 --modes open,replan]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/build.sh" >/dev/null
-"$root/build/bench/dloplan_bench_closed_loop" --tasks s_shape,pretzel --modes open,replan,velocity "$@"
+"$root/build/bench/dloplan_bench_closed_loop" --tasks s_shape,pretzel --modes open,replan,velocity,calibrated "$@"

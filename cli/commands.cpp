@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <sstream>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/system_memory.hpp"
@@ -21,6 +22,7 @@
 #include "dloplan/planner/replan.hpp"
 #include "dloplan/problem/ensemble.hpp"
 #include "dloplan/problem/evaluation.hpp"
+#include "dloplan/refine/calibration.hpp"
 #include "dloplan/render/animation.hpp"
 #include "dloplan/render/convergence.hpp"
 #include "dloplan/render/render.hpp"
@@ -408,6 +410,77 @@ int runReplan(const ReplanArgs& args) {
         if (!args.quiet)
           fmt::print(stderr, "dloplan: wrote {} (the task of the observed rope)\n", args.task_output);
       });
+}
+
+int runCalibrate(const CalibrateArgs& args) {
+  std::vector<std::string> inputs = args.trials;
+  inputs.push_back(args.task);
+  for (const std::string& input : inputs) refuseOverwritingInput(args.output, {input});
+  if (!(args.noise > 0.0 && args.noise < 1.0)) {
+    throw InputError("--noise",
+                     fmt::format("must be a positive number of metres below 1, got {}", args.noise));
+  }
+  const Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
+  printWarnings(task, args.task, args.quiet);
+  if (task.model.kind != ModelKind::kFull) {
+    throw InputError(args.task + ": model",
+                     "calibration fits the full model's rod; remove \"model\": \"abstracted\"");
+  }
+  CalibrationOptions options;
+  options.noise = args.noise;
+  options.parameters.clear();
+  std::stringstream names(args.fit);
+  for (std::string name; std::getline(names, name, ',');) {
+    const auto parameter = rodParameterFromString(name);
+    if (!parameter) {
+      throw InputError("--fit",
+                       fmt::format("unknown rod parameter \"{}\"; choose from bending_stiffness, friction, "
+                                   "stretch_stiffness, friction_smoothing, mass, bending_damping, "
+                                   "stretch_damping",
+                                   name));
+    }
+    if (std::find(options.parameters.begin(), options.parameters.end(), *parameter) !=
+        options.parameters.end()) {
+      throw InputError("--fit", fmt::format("{} is named twice", name));
+    }
+    if (!(valueOf(task.material, *parameter) > 0.0)) {
+      throw InputError("--fit",
+                       fmt::format("{} is 0 in the task; give rod.{} a positive starting value (it is "
+                                   "fitted by its logarithm)",
+                                   name, name));
+    }
+    options.parameters.push_back(*parameter);
+  }
+  if (options.parameters.empty()) throw InputError("--fit", "names no parameter");
+  std::vector<CalibrationTrial> trials;
+  for (const std::string& path : args.trials) {
+    const TrialFile file = loadNamed(path, [&](const std::string& p) { return loadTrial(p, task); });
+    if (file.flipped > 0 && !args.quiet) {
+      fmt::print(stderr, "dloplan: {}: {} frame(s) listed from the rope's other end; reversed them\n", path,
+                 file.flipped);
+    }
+    trials.push_back(file.trial);
+  }
+  const CalibrationSummary summary = calibrate(task.material, task.dt, trials, options);
+  writeFileAtomically(args.output, calibrationToJson(summary, args.trials));
+  if (!args.quiet) {
+    for (const CalibrationSummary::Parameter& p : summary.parameters) {
+      const std::string spread = std::isfinite(p.relative_std)
+                                     ? fmt::format("± {:.2g} %", 100.0 * p.relative_std)
+                                     : std::string("unbounded");
+      if (p.identifiable) {
+        fmt::print("{:<19} {:.4g} → {:.4g} ({})\n", toString(p.parameter), p.start, p.value, spread);
+      } else {
+        fmt::print("{:<19} not identifiable from these trials ({}); kept at {:.4g}\n", toString(p.parameter),
+                   spread, p.value);
+      }
+    }
+    fmt::print("residual RMS {:.3g} mm over {} trial(s); {} iterations, {}; {:.2f} s\n",
+               1e3 * summary.residual_rms, trials.size(), summary.iterations, summary.termination,
+               summary.seconds);
+    fmt::print(stderr, "dloplan: wrote {}\n", args.output);
+  }
+  return 0;
 }
 
 namespace {

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace dloplan::cli {
 
@@ -40,6 +41,15 @@ struct ReplanArgs {
   int threads = 0;
   bool quiet = false;
   bool reproducible = false;
+};
+
+struct CalibrateArgs {
+  std::string task;
+  std::vector<std::string> trials;
+  std::string output;
+  std::string fit = "bending_stiffness,friction";
+  double noise = 1e-3;  // m, the camera's
+  bool quiet = false;
 };
 
 struct EvaluateArgs {
@@ -92,6 +102,7 @@ int runSimulate(const SimulateArgs& args);
 int runPlan(const PlanArgs& args);
 int runReplan(const ReplanArgs& args);
 int runEvaluate(const EvaluateArgs& args);
+int runCalibrate(const CalibrateArgs& args);
 int runRender(const RenderArgs& args);
 int runExport(const ExportArgs& args);
 int runConvergence(const ConvergenceArgs& args);

@@ -91,6 +91,26 @@ int main(int argc, char** argv) {
   rp->add_flag("--reproducible", replan.reproducible, "No wall-clock times in the plan: byte-identical runs");
   rp->add_flag("-q,--quiet", replan.quiet, "Print nothing but errors");
 
+  dloplan::cli::CalibrateArgs calibrate;
+  CLI::App* ca = app.add_subcommand(
+      "calibrate",
+      "Fit the rod's material to recorded motions: what the robot did and what the camera saw "
+      "(docs/closed_loop.md).");
+  ca->add_option("task", calibrate.task, "Task file (JSON): the rope, its starting material and dt")
+      ->required();
+  ca->add_option("trials", calibrate.trials,
+                 "Trial files (JSON): {\"initial\": [...], \"plan\": {...}, \"observed\": [{\"time\": t, "
+                 "\"positions\": [...]}, ...]}")
+      ->required();
+  ca->add_option("-o,--output", calibrate.output, "Fit file to write (JSON)")->required();
+  ca->add_option(
+      "--fit", calibrate.fit,
+      "Comma-separated rod parameters to fit (default bending_stiffness,friction; also stretch_stiffness, "
+      "friction_smoothing, mass, bending_damping, stretch_damping)");
+  ca->add_option("--noise", calibrate.noise,
+                 "The camera's noise, m (default 0.001): the least spread assumed");
+  ca->add_flag("-q,--quiet", calibrate.quiet, "Print nothing but errors");
+
   dloplan::cli::EvaluateArgs evaluate;
   CLI::App* ev =
       app.add_subcommand("evaluate", "Apply a plan to new perturbed ropes and report its robustness.");
@@ -180,6 +200,7 @@ int main(int argc, char** argv) {
     if (pl->parsed()) return dloplan::cli::runPlan(plan);
     if (rp->parsed()) return dloplan::cli::runReplan(replan);
     if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
+    if (ca->parsed()) return dloplan::cli::runCalibrate(calibrate);
     if (rd->parsed()) return dloplan::cli::runRender(render);
     if (ex->parsed()) return dloplan::cli::runExport(exporting);
     if (cv->parsed()) return dloplan::cli::runConvergence(convergence);

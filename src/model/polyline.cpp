@@ -38,6 +38,10 @@ Eigen::Matrix2Xd resampleByArcLength(const Eigen::Matrix2Xd& polyline, int count
   return out;
 }
 
+Eigen::Matrix2Xd asPoints(const Eigen::Matrix2Xd& polyline, int count) {
+  return polyline.cols() == count ? polyline : resampleByArcLength(polyline, count);
+}
+
 Eigen::VectorXd edgeAngles(const Eigen::Matrix2Xd& polyline) {
   Eigen::VectorXd angles(polyline.cols() - 1);
   for (Eigen::Index e = 0; e + 1 < polyline.cols(); ++e) {

@@ -14,6 +14,9 @@ RemainingPlan remainingSteps(const ControlSchedule& schedule, const Eigen::Vecto
   DLOPLAN_ASSERT(theta.size() == schedule.parameterCount(), "θ does not fit the schedule");
   RemainingPlan remaining;
   remaining.executed = executed;
+  remaining.duration = schedule.duration();
+  remaining.pieces = schedule.pieces();
+  remaining.settle = schedule.settle();
   remaining.sequence.assign(schedule.sequence().begin() + executed, schedule.sequence().end());
   const int start = executed == 0 ? 0 : schedule.offset(executed, 0, 0, 0);
   remaining.theta = theta.tail(theta.size() - start);
@@ -50,7 +53,7 @@ ObservedRope observeRope(const RopeObservation& observation, const Eigen::Matrix
                          const Eigen::Matrix2Xd& rest, double rest_length) {
   const int n = static_cast<int>(expected.cols());
   DLOPLAN_ASSERT(rest.cols() == n, "the rest shape must have the rope's masses");
-  Eigen::Matrix2Xd points = resampleByArcLength(observation.points, n);
+  Eigen::Matrix2Xd points = asPoints(observation.points, n);
   const Eigen::Matrix2Xd reversed = points.rowwise().reverse();
   ObservedRope observed{NominalRope(Eigen::Matrix2Xd()), false, 0.0};
   if (rms(reversed, expected) < rms(points, expected)) {
@@ -61,7 +64,7 @@ ObservedRope observeRope(const RopeObservation& observation, const Eigen::Matrix
   Eigen::Matrix2Xd velocity;
   if (observation.previous) {
     DLOPLAN_ASSERT(observation.seconds_before > 0.0, "the earlier frame needs a positive time before");
-    Eigen::Matrix2Xd before = resampleByArcLength(*observation.previous, n);
+    Eigen::Matrix2Xd before = asPoints(*observation.previous, n);
     // The same direction as the current frame: the one closer to it.
     const Eigen::Matrix2Xd before_reversed = before.rowwise().reverse();
     if (rms(before_reversed, shape) < rms(before, shape)) before = before_reversed;
@@ -80,6 +83,9 @@ PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observe
   next.rest = observed.rest;
   next.velocity = observed.velocity;
   next.sequences = {remaining.sequence};
+  next.duration = remaining.duration;
+  next.pieces = remaining.pieces;
+  next.settle = remaining.settle;
   next.warm_starts = {remaining.theta};
   if (options.perturbation_std >= 0.0) next.ensemble.perturbation_std = options.perturbation_std;
   if (options.search) {

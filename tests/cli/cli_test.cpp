@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -619,6 +620,112 @@ TEST_F(CliReplan, BadArgumentsAndObservationsAreRefusedWithNoOutput) {
   for (const char* f : {"few.json", "long.json", "typo.json", "nodt.json", "zerodt.json", "bad.json"})
     expected.insert(f);
   EXPECT_EQ(workFiles(), expected);
+}
+
+// ---- calibrate -------------------------------------------------------------------------
+
+// Trials recorded on a rope whose friction is 0.4 (the task says 0.5): the plan of the three-step
+// task, seen every 10 ms (every other frame listed from the other end in the second trial).
+class CliCalibrate : public CliReplan {
+ protected:
+  void SetUp() override {
+    CliReplan::SetUp();
+    json truth = json::parse(kThreeStepTask);
+    truth["rod"]["friction"] = 0.4;
+    writeText(work_ / "truth.json", truth.dump());
+    ASSERT_EQ(run("simulate truth.json --plan plan.json -o truth_traj.json -q").code, 0);
+    const json traj = json::parse(readText(work_ / "truth_traj.json"));
+    const json plan = json::parse(readText(work_ / "plan.json"));
+    for (int variant = 0; variant < 2; ++variant) {
+      json observed = json::array();
+      for (std::size_t f = 10; f < traj["times"].size(); f += 10) {
+        json positions = traj["positions"][f];
+        if (variant == 1 && f % 20 == 0) std::reverse(positions.begin(), positions.end());
+        observed.push_back({{"time", traj["times"][f]}, {"positions", positions}});
+      }
+      trial_ = {{"initial", traj["positions"][0]}, {"plan", plan}, {"observed", observed}};
+      writeText(work_ / ("trial" + std::to_string(variant) + ".json"), trial_.dump());
+    }
+  }
+  json trial_;
+};
+
+TEST_F(CliCalibrate, FitsTheFrictionOfTheRecordedRope) {
+  const Result r = run("calibrate task.json trial0.json trial1.json -o fit.json --fit friction --noise 1e-6");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("trial1.json: 7 frame(s) listed from the rope's other end"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.out.find("friction"), std::string::npos) << r.out;
+  const json fit = json::parse(readText(work_ / "fit.json"));
+  EXPECT_NEAR(fit["rod"]["friction"].get<double>(), 0.4, 1e-6);
+  EXPECT_EQ(fit["identifiable"]["friction"], true);
+  EXPECT_LT(fit["residual_rms"].get<double>(), 1e-8);
+  EXPECT_EQ(fit["trials"].size(), 2U);
+  for (const char* key : {"std", "correlation", "iterations", "termination", "seconds", "start", "fitted"}) {
+    EXPECT_TRUE(fit.contains(key)) << key;
+  }
+  // The fitted rod pastes into a task.
+  json task = json::parse(kThreeStepTask);
+  task["rod"].update(fit["rod"]);
+  EXPECT_NO_THROW((void)parseTask(task.dump()));
+}
+
+TEST_F(CliCalibrate, BadTrialsAndOptionsAreRefusedWithNoOutput) {
+  const std::set<std::string> before = workFiles();
+  expectOneErrorLine(run("calibrate task.json trial0.json -o fit.json --fit stiffness"),
+                     "--fit: unknown rod parameter \"stiffness\"");
+  expectOneErrorLine(run("calibrate task.json trial0.json -o fit.json --fit friction,friction"),
+                     "--fit: friction is named twice");
+  expectOneErrorLine(run("calibrate task.json trial0.json -o fit.json --fit stretch_damping"),
+                     "--fit: stretch_damping is 0 in the task");
+  expectOneErrorLine(run("calibrate task.json trial0.json -o trial0.json"), "-o");
+  const auto refuse = [&](const std::function<void(json&)>& mutate, const std::string& names) {
+    json bad = trial_;
+    mutate(bad);
+    writeText(work_ / "bad.json", bad.dump());
+    expectOneErrorLine(run("calibrate task.json bad.json -o fit.json"), "bad.json: " + names);
+  };
+  refuse([](json& t) { t.erase("plan"); }, "plan: is required");
+  refuse([](json& t) { t["plan"]["sequence"][0][0] = 7; }, "plan.sequence[0][0]: grasp point 7 is outside");
+  refuse([](json& t) { t.erase("observed"); }, "observed: is required");
+  refuse([](json& t) { t["observed"] = json::array(); }, "observed: must be a non-empty list");
+  refuse([](json& t) { t["observed"][1]["time"] = 0.0205; },
+         "observed[1].time: 0.0205 s is not a whole number");
+  refuse([](json& t) { t["observed"][1]["time"] = 0.005; },
+         "observed[1].time: frames must come in increasing time");
+  refuse([](json& t) { t["observed"][0]["time"] = 9.0; }, "observed[0].time: must be between 0 and");
+  refuse([](json& t) { t["observed"][0].erase("time"); }, "observed[0].time: is required");
+  refuse(
+      [](json& t) {
+        t["observed"][0]["positions"] = json::array({{0, 0}, {0.14, 0}});
+      },
+      "observed[0].positions: has 2 points; at least 5");
+  refuse([](json& t) { t["observed"][0]["seen"] = 1; }, "observed[0].seen: unknown field");
+  refuse(
+      [](json& t) {
+        t["initial"] = json::array({{0, 0}, {0.3, 0}, {0.5, 0}, {0.6, 0}, {0.7, 0}});
+      },
+      "initial: is 0.7 m long, the rope 0.14 m");
+  std::set<std::string> expected = before;
+  expected.insert("bad.json");
+  EXPECT_EQ(workFiles(), expected);
+}
+
+TEST_F(Cli, TheBundledObservationAndTrialRunThroughReplanAndCalibrate) {
+  const fs::path dir = kSource / "examples/closed_loop";
+  const Result replanned =
+      run("replan " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) + " --observed " +
+          quote((dir / "s_shape_after_step_1.json").string()) + " --after 1 --time-limit 0.1 -o next.json");
+  ASSERT_EQ(replanned.code, 0) << replanned.err;
+  EXPECT_NE(replanned.err.find("reversed them"), std::string::npos) << replanned.err;
+  EXPECT_EQ(json::parse(readText(work_ / "next.json"))["sequence"].size(), 2U);
+  const Result fitted = run("calibrate " + quote(kTask.string()) + " " +
+                            quote((dir / "s_shape_trial.json").string()) + " -o fit.json -q");
+  ASSERT_EQ(fitted.code, 0) << fitted.err;
+  const json fit = json::parse(readText(work_ / "fit.json"));
+  // The trial was recorded on the task's own rope with 1 mm of noise.
+  EXPECT_NEAR(fit["rod"]["friction"].get<double>(), 0.3, 0.03);
+  EXPECT_LT(fit["residual_rms"].get<double>(), 3e-3);
 }
 
 // ---- render ----------------------------------------------------------------------------

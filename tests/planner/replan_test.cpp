@@ -99,6 +99,19 @@ TEST(Replan, ReplanningFromTheExactStateNeverRaisesTheRemainingCost) {
   EXPECT_LT(best.cost, warm);
 }
 
+TEST(Replan, TheRemainingPlanKeepsItsOwnTiming) {
+  // A plan made with other pieces and another settle than the task's (a hand-written one).
+  const PlanningTask task = threeStepTask();
+  const ControlSchedule schedule(task.sequences[0], 0.04, 3, task.dt, 0.01);
+  const RemainingPlan remaining = remainingSteps(schedule, someControl(schedule), 2);
+  const PlanningTask next = replanningTask(task, NominalRope(task.nominal), remaining, {});
+  EXPECT_EQ(next.pieces, 3);
+  EXPECT_EQ(next.duration, 0.04);
+  EXPECT_EQ(next.settle, 0.01);
+  EXPECT_EQ(next.schedule(next.sequences[0]).parameterCount(), remaining.theta.size());
+  EXPECT_EQ(next.startingControl(0), remaining.theta);
+}
+
 TEST(Replan, SearchTriesEveryEndingOfTheTasksSequencesThePlansOwnFirst) {
   PlanningTask task = threeStepTask();
   task.sequences = {{GraspStep{{0}}, GraspStep{{6}}, GraspStep{{3}}},

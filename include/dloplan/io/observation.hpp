@@ -3,7 +3,11 @@
 #include <filesystem>
 #include <string_view>
 
+#include <string>
+#include <vector>
+
 #include "dloplan/planner/replan.hpp"
+#include "dloplan/refine/calibration.hpp"
 
 namespace dloplan {
 
@@ -15,5 +19,23 @@ namespace dloplan {
 inline constexpr int kMinObservedPoints = 5;
 RopeObservation parseObservation(std::string_view json_text, double rope_length);
 RopeObservation loadObservation(const std::filesystem::path& path, double rope_length);
+
+// A calibration trial file (docs/files.md): what the robot did and what the camera saw,
+//   {"initial": [[x, y], ...], "plan": {a plan object}, "observed": [{"time": t, "positions": [...]}, ...]},
+// read for the task's rope: the initial shape rebuilt with its rest length (the rope rests
+// there), the plan run at the task's Δt, each frame at a whole time step inside the plan and
+// resampled to the rope's masses, turned the way the previous frame (or the initial shape)
+// lies. `flipped` counts the frames that were listed from the other end.
+struct Task;
+struct TrialFile {
+  CalibrationTrial trial;
+  int flipped = 0;
+};
+TrialFile parseTrial(std::string_view json_text, const Task& task);
+TrialFile loadTrial(const std::filesystem::path& path, const Task& task);
+
+// The fit file of `dloplan calibrate` (docs/files.md): `rod` (the task's rod with the fitted
+// values, ready to paste), `std`, `identifiable`, `correlation`, `residual_rms`, ...
+std::string calibrationToJson(const CalibrationSummary& summary, const std::vector<std::string>& trial_names);
 
 }  // namespace dloplan

@@ -11,6 +11,10 @@ namespace dloplan {
 // `count` points evenly spaced by arc length along the polyline, its ends included.
 [[nodiscard]] Eigen::Matrix2Xd resampleByArcLength(const Eigen::Matrix2Xd& polyline, int count);
 
+// The polyline as `count` points: itself when it has that many (they are taken to be the rope's
+// masses, e.g. from a tracker), else resampled by arc length.
+[[nodiscard]] Eigen::Matrix2Xd asPoints(const Eigen::Matrix2Xd& polyline, int count);
+
 // Absolute direction of each edge (atan2), M − 1 values.
 [[nodiscard]] Eigen::VectorXd edgeAngles(const Eigen::Matrix2Xd& polyline);
 

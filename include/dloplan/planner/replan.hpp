@@ -21,6 +21,10 @@ struct RemainingPlan {
   int executed = 0;  // steps already run
   GraspSequence sequence;
   Eigen::VectorXd theta;
+  // The plan's timing, which its controls are made for (it may differ from the task's).
+  double duration = 1.0;
+  int pieces = 1;
+  double settle = 0.0;
 };
 RemainingPlan remainingSteps(const ControlSchedule& schedule, const Eigen::VectorXd& theta, int executed);
 

@@ -1,0 +1,88 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "dloplan/control/schedule.hpp"
+#include "dloplan/model/rod.hpp"
+
+namespace dloplan {
+
+// Fitting the rod's material to recorded motions (docs/closed_loop.md, "Calibration"): what the
+// robot did (a plan) and what the camera saw (the rope at some times), for one or more trials.
+
+// A material parameter that calibration can fit, by its task field name under "rod".
+enum class RodParameter {
+  kBendingStiffness,   // α
+  kFriction,           // μ
+  kStretchStiffness,   // k
+  kFrictionSmoothing,  // d
+  kMass,               // m
+  kBendingDamping,     // β
+  kStretchDamping,     // c
+};
+const char* toString(RodParameter parameter);
+std::optional<RodParameter> rodParameterFromString(std::string_view name);
+double& valueOf(RodMaterial& material, RodParameter parameter);
+double valueOf(const RodMaterial& material, RodParameter parameter);
+
+// One recorded motion of the full model's rope (N masses). The rope rests in `initial` at t = 0.
+struct CalibrationTrial {
+  Eigen::Matrix2Xd initial;
+  ControlSchedule schedule;
+  Eigen::VectorXd theta;
+  struct Frame {
+    int time_step = 0;           // t / Δt
+    Eigen::Matrix2Xd positions;  // the camera's, as N masses
+  };
+  std::vector<Frame> frames;
+};
+
+// The residuals of a trial (model minus camera, per frame and mass, x and y: 2N per frame, m)
+// and their exact derivatives by the parameters (forward sensitivities through every step).
+struct TrialResiduals {
+  Eigen::VectorXd residuals;
+  Eigen::MatrixXd jacobian;  // rows as `residuals`, one column per parameter
+  bool diverged = false;
+};
+TrialResiduals trialResiduals(const RodMaterial& material, double dt, const CalibrationTrial& trial,
+                              const std::vector<RodParameter>& parameters);
+
+struct CalibrationOptions {
+  std::vector<RodParameter> parameters = {RodParameter::kBendingStiffness, RodParameter::kFriction};
+  double huber = 3e-3;            // m: residuals beyond this count linearly (outliers)
+  double noise = 1e-3;            // m: the camera's noise, the least spread assumed when judging the fit
+  double identifiable_std = 0.1;  // a parameter is identifiable when its 1σ is below this fraction
+  int max_iterations = 50;
+  double function_tolerance = 1e-12;  // stop when the robust cost falls by less than this fraction
+};
+
+struct CalibrationSummary {
+  RodMaterial material;  // fitted (unidentifiable parameters keep the starting value)
+  struct Parameter {
+    RodParameter parameter;
+    double start = 0.0;
+    double value = 0.0;
+    double relative_std = 0.0;  // 1σ of log(value): about the relative 1σ; +inf when untold
+    bool identifiable = false;
+  };
+  std::vector<Parameter> parameters;
+  Eigen::MatrixXd correlation;    // between the parameters' estimates
+  double residual_rms = 0.0;      // m, over every frame and mass of every trial
+  std::vector<double> trial_rms;  // m, per trial
+  std::vector<double> costs;      // robust cost after each iteration (first: at the start)
+  int iterations = 0;
+  std::string termination;  // why it stopped
+  double seconds = 0.0;
+};
+
+// Gauss–Newton (Levenberg–Marquardt) on the log-parameters with a Huber loss. A parameter the
+// trials cannot tell (its 1σ above `identifiable_std`) is reported as such and held at its
+// starting value while the others are fitted again. Trials must not be empty.
+CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
+                             const CalibrationOptions& options);
+
+}  // namespace dloplan

@@ -1,0 +1,370 @@
+#include "dloplan/refine/calibration.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/common/stopwatch.hpp"
+#include "dloplan/model/step.hpp"
+
+namespace dloplan {
+
+namespace {
+
+constexpr std::array<std::pair<RodParameter, const char*>, 7> kNames = {{
+    {RodParameter::kBendingStiffness, "bending_stiffness"},
+    {RodParameter::kFriction, "friction"},
+    {RodParameter::kStretchStiffness, "stretch_stiffness"},
+    {RodParameter::kFrictionSmoothing, "friction_smoothing"},
+    {RodParameter::kMass, "mass"},
+    {RodParameter::kBendingDamping, "bending_damping"},
+    {RodParameter::kStretchDamping, "stretch_damping"},
+}};
+
+}  // namespace
+
+const char* toString(RodParameter parameter) {
+  for (const auto& [p, name] : kNames) {
+    if (p == parameter) return name;
+  }
+  return "?";
+}
+
+std::optional<RodParameter> rodParameterFromString(std::string_view name) {
+  for (const auto& [p, text] : kNames) {
+    if (name == text) return p;
+  }
+  return std::nullopt;
+}
+
+double& valueOf(RodMaterial& material, RodParameter parameter) {
+  switch (parameter) {
+    case RodParameter::kBendingStiffness:
+      return material.bending_stiffness;
+    case RodParameter::kFriction:
+      return material.friction;
+    case RodParameter::kStretchStiffness:
+      return material.stretch_stiffness;
+    case RodParameter::kFrictionSmoothing:
+      return material.friction_smoothing;
+    case RodParameter::kMass:
+      return material.mass;
+    case RodParameter::kBendingDamping:
+      return material.bending_damping;
+    case RodParameter::kStretchDamping:
+      return material.stretch_damping;
+  }
+  DLOPLAN_ASSERT(false, "unknown rod parameter");
+  return material.mass;
+}
+
+double valueOf(const RodMaterial& material, RodParameter parameter) {
+  RodMaterial copy = material;
+  return valueOf(copy, parameter);
+}
+
+TrialResiduals trialResiduals(const RodMaterial& material, double dt, const CalibrationTrial& trial,
+                              const std::vector<RodParameter>& parameters) {
+  const Rod rod = Rod::restingIn(material, trial.initial);
+  const int n = rod.numMasses();
+  const int count = static_cast<int>(parameters.size());
+  const SymplecticEuler integrator(dt);
+  // Every force term but friction's smoothing is linear in its coefficient, so ∂F/∂p is the
+  // force of a rod whose p is doubled minus the rod's own, over p: exact, no step size.
+  std::vector<Rod> doubled;
+  for (const RodParameter p : parameters) {
+    RodMaterial m = material;
+    if (p != RodParameter::kMass && p != RodParameter::kFrictionSmoothing) valueOf(m, p) *= 2.0;
+    doubled.emplace_back(m, rod.restLengths(), rod.restCurvature());
+  }
+
+  TrialResiduals out;
+  out.residuals = Eigen::VectorXd::Zero(Eigen::Index{2} * n * static_cast<Eigen::Index>(trial.frames.size()));
+  out.jacobian = Eigen::MatrixXd::Zero(out.residuals.size(), count);
+  std::vector<int> frame_of(static_cast<std::size_t>(trial.schedule.numTimeSteps() + 1), -1);
+  for (std::size_t f = 0; f < trial.frames.size(); ++f) {
+    const int t = trial.frames[f].time_step;
+    DLOPLAN_ASSERT(t >= 0 && t <= trial.schedule.numTimeSteps(), "frame outside the trial");
+    frame_of[static_cast<std::size_t>(t)] = static_cast<int>(f);
+  }
+  RodState state(n);
+  state.x = trial.initial;
+  RodState next(n);
+  StepData data(n);
+  StepJacobians jacobians(n);
+  Eigen::MatrixXd sensitivity = Eigen::MatrixXd::Zero(Eigen::Index{4} * n, count);  // per mass (x, y, vx, vy)
+  Eigen::MatrixXd source(Eigen::Index{4} * n, count);
+  Eigen::Matrix2Xd force(2, n);
+  Eigen::Matrix2Xd force_p(2, n);
+  std::array<GripperCommand, kMaxGrippers> commands{};
+  const auto record = [&](int t) {
+    const int f = frame_of[static_cast<std::size_t>(t)];
+    if (f < 0) return;
+    const Eigen::Matrix2Xd& seen = trial.frames[static_cast<std::size_t>(f)].positions;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Index row = 2 * n * f + 2 * i;
+      out.residuals.segment<2>(row) = state.x.col(i) - seen.col(i);
+      out.jacobian.middleRows(row, 2) = sensitivity.middleRows(Eigen::Index{4} * i, 2);
+    }
+  };
+  record(0);
+  const double h_m = dt / material.mass;
+  for (int t = 0; t < trial.schedule.numTimeSteps(); ++t) {
+    const int active = trial.schedule.commands(t, trial.theta, commands);
+    integrator.step(rod, state,
+                    std::span<const GripperCommand>(commands.data(), static_cast<std::size_t>(active)), next,
+                    data, &jacobians);
+    if (!next.x.allFinite() || !next.v.allFinite()) {
+      out.diverged = true;
+      return out;
+    }
+    // ∂X'/∂p at fixed X: the free masses' v' = v + Δt F/m and x' = x + Δt v'; grasped ones
+    // move kinematically, whatever the material.
+    source.setZero();
+    integrator.forces(rod, state, force, nullptr);
+    for (int k = 0; k < count; ++k) {
+      const RodParameter p = parameters[static_cast<std::size_t>(k)];
+      Eigen::Matrix2Xd dv(2, n);
+      if (p == RodParameter::kMass) {
+        dv = -(dt / (material.mass * material.mass)) * force;
+      } else if (p == RodParameter::kFrictionSmoothing) {
+        const double d = material.friction_smoothing;
+        for (int i = 0; i < n; ++i) {
+          const Eigen::Vector2d v = state.v.col(i);
+          dv.col(i) = h_m * material.friction * d * v / std::pow(v.squaredNorm() + d * d, 1.5);
+        }
+      } else {
+        integrator.forces(doubled[static_cast<std::size_t>(k)], state, force_p, nullptr);
+        dv = (h_m / valueOf(material, p)) * (force_p - force);
+      }
+      for (int i = 0; i < n; ++i) {
+        if (jacobians.grasped[static_cast<std::size_t>(i)]) continue;
+        source.block<2, 1>(4 * i + 2, k) = dv.col(i);
+        source.block<2, 1>(Eigen::Index{4} * i, k) = dt * dv.col(i);
+      }
+    }
+    sensitivity = jacobians.denseStateJacobian() * sensitivity + source;
+    std::swap(state, next);
+    record(t + 1);
+  }
+  return out;
+}
+
+namespace {
+
+// Huber: ½ r² inside δ, δ (|r| − δ/2) outside, per mass point (|r| its 2D distance); and the
+// IRLS weight of each point.
+double huberCost(const Eigen::VectorXd& r, double delta, Eigen::VectorXd* weights) {
+  double cost = 0.0;
+  if (weights != nullptr) weights->resize(r.size());
+  for (Eigen::Index i = 0; i + 1 < r.size(); i += 2) {
+    const double norm = r.segment<2>(i).norm();
+    const double w = norm <= delta ? 1.0 : delta / norm;
+    cost += norm <= delta ? 0.5 * norm * norm : delta * (norm - 0.5 * delta);
+    if (weights != nullptr) weights->segment<2>(i).setConstant(w);
+  }
+  return cost;
+}
+
+struct Evaluation {
+  bool ok = false;
+  double cost = 0.0;
+  Eigen::VectorXd residuals;
+  Eigen::VectorXd weights;
+  Eigen::MatrixXd jacobian;              // by the log-parameters
+  std::vector<Eigen::Index> trial_rows;  // first row of each trial, and the end
+};
+
+Evaluation evaluate(const RodMaterial& material, double dt, const std::vector<CalibrationTrial>& trials,
+                    const std::vector<RodParameter>& parameters, double huber) {
+  Evaluation e;
+  std::vector<TrialResiduals> parts;
+  Eigen::Index rows = 0;
+  for (const CalibrationTrial& trial : trials) {
+    parts.push_back(trialResiduals(material, dt, trial, parameters));
+    if (parts.back().diverged) return e;
+    e.trial_rows.push_back(rows);
+    rows += parts.back().residuals.size();
+  }
+  e.trial_rows.push_back(rows);
+  e.residuals.resize(rows);
+  e.jacobian.resize(rows, static_cast<Eigen::Index>(parameters.size()));
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    e.residuals.segment(e.trial_rows[k], parts[k].residuals.size()) = parts[k].residuals;
+    e.jacobian.middleRows(e.trial_rows[k], parts[k].residuals.size()) = parts[k].jacobian;
+  }
+  for (std::size_t j = 0; j < parameters.size(); ++j) {
+    e.jacobian.col(static_cast<Eigen::Index>(j)) *= valueOf(material, parameters[j]);  // d/d log p
+  }
+  e.cost = huberCost(e.residuals, huber, &e.weights);
+  e.ok = std::isfinite(e.cost);
+  return e;
+}
+
+RodMaterial withLogStep(const RodMaterial& material, const std::vector<RodParameter>& parameters,
+                        const Eigen::VectorXd& step) {
+  RodMaterial m = material;
+  for (std::size_t j = 0; j < parameters.size(); ++j)
+    valueOf(m, parameters[j]) *= std::exp(step(static_cast<Eigen::Index>(j)));
+  return m;
+}
+
+// Levenberg–Marquardt on the log-parameters from `material`; returns the last evaluation.
+Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTrial>& trials,
+               const std::vector<RodParameter>& parameters, const CalibrationOptions& options,
+               CalibrationSummary& summary) {
+  Evaluation current = evaluate(material, dt, trials, parameters, options.huber);
+  if (!current.ok) throw InputError("rod", "the rope's rollout diverges at the starting material");
+  summary.costs.push_back(current.cost);
+  if (parameters.empty()) {
+    summary.termination = "nothing to fit";
+    return current;
+  }
+  double lambda = 1e-3;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    const Eigen::MatrixXd wj = current.weights.asDiagonal() * current.jacobian;
+    const Eigen::MatrixXd h = current.jacobian.transpose() * wj;
+    const Eigen::VectorXd g = wj.transpose() * current.residuals;
+    bool accepted = false;
+    for (int attempt = 0; attempt < 30 && !accepted; ++attempt) {
+      Eigen::MatrixXd damped = h;
+      damped.diagonal() += lambda * h.diagonal().cwiseMax(1e-30);
+      const Eigen::VectorXd step = -damped.fullPivLu().solve(g);
+      if (!step.allFinite()) {
+        lambda *= 10.0;
+        continue;
+      }
+      // Log-steps above 1 (a factor e) are trust-region excursions, not Gauss–Newton steps.
+      const Eigen::VectorXd bounded =
+          step * std::min(1.0, 1.0 / std::max(1e-300, step.cwiseAbs().maxCoeff()));
+      const RodMaterial trial_material = withLogStep(material, parameters, bounded);
+      Evaluation next = evaluate(trial_material, dt, trials, parameters, options.huber);
+      if (next.ok && next.cost <= current.cost) {
+        const double decrease = (current.cost - next.cost) / std::max(current.cost, 1e-300);
+        material = trial_material;
+        current = std::move(next);
+        summary.costs.push_back(current.cost);
+        ++summary.iterations;
+        lambda = std::max(1e-12, lambda / 10.0);
+        accepted = true;
+        if (decrease < options.function_tolerance || bounded.cwiseAbs().maxCoeff() < 1e-12) {
+          summary.termination = "converged: the cost stopped falling";
+          return current;
+        }
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!accepted) {
+      summary.termination = "converged: no step lowers the cost";
+      return current;
+    }
+  }
+  summary.termination = "max_iterations";
+  return current;
+}
+
+}  // namespace
+
+CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
+                             const CalibrationOptions& options) {
+  DLOPLAN_ASSERT(!trials.empty(), "calibration needs at least one trial");
+  const Stopwatch watch;
+  CalibrationSummary summary;
+  std::vector<RodParameter> free = options.parameters;
+  RodMaterial material = start;
+  Evaluation last;
+  Eigen::VectorXd stds;
+  Eigen::MatrixXd correlation;
+  // Fit, judge which parameters the trials tell, and fit again without those that they do not.
+  for (int pass = 0; pass < 2; ++pass) {
+    material = start;
+    for (const RodParameter p : options.parameters) {
+      if (std::find(free.begin(), free.end(), p) == free.end()) valueOf(material, p) = valueOf(start, p);
+    }
+    summary.costs.clear();
+    summary.iterations = 0;
+    last = fit(material, dt, trials, free, options, summary);
+    const double points = 0.5 * static_cast<double>(last.residuals.size());
+    const double spread = std::max(options.noise, std::sqrt(last.residuals.squaredNorm() / (2.0 * points)));
+    const Eigen::MatrixXd information = last.jacobian.transpose() * last.weights.asDiagonal() * last.jacobian;
+    const auto k = static_cast<Eigen::Index>(free.size());
+    stds = Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
+    correlation = Eigen::MatrixXd::Identity(k, k);
+    if (k > 0) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(information);
+      const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+      if (largest > 0.0 && eig.eigenvalues().minCoeff() > 1e-14 * largest) {
+        const Eigen::MatrixXd covariance = spread * spread * information.inverse();
+        stds = covariance.diagonal().cwiseSqrt();
+        correlation = covariance.array() / (stds * stds.transpose()).array();
+      } else {
+        // A parameter the trials cannot move the rope with: its covariance has no bound.
+        const Eigen::MatrixXd covariance =
+            spread * spread * information.completeOrthogonalDecomposition().pseudoInverse();
+        for (Eigen::Index j = 0; j < k; ++j) {
+          if (information(j, j) > 1e-14 * largest) stds(j) = std::sqrt(covariance(j, j));
+        }
+      }
+    }
+    std::vector<RodParameter> told;
+    for (Eigen::Index j = 0; j < k; ++j) {
+      if (stds(j) < options.identifiable_std) told.push_back(free[static_cast<std::size_t>(j)]);
+    }
+    if (told.size() == free.size() || pass == 1) break;
+    // Keep the first pass's judgement of the untold ones.
+    summary.parameters.clear();
+    for (Eigen::Index j = 0; j < k; ++j) {
+      if (stds(j) >= options.identifiable_std) {
+        summary.parameters.push_back({free[static_cast<std::size_t>(j)],
+                                      valueOf(start, free[static_cast<std::size_t>(j)]),
+                                      valueOf(start, free[static_cast<std::size_t>(j)]), stds(j), false});
+      }
+    }
+    free = told;
+  }
+  std::vector<CalibrationSummary::Parameter> untold = summary.parameters;
+  summary.parameters.clear();
+  const auto k = static_cast<Eigen::Index>(options.parameters.size());
+  summary.correlation = Eigen::MatrixXd::Identity(k, k);
+  for (Eigen::Index a = 0; a < k; ++a) {
+    const RodParameter pa = options.parameters[static_cast<std::size_t>(a)];
+    const auto ia = std::find(free.begin(), free.end(), pa);
+    if (ia == free.end()) {
+      const auto u =
+          std::find_if(untold.begin(), untold.end(), [&](const auto& x) { return x.parameter == pa; });
+      if (u != untold.end()) {
+        summary.parameters.push_back(*u);
+      } else {
+        const double s = stds.size() > 0 ? std::numeric_limits<double>::infinity() : 0.0;
+        summary.parameters.push_back({pa, valueOf(start, pa), valueOf(start, pa), s, false});
+      }
+      continue;
+    }
+    const Eigen::Index ja = ia - free.begin();
+    summary.parameters.push_back(
+        {pa, valueOf(start, pa), valueOf(material, pa), stds(ja), stds(ja) < options.identifiable_std});
+    for (Eigen::Index b = 0; b < k; ++b) {
+      const auto ib = std::find(free.begin(), free.end(), options.parameters[static_cast<std::size_t>(b)]);
+      if (ib != free.end()) summary.correlation(a, b) = correlation(ja, ib - free.begin());
+    }
+  }
+  summary.material = material;
+  summary.residual_rms = std::sqrt(last.residuals.squaredNorm() /
+                                   std::max(1.0, 0.5 * static_cast<double>(last.residuals.size())));
+  for (std::size_t t = 0; t + 1 < last.trial_rows.size(); ++t) {
+    const Eigen::Index rows = last.trial_rows[t + 1] - last.trial_rows[t];
+    summary.trial_rms.push_back(
+        rows == 0 ? 0.0
+                  : std::sqrt(last.residuals.segment(last.trial_rows[t], rows).squaredNorm() /
+                              (0.5 * static_cast<double>(rows))));
+  }
+  summary.seconds = watch.seconds();
+  return summary;
+}
+
+}  // namespace dloplan
