@@ -351,9 +351,9 @@ int runReplan(const ReplanArgs& args) {
     throw InputError("--perturbation-std",
                      fmt::format("must be between 0 and π rad, got {}", *args.perturbation_std));
   }
-  if (args.after < 1 || args.after >= schedule.numSteps()) {
+  if (args.after < 0 || args.after >= schedule.numSteps()) {
     throw InputError("--after",
-                     fmt::format("the plan has {} grasp steps, so 1 to {} of them can have run; got {}",
+                     fmt::format("the plan has {} grasp steps, so 0 to {} of them can have run; got {}",
                                  schedule.numSteps(), schedule.numSteps() - 1, args.after));
   }
   const double rope_length = task.rest_length * (task.num_masses - 1);
@@ -362,8 +362,15 @@ int runReplan(const ReplanArgs& args) {
 
   const RodSystem nominal = nominalSystem(task.material, task.rope());
   const RodState expected = stateAfterSteps(task.dynamics(), nominal, schedule, plan.theta, args.after);
-  const Eigen::Matrix2Xd rest = task.rope().restShape();
-  const ObservedRope observed = observeRope(observation, expected.x, rest, task.rest_length);
+  ObservedRope observed = observeRope(observation, expected.x, task.rope().restShape(), task.rest_length);
+  if (args.after == 0) {
+    // Before the first step the rope lies at rest, and the camera saw the shape it rests in
+    // (a refined plan for a newly calibrated material, or a rope laid out again).
+    if (observation.previous)
+      throw InputError("--after", "0: the rope is at rest before the first step; drop \"previous\"");
+    observed.rope = NominalRope(observed.rope.shape);
+  }
+  const Eigen::Matrix2Xd rest = observed.rope.restShape();
   if (!args.quiet) {
     if (observed.flipped) {
       fmt::print(stderr, "dloplan: {}: the positions run from the rope's other end; reversed them\n",

@@ -569,6 +569,28 @@ TEST_F(CliReplan, AReversedObservationWithAnEarlierFrameIsRecognised) {
   EXPECT_EQ(next["stats"]["replan"]["velocity"], "from the earlier frame");
 }
 
+TEST_F(CliReplan, BeforeTheFirstStepTheWholePlanIsRefinedForTheRopeAsItLies) {
+  // The rope laid out 4 mm higher than the task says, at rest.
+  const json traj = json::parse(readText(work_ / "traj.json"));
+  json moved = traj["positions"][0];
+  for (json& p : moved) p[1] = p[1].get<double>() + 0.004;
+  writeText(work_ / "start.json", json({{"positions", moved}}).dump());
+  const Result r =
+      run("replan task.json --plan plan.json --observed start.json --after 0 -o next.json "
+          "--task-out next_task.json -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(readText(work_ / "next.json"))["sequence"].size(), 3U);
+  const Task observed = loadTask(work_ / "next_task.json");
+  EXPECT_NEAR((observed.rest - observed.nominal).cwiseAbs().maxCoeff(), 0.0, 1e-12);  // relaxed
+  EXPECT_NEAR(observed.nominal(1, 0), 0.004, 1e-9);
+  writeText(
+      work_ / "start_moving.json",
+      json({{"positions", moved}, {"previous", {{"positions", moved}, {"seconds_before", 0.01}}}}).dump());
+  expectOneErrorLine(
+      run("replan task.json --plan plan.json --observed start_moving.json --after 0 -o n.json"),
+      "--after: 0: the rope is at rest");
+}
+
 TEST_F(CliReplan, SearchReChoosesTheRemainingGraspPoints) {
   const Result r =
       run("replan task.json --plan plan.json --observed obs.json --after 1 --search -o next.json -q");
@@ -584,8 +606,8 @@ TEST_F(CliReplan, BadArgumentsAndObservationsAreRefusedWithNoOutput) {
   const auto replan = [&](const std::string& extra) {
     return run("replan task.json --plan plan.json -o next.json --task-out t.json " + extra);
   };
-  expectOneErrorLine(replan("--observed obs.json --after 0"),
-                     "--after: the plan has 3 grasp steps, so 1 to 2");
+  expectOneErrorLine(replan("--observed obs.json --after -1"),
+                     "--after: the plan has 3 grasp steps, so 0 to 2");
   expectOneErrorLine(replan("--observed obs.json --after 3"), "--after");
   expectOneErrorLine(replan("--observed absent.json --after 1"), "absent.json");
   json few = json::array({after_one_[0], after_one_[3], after_one_[7]});
