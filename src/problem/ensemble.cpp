@@ -69,7 +69,7 @@ NormalStream shapeStream(const EnsembleOptions& options, EnsemblePurpose purpose
 
 Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleOptions& options,
                                 EnsemblePurpose purpose, int index) {
-  const Eigen::Matrix2Xd rebuilt =
+  Eigen::Matrix2Xd rebuilt =
       offsetAngles(nominal, options.perturbation_std, shapeStream(options, purpose, index));
   if (options.placement == Placement::kFromStart) return rebuilt;
   return bestRigidFit(rebuilt, nominal).apply(rebuilt);
