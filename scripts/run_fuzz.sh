@@ -4,7 +4,7 @@
 # Fails on any finding: a crash, a sanitizer report, a leak, an unexpected exception, a timeout
 # or running out of memory. Findings are saved as build-fuzz/artifacts/<target>/crash-*; rerun
 # one with: build-fuzz/fuzz/dloplan_fuzz_<target> FILE.
-#   scripts/run_fuzz.sh [--seconds N] [--jobs J] [TARGET...]   (targets: task plan simulate)
+#   scripts/run_fuzz.sh [--seconds N] [--jobs J] [TARGET...]   (targets: task plan simulate observation)
 # --jobs runs that many targets at the same time (default 1).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,11 +17,11 @@ while [ $# -gt 0 ]; do
     --seconds) seconds="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
-    task|plan|simulate) targets+=("$1"); shift ;;
+    task|plan|simulate|observation) targets+=("$1"); shift ;;
     *) echo "run_fuzz: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-[ ${#targets[@]} -gt 0 ] || targets=(task plan simulate)
+[ ${#targets[@]} -gt 0 ] || targets=(task plan simulate observation)
 
 "$root/scripts/setup.sh"
 start=$SECONDS
