@@ -26,13 +26,12 @@ RemainingPlan remainingSteps(const ControlSchedule& schedule, const Eigen::Vecto
 RodState stateAfterSteps(const Dynamics& dynamics, const RodSystem& system, const ControlSchedule& schedule,
                          const Eigen::VectorXd& theta, int steps) {
   DLOPLAN_ASSERT(steps >= 0 && steps <= schedule.numSteps(), "steps out of range");
-  const int until = steps * schedule.stepsPerGrasp();
-  RodState at = system.initial;
-  (void)simulateRollout(dynamics, system.rod, system.initial, schedule, theta,
-                        [&](int t, const RodState& state, std::span<const GripperCommand> /*commands*/) {
-                          if (t == until) at = state;
-                        });
-  return at;
+  if (steps == 0) return system.initial;
+  // The first `steps` steps alone (θ is in step order): no rollout past the observation.
+  const ControlSchedule first(GraspSequence(schedule.sequence().begin(), schedule.sequence().begin() + steps),
+                              schedule.duration(), schedule.pieces(), schedule.dt());
+  return simulateRollout(dynamics, system.rod, system.initial, first, theta.head(first.parameterCount()))
+      .final_state;
 }
 
 namespace {

@@ -98,8 +98,8 @@ TrialResiduals trialResiduals(const RodMaterial& material, double dt, const Cali
   StepJacobians jacobians(n);
   Eigen::MatrixXd sensitivity = Eigen::MatrixXd::Zero(Eigen::Index{4} * n, count);  // per mass (x, y, vx, vy)
   Eigen::MatrixXd source(Eigen::Index{4} * n, count);
-  Eigen::Matrix2Xd force(2, n);
   Eigen::Matrix2Xd force_p(2, n);
+  Eigen::Matrix2Xd dv(2, n);
   std::array<GripperCommand, kMaxGrippers> commands{};
   const auto record = [&](int t) {
     const int f = frame_of[static_cast<std::size_t>(t)];
@@ -125,10 +125,9 @@ TrialResiduals trialResiduals(const RodMaterial& material, double dt, const Cali
     // ∂X'/∂p at fixed X: the free masses' v' = v + Δt F/m and x' = x + Δt v'; grasped ones
     // move kinematically, whatever the material.
     source.setZero();
-    integrator.forces(rod, state, force, nullptr);
+    const Eigen::Matrix2Xd& force = data.force;  // the step's own, at the start state
     for (int k = 0; k < count; ++k) {
       const RodParameter p = parameters[static_cast<std::size_t>(k)];
-      Eigen::Matrix2Xd dv(2, n);
       if (p == RodParameter::kMass) {
         dv = -(dt / (material.mass * material.mass)) * force;
       } else if (p == RodParameter::kFrictionSmoothing) {
@@ -268,6 +267,32 @@ Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTr
   return current;
 }
 
+// The 1σ of each log-parameter and their correlations at a fit: the covariance s² (JᵀWJ)⁻¹, s the
+// larger of the residuals' RMS per coordinate and the camera's noise. A parameter the trials
+// cannot move the rope with has no bound (+inf).
+void uncertainty(const Evaluation& fit, double noise, Eigen::VectorXd& stds, Eigen::MatrixXd& correlation) {
+  const auto k = fit.jacobian.cols();
+  stds = Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
+  correlation = Eigen::MatrixXd::Identity(k, k);
+  if (k == 0) return;
+  const double spread =
+      std::max(noise, std::sqrt(fit.residuals.squaredNorm() / static_cast<double>(fit.residuals.size())));
+  const Eigen::MatrixXd information = fit.jacobian.transpose() * fit.weights.asDiagonal() * fit.jacobian;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(information);
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  if (largest > 0.0 && eig.eigenvalues().minCoeff() > 1e-14 * largest) {
+    const Eigen::MatrixXd covariance = spread * spread * information.inverse();
+    stds = covariance.diagonal().cwiseSqrt();
+    correlation = covariance.array() / (stds * stds.transpose()).array();
+    return;
+  }
+  const Eigen::MatrixXd covariance =
+      spread * spread * information.completeOrthogonalDecomposition().pseudoInverse();
+  for (Eigen::Index j = 0; j < k; ++j) {
+    if (information(j, j) > 1e-14 * largest) stds(j) = std::sqrt(covariance(j, j));
+  }
+}
+
 }  // namespace
 
 CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
@@ -282,35 +307,12 @@ CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vec
   Eigen::MatrixXd correlation;
   // Fit, judge which parameters the trials tell, and fit again without those that they do not.
   for (int pass = 0; pass < 2; ++pass) {
-    material = start;
-    for (const RodParameter p : options.parameters) {
-      if (std::find(free.begin(), free.end(), p) == free.end()) valueOf(material, p) = valueOf(start, p);
-    }
+    material = start;  // untold parameters stay at their start
     summary.costs.clear();
     summary.iterations = 0;
     last = fit(material, dt, trials, free, options, summary);
-    const double points = 0.5 * static_cast<double>(last.residuals.size());
-    const double spread = std::max(options.noise, std::sqrt(last.residuals.squaredNorm() / (2.0 * points)));
-    const Eigen::MatrixXd information = last.jacobian.transpose() * last.weights.asDiagonal() * last.jacobian;
+    uncertainty(last, options.noise, stds, correlation);
     const auto k = static_cast<Eigen::Index>(free.size());
-    stds = Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
-    correlation = Eigen::MatrixXd::Identity(k, k);
-    if (k > 0) {
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(information);
-      const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
-      if (largest > 0.0 && eig.eigenvalues().minCoeff() > 1e-14 * largest) {
-        const Eigen::MatrixXd covariance = spread * spread * information.inverse();
-        stds = covariance.diagonal().cwiseSqrt();
-        correlation = covariance.array() / (stds * stds.transpose()).array();
-      } else {
-        // A parameter the trials cannot move the rope with: its covariance has no bound.
-        const Eigen::MatrixXd covariance =
-            spread * spread * information.completeOrthogonalDecomposition().pseudoInverse();
-        for (Eigen::Index j = 0; j < k; ++j) {
-          if (information(j, j) > 1e-14 * largest) stds(j) = std::sqrt(covariance(j, j));
-        }
-      }
-    }
     std::vector<RodParameter> told;
     for (Eigen::Index j = 0; j < k; ++j) {
       if (stds(j) < options.identifiable_std) told.push_back(free[static_cast<std::size_t>(j)]);
@@ -337,12 +339,8 @@ CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vec
     if (ia == free.end()) {
       const auto u =
           std::find_if(untold.begin(), untold.end(), [&](const auto& x) { return x.parameter == pa; });
-      if (u != untold.end()) {
-        summary.parameters.push_back(*u);
-      } else {
-        const double s = stds.size() > 0 ? std::numeric_limits<double>::infinity() : 0.0;
-        summary.parameters.push_back({pa, valueOf(start, pa), valueOf(start, pa), s, false});
-      }
+      DLOPLAN_ASSERT(u != untold.end(), "a parameter neither fitted nor judged untold");
+      summary.parameters.push_back(*u);
       continue;
     }
     const Eigen::Index ja = ia - free.begin();
