@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
   };
   const std::vector<Material> materials = {
       {"steel wire", 1.2e-2, 0.5}, {"pearl band", 1e-5, 0.3}, {"cotton rope", 1e-6, 0.5}};
-  fmt::print("{:<12} {:>5} {:>10} {:>10} {:>8} {:>12} {:>9} {:>8} {:>12} {:>11} {:>7}\n", "material", "seed",
+  fmt::print("{:<12} {:>5} {:>10} {:>10} {:>8} {:>13} {:>9} {:>8} {:>13} {:>11} {:>7}\n", "material", "seed",
              "α true", "α fit", "α error", "α 1σ", "μ fit", "μ error", "μ 1σ", "rms mm", "time s");
   for (const Material& m : materials) {
     RodMaterial truth;
@@ -109,14 +109,18 @@ int main(int argc, char** argv) {
       const CalibrationSummary fit = calibrate(start, kDt, trials, options);
       const auto& a = fit.parameters[0];
       const auto& u = fit.parameters[1];
+      // Not identifiable: "cannot" (the covariance's 1σ above 10 %) or "disagree" (the jackknife's).
       const auto spread = [](const CalibrationSummary::Parameter& p) {
-        return p.identifiable ? fmt::format("{:.2g} %", 100.0 * p.relative_std)
-                              : fmt::format("untold ({:.2g})", p.relative_std);
+        if (p.identifiable) return fmt::format("{:.2g} %", 100.0 * p.relative_std);
+        return fmt::format("{} {:.2g}",
+                           p.reason.find("disagree") != std::string::npos ? "disagree" : "cannot",
+                           p.relative_std);
       };
+      // The estimate is what the fit found, also where it is then held at its start.
       fmt::print(
-          "{:<12} {:>5} {:>10.3g} {:>10.3g} {:>7.1f}% {:>12} {:>9.4g} {:>7.1f}% {:>12} {:>11.3f} {:>7.1f}\n",
-          m.name, seed, m.alpha, a.value, 100.0 * (a.value / m.alpha - 1.0), spread(a), u.value,
-          100.0 * (u.value / m.mu - 1.0), spread(u), 1e3 * fit.residual_rms, fit.seconds);
+          "{:<12} {:>5} {:>10.3g} {:>10.3g} {:>7.1f}% {:>13} {:>9.4g} {:>7.1f}% {:>13} {:>11.3f} {:>7.1f}\n",
+          m.name, seed, m.alpha, a.estimate, 100.0 * (a.estimate / m.alpha - 1.0), spread(a), u.estimate,
+          100.0 * (u.estimate / m.mu - 1.0), spread(u), 1e3 * fit.residual_rms, fit.seconds);
       std::fflush(stdout);
     }
   }

@@ -5,7 +5,8 @@
 //
 //   dloplan_bench_closed_loop [--tasks s_shape,pretzel] [--ropes 16] [--seed 1] [--noise 0.001]
 //                             [--fine 1] [--modes open,replan,velocity,search] [--replan-std RAD]
-//                             [--spread 1] [--threads N]
+//                             [--spread 1] [--threads N] [--animate PATH.html] [--animate-rope K]
+//                             [--animate-mode first]
 //
 // A real rope: the task's rope with its edge directions off by σ 0.2 rad (placed by rigid fit),
 // α and μ each scaled by a factor uniform in [0.7, 1.3], and (with --fine 1, the default) a
@@ -16,11 +17,13 @@
 // every step from the observed positions, rope at rest; "velocity" the same with velocities
 // from a second frame 1/30 s earlier; "search" replans with --search; "calibrated" first fits α
 // and μ to three exploratory drags of the rope (dloplan_bench_calibration's), refines the whole
-// plan for them from the observed rope, then replans as "replan" does with that material. First, the motion
+// plan for them from the rope as seen at rest before the first step, then replans as "replan" does with
+// that material; "first" is "calibrated" without the calibration. First, the motion
 // study: how far the nominal rope's final shape moves when a step is restarted from its positions at rest
 // instead of continuing the motion. --replan-std is the σ of the ensemble around each observation (default
 // ReplanOptions'); --spread scales the real ropes' differences (0: the nominal rope itself, a check of the
-// loop).
+// loop). --animate writes the first task's real rope number --animate-rope (default 0), closed loop in
+// --animate-mode (default first) and open loop (faint), as an HTML animation with the camera's observations.
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -36,12 +39,14 @@
 #include "bench_support.hpp"
 #include "dloplan/common/random.hpp"
 #include "dloplan/control/rollout.hpp"
+#include "dloplan/io/atomic_file.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/model/polyline.hpp"
 #include "dloplan/model/stability.hpp"
 #include "dloplan/planner/planner.hpp"
 #include "dloplan/planner/replan.hpp"
 #include "dloplan/refine/calibration.hpp"
+#include "dloplan/render/animation.hpp"
 #include "exploration.hpp"
 
 namespace {
@@ -109,8 +114,30 @@ Eigen::Matrix2Xd noisy(const Eigen::Matrix2Xd& x, double noise, std::uint64_t se
   return out;
 }
 
+// One real rope's run, for --animate: its frames at the model's resolution (every `scale`-th
+// mass) and what the camera saw after each step.
+struct Recording {
+  int frame_steps = 1;  // real time steps between frames
+  std::vector<int> steps;
+  std::vector<Eigen::Matrix2Xd> frames;
+  std::vector<AnimationObservation> observations;
+
+  // Frame of the segment that started at real time step `offset`; a segment's first frame is the
+  // last one of the segment before.
+  void record(int offset, int t, int last, const RodState& state, int scale) {
+    if ((t == 0 && offset > 0) || (t % frame_steps != 0 && t != last)) return;
+    const Eigen::Index n = (state.x.cols() - 1) / scale + 1;
+    Eigen::Matrix2Xd x(2, n);
+    for (Eigen::Index i = 0; i < n; ++i) x.col(i) = state.x.col(i * scale);
+    steps.push_back(offset + t);
+    frames.push_back(std::move(x));
+  }
+};
+
 struct Outcome {
   double rms = 0.0;
+  int told = 0;   // calibrated: parameters the fit told
+  int asked = 0;  // and asked for
   double calibrate_seconds = 0.0;
   double cost = 0.0;
   double replan_seconds = 0.0;
@@ -120,7 +147,7 @@ struct Outcome {
 // Runs the plan on the real rope; with replanning, observes and replans after every step.
 Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequence& sequence,
                 const Eigen::VectorXd& theta, const RealRope& real, const std::string& mode, double noise,
-                double replan_std, std::uint64_t seed, int rope) {
+                double replan_std, std::uint64_t seed, int rope, Recording* recording = nullptr) {
   PlanningTask planning = task.planningTask();
   const Dynamics real_dynamics = Dynamics::make(ModelSettings{}, real.dt);
   RodSystem state = real.system;
@@ -135,9 +162,10 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
   ReplanOptions replan_options;
   replan_options.search = mode == "search";
   replan_options.perturbation_std = replan_std;
+  int elapsed = 0;  // real time steps run so far
   if (mode == "calibrated") {
     // Three exploratory drags of the rope as it lies (laid back the same way after each), α and
-    // μ fitted to them, then the whole plan refined for that material from the observed rope.
+    // μ fitted to them (those the fit tells; the others keep the task's values).
     const auto start = std::chrono::steady_clock::now();
     std::vector<CalibrationTrial> trials;
     const std::vector<dloplan::bench::ExplorationMotion> motions = dloplan::bench::explorationMotions();
@@ -148,14 +176,21 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
     }
     CalibrationOptions calibration;
     calibration.noise = std::max(noise, 1e-6);
-    planning.material = calibrate(task.material, task.dt, trials, calibration).material;
+    const CalibrationSummary fit = calibrate(task.material, task.dt, trials, calibration);
+    planning.material = fit.material;
+    for (const CalibrationSummary::Parameter& p : fit.parameters) outcome.told += p.identifiable ? 1 : 0;
+    outcome.asked = static_cast<int>(fit.parameters.size());
     outcome.calibrate_seconds = seconds(start);
+  }
+  if (mode == "calibrated" || mode == "first") {
+    // The whole plan refined from the rope as the camera sees it before the first step.
     RopeObservation observation;
     Eigen::Matrix2Xd still = Eigen::Matrix2Xd::Zero(2, real.system.initial.x.cols());
     for (int k = 0; k < dloplan::bench::kStillFrames; ++k) {
       still += noisy(real.system.initial.x, noise, seed, rope, 100 + k) / dloplan::bench::kStillFrames;
     }
     observation.points = still;
+    if (recording != nullptr) recording->observations.push_back({0, still});
     // The rope lies at rest: the observed shape is its rest shape too, for this replan and the
     // later ones.
     const ObservedRope observed = observeRope(observation, task.nominal, task.nominal, task.rest_length);
@@ -178,10 +213,14 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
                           [&](int t, const RodState& s, std::span<const GripperCommand> /*commands*/) {
                             if (t == until - frame_gap) before = s;
                             if (t == until) end = s;
+                            if (recording != nullptr && t <= until)
+                              recording->record(elapsed, t, until, s, real.scale);
                           });
     state.initial = end;
+    elapsed += until;
     RopeObservation observation;
     observation.points = noisy(end.x, noise, seed, rope, 2 * step);
+    if (recording != nullptr) recording->observations.push_back({elapsed, observation.points});
     if (mode == "velocity") {
       observation.previous = noisy(before.x, noise, seed, rope, 2 * step + 1);
       observation.seconds_before = frame_gap * real.dt;
@@ -200,8 +239,13 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
     controls = summary.best().theta;
   }
   // The last step (all of them when open loop), settle included.
+  const ControlSchedule last_steps = realSchedule(schedule, real);
   const RolloutResult r =
-      simulateRollout(real_dynamics, state.rod, state.initial, realSchedule(schedule, real), controls);
+      simulateRollout(real_dynamics, state.rod, state.initial, last_steps, controls,
+                      [&](int t, const RodState& s, std::span<const GripperCommand> /*commands*/) {
+                        if (recording != nullptr)
+                          recording->record(elapsed, t, last_steps.numTimeSteps(), s, real.scale);
+                      });
   const Eigen::Matrix2Xd final_shape = asModel(r.final_state.x, task.num_masses);
   outcome.rms = r.diverged ? std::numeric_limits<double>::infinity() : rms(final_shape, task.target);
   outcome.cost = task.weights.goal * (final_shape - task.target).squaredNorm();
@@ -247,6 +291,45 @@ void motionStudy(const Task& task, const GraspSequence& sequence, const Eigen::V
   }
 }
 
+// One real rope closed loop in `mode` (solid) and open loop (faint), with what the camera saw.
+void writeAnimation(const std::string& path, const Task& task, const PlannerOptions& options,
+                    const SequenceOutcome& best, const RealRope& real, int rope, const std::string& mode,
+                    double noise, double replan_std, std::uint64_t seed) {
+  Recording closed, open;
+  closed.frame_steps = open.frame_steps = static_cast<int>(std::lround(0.02 / real.dt));  // 50 fps
+  const Outcome c =
+      execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed, rope, &closed);
+  const Outcome o =
+      execute(task, options, best.sequence, best.theta, real, "open", noise, replan_std, seed, rope, &open);
+  if (closed.steps != open.steps) throw std::logic_error("the open and closed runs have other frames");
+  Animation a;
+  const std::string loop = mode == "first"        ? "replanned before the first step and after every step"
+                           : mode == "calibrated" ? "calibrated, then replanned before and after every step"
+                                                  : "replanned after every step";
+  a.description = fmt::format(
+      "{} — a \"real\" rope the planner does not know{}, camera noise {:g} mm: {} (RMS {:.1f} mm from the "
+      "target) and open loop (faint, {:.1f} mm)",
+      task.description, real.scale > 1 ? " (2N − 1 masses, every other one drawn)" : "", 1e3 * noise, loop,
+      1e3 * c.rms, 1e3 * o.rms);
+  a.dt = real.dt;
+  a.frame_steps = closed.frame_steps;
+  a.steps = closed.steps;
+  a.systems = {std::move(closed.frames), std::move(open.frames)};
+  a.diverged = {false, false};
+  a.initial = a.systems.front().front();
+  a.target = task.target;
+  a.sequence = best.sequence;
+  const ControlSchedule schedule = task.schedule(best.sequence);
+  a.duration = schedule.duration();
+  a.settle = schedule.settle();
+  a.observations = std::move(closed.observations);
+  a.rope_label = "real rope, " + loop;
+  a.others_label = "the same rope, open loop";
+  writeFileAtomically(path, animationHtml(a));
+  fmt::print("animation of real rope {}: {} ({} {:.1f} mm, open loop {:.1f} mm RMS)\n", rope, path, mode,
+             1e3 * c.rms, 1e3 * o.rms);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -259,6 +342,9 @@ int main(int argc, char** argv) {
   double spread = 1.0;  // 0: real ropes that are the nominal one (a check of the loop itself)
   double replan_std = ReplanOptions{}.perturbation_std;
   int threads = 0;
+  std::string animate;
+  int animate_rope = 0;
+  std::string animate_mode = "first";
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     const std::string value = argv[a + 1];
@@ -280,6 +366,12 @@ int main(int argc, char** argv) {
       replan_std = std::stod(value);
     else if (flag == "--spread")
       spread = std::stod(value);
+    else if (flag == "--animate")
+      animate = value;
+    else if (flag == "--animate-rope")
+      animate_rope = std::stoi(value);
+    else if (flag == "--animate-mode")
+      animate_mode = value;
     else {
       fmt::print(stderr, "unknown option {}\n", flag);
       return 2;
@@ -309,7 +401,8 @@ int main(int argc, char** argv) {
     for (const std::string& mode : modes) {
       int successes = 0;
       double cost = 0.0, mean_rms = 0.0, max_rms = 0.0, replan_seconds = 0.0, calibrate_seconds = 0.0;
-      int replans = 0;
+      int replans = 0, told = 0, asked = 0;
+      std::vector<std::string> per_rope;
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
         const Outcome o =
@@ -321,12 +414,22 @@ int main(int argc, char** argv) {
         replan_seconds += o.replan_seconds;
         calibrate_seconds += o.calibrate_seconds / ropes;
         replans += o.replans;
+        per_rope.push_back(fmt::format("{:.1f}", 1e3 * o.rms));
+        told += o.told;
+        asked += o.asked;
       }
       const double per_replan = replans > 0 ? replan_seconds / replans : 0.0;
       fmt::print("{:<10} {:>7.0f}% {:>10.4g} {:>9.2f}mm {:>9.2f}mm {:>12.2f} {:>13.1f}% {:>10.2f}\n", mode,
                  100.0 * successes / ropes, cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan,
                  100.0 * per_replan / plan_seconds, calibrate_seconds);
+      fmt::print("  RMS per rope (mm): {}\n", fmt::join(per_rope, " "));
+      if (asked > 0)
+        fmt::print("  calibration told {} of {} parameters (the others kept the task's)\n", told, asked);
       std::fflush(stdout);
+    }
+    if (!animate.empty() && name == tasks.front()) {
+      writeAnimation(animate, task, options, best, makeRealRope(task, seed, animate_rope, fine, spread),
+                     animate_rope, animate_mode, noise, replan_std, seed);
     }
   }
   return 0;

@@ -478,8 +478,8 @@ int runCalibrate(const CalibrateArgs& args) {
       if (p.identifiable) {
         fmt::print("{:<19} {:.4g} → {:.4g} ({})\n", toString(p.parameter), p.start, p.value, spread);
       } else {
-        fmt::print("{:<19} not identifiable from these trials ({}); kept at {:.4g}\n", toString(p.parameter),
-                   spread, p.value);
+        fmt::print("{:<19} not identifiable: {} ({}; the fit found {:.4g}); kept at {:.4g}\n",
+                   toString(p.parameter), p.reason, spread, p.estimate, p.value);
       }
     }
     fmt::print("residual RMS {:.3g} mm over {} trial(s); {} iterations, {}; {:.2f} s\n",
@@ -597,15 +597,34 @@ int runRender(const RenderArgs& args) {
   if (!animation) {
     pictureOrAnimation(args.output, "-o");
     if (args.fps) throw InputError("--fps", "only for an animation (-o OUT.html)");
+    if (!args.observed.empty()) throw InputError("--observed", "only for an animation (-o OUT.html)");
   }
-  refuseOverwritingInput(args.output, {args.task, args.plan});
+  if (args.after && args.observed.empty())
+    throw InputError("--observed", "needed with --after: the observation to draw");
+  if (!args.after && !args.observed.empty()) {
+    throw InputError("--after",
+                     "needed with --observed: how many grasp steps had run when the rope was seen");
+  }
+  refuseOverwritingInput(args.output, {args.task, args.plan, args.observed});
   if (animation) {
     AnimationOptions animation_options;
     animation_options.layers = options.layers;
     if (args.fps) animation_options.fps = *args.fps;
     checkAnimationOptions(animation_options);  // before the files are read, as every option
     const auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
-    renderAnimationToFile(task, plan, animation_options, args.output);
+    Animation a = buildAnimation(task, plan, animation_options);
+    if (!args.observed.empty()) {
+      if (*args.after < 0 || *args.after > schedule.numSteps()) {
+        throw InputError("--after",
+                         fmt::format("the plan has {} grasp steps, so 0 to {} of them can have run; got {}",
+                                     schedule.numSteps(), schedule.numSteps(), *args.after));
+      }
+      const double rope_length = task.rest_length * (task.num_masses - 1);
+      const RopeObservation observation =
+          loadNamed(args.observed, [&](const std::string& p) { return loadObservation(p, rope_length); });
+      a.observations.push_back({*args.after * schedule.stepsPerGrasp(), observation.points});
+    }
+    writeFileAtomically(args.output, animationHtml(a));
     if (!args.quiet) {
       fmt::print(stderr, "dloplan: wrote {} ({} bytes)\n", args.output,
                  std::filesystem::file_size(args.output));

@@ -77,6 +77,8 @@ struct RenderArgs {
   int height = 800;
   std::string layers = "all";
   std::optional<double> fps;  // HTML only
+  std::string observed;       // HTML only: an observation file, drawn from the end of step `after`
+  std::optional<int> after;
   bool quiet = false;
 };
 

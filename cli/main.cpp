@@ -156,6 +156,10 @@ int main(int argc, char** argv) {
                  "scale, legend (default: all)");
   rd->add_option("--fps", render.fps,
                  "Animation frames per second of simulated time, .html only (default 50)");
+  rd->add_option("--observed", render.observed,
+                 "Observation file (as for replan) to draw over the animation from the end of step --after, "
+                 ".html only");
+  rd->add_option("--after", render.after, "Grasp steps run when the rope was observed (with --observed)");
   rd->add_flag("-q,--quiet", render.quiet, "Print nothing but errors");
 
   dloplan::cli::ConvergenceArgs convergence;

@@ -146,6 +146,8 @@ std::string calibrationToJson(const CalibrationSummary& summary,
   json std_json = json::object();
   json start = json::object();
   json identifiable = json::object();
+  json estimate = json::object();
+  json reason = json::object();
   json names = json::array();
   for (const CalibrationSummary::Parameter& p : summary.parameters) {
     const char* name = toString(p.parameter);
@@ -154,6 +156,8 @@ std::string calibrationToJson(const CalibrationSummary& summary,
     std_json[name] = std::isfinite(p.relative_std) ? json(p.relative_std) : json(nullptr);
     start[name] = p.start;
     identifiable[name] = p.identifiable;
+    estimate[name] = p.estimate;
+    if (!p.identifiable) reason[name] = p.reason;
   }
   json correlation = json::array();
   for (Eigen::Index a = 0; a < summary.correlation.rows(); ++a) {
@@ -174,6 +178,8 @@ std::string calibrationToJson(const CalibrationSummary& summary,
                     {"start", start},
                     {"std", std_json},
                     {"identifiable", identifiable},
+                    {"estimate", estimate},
+                    {"not_identifiable_because", reason},
                     {"correlation", correlation},
                     {"residual_rms", summary.residual_rms},
                     {"trials", trials},

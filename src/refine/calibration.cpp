@@ -293,6 +293,40 @@ void uncertainty(const Evaluation& fit, double noise, Eigen::VectorXd& stds, Eig
   }
 }
 
+// The jackknife 1σ of each log-parameter over the trials: the fit repeated without each trial in
+// turn (from the joint fit), σ² = (K − 1)/K Σ (θ₋ₖ − θ̄)². Unlike the covariance it counts what
+// the residuals share within a trial (a wrong initial shape, a model that is not the rope's):
+// trials that disagree give a large σ. Empty for fewer than two trials; +inf for a parameter a
+// subset cannot fit.
+Eigen::VectorXd jackknifeStds(const RodMaterial& fitted, double dt,
+                              const std::vector<CalibrationTrial>& trials,
+                              const std::vector<RodParameter>& parameters,
+                              const CalibrationOptions& options) {
+  const auto k = static_cast<Eigen::Index>(parameters.size());
+  if (trials.size() < 2 || k == 0) return {};
+  Eigen::MatrixXd logs(k, static_cast<Eigen::Index>(trials.size()));
+  for (std::size_t left_out = 0; left_out < trials.size(); ++left_out) {
+    std::vector<CalibrationTrial> subset;
+    for (std::size_t t = 0; t < trials.size(); ++t) {
+      if (t != left_out) subset.push_back(trials[t]);
+    }
+    RodMaterial material = fitted;
+    CalibrationSummary scratch;
+    try {
+      (void)fit(material, dt, subset, parameters, options, scratch);
+    } catch (const InputError&) {
+      return Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
+    }
+    for (Eigen::Index j = 0; j < k; ++j) {
+      logs(j, static_cast<Eigen::Index>(left_out)) =
+          std::log(valueOf(material, parameters[static_cast<std::size_t>(j)]));
+    }
+  }
+  const double n = static_cast<double>(trials.size());
+  const Eigen::VectorXd mean = logs.rowwise().mean();
+  return ((logs.colwise() - mean).rowwise().squaredNorm() * ((n - 1.0) / n)).cwiseSqrt();
+}
+
 }  // namespace
 
 CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
@@ -300,55 +334,67 @@ CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vec
   DLOPLAN_ASSERT(!trials.empty(), "calibration needs at least one trial");
   const Stopwatch watch;
   CalibrationSummary summary;
+  // Every parameter asked for, judged by the first fit (all free); those the trials do not tell
+  // are then held at their start while the others are fitted again.
+  for (const RodParameter p : options.parameters) {
+    CalibrationSummary::Parameter e;
+    e.parameter = p;
+    e.start = valueOf(start, p);
+    summary.parameters.push_back(e);
+  }
   std::vector<RodParameter> free = options.parameters;
   RodMaterial material = start;
   Evaluation last;
   Eigen::VectorXd stds;
   Eigen::MatrixXd correlation;
-  // Fit, judge which parameters the trials tell, and fit again without those that they do not.
+  const auto entry = [&](RodParameter p) -> CalibrationSummary::Parameter& {
+    return *std::find_if(summary.parameters.begin(), summary.parameters.end(),
+                         [&](const auto& x) { return x.parameter == p; });
+  };
   for (int pass = 0; pass < 2; ++pass) {
-    material = start;  // untold parameters stay at their start
+    material = start;  // held parameters stay at their start
     summary.costs.clear();
     summary.iterations = 0;
     last = fit(material, dt, trials, free, options, summary);
     uncertainty(last, options.noise, stds, correlation);
-    const auto k = static_cast<Eigen::Index>(free.size());
+    const Eigen::VectorXd jackknife =
+        options.jackknife ? jackknifeStds(material, dt, trials, free, options) : Eigen::VectorXd();
     std::vector<RodParameter> told;
-    for (Eigen::Index j = 0; j < k; ++j) {
-      if (stds(j) < options.identifiable_std) told.push_back(free[static_cast<std::size_t>(j)]);
-    }
-    if (told.size() == free.size() || pass == 1) break;
-    // Keep the first pass's judgement of the untold ones.
-    summary.parameters.clear();
-    for (Eigen::Index j = 0; j < k; ++j) {
-      if (stds(j) >= options.identifiable_std) {
-        summary.parameters.push_back({free[static_cast<std::size_t>(j)],
-                                      valueOf(start, free[static_cast<std::size_t>(j)]),
-                                      valueOf(start, free[static_cast<std::size_t>(j)]), stds(j), false});
+    for (std::size_t j = 0; j < free.size(); ++j) {
+      const auto jj = static_cast<Eigen::Index>(j);
+      CalibrationSummary::Parameter& e = entry(free[j]);
+      e.estimate = valueOf(material, free[j]);
+      e.relative_std = stds(jj);
+      e.reason.clear();
+      if (stds(jj) >= options.identifiable_std) {
+        e.reason = "the trials cannot tell it";
+      } else if (jackknife.size() > 0 && jackknife(jj) >= options.identifiable_std) {
+        e.relative_std = jackknife(jj);
+        e.reason = "the trials disagree on it";
+      } else {
+        e.relative_std = std::max(stds(jj), jackknife.size() > 0 ? jackknife(jj) : 0.0);
+        told.push_back(free[j]);
       }
+      e.identifiable = e.reason.empty();
+    }
+    if (told.size() == free.size() || pass == 1) {
+      // A parameter judged untold only now keeps its start too (without a third fit).
+      for (const RodParameter p : free) {
+        if (!entry(p).identifiable) valueOf(material, p) = valueOf(start, p);
+      }
+      break;
     }
     free = told;
   }
-  std::vector<CalibrationSummary::Parameter> untold = summary.parameters;
-  summary.parameters.clear();
+  for (CalibrationSummary::Parameter& e : summary.parameters) e.value = valueOf(material, e.parameter);
   const auto k = static_cast<Eigen::Index>(options.parameters.size());
   summary.correlation = Eigen::MatrixXd::Identity(k, k);
   for (Eigen::Index a = 0; a < k; ++a) {
-    const RodParameter pa = options.parameters[static_cast<std::size_t>(a)];
-    const auto ia = std::find(free.begin(), free.end(), pa);
-    if (ia == free.end()) {
-      const auto u =
-          std::find_if(untold.begin(), untold.end(), [&](const auto& x) { return x.parameter == pa; });
-      DLOPLAN_ASSERT(u != untold.end(), "a parameter neither fitted nor judged untold");
-      summary.parameters.push_back(*u);
-      continue;
-    }
-    const Eigen::Index ja = ia - free.begin();
-    summary.parameters.push_back(
-        {pa, valueOf(start, pa), valueOf(material, pa), stds(ja), stds(ja) < options.identifiable_std});
+    const auto ia = std::find(free.begin(), free.end(), options.parameters[static_cast<std::size_t>(a)]);
+    if (ia == free.end()) continue;
     for (Eigen::Index b = 0; b < k; ++b) {
       const auto ib = std::find(free.begin(), free.end(), options.parameters[static_cast<std::size_t>(b)]);
-      if (ib != free.end()) summary.correlation(a, b) = correlation(ja, ib - free.begin());
+      if (ib != free.end()) summary.correlation(a, b) = correlation(ia - free.begin(), ib - free.begin());
     }
   }
   summary.material = material;

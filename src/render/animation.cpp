@@ -113,6 +113,7 @@ body { display: flex; flex-direction: column; font: 14px/1.35 "DejaVu Sans", "Se
   <label><input id="show-target" type="checkbox"> target</label>
   <label><input id="show-initial" type="checkbox"> initial</label>
   <label><input id="show-grippers" type="checkbox"> gripper paths</label>
+  <label id="camera-toggle" hidden><input id="show-camera" type="checkbox" checked> camera</label>
 </div>
 <div id="desc"></div>
 <div id="stage"><canvas id="view"></canvas></div>
@@ -144,7 +145,12 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   const nominal = systems[0];
   const perturbed = systems.length - 1;
 
-  const COLOURS = { initial: "#ababab", target: "#0072b2", rope: "#1e1e1e", ensemble: "#3a3a3a" };
+  const COLOURS = { initial: "#ababab", target: "#0072b2", rope: "#1e1e1e", ensemble: "#3a3a3a", camera: "#c51b7d" };
+  const L = D.labels || {};
+  // The camera's observations (closed-loop runs only), each shown until the next is taken.
+  const observations = (D.observations || []).map(function (o) {
+    return { time: o.step * D.dt, count: o.points, x: Float64Array.from(o.x) };
+  });
   const STEP_COLOURS = ["#e69f00", "#009e73", "#d55e00", "#cc79a7", "#9467bd", "#8c564b", "#bcbd22", "#17becf"];
   function stepColour(k) { return STEP_COLOURS[k % STEP_COLOURS.length]; }
 
@@ -156,6 +162,9 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   Object.keys(toggles).forEach(function (k) { toggles[k].checked = !!D.show[k]; });
   toggles.ensemble.parentNode.lastChild.textContent = " perturbed copies (" + perturbed + ")";
   if (perturbed === 0) toggles.ensemble.disabled = true;
+  if (L.others) toggles.ensemble.parentNode.lastChild.textContent = " " + L.others;
+  const cameraToggle = $("show-camera");
+  $("camera-toggle").hidden = observations.length === 0;
   $("desc").textContent = D.description;
   slider.max = String(times.length - 1);
 
@@ -180,14 +189,15 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
 
   // World bounds of everything that is ever drawn: the view stays still while playing.
   let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
-  function include(a) {
-    for (let i = 0; i < N; i++) {
+  function include(a, count) {
+    for (let i = 0; i < (count === undefined ? N : count); i++) {
       lo[0] = Math.min(lo[0], a[2 * i]); hi[0] = Math.max(hi[0], a[2 * i]);
       lo[1] = Math.min(lo[1], a[2 * i + 1]); hi[1] = Math.max(hi[1], a[2 * i + 1]);
     }
   }
   include(initial); include(target);
-  systems.forEach(function (frames) { frames.forEach(include); });
+  systems.forEach(function (frames) { frames.forEach(function (a) { include(a); }); });
+  observations.forEach(function (o) { include(o.x, o.count); });
 
   let view = { scale: 1, ox: 0, oy: 0 }, css = { w: 1, h: 1 };
   let t = 0, playing = false, lastNow = null;
@@ -207,17 +217,30 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
     for (let i = 0; i < 2 * N; i++) out[i] = a[i] + w * (b[i] - a[i]);
     return out;
   }
+  function observationAt(time) {  // the last observation taken at or before `time`, or -1
+    let k = -1;
+    observations.forEach(function (o, j) { if (o.time <= time + 1e-9) k = j; });
+    return k;
+  }
   function px(a, i) { return [view.ox + view.scale * a[2 * i] * U, view.oy - view.scale * a[2 * i + 1] * U]; }
 
   function legendEntries() {
     const e = [];
     if (toggles.initial.checked) e.push({ kind: "line", colour: COLOURS.initial, text: "initial" });
     if (toggles.target.checked) e.push({ kind: "dots", colour: COLOURS.target, text: "target" });
-    e.push({ kind: "rope", colour: COLOURS.rope, text: D.diverged[0] ? "rope (nominal, diverged)" : "rope (nominal)" });
+    const rope = L.rope ? L.rope + (D.diverged[0] ? ", diverged" : "")
+                        : D.diverged[0] ? "rope (nominal, diverged)" : "rope (nominal)";
+    e.push({ kind: "rope", colour: COLOURS.rope, text: rope });
     if (toggles.ensemble.checked && perturbed > 0) {
       const lost = D.diverged.slice(1).filter(function (d) { return d; }).length;
       e.push({ kind: "faint", colour: COLOURS.ensemble,
-               text: perturbed + " perturbed (\u03c3 " + D.perturbation_std + " rad)" + (lost ? ", " + lost + " diverged" : "") });
+               text: (L.others || perturbed + " perturbed (\u03c3 " + D.perturbation_std + " rad)") + (lost ? ", " + lost + " diverged" : "") });
+    }
+    if (observations.length && cameraToggle.checked) {
+      const k = observationAt(t);
+      e.push({ kind: "cross", colour: COLOURS.camera,
+               text: k < 0 ? "camera (first view at t = " + observations[0].time.toFixed(2) + " s)"
+                           : "camera at t = " + observations[k].time.toFixed(2) + " s (" + (k + 1) + " of " + observations.length + ")" });
     }
     for (let k = 0; k < K; k++) {
       const pts = D.sequence[k];
@@ -252,6 +275,7 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
     ctx.beginPath();
     for (let i = 0; i < N; i++) { const p = px(a, i); if (i === 0) ctx.moveTo(p[0], p[1]); else ctx.lineTo(p[0], p[1]); }
   }
+  function cross(x, y, r) { ctx.moveTo(x - r, y - r); ctx.lineTo(x + r, y + r); ctx.moveTo(x - r, y + r); ctx.lineTo(x + r, y - r); }
   function midpoint(a, p) {
     const q = px(a, p), r = px(a, p + 1);
     return [0.5 * (q[0] + r[0]), 0.5 * (q[1] + r[1])];
@@ -368,6 +392,16 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
       }
     }
 
+    const seen = cameraToggle.checked ? observationAt(t) : -1;
+    if (seen >= 0) {
+      const o = observations[seen];
+      ctx.strokeStyle = COLOURS.camera; ctx.lineWidth = 1.8; ctx.lineCap = "butt";
+      ctx.beginPath();
+      for (let i = 0; i < o.count; i++) { const p = px(o.x, i); cross(p[0], p[1], 4.5); }
+      ctx.stroke();
+      ctx.lineCap = "round";
+    }
+
     if (D.show.scale) {
       const length = niceLength(0.25 * (plot.x1 - plot.x0) / view.scale), w = length * view.scale;
       const x0 = plot.x0 + plot.inset, y = plot.y1 + 14;
@@ -387,8 +421,18 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
       let y = y0 + PAD + FONT / 2;
       entries.forEach(function (e) {
         const a = x0 + PAD, b = a + SWATCH;
-        ctx.beginPath(); ctx.moveTo(a, y); ctx.lineTo(b, y);
         ctx.strokeStyle = e.colour;
+        if (e.kind === "cross") {
+          ctx.lineWidth = 1.8; ctx.beginPath();
+          for (let j = 0; j < 3; j++) cross(a + 5 + 12 * j, y, 4.5);
+          ctx.stroke();
+          ctx.fillStyle = COLOURS.rope; ctx.textBaseline = "middle";
+          ctx.fillText(e.text, b + 10, y);
+          ctx.textBaseline = "alphabetic";
+          y += ROW;
+          return;
+        }
+        ctx.beginPath(); ctx.moveTo(a, y); ctx.lineTo(b, y);
         ctx.globalAlpha = e.kind === "faint" ? 0.45 : 1;
         ctx.lineWidth = e.kind === "faint" ? 2.4 : e.kind === "dots" ? 4 : 3.5;
         if (e.kind === "dots") ctx.setLineDash([0, 9]);
@@ -442,6 +486,7 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   playButton.addEventListener("click", function () { setPlaying(!playing); });
   slider.addEventListener("input", function () { playing = false; t = times[Number(slider.value)]; draw(); });
   Object.keys(toggles).forEach(function (k) { toggles[k].addEventListener("change", draw); });
+  cameraToggle.addEventListener("change", draw);
   document.addEventListener("keydown", function (e) {
     const tag = e.target && e.target.tagName;
     if (tag === "INPUT" || tag === "SELECT" || tag === "BUTTON") return;
@@ -460,7 +505,10 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   window.dloplan = {
     data: D,
     times: times,
-    state: function () { return { t: t, frame: frameAt(t), step: graspStepAt(t), playing: playing }; },
+    state: function () {
+      return { t: t, frame: frameAt(t), step: graspStepAt(t), playing: playing,
+               observation: cameraToggle.checked ? observationAt(t) : -1 };
+    },
     toCanvas: function (x, y) { return [view.ox + view.scale * x, view.oy - view.scale * y]; },
     nominalAt: function (time) {
       const a = positionsAt(nominal, time);
@@ -536,22 +584,33 @@ std::string animationHtml(const Animation& a) {
   nlohmann::json sequence = nlohmann::json::array();
   for (const GraspStep& step : a.sequence) sequence.push_back(step.points);
   const int grasp_steps = static_cast<int>(std::lround(a.duration / a.dt));
-  const nlohmann::json data = {{"format", "dloplan-animation-1"},
-                               {"description", a.description},
-                               {"unit", kUnit},
-                               {"masses", a.initial.cols()},
-                               {"dt", a.dt},
-                               {"frame_steps", a.steps},
-                               {"grasp_steps", grasp_steps},
-                               {"sequence", sequence},
-                               {"duration", a.duration},
-                               {"settle", a.settle},
-                               {"perturbation_std", a.perturbation_std},
-                               {"initial", deltaCoded({a.initial})},
-                               {"target", deltaCoded({a.target})},
-                               {"diverged", a.diverged},
-                               {"systems", systems},
-                               {"show", layersJson(a.layers)}};
+  nlohmann::json data = {{"format", "dloplan-animation-1"},
+                         {"description", a.description},
+                         {"unit", kUnit},
+                         {"masses", a.initial.cols()},
+                         {"dt", a.dt},
+                         {"frame_steps", a.steps},
+                         {"grasp_steps", grasp_steps},
+                         {"sequence", sequence},
+                         {"duration", a.duration},
+                         {"settle", a.settle},
+                         {"perturbation_std", a.perturbation_std},
+                         {"initial", deltaCoded({a.initial})},
+                         {"target", deltaCoded({a.target})},
+                         {"diverged", a.diverged},
+                         {"systems", systems},
+                         {"show", layersJson(a.layers)}};
+  if (!a.observations.empty()) {
+    nlohmann::json observations = nlohmann::json::array();
+    for (const AnimationObservation& o : a.observations) {
+      DLOPLAN_ASSERT(representable(o.points), "an observation is a finite set of points");
+      observations.push_back({{"step", o.step}, {"points", o.points.cols()}, {"x", deltaCoded({o.points})}});
+    }
+    data["observations"] = std::move(observations);
+  }
+  if (!a.rope_label.empty() || !a.others_label.empty()) {
+    data["labels"] = {{"rope", a.rope_label}, {"others", a.others_label}};
+  }
   std::string out;
   const std::string json = scriptSafe(data.dump());
   out.reserve(kPageHead.size() + json.size() + kPageTail.size());

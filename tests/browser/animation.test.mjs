@@ -2,7 +2,9 @@
 // with the built dloplan, opens the page over file:// in headless Chromium and checks that
 // it loads without console or page errors and fetches nothing, that the slider moves the
 // rope (screenshots at two times differ where the rope moved), that the perturbed copies
-// switch off and on, and that play/pause runs the clock.
+// switch off and on, and that play/pause runs the clock. Then the same plan with a camera's
+// observation after step 1 (render --observed): drawn from the end of step 1 on, at its points,
+// and switched off and on.
 //
 // node animation.test.mjs --dloplan BIN --source REPO --work DIR
 import assert from "node:assert/strict";
@@ -30,6 +32,12 @@ fs.rmSync(html, { force: true });
 execFileSync(dloplan, ["render", path.join(source, "examples/s_shape.json"), "--plan",
   path.join(source, "examples/plans/s_shape_hand.json"), "-o", html, "-q"], { stdio: "inherit" });
 console.log(`page: ${html} (${fs.statSync(html).size} bytes)`);
+const observedHtml = path.join(work, "s_shape_hand_observed.html");
+fs.rmSync(observedHtml, { force: true });
+execFileSync(dloplan, ["render", path.join(source, "examples/s_shape.json"), "--plan",
+  path.join(source, "examples/plans/s_shape_hand.json"), "--observed",
+  path.join(source, "examples/closed_loop/s_shape_after_step_1.json"), "--after", "1", "-o", observedHtml, "-q"],
+  { stdio: "inherit" });
 
 // Pixels whose colour differs by more than `tolerance` in any channel.
 function differing(a, b, tolerance = 24) {
@@ -154,6 +162,32 @@ try {
   await page.waitForTimeout(100);
   const box = await canvas.boundingBox();
   assert.ok(box.width === 1024 && box.height > 450 && box.y + box.height <= 600, JSON.stringify(box));
+
+  assert.equal(await page.locator("#camera-toggle").isHidden(), true, "no camera toggle without observations");
+
+  // The page with the camera's view after step 1.
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await page.goto(pathToFileURL(observedHtml).href);
+  await page.waitForFunction(() => window.dloplan !== undefined, null, { timeout: 30_000 });
+  assert.equal(await page.locator("#show-camera").isVisible(), true);
+  await showTime(page, 0.5);
+  assert.equal((await page.evaluate(() => window.dloplan.state())).observation, -1, "not yet seen during step 1");
+  await showTime(page, 1.5);
+  assert.equal((await page.evaluate(() => window.dloplan.state())).observation, 0, "seen from the end of step 1");
+  const withCamera = await shot();
+  await page.locator("#show-camera").uncheck();
+  const camera = differing(withCamera, await shot(), 8);
+  const points = await page.evaluate(() => {
+    const o = window.dloplan.data.observations[0], U = window.dloplan.data.unit;
+    const out = [];
+    for (let i = 0; i < o.points; i++) out.push(window.dloplan.toCanvas(o.x[2 * i] * U, o.x[2 * i + 1] * U));
+    return out;
+  });
+  const marked = points.filter((p) => near(camera, ...p, 5)).length;
+  console.log(`camera off: ${camera.count} pixels differ; ${marked} of ${points.length} observed points among them`);
+  assert.ok(points.length >= 5 && marked === points.length, `${marked} of ${points.length} observed points drawn`);
+  await page.locator("#show-camera").check();
+  assert.equal(differing(withCamera, await shot(), 0).count, 0, "the camera switches back on");
 
   assert.deepEqual(problems, [], "no console errors, page errors or requests beyond file://");
 } finally {

@@ -681,6 +681,8 @@ TEST_F(CliCalibrate, FitsTheFrictionOfTheRecordedRope) {
   const json fit = json::parse(readText(work_ / "fit.json"));
   EXPECT_NEAR(fit["rod"]["friction"].get<double>(), 0.4, 1e-6);
   EXPECT_EQ(fit["identifiable"]["friction"], true);
+  EXPECT_NEAR(fit["estimate"]["friction"].get<double>(), 0.4, 1e-6);
+  EXPECT_TRUE(fit["not_identifiable_because"].empty());
   EXPECT_LT(fit["residual_rms"].get<double>(), 1e-8);
   EXPECT_EQ(fit["trials"].size(), 2U);
   for (const char* key : {"std", "correlation", "iterations", "termination", "seconds", "start", "fitted"}) {
@@ -798,6 +800,34 @@ TEST_F(Cli, RenderWritesAnAnimation) {
   r = run("render " + inputs + " -o out.txt");
   expectOneErrorLine(r, ".html");
   EXPECT_EQ(workFiles(), (std::set<std::string>{"anim.HTML"}));
+}
+
+TEST_F(Cli, RenderDrawsAnObservationFromTheEndOfItsStep) {
+  const std::string inputs = quote(kTask.string()) + " --plan " + quote(kPlan.string());
+  const fs::path observed = kSource / "examples/closed_loop/s_shape_after_step_1.json";
+  Result r =
+      run("render " + inputs + " --observed " + quote(observed.string()) + " --after 1 -o seen.html -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string html = readText(work_ / "seen.html");
+  // One observation taken at the end of step 1 (1000 steps of 1 ms), with all its points.
+  const std::size_t at = html.find("\"observations\":[{\"points\":");
+  ASSERT_NE(at, std::string::npos);
+  const nlohmann::json positions = nlohmann::json::parse(readText(observed))["positions"];
+  EXPECT_NE(html.find("\"points\":" + std::to_string(positions.size()) + ",\"step\":1000,", at),
+            std::string::npos);
+
+  r = run("render " + inputs + " --observed " + quote(observed.string()) + " -o a.html");
+  expectOneErrorLine(r, "--after: needed with --observed");
+  r = run("render " + inputs + " --after 1 -o a.html");
+  expectOneErrorLine(r, "--observed: needed with --after");
+  r = run("render " + inputs + " --observed " + quote(observed.string()) + " --after 4 -o a.html");
+  expectOneErrorLine(r, "--after: the plan has 3 grasp steps");
+  r = run("render " + inputs + " --observed " + quote(observed.string()) + " --after 1 -o a.png");
+  expectOneErrorLine(r, "--observed: only for an animation");
+  writeText(work_ / "short.json", R"({"positions": [[0, 0], [0.01, 0], [0.02, 0], [0.03, 0], [0.04, 0]]})");
+  r = run("render " + inputs + " --observed short.json --after 1 -o a.html");
+  expectOneErrorLine(r, "positions");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"seen.html", "short.json"}));
 }
 
 // ---- export ----------------------------------------------------------------------------

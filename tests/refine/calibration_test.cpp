@@ -51,10 +51,10 @@ TEST(Calibration, ParameterDerivativesMatchFiniteDifferences) {
   other.bending_stiffness *= 1.4;
   other.friction *= 0.8;
   const CalibrationTrial trial = makeTrial(other, 0.15, 1);
-  const std::vector<RodParameter> all = {RodParameter::kBendingStiffness, RodParameter::kFriction,
-                                         RodParameter::kStretchStiffness, RodParameter::kFrictionSmoothing,
-                                         RodParameter::kMass,             RodParameter::kBendingDamping,
-                                         RodParameter::kStretchDamping};
+  const std::vector<RodParameter> all = {
+      RodParameter::kBendingStiffness,  RodParameter::kFriction, RodParameter::kStretchStiffness,
+      RodParameter::kFrictionSmoothing, RodParameter::kMass,     RodParameter::kBendingDamping,
+      RodParameter::kStretchDamping};
   const TrialResiduals exact = trialResiduals(material, kDt, trial, all);
   ASSERT_FALSE(exact.diverged);
   ASSERT_EQ(exact.jacobian.cols(), 7);
@@ -65,11 +65,12 @@ TEST(Calibration, ParameterDerivativesMatchFiniteDifferences) {
     valueOf(up, all[k]) += h;
     valueOf(down, all[k]) -= h;
     const Eigen::VectorXd fd =
-        (trialResiduals(up, kDt, trial, {}).residuals - trialResiduals(down, kDt, trial, {}).residuals) / (2.0 * h);
+        (trialResiduals(up, kDt, trial, {}).residuals - trialResiduals(down, kDt, trial, {}).residuals) /
+        (2.0 * h);
     const Eigen::VectorXd column = exact.jacobian.col(static_cast<Eigen::Index>(k));
     EXPECT_GT(column.norm(), 0.0) << toString(all[k]);
-    EXPECT_LT((column - fd).norm(), 1e-5 * fd.norm() + 1e-12) << toString(all[k]) << ": exact " << column.norm()
-                                                              << ", finite differences " << fd.norm();
+    EXPECT_LT((column - fd).norm(), 1e-5 * fd.norm() + 1e-12)
+        << toString(all[k]) << ": exact " << column.norm() << ", finite differences " << fd.norm();
   }
 }
 
@@ -120,9 +121,42 @@ TEST(Calibration, ALimpRopesBendingStiffnessIsNotIdentifiable) {
   const CalibrationSummary fit = calibrate(start, kDt, trials, CalibrationOptions{});
   ASSERT_EQ(fit.parameters.size(), 2U);
   EXPECT_FALSE(fit.parameters[0].identifiable) << "1σ " << fit.parameters[0].relative_std;
+  EXPECT_EQ(fit.parameters[0].reason, "the trials cannot tell it");
   EXPECT_EQ(fit.material.bending_stiffness, start.bending_stiffness);  // held, not guessed
   EXPECT_TRUE(fit.parameters[1].identifiable);
   EXPECT_NEAR(fit.material.friction / truth.friction, 1.0, 1e-3);
+}
+
+// Each trial alone is told well (noiseless), but they were recorded with different friction: the
+// covariance's 1σ is small, the jackknife's is not, so the friction is not trusted.
+TEST(Calibration, TrialsThatDisagreeAreNotTrusted) {
+  RodMaterial truth = startMaterial();
+  truth.friction = 0.24;
+  RodMaterial other = truth;
+  other.friction = 0.6;
+  const std::vector<CalibrationTrial> trials = {makeTrial(truth, 0.15, 1), makeTrial(other, -0.1, 2),
+                                                makeTrial(truth, 0.3, 3)};
+  CalibrationOptions options;
+  options.parameters = {RodParameter::kFriction};
+  options.noise = 1e-5;
+  const CalibrationSummary fit = calibrate(startMaterial(), kDt, trials, options);
+  ASSERT_EQ(fit.parameters.size(), 1U);
+  EXPECT_FALSE(fit.parameters[0].identifiable) << "1σ " << fit.parameters[0].relative_std;
+  EXPECT_EQ(fit.parameters[0].reason, "the trials disagree on it");
+  EXPECT_GT(fit.parameters[0].relative_std, 0.1);
+  EXPECT_GT(fit.parameters[0].estimate, truth.friction);  // what the fit found, between the two
+  EXPECT_LT(fit.parameters[0].estimate, other.friction);
+  EXPECT_EQ(fit.material.friction, startMaterial().friction);  // held at the start
+  // The same trials without the jackknife: the covariance alone would trust the mixture.
+  options.jackknife = false;
+  const CalibrationSummary trusting = calibrate(startMaterial(), kDt, trials, options);
+  EXPECT_TRUE(trusting.parameters[0].identifiable) << "1σ " << trusting.parameters[0].relative_std;
+  // And trials that agree stay trusted with it.
+  options.jackknife = true;
+  const CalibrationSummary agreeing =
+      calibrate(startMaterial(), kDt, {makeTrial(truth, 0.15, 1), makeTrial(truth, -0.1, 2)}, options);
+  EXPECT_TRUE(agreeing.parameters[0].identifiable) << "1σ " << agreeing.parameters[0].relative_std;
+  EXPECT_NEAR(agreeing.material.friction / truth.friction, 1.0, 1e-6);
 }
 
 TEST(Calibration, ParameterNamesAreTheTaskFields) {

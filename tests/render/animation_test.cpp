@@ -124,6 +124,24 @@ TEST_F(AnimationTest, LayersSetWhichOverlaysStartOn) {
             std::string::npos);
 }
 
+TEST_F(AnimationTest, ObservationsAndLabelsAreWrittenOnlyWhenGiven) {
+  Animation a = buildAnimation(task_, plan_);
+  const std::string plain = animationHtml(a);
+  EXPECT_EQ(plain.find("\"observations\":"), std::string::npos);
+  EXPECT_EQ(plain.find("\"labels\":"), std::string::npos);
+
+  Eigen::Matrix2Xd seen(2, 3);
+  seen << 0.1, 0.12346, -0.2, 0.0, 0.01, -0.00004;
+  a.observations.push_back({1000, seen});
+  a.rope_label = "real rope";
+  a.others_label = "open loop";
+  const std::string html = animationHtml(a);
+  // Absolute positions in units of 0.1 mm, rounded.
+  EXPECT_NE(html.find("\"observations\":[{\"points\":3,\"step\":1000,\"x\":[1000,0,1235,100,-2000,0]}]"),
+            std::string::npos);
+  EXPECT_NE(html.find("\"labels\":{\"others\":\"open loop\",\"rope\":\"real rope\"}"), std::string::npos);
+}
+
 TEST(AnimationPath, KnowsHtml) {
   EXPECT_TRUE(isAnimationPath("a/b.html"));
   EXPECT_TRUE(isAnimationPath("B.HTM"));

@@ -56,6 +56,9 @@ struct CalibrationOptions {
   double huber = 3e-3;            // m: residuals beyond this count linearly (outliers)
   double noise = 1e-3;            // m: the camera's noise, the least spread assumed when judging the fit
   double identifiable_std = 0.1;  // a parameter is identifiable when its 1σ is below this fraction
+  // The 1σ is the larger of the covariance's and the jackknife's over the trials (fits without
+  // each trial in turn), which also sees errors the trials do not share (two trials or more).
+  bool jackknife = true;
   int max_iterations = 50;
   double function_tolerance = 1e-12;  // stop when the robust cost falls by less than this fraction
 };
@@ -65,9 +68,11 @@ struct CalibrationSummary {
   struct Parameter {
     RodParameter parameter;
     double start = 0.0;
-    double value = 0.0;
-    double relative_std = 0.0;  // 1σ of log(value): about the relative 1σ; +inf when untold
+    double value = 0.0;         // in `material`: the fit's when identifiable, else the start
+    double estimate = 0.0;      // what the fit found, also for a parameter then held at its start
+    double relative_std = 0.0;  // 1σ of log(value): about the relative 1σ; +inf when unbounded
     bool identifiable = false;
+    std::string reason;  // why not, when not: "the trials cannot tell it" or "... disagree on it"
   };
   std::vector<Parameter> parameters;
   Eigen::MatrixXd correlation;    // between the parameters' estimates
@@ -80,8 +85,8 @@ struct CalibrationSummary {
 };
 
 // Gauss–Newton (Levenberg–Marquardt) on the log-parameters with a Huber loss. A parameter the
-// trials cannot tell (its 1σ above `identifiable_std`) is reported as such and held at its
-// starting value while the others are fitted again. Trials must not be empty.
+// trials do not tell (its covariance or jackknife 1σ above `identifiable_std`) is reported as
+// such and held at its starting value while the others are fitted again. Trials must not be empty.
 CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
                              const CalibrationOptions& options);
 

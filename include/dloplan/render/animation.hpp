@@ -18,6 +18,12 @@ struct AnimationOptions {
   unsigned layers = kAllLayers;  // which overlays start switched on (docs/render.md)
 };
 
+// What a camera saw of the rope, drawn as crosses from the time it was taken until the next one.
+struct AnimationObservation {
+  int step = 0;             // the time step at which it was taken
+  Eigen::Matrix2Xd points;  // any number of points along the rope
+};
+
 // The frames an animation shows: the nominal rope and the task's optimization ensemble rolled
 // out (double precision, the systems `renderPlan` draws), sampled every `frame_steps` time
 // steps, the final state always included.
@@ -38,6 +44,12 @@ struct Animation {
   double settle = 0.0;    // s after the last step
   double perturbation_std = 0.0;
   unsigned layers = kAllLayers;
+  // Optional, for a closed-loop run (bench/closed_loop.sh): the camera's observations, and the
+  // legend's names for system 0 and the others when they are not the nominal rope and its
+  // perturbed copies. Left empty, the page is the same as without these fields.
+  std::vector<AnimationObservation> observations;
+  std::string rope_label;
+  std::string others_label;
 };
 
 // InputError("--fps", ...) for an fps outside 1 … 1000.
