@@ -32,7 +32,7 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan
 # than the bound. The normal suite runs them.
 timed='^Cli\.(TimeLimitStopsThePlanAndReturnsTheBestSoFar|InterruptWritesTheBestPlanSoFarMarkedIncompleteAndExits130)$'
 status=0
-ctest --test-dir "$build" --output-on-failure -j "$(nproc)" -E "$timed" || status=$?
+ctest --test-dir "$build" --output-on-failure --no-tests=error -j "$(nproc)" -E "$timed" || status=$?
 
 if compgen -G "$reports/*" >/dev/null; then
   echo "run_sanitizers: sanitizer reports:" >&2
