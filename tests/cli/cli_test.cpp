@@ -206,18 +206,21 @@ TEST_F(Cli, MissingOutputFolderIsAClearError) {
   EXPECT_TRUE(workFiles().empty());
 }
 
+// A folder that cannot hold the output: a regular file on the path fails for every user, root
+// included (which is how CI runs); a 0555 folder only for a user without root's override.
 TEST_F(Cli, UnwritableOutputFolderIsAClearError) {
+  writeText(work_ / "blocker", "a regular file, not a folder\n");
+  const Result r = simulate(kTask.string(), kPlan.string(), "blocker/traj.json");
+  expectOneErrorLine(r, "output: cannot write blocker/traj.json: Not a directory");
+  EXPECT_EQ(readText(work_ / "blocker"), "a regular file, not a folder\n");
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"blocker"}));
+
+  if (::geteuid() == 0) return;  // root writes into a 0555 folder
   const fs::path locked = work_ / "locked";
   fs::create_directory(locked);
   ASSERT_EQ(::chmod(locked.c_str(), 0555), 0);
-  const fs::path probe = locked / "probe";
-  if (std::ofstream(probe).good()) {
-    fs::remove(probe);
-    GTEST_SKIP()
-        << "a write into a 0555 folder succeeded (running as root?); cannot test an unwritable folder";
-  }
-  const Result r = simulate(kTask.string(), kPlan.string(), "locked/traj.json");
-  expectOneErrorLine(r, "output: cannot write locked/traj.json: Permission denied");
+  const Result denied = simulate(kTask.string(), kPlan.string(), "locked/traj.json");
+  expectOneErrorLine(denied, "output: cannot write locked/traj.json: Permission denied");
   EXPECT_TRUE(fs::is_empty(locked));
 }
 
@@ -341,6 +344,70 @@ TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
       run("evaluate task.json --plan plan.json -o e.json --sweep --plot p.png --compare task.json"), "sweep");
   EXPECT_FALSE(fs::exists(work_ / "e.json"));
   EXPECT_FALSE(fs::exists(work_ / "p.png"));
+}
+
+// Exit 3, one error line and no output file when every rollout diverges: `evaluate` and
+// `export` on a plan whose first step throws the rope to 1e197 m (the full model's states
+// overflow), and all three commands on a rope whose every implicit step fails (the abstracted
+// model with one Newton iteration per step, on a rope that does not rest where it lies).
+void expectDivergedExit(const Result& r) {
+  EXPECT_EQ(r.code, 3) << r.err;
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.back(), '\n') << r.err;
+  const std::string text = r.err.substr(0, r.err.size() - 1);
+  const std::string last = text.substr(text.rfind('\n') + 1);  // the last line (npos + 1 = 0)
+  EXPECT_EQ(last.rfind("dloplan: error: ", 0), 0U) << r.err;
+  EXPECT_NE(last.find("diverged"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, EveryRolloutDivergingExits3AndWritesNothing) {
+  writeText(work_ / "task.json", kSmallTask);
+  json plan = {{"sequence", {{0}, {6}}}, {"duration", 0.05}, {"pieces", 1}};
+  const json still = {{{0, 0, 0, 0}}, {{0, 0, 0, 0}}, {{0, 0, 0, 0}}};
+  plan["controls"] = {{{{{1e200, 0, 0, 0}}, {{0, 0, 0, 0}}, {{0, 0, 0, 0}}}}, {still}};
+  writeText(work_ / "plan.json", plan.dump());
+  expectDivergedExit(run("evaluate task.json --plan plan.json --systems 4 -o eval.json"));
+  expectDivergedExit(run("export task.json --plan plan.json -o grippers.csv"));
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"task.json", "plan.json"}));
+
+  json task = json::parse(kSmallTask);
+  task.erase("mppi");
+  task["model"] = "abstracted";
+  task["abstracted"] = {{"newton_max_iterations", 1}};
+  task["grasps"]["duration"] = 0.1;
+  task["initial"] = {{0.0, 0.0},   {0.02, 0.0},  {0.02, 0.02}, {0.04, 0.02},
+                     {0.04, 0.04}, {0.06, 0.04}, {0.06, 0.06}, {0.08, 0.06}};  // a zigzag...
+  task["rest"] = {{0.0, 0.0}, {0.14, 0.0}};                                    // ...resting straight
+  writeText(work_ / "task.json", task.dump());
+  plan["duration"] = 0.1;
+  plan["controls"] = {{still}, {still}};
+  writeText(work_ / "plan.json", plan.dump());
+  expectDivergedExit(run("plan task.json -o new_plan.json"));
+  expectDivergedExit(run("evaluate task.json --plan plan.json --systems 4 -o eval.json"));
+  expectDivergedExit(run("export task.json --plan plan.json --rate 20 -o grippers.csv"));
+  EXPECT_EQ(workFiles(), (std::set<std::string>{"task.json", "plan.json"}));
+}
+
+// A time step above half the largest stable one (at rest) is accepted with a warning that names
+// both; the default step of the S task gets none.
+TEST_F(Cli, TimeStepAboveHalfTheStableLimitIsWarnedAbout) {
+  const std::string warning = "s is more than half the largest stable step at rest (";
+  Result r = simulate(kTask.string(), kPlan.string(), "traj.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find(warning), std::string::npos) << r.err;
+
+  json task = json::parse(readText(kTask));
+  task["dt"] = 2e-3;  // the S rope's largest stable step is 2.16 ms
+  writeText(work_ / "task.json", task.dump());
+  r = simulate("task.json", kPlan.string(), "traj.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("dloplan: warning: task.json: dt: 0.002 " + warning + "0.00216 s)"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("large deformations may make the rollout unstable"), std::string::npos) << r.err;
+  task["dt"] = 2.5e-3;  // beyond it: refused, naming the largest stable step
+  writeText(work_ / "task.json", task.dump());
+  expectOneErrorLine(simulate("task.json", kPlan.string(), "traj2.json"),
+                     "dt: 0.0025 s is unstable for this rod: the largest stable time step is 0.00216 s");
 }
 
 TEST_F(Cli, PlanRunsMppiOnEverySequenceThenRefinesTheBest) {
