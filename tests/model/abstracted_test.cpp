@@ -186,11 +186,13 @@ TEST(ImplicitEuler, DampsALinearOscillatorByOnePlusOmegaDtSquaredPerStep) {
   std::swap(a, b);
   const double e1 = energy(a);
   for (int t = 0; t < 20; ++t) {
+    const double before = energy(a);
     ASSERT_EQ(integrator.step(rod, a, {}, b, data), StepStatus::kOk);
     std::swap(a, b);
+    EXPECT_NEAR(energy(a) / before, per_step, 1e-9) << "step " << t + 1;
   }
-  EXPECT_NEAR(energy(a) / e1, std::pow(per_step, 20), 1e-9);
-  EXPECT_NEAR(std::pow(per_step, 20), 0.6730, 1e-4);  // 33 % of the energy lost in 1 s
+  // docs/abstracted.md: 1/1.02 = 0.980 per step, 0.673 of the energy left after 1 s (20 steps).
+  EXPECT_NEAR(energy(a) / e1, 0.6730, 1e-4);
 }
 
 TEST(ImplicitEuler, FailureIsAStatusNotANaN) {

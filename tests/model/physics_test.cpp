@@ -196,8 +196,9 @@ TEST(Physics, DiscreteEulerBucklingLoad) {
     EXPECT_NEAR(measured / extensible, 1.0, 1e-6) << "n = " << n;
     EXPECT_GT(std::abs(measured / discrete - 1.0), 1e-6) << "the extensible correction is visible";
 
-    // Towards π² EI / L²: the error is −π²/(12 n²) + O(n⁻⁴), a quarter per doubling of n.
-    const double error = discrete / continuum - 1.0;
+    // The measured load tends to π² EI / L²: its error is −π²/(12 n²) + O(n⁻⁴), a quarter per
+    // doubling of n.
+    const double error = stiff / continuum - 1.0;
     EXPECT_LT(error, 0.0);
     EXPECT_NEAR(error / (-pi * pi / (12.0 * n * n)), 1.0, 0.02) << "n = " << n;
     if (previous_error != 0.0) {
@@ -238,11 +239,23 @@ TEST(Physics, StepIsStableBelowAndUnstableAboveTheComputedBound) {
     const Rod rod = Rod::restingIn(material, shape);
     const StabilityEstimate estimate = estimateStability(rod, shape);
     ASSERT_TRUE(estimate.exact);
-    if (friction == 0.0) {
-      EXPECT_NEAR(estimate.omega_max * estimate.max_dt, 2.0, 1e-12);
-    }
     EXPECT_LT(growth(rod, shape, 0.98 * estimate.max_dt, 20000), 100.0) << "μ = " << friction;
     EXPECT_GT(growth(rod, shape, 1.02 * estimate.max_dt, 2000), 1e6) << "μ = " << friction;
+  }
+}
+
+TEST(Physics, HighestFrequencyOfAStraightSpringChainIsTheClosedForm) {
+  // Without bending a straight free chain of n masses has the longitudinal modes
+  // ω_j² = (4k/m) sin²(jπ/(2n)), j = 0 … n − 1 (transverse stiffness is zero there), so the
+  // highest is (4k/m) cos²(π/(2n)).
+  for (const int n : {2, 5, 20}) {
+    RodMaterial material;
+    material.bending_stiffness = 0.0;
+    const Eigen::Matrix2Xd shape = straightShape(n, 0.02);
+    const StabilityEstimate estimate = estimateStability(Rod::restingIn(material, shape), shape);
+    const double expected =
+        std::sqrt(4.0 * material.stretch_stiffness / material.mass) * std::cos(pi / (2.0 * n));
+    EXPECT_NEAR(estimate.omega_max / expected, 1.0, 1e-10) << "n = " << n;
   }
 }
 

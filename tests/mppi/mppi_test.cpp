@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "support/problems.hpp"
@@ -21,15 +22,31 @@ MppiOptions smallOptions() {
   return options;
 }
 
-TEST(Mppi, MakesProgressAndItsBestCostNeverRises) {
+TEST(Mppi, MakesProgressAndReturnsTheBestControlItEvaluated) {
   const RobustProblem problem = makeProblem();
   const BatchRollout rollout(problem);
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   const MppiSummary summary = runMppi(rollout, theta, smallOptions(), 7, 0);
   ASSERT_EQ(summary.best_cost.size(), 12U);
-  for (std::size_t i = 1; i < summary.best_cost.size(); ++i)
-    EXPECT_LE(summary.best_cost[i], summary.best_cost[i - 1]);
+  ASSERT_EQ(summary.mean_cost.size(), 12U);
+  EXPECT_EQ(summary.mean_cost[0], summary.initial_cost);
   EXPECT_LT(summary.final_cost, 0.8 * summary.initial_cost);
+  // The best cost after iteration i is the cost of the control that a run of i iterations
+  // returns (the kernel's own cost of it), and no higher than any noiseless sample so far.
+  double lowest_mean = summary.mean_cost[0];
+  for (const int iterations : {1, 4, 12}) {
+    MppiOptions options = smallOptions();
+    options.iterations = iterations;
+    Eigen::VectorXd shorter = Eigen::VectorXd::Zero(problem.parameterCount());
+    (void)runMppi(rollout, shorter, options, 7, 0);
+    Eigen::VectorXd cost;
+    rollout.evaluate(shorter.cast<float>(), cost);
+    EXPECT_EQ(cost(0), summary.best_cost[iterations - 1]) << iterations << " iterations";
+  }
+  for (std::size_t i = 0; i < summary.best_cost.size(); ++i) {
+    lowest_mean = std::min(lowest_mean, summary.mean_cost[i]);
+    EXPECT_LE(summary.best_cost[i], lowest_mean) << "iteration " << i;
+  }
   // The returned control is the best evaluated one, and the double-precision refiner's cost of
   // it agrees with the float32 kernel's.
   EXPECT_NEAR(problem.cost(theta), summary.final_cost, 1e-4 * summary.final_cost);
@@ -40,18 +57,22 @@ TEST(Mppi, MakesProgressAndItsBestCostNeverRises) {
   EXPECT_EQ(summary.mass_steps, 12.0 * 32 * rollout.massStepsPerSample());
 }
 
-TEST(Mppi, SameResultOnOneAndTwoThreadsAndSeedMatters) {
+TEST(Mppi, SameResultOnOneAndTwoThreadsAndTheSeedAndSequenceIndexChangeTheNoise) {
   const RobustProblem problem = makeProblem();
   const BatchRollout rollout(problem);
   Eigen::VectorXd one = Eigen::VectorXd::Zero(problem.parameterCount());
   Eigen::VectorXd two = one;
-  Eigen::VectorXd other = one;
+  Eigen::VectorXd other_sequence = one;
+  Eigen::VectorXd other_seed = one;
   const MppiSummary a = runMppi(rollout, one, smallOptions(), 7, 0, 1);
   const MppiSummary b = runMppi(rollout, two, smallOptions(), 7, 0, 2);
-  (void)runMppi(rollout, other, smallOptions(), 7, 1, 2);  // another sequence index: other noise
+  (void)runMppi(rollout, other_sequence, smallOptions(), 7, 1, 2);
+  (void)runMppi(rollout, other_seed, smallOptions(), 8, 0, 2);
   EXPECT_EQ(one, two);
   EXPECT_EQ(a.best_cost, b.best_cost);
-  EXPECT_NE(one, other);
+  EXPECT_NE(one, other_sequence);
+  EXPECT_NE(one, other_seed);
+  EXPECT_NE(other_sequence, other_seed);
 }
 
 TEST(Mppi, DivergedSamplesWeighNothing) {
