@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <cmath>
 #include <limits>
 #include <random>
 
@@ -103,9 +104,6 @@ TEST(AbstractedSensitivity, AStepThatDoesNotConvergeMakesTheCostInfinite) {
   EXPECT_EQ(summary.termination, GaussNewtonTermination::kDiverged);
 }
 
-// The cost is only piecewise smooth (a tension-only spring's stiffness jumps at its rest length),
-// so Gauss–Newton may end at a kink, where no step lowers the cost although |g| is not small:
-// here after 27 iterations at |g| = 0.069, whatever the Newton tolerance (1e-9 to 1e-12).
 TEST(AbstractedGaussNewton, LowersTheCostTenfoldFromZeroAndNeverRaisesIt) {
   const RobustProblem problem = makeProblem({}, 0.02);
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
@@ -113,15 +111,36 @@ TEST(AbstractedGaussNewton, LowersTheCostTenfoldFromZeroAndNeverRaisesIt) {
   options.gradient_tolerance = 1e-4;
   options.function_tolerance = 0.0;  // run to the gradient tolerance
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
-  EXPECT_TRUE(summary.termination == GaussNewtonTermination::kGradientTolerance ||
-              summary.termination == GaussNewtonTermination::kNoProgress)
-      << summary.briefReport();
   EXPECT_LT(summary.final_cost, 0.1 * summary.initial_cost) << summary.briefReport();
   EXPECT_NEAR(summary.final_cost, problem.cost(theta), 1e-12 * summary.final_cost);
   double previous = summary.initial_cost;
   for (const GaussNewtonIteration& it : summary.iterations) {
     EXPECT_LE(it.cost, previous);
     previous = it.cost;
+  }
+}
+
+// The cost is only piecewise smooth (a tension-only spring's stiffness jumps at its rest length),
+// so Gauss–Newton ends at a kink, where no step lowers the cost although |g| is far above the
+// gradient tolerance, and it does so whatever the Newton tolerance of the implicit steps
+// (docs/abstracted.md): here after 28 and 29 iterations at |g| = 0.014 and 0.058.
+TEST(AbstractedGaussNewton, StopsAtAKinkWithALargeGradientWhateverTheNewtonTolerance) {
+  for (const int exponent : {9, 12}) {
+    const double newton_tolerance = std::pow(10.0, -exponent);
+    ImplicitEulerOptions implicit;
+    implicit.tolerance = newton_tolerance;
+    const RobustProblem problem = makeProblem(implicit, 0.02);
+    Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+    GaussNewtonOptions options;
+    options.gradient_tolerance = 1e-4;
+    options.function_tolerance = 0.0;
+    const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+    EXPECT_EQ(summary.termination, GaussNewtonTermination::kNoProgress)
+        << "Newton tolerance " << newton_tolerance << ": " << summary.briefReport();
+    EXPECT_GT(summary.final_gradient_norm, 10.0 * options.gradient_tolerance)
+        << "Newton tolerance " << newton_tolerance << ": " << summary.briefReport();
+    EXPECT_LT(summary.iterations.size(), static_cast<std::size_t>(options.max_iterations));
+    RecordProperty("newton_tolerance_1e-" + std::to_string(exponent), summary.briefReport());
   }
 }
 
