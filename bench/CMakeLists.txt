@@ -41,3 +41,7 @@ target_compile_definitions(dloplan_bench_closed_loop PRIVATE DLOPLAN_SOURCE_DIR=
 
 add_executable(dloplan_bench_calibration calibration.cpp)
 target_link_libraries(dloplan_bench_calibration PRIVATE dloplan fmt::fmt dloplan_warnings)
+
+add_executable(dloplan_bench_floor rest_floor.cpp)
+target_link_libraries(dloplan_bench_floor PRIVATE dloplan fmt::fmt dloplan_warnings)
+target_compile_definitions(dloplan_bench_floor PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
