@@ -118,6 +118,11 @@ int main(int argc, char** argv) {
   fmt::print("robust cost (8 rollouts, double): median {:.4f} s\n", cost_s);
   fmt::print("cost + gradient + Gauss-Newton Hessian: median {:.4f} s = {:.1f} cost evaluations\n",
              derivative_s, derivative_s / cost_s);
+  // The second, independent gradient (docs/refine.md): backwards through the stored trajectory.
+  const Eigen::VectorXd forward = dloplan::computeDerivatives(problem, theta, threads).gradient;
+  const Eigen::VectorXd adjoint = dloplan::adjointGradient(problem, theta);
+  fmt::print("forward against adjoint gradient: |difference| / |adjoint| = {:.2g}\n",
+             (forward - adjoint).norm() / adjoint.norm());
 
   // One run without the function tolerance, to the iteration limit; where the task's function
   // tolerance would have stopped follows from its costs (the iterates do not depend on it).
