@@ -23,17 +23,8 @@ echo "settings: refine from zero, gradient tolerance 1e-4, at most $max_iteratio
 for ensemble in paper ours; do
 for task in line curve; do
   for systems in 8 1; do
-    python3 - "$root/examples/$task.json" "$work/${ensemble}_${task}_$systems.json" "$systems" "${sequence[$task]}" "$max_iterations" "$ensemble" <<'PY'
-import json, sys
-task = json.load(open(sys.argv[1]))
-task["robust"] = {"systems": int(sys.argv[3]), "perturbation_std": 0.2, "seed": 1}
-if sys.argv[6] == "paper":
-    task["robust"].update({"placement": "from_start", "material_std": 0})
-task["mppi"] = {"iterations": 0}
-task["grasps"] = {"sequences": json.loads(sys.argv[4])}
-task["refine"] = {"gradient_tolerance": 1e-4, "function_tolerance": 0, "max_iterations": int(sys.argv[5])}  # the paper's stop: |g| only
-json.dump(task, open(sys.argv[2], "w"), indent=2)
-PY
+    python3 "$root/bench/table2_task.py" "$root/examples/$task.json" "$work/${ensemble}_${task}_$systems.json" \
+      "$systems" "${sequence[$task]}" "$max_iterations" "$ensemble"
     base="$work/${ensemble}_${task}_$systems"
     "$dloplan" plan "$base.json" -o "$base.plan.json" --quiet
     "$dloplan" evaluate "$base.json" --plan "$base.plan.json" --systems 32 -o "$base.eval.json" --quiet
