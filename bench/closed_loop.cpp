@@ -4,7 +4,7 @@
 // reports how many end within 1 cm RMS of the target, the mean terminal cost and the times.
 //
 //   dloplan_bench_closed_loop [--tasks s_shape,pretzel] [--ropes 16] [--seed 1] [--noise 0.001]
-//                             [--fine 1] [--modes open,replan,velocity,search] [--replan-std RAD]
+//                             [--fine 1] [--modes open,replan,first] [--replan-std RAD]
 //                             [--spread 1] [--threads N] [--animate PATH.html] [--animate-rope K]
 //                             [--animate-mode first]
 //
@@ -334,7 +334,7 @@ void writeAnimation(const std::string& path, const Task& task, const PlannerOpti
 
 int main(int argc, char** argv) {
   std::vector<std::string> tasks = {"s_shape", "pretzel"};
-  std::vector<std::string> modes = {"open", "replan", "velocity"};
+  std::vector<std::string> modes = {"open", "replan", "first"};
   int ropes = 16;
   std::uint64_t seed = 1;
   double noise = 1e-3;

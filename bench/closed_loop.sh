@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The closed-loop study (docs/closed_loop.md): the S and pretzel plans run open loop and with a
-# replan after every grasp step on 16 "real" ropes the planner does not know (shape, α and μ
-# off, twice the masses), observed with 1 mm of noise; also with α and μ first calibrated from
-# three exploratory drags. Writes build/closed_loop_s_shape.html: the S plan on real rope 3,
-# replanned after every step and open loop, with the camera's observations. About 20 minutes on
+# replan after every grasp step (and also before the first: "first") on 16 "real" ropes the
+# planner does not know (shape, α and μ off, twice the masses), observed with 1 mm of noise;
+# also with α and μ first calibrated from three exploratory drags. Writes build/closed_loop_s_shape.html: the S plan on real rope 3,
+# replanned after every step and open loop, with the camera's observations. About 25 minutes on
 # two cores.
 # Usage: bench/closed_loop.sh [options of dloplan_bench_closed_loop, e.g. --ropes 8 --modes open,replan]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/build.sh" >/dev/null
-"$root/build/bench/dloplan_bench_closed_loop" --tasks s_shape,pretzel --modes open,replan,velocity,calibrated \
+"$root/build/bench/dloplan_bench_closed_loop" --tasks s_shape,pretzel --modes open,replan,first,velocity,calibrated \
   --animate "$root/build/closed_loop_s_shape.html" --animate-rope 3 "$@"
