@@ -25,6 +25,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=${DLOPLAN_ARCH})
 endif()
 
+include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -40,15 +41,24 @@ target_compile_options(dloplan_warnings INTERFACE
   -Wcast-align -Wdouble-promotion -Wimplicit-fallthrough
   $<$<BOOL:${DLOPLAN_WERROR}>:-Werror>)
 
-# The one library: model, control, problem, io. The CLI, tests and benchmarks link it.
+# The library: model, control, problem, mppi, refine, planner, io. The CLI, tests and benchmarks
+# link it. Pictures and animations (render/, cairo) are a library of their own on top of it, so
+# that a program using the planner does not need cairo.
 file(GLOB_RECURSE DLOPLAN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+list(FILTER DLOPLAN_SOURCES EXCLUDE REGEX "/src/render/")
 add_library(dloplan STATIC ${DLOPLAN_SOURCES})
-target_include_directories(dloplan PUBLIC ${PROJECT_SOURCE_DIR}/include)
+add_library(dloplan::dloplan ALIAS dloplan)
+target_include_directories(dloplan PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dloplan
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::CAIRO dloplan_warnings)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:dloplan_warnings>)
 # -fno-math-errno lets sqrt vectorize; we never read errno.
 target_compile_options(dloplan PRIVATE -fno-math-errno)
+# A program built against the installed library must use the same instruction set (above).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_compile_options(dloplan INTERFACE $<INSTALL_INTERFACE:-march=${DLOPLAN_ARCH}>)
+endif()
 # The coarse search's rollout kernel also gets a 512-bit build, picked at run time on CPUs with
 # AVX-512 (src/mppi/batch_rollout.cpp); everything else stays at DLOPLAN_ARCH.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
@@ -64,15 +74,40 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_compile_definitions(dloplan PUBLIC DLOPLAN_VERSION="${PROJECT_VERSION}")
 
+file(GLOB DLOPLAN_RENDER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/render/*.cpp)
+add_library(dloplan_render STATIC ${DLOPLAN_RENDER_SOURCES})
+add_library(dloplan::render ALIAS dloplan_render)
+set_target_properties(dloplan_render PROPERTIES EXPORT_NAME render)
+target_link_libraries(dloplan_render
+  PUBLIC dloplan
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::CAIRO $<BUILD_INTERFACE:dloplan_warnings>)
+
 add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)
 set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
-target_link_libraries(dloplan_cli PRIVATE dloplan CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json dloplan_warnings)
+target_link_libraries(dloplan_cli PRIVATE dloplan dloplan_render CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
+  dloplan_warnings)
+
+# cmake --install: the CLI, both libraries, the headers and a CMake package, so that a program
+# finds them with find_package(dloplan) and links dloplan::dloplan (and dloplan::render).
+include(CMakePackageConfigHelpers)
+set(DLOPLAN_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dloplan)
+install(TARGETS dloplan dloplan_render EXPORT dloplanTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS dloplan_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/dloplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT dloplanTargets NAMESPACE dloplan:: DESTINATION ${DLOPLAN_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/dloplanConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/dloplanConfig.cmake INSTALL_DESTINATION ${DLOPLAN_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/dloplanConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/dloplanConfig.cmake ${PROJECT_BINARY_DIR}/dloplanConfigVersion.cmake
+  DESTINATION ${DLOPLAN_CMAKE_DIR})
 
 if(DLOPLAN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   # The render tests decode the pictures with cairo.
-  target_link_libraries(dloplan_tests PRIVATE PkgConfig::CAIRO)
+  target_link_libraries(dloplan_tests PRIVATE dloplan_render PkgConfig::CAIRO)
 endif()
 if(DLOPLAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -36,7 +36,7 @@ target_link_libraries(dloplan_bench_robustness PRIVATE dloplan fmt::fmt nlohmann
 target_compile_definitions(dloplan_bench_robustness PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(dloplan_bench_closed_loop closed_loop.cpp)
-target_link_libraries(dloplan_bench_closed_loop PRIVATE dloplan fmt::fmt dloplan_warnings)
+target_link_libraries(dloplan_bench_closed_loop PRIVATE dloplan dloplan_render fmt::fmt dloplan_warnings)
 target_compile_definitions(dloplan_bench_closed_loop PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(dloplan_bench_calibration calibration.cpp)

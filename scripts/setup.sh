@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  cmake g++ make pkg-config
+  cmake g++ make pkg-config python3
   clang libclang-rt-14-dev libomp-dev  # scripts/run_fuzz.sh (libFuzzer, OpenMP for clang)
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev googletest libbenchmark-dev

@@ -28,3 +28,12 @@ add_test(NAME browser_animation
     --work ${CMAKE_CURRENT_BINARY_DIR}/browser)
 set_tests_properties(browser_animation PROPERTIES FIXTURES_REQUIRED browser_node_modules LABELS browser
   TIMEOUT 300 REQUIRED_FILES $<TARGET_FILE:dloplan_cli>)
+
+# The installed package from a program outside the project (tests/consumer/): find_package,
+# link, run, and the same answer as the installed CLI.
+add_test(NAME install_and_consume
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+    ${CMAKE_CURRENT_BINARY_DIR}/consumer ${CMAKE_CXX_COMPILER} "${CMAKE_CXX_FLAGS}" "${CMAKE_EXE_LINKER_FLAGS}"
+    ${CMAKE_BUILD_TYPE})
+set_tests_properties(install_and_consume PROPERTIES TIMEOUT 300 LABELS install
+  REQUIRED_FILES $<TARGET_FILE:dloplan_cli>)
