@@ -12,6 +12,7 @@ endif()
 option(DLOPLAN_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(DLOPLAN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DLOPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(DLOPLAN_PYTHON "Build the Python module into build/python (pybind11, numpy; skipped when absent)" ON)
 option(DLOPLAN_FUZZ "Build the libFuzzer targets in fuzz/, everything instrumented (clang only)" OFF)
 if(DLOPLAN_FUZZ)
   include(${PROJECT_SOURCE_DIR}/cmake/fuzz.cmake)
@@ -55,6 +56,14 @@ target_link_libraries(dloplan
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:dloplan_warnings>)
 # -fno-math-errno lets sqrt vectorize; we never read errno.
 target_compile_options(dloplan PRIVATE -fno-math-errno)
+# The Python module is a shared object that links the static libraries: position-independent
+# code, without giving up inlining within the library (-fno-semantic-interposition).
+if(DLOPLAN_PYTHON)
+  set_target_properties(dloplan PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(dloplan PRIVATE -fno-semantic-interposition)
+  endif()
+endif()
 # A program built against the installed library must use the same instruction set (above).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_compile_options(dloplan INTERFACE $<INSTALL_INTERFACE:-march=${DLOPLAN_ARCH}>)
@@ -82,6 +91,10 @@ target_link_libraries(dloplan_render
   PUBLIC dloplan
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::CAIRO $<BUILD_INTERFACE:dloplan_warnings>)
 
+if(DLOPLAN_PYTHON)
+  set_target_properties(dloplan_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)
 set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
 target_link_libraries(dloplan_cli PRIVATE dloplan dloplan_render CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
@@ -102,6 +115,11 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/dloplanConfigVersion.cmak
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/dloplanConfig.cmake ${PROJECT_BINARY_DIR}/dloplanConfigVersion.cmake
   DESTINATION ${DLOPLAN_CMAKE_DIR})
+
+set(DLOPLAN_PYTHON_MODULE OFF)
+if(DLOPLAN_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(DLOPLAN_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the library, the CLI and the tests with AddressSanitizer + UndefinedBehaviorSanitizer
-# (gcc, -O1) into build-asan/ and runs the whole test suite there, LeakSanitizer on. Fails on
+# (gcc, -O1) into build-asan/ and runs the whole test suite there (not the Python module: an
+# instrumented extension does not load into an uninstrumented python), LeakSanitizer on. Fails on
 # any failing test and on any sanitizer report, also one from a CLI run whose exit code a test
 # expected to be non-zero: reports go to files under build-asan/sanitizer-reports/.
 # Extra arguments go to cmake's configure step.
@@ -17,7 +18,7 @@ flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-po
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DDLOPLAN_BUILD_BENCHMARKS=OFF -DDLOPLAN_WERROR=OFF "$@" >/dev/null
+  -DDLOPLAN_BUILD_BENCHMARKS=OFF -DDLOPLAN_PYTHON=OFF -DDLOPLAN_WERROR=OFF "$@" >/dev/null
 cmake --build "$build" -j "$(nproc)"
 built=$SECONDS
 

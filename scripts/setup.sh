@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake g++ make pkg-config python3
+  python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/)
   clang libclang-rt-14-dev libomp-dev  # scripts/run_fuzz.sh (libFuzzer, OpenMP for clang)
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev googletest libbenchmark-dev

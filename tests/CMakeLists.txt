@@ -37,3 +37,12 @@ add_test(NAME install_and_consume
     ${CMAKE_BUILD_TYPE})
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 300 LABELS install
   REQUIRED_FILES $<TARGET_FILE:dloplan_cli>)
+
+# The Python module through pytest, when it was built (python/).
+if(DLOPLAN_PYTHON_MODULE)
+  add_test(NAME python_module
+    COMMAND ${DLOPLAN_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES TIMEOUT 600 LABELS python
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DLOPLAN_CLI=$<TARGET_FILE:dloplan_cli>;DLOPLAN_SOURCE=${PROJECT_SOURCE_DIR}"
+    REQUIRED_FILES $<TARGET_FILE:dloplan_python>)
+endif()

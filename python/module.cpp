@@ -1,0 +1,568 @@
+// The Python module (docs/python.md): dloplan._core, wrapped by python/dloplan/__init__.py.
+// Tasks and plans cross the boundary as the same JSON the files hold (through Python's json
+// module), arrays as numpy; every computation runs with the GIL released.
+
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/common/system_memory.hpp"
+#include "dloplan/control/rollout.hpp"
+#include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/evaluation_file.hpp"
+#include "dloplan/io/export.hpp"
+#include "dloplan/io/observation.hpp"
+#include "dloplan/io/plan.hpp"
+#include "dloplan/io/task.hpp"
+#include "dloplan/io/trajectory.hpp"
+#include "dloplan/planner/memory.hpp"
+#include "dloplan/planner/planner.hpp"
+#include "dloplan/planner/replan.hpp"
+#include "dloplan/problem/evaluation.hpp"
+#include "dloplan/refine/calibration.hpp"
+#include "dloplan/render/animation.hpp"
+#include "dloplan/render/render.hpp"
+
+namespace py = pybind11;
+
+namespace dloplan::python {
+namespace {
+
+std::string dumps(const py::object& value) {
+  return py::module_::import("json").attr("dumps")(value).cast<std::string>();
+}
+py::object loads(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text);
+}
+
+// A task with the text it was read from (for to_dict).
+struct PyTask {
+  Task task;
+  std::string json;
+};
+
+struct PyPlan {
+  Plan plan;
+  std::shared_ptr<const PyTask> task;  // the task it was made for, when known (for _repr_png_)
+};
+
+// (N, 2) rows of points, as numpy shows a polyline; Eigen stores the rope as 2 × N.
+Eigen::MatrixX2d rows(const Eigen::Matrix2Xd& x) {
+  return x.transpose();
+}
+
+Eigen::Matrix2Xd pointsFrom(const Eigen::MatrixXd& rows, const std::string& field) {
+  if (rows.cols() != 2 || rows.rows() < 1) {
+    throw InputError(field, "must be an (N, 2) array of points");
+  }
+  if (!rows.allFinite()) throw InputError(field, "must hold finite numbers");
+  return rows.transpose();
+}
+
+void checkThreads(const std::optional<int>& threads) {
+  if (threads && (*threads < 0 || *threads > 1024)) {
+    throw InputError("threads", "must be between 0 (all cores) and 1024, got " + std::to_string(*threads));
+  }
+}
+
+py::list sequenceList(const GraspSequence& sequence) {
+  py::list out;
+  for (const GraspStep& step : sequence) out.append(py::cast(step.points));
+  return out;
+}
+
+py::dict eventDict(const PlannerEvent& e, const PlanningTask& planning) {
+  static const char* const kKinds[] = {"coarse_done", "refine_iteration", "screened", "sequence_done"};
+  py::dict d;
+  d["kind"] = kKinds[static_cast<int>(e.kind)];
+  d["sequence"] = e.sequence;
+  d["num_sequences"] = e.num_sequences;
+  d["points"] = sequenceList(planning.sequences.at(static_cast<std::size_t>(e.sequence)));
+  d["best_cost"] = e.best_cost;
+  d["elapsed_seconds"] = e.elapsed_seconds;
+  if (e.kind == PlannerEvent::Kind::kRefineIteration) {
+    d["iteration"] = e.iteration.iteration;
+    d["cost"] = e.iteration.cost;
+    d["gradient_norm"] = e.iteration.gradient_norm;
+    d["step_norm"] = e.iteration.step_norm;
+    d["damping"] = e.iteration.damping;
+  } else {
+    d["cost"] = e.sequence_cost;
+  }
+  if (e.kind == PlannerEvent::Kind::kScreened) {
+    d["candidate"] = e.candidate;
+    d["num_candidates"] = e.num_candidates;
+    d["iterations"] = e.iteration.iteration;
+    d["validation_cost"] = e.validation_cost;
+  }
+  return d;
+}
+
+// Runs a planner (plan or replan) as the CLI does: the task's solver settings, a time limit,
+// Ctrl-C (KeyboardInterrupt: the best plan so far, marked incomplete), and progress events for
+// a Python callable. A callable that raises stops the search and its exception is raised.
+template <class Solve>
+PyPlan runPlanner(const std::shared_ptr<const PyTask>& task, const PlanningTask& planning,
+                  std::optional<int> threads, std::optional<double> time_limit, const py::object& progress,
+                  bool reproducible, Solve&& solve) {
+  checkThreads(threads);
+  PlannerOptions options = task->task.plannerOptions(threads.value_or(0));
+  std::atomic<bool> stop{false};
+  options.interrupt = &stop;
+  if (time_limit) {
+    if (!(*time_limit > 0.0)) throw InputError("time_limit", "must be a positive number of seconds");
+    options.time_limit_seconds = *time_limit;
+  }
+  const MemoryEstimate memory = estimatePlanMemory(planning, options);
+  if (const auto available = availableMemoryBytes();
+      available && memory.bytes > static_cast<double>(*available)) {
+    throw InputError(memory.largest().field, "the plan needs about " + formatBytes(memory.bytes) +
+                                                 " of memory (" + memory.describe() + "), more than the " +
+                                                 formatBytes(static_cast<double>(*available)) +
+                                                 " available here; lower " + memory.largest().field);
+  }
+  bool interrupted = false;
+  std::optional<py::error_already_set> raised;
+  // Called on the thread that called plan() (the planner calls back outside its parallel parts).
+  const PlannerCallback callback = [&](const PlannerEvent& e) {
+    const py::gil_scoped_acquire gil;
+    if (raised || interrupted) return;
+    if (PyErr_CheckSignals() != 0) {  // only the main thread sees signals
+      if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
+        PyErr_Clear();
+        interrupted = true;
+      } else {
+        raised.emplace();
+      }
+      stop.store(true);
+      return;
+    }
+    if (progress.is_none()) return;
+    try {
+      progress(eventDict(e, planning));
+    } catch (py::error_already_set& error) {
+      // Ctrl-C while the callable ran is an interruption like any other.
+      if (error.matches(PyExc_KeyboardInterrupt)) {
+        interrupted = true;
+      } else {
+        raised.emplace(std::move(error));
+      }
+      stop.store(true);
+    }
+  };
+  PlannerSummary summary;
+  {
+    const py::gil_scoped_release release;
+    summary = solve(planning, options, callback);
+  }
+  if (raised) throw std::move(*raised);
+  if (!summary.hasResult()) {
+    if (interrupted) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
+    }
+    throw std::runtime_error("stopped before any grasp sequence was searched; no plan");
+  }
+  if (!std::isfinite(summary.best().cost)) {
+    throw std::runtime_error(
+        "the rollouts of every sequence diverged (non-finite states); no plan. Check the material, dt and "
+        "the grasps");
+  }
+  PlanMemory recorded{memory.bytes, std::nullopt};
+  if (const auto peak = peakResidentBytes()) recorded.peak_bytes = *peak;
+  PyPlan out{makePlan(summary, planning, threads.value_or(0), reproducible, recorded), task};
+  const py::object warn = py::module_::import("warnings").attr("warn");
+  for (const std::string& line : summary.warnings)
+    warn("plan: " + line, py::module_::import("builtins").attr("RuntimeWarning"));
+  if (!summary.complete) {
+    warn(std::string(interrupted ? "interrupted" : "time limit reached") +
+             ": the plan is the best found so far and is marked incomplete",
+         py::module_::import("builtins").attr("RuntimeWarning"));
+  }
+  return out;
+}
+
+std::shared_ptr<const PyTask> withSeed(const std::shared_ptr<const PyTask>& task,
+                                       std::optional<std::uint64_t> seed) {
+  if (!seed) return task;
+  auto copy = std::make_shared<PyTask>(*task);
+  copy->task.robust.seed = *seed;
+  return copy;
+}
+
+ControlSchedule scheduleOf(const PyTask& task, const PyPlan& plan) {
+  return plan.plan.schedule(task.task);
+}
+
+// One number per frame of a trajectory, as a numpy vector.
+template <class T, class Member>
+py::array_t<T> perFrame(const Trajectory& t, Member member) {
+  py::array_t<T> out(static_cast<py::ssize_t>(t.frames.size()));
+  auto a = out.template mutable_unchecked<1>();
+  for (std::size_t f = 0; f < t.frames.size(); ++f) a(static_cast<py::ssize_t>(f)) = t.frames[f].*member;
+  return out;
+}
+
+}  // namespace
+}  // namespace dloplan::python
+
+PYBIND11_MODULE(_core, m) {
+  using namespace dloplan;
+  using namespace dloplan::python;
+  m.doc() = "dloplan: robust grasp-sequence planning for deformable linear objects (docs/python.md)";
+  m.attr("__version__") = DLOPLAN_VERSION;
+  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
+  py::register_exception_translator(
+      [](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param): pybind11 signature
+        try {
+          if (p) std::rethrow_exception(p);
+        } catch (const InputError& e) {
+          py::object error = py::reinterpret_borrow<py::object>(input_error)(e.what());
+          error.attr("field") = e.field();
+          PyErr_SetObject(input_error.ptr(), error.ptr());
+        }
+      });
+
+  py::class_<PyTask, std::shared_ptr<PyTask>>(m, "Task", "A planning task, validated, its defaults filled in")
+      .def_static(
+          "load",
+          [](const std::filesystem::path& path) {
+            auto t = std::make_shared<PyTask>();
+            t->json = readFile(path, path.string());
+            try {
+              t->task = parseTask(t->json);
+            } catch (const InputError& e) {
+              throw InputError(path.string(), e.what());
+            }
+            return t;
+          },
+          py::arg("path"), "Read a task file; InputError names the file and the field")
+      .def_static(
+          "from_dict",
+          [](const py::object& d) {
+            auto t = std::make_shared<PyTask>();
+            t->json = dumps(d);
+            t->task = parseTask(t->json);
+            return t;
+          },
+          py::arg("d"), "A task from the dict a task file holds")
+      .def(
+          "to_dict", [](const PyTask& t) { return loads(t.json); }, "The task as written (without defaults)")
+      .def_property_readonly("description", [](const PyTask& t) { return t.task.description; })
+      .def_property_readonly("num_masses", [](const PyTask& t) { return t.task.num_masses; })
+      .def_property_readonly("dt", [](const PyTask& t) { return t.task.dt; })
+      .def_property_readonly(
+          "initial", [](const PyTask& t) { return rows(t.task.nominal); },
+          "(N, 2) the rope's masses at the start (rebuilt with the rest length)")
+      .def_property_readonly(
+          "target", [](const PyTask& t) { return rows(t.task.target); }, "(N, 2)")
+      .def_property_readonly(
+          "rest",
+          [](const PyTask& t) -> py::object {
+            if (t.task.rest.cols() == 0) return py::none();
+            return py::cast(rows(t.task.rest));
+          },
+          "(N, 2) the shape the rope rests in, or None when it is `initial`")
+      .def_property_readonly("sequences",
+                             [](const PyTask& t) {
+                               py::list out;
+                               for (const GraspSequence& s : t.task.planningTask().sequences)
+                                 out.append(sequenceList(s));
+                               return out;
+                             })
+      .def_property_readonly("warnings", [](const PyTask& t) { return t.task.warnings; })
+      .def("__repr__", [](const PyTask& t) {
+        return "<dloplan.Task " + std::to_string(t.task.num_masses) + " masses, " +
+               std::to_string(t.task.planningTask().sequences.size()) + " sequences: " + t.task.description +
+               ">";
+      });
+
+  py::class_<PyPlan>(m, "Plan", "A plan: a grasp sequence and the grippers' controls")
+      .def_static(
+          "load",
+          [](const std::filesystem::path& path) {
+            try {
+              return PyPlan{loadPlan(path), nullptr};
+            } catch (const InputError& e) {
+              if (e.field() == path.string()) throw;
+              throw InputError(path.string(), e.what());
+            }
+          },
+          py::arg("path"))
+      .def_static(
+          "from_dict",
+          [](const py::object& d) {
+            return PyPlan{parsePlan(dumps(d)), nullptr};
+          },
+          py::arg("d"))
+      .def(
+          "save",
+          [](const PyPlan& p, const std::filesystem::path& path) {
+            writeFileAtomically(path, planToJson(p.plan));
+          },
+          py::arg("path"), "Write the plan file (atomically)")
+      .def("to_dict", [](const PyPlan& p) { return loads(planToJson(p.plan)); })
+      .def_property_readonly("sequence", [](const PyPlan& p) { return sequenceList(p.plan.sequence); })
+      .def_property_readonly(
+          "controls", [](const PyPlan& p) { return p.plan.theta; },
+          "The control parameters θ, in the plan file's order")
+      .def_property_readonly("duration", [](const PyPlan& p) { return p.plan.duration; })
+      .def_property_readonly("pieces", [](const PyPlan& p) { return p.plan.pieces; })
+      .def_property_readonly("complete", [](const PyPlan& p) { return p.plan.complete; })
+      .def_property_readonly("stats", [](const PyPlan& p) { return loads(p.plan.stats_json); })
+      .def("_repr_png_",
+           [](const PyPlan& p) -> py::object {
+             if (!p.task) return py::none();
+             std::string png;
+             {
+               const py::gil_scoped_release release;
+               png = renderPlan(p.task->task, p.plan, RenderOptions{900, 600}, RenderFormat::kPng);
+             }
+             return py::bytes(png);
+           })
+      .def("__repr__", [](const PyPlan& p) {
+        std::string seq;
+        for (const GraspStep& s : p.plan.sequence) {
+          seq += "[";
+          for (std::size_t g = 0; g < s.points.size(); ++g) {
+            if (g > 0) seq += ',';
+            seq += std::to_string(s.points[g]);
+          }
+          seq += "]";
+        }
+        return "<dloplan.Plan " + seq + (p.plan.complete ? "" : " (incomplete)") + ">";
+      });
+
+  m.def(
+      "plan",
+      [](const std::shared_ptr<const PyTask>& task, std::optional<std::uint64_t> seed,
+         std::optional<int> threads, std::optional<double> time_limit, const py::object& progress,
+         bool reproducible) {
+        const auto seeded = withSeed(task, seed);
+        return runPlanner(seeded, seeded->task.planningTask(), threads, time_limit, progress, reproducible,
+                          [](const PlanningTask& planning, const PlannerOptions& options,
+                             const PlannerCallback& cb) { return dloplan::plan(planning, options, cb); });
+      },
+      py::arg("task"), py::kw_only(), py::arg("seed") = py::none(), py::arg("threads") = py::none(),
+      py::arg("time_limit") = py::none(), py::arg("progress") = py::none(), py::arg("reproducible") = false);
+
+  m.def(
+      "replan",
+      [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, const Eigen::MatrixXd& observed,
+         int after, bool search, std::optional<double> perturbation_std, std::optional<std::uint64_t> seed,
+         std::optional<int> threads, std::optional<double> time_limit, const py::object& progress) {
+        const auto seeded = withSeed(task, seed);
+        const Task& t = seeded->task;
+        const ControlSchedule schedule = scheduleOf(*seeded, plan);
+        if (after < 0 || after >= schedule.numSteps()) {
+          throw InputError("after", "the plan has " + std::to_string(schedule.numSteps()) +
+                                        " grasp steps, so 0 to " + std::to_string(schedule.numSteps() - 1) +
+                                        " of them can have run");
+        }
+        RopeObservation observation;
+        observation.points = pointsFrom(observed, "observed");
+        ReplanOptions replan_options;
+        replan_options.search = search;
+        if (perturbation_std) replan_options.perturbation_std = *perturbation_std;
+        const RodState expected = stateAfterSteps(t.dynamics(), nominalSystem(t.material, t.rope()), schedule,
+                                                  plan.plan.theta, after);
+        ObservedRope seen = observeRope(observation, expected.x, t.rope().restShape(), t.rest_length);
+        if (after == 0) seen.rope = NominalRope(seen.rope.shape);  // at rest: its rest shape too
+        const RemainingPlan remaining = remainingSteps(schedule, plan.plan.theta, after);
+        const PlanningTask original = t.planningTask();
+        const PlanningTask next = replanningTask(original, seen.rope, remaining, replan_options);
+        PyPlan out =
+            runPlanner(seeded, next, threads, time_limit, progress, false,
+                       [&](const PlanningTask&, const PlannerOptions& options, const PlannerCallback& cb) {
+                         return dloplan::replan(original, seen.rope, remaining, replan_options, options, cb);
+                       });
+        // The task of the observed rope, which the new plan runs under.
+        auto observed_task = std::make_shared<PyTask>(*seeded);
+        observed_task->json = taskWithRope(seeded->json, seen.rope.shape, seen.rope.restShape());
+        observed_task->task = parseTask(observed_task->json);
+        out.task = observed_task;
+        return py::make_tuple(out, std::shared_ptr<const PyTask>(observed_task), seen.flipped);
+      },
+      py::arg("task"), py::arg("plan"), py::arg("observed"), py::arg("after"), py::kw_only(),
+      py::arg("search") = false, py::arg("perturbation_std") = py::none(), py::arg("seed") = py::none(),
+      py::arg("threads") = py::none(), py::arg("time_limit") = py::none(), py::arg("progress") = py::none());
+
+  py::class_<Trajectory>(m, "Trajectory", "A rollout of a plan on the nominal rope")
+      .def_readonly("dt", &Trajectory::dt)
+      .def_readonly("diverged", &Trajectory::diverged)
+      .def_property_readonly(
+          "times", [](const Trajectory& t) { return perFrame<double>(t, &Trajectory::Frame::time); })
+      .def_property_readonly("steps",
+                             [](const Trajectory& t) { return perFrame<int>(t, &Trajectory::Frame::step); })
+      .def_property_readonly("positions", [](const Trajectory& t) {
+        const auto frames = static_cast<py::ssize_t>(t.frames.size());
+        const py::ssize_t n = frames > 0 ? t.frames.front().positions.cols() : 0;
+        py::array_t<double> out({frames, n, static_cast<py::ssize_t>(2)});
+        auto a = out.mutable_unchecked<3>();
+        for (py::ssize_t f = 0; f < frames; ++f) {
+          for (py::ssize_t i = 0; i < n; ++i) {
+            a(f, i, 0) = t.frames[static_cast<std::size_t>(f)].positions(0, i);
+            a(f, i, 1) = t.frames[static_cast<std::size_t>(f)].positions(1, i);
+          }
+        }
+        return out;
+      });
+
+  m.def(
+      "simulate",
+      [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, int every) {
+        if (every < 1) throw InputError("every", "must be at least 1, got " + std::to_string(every));
+        const ControlSchedule schedule = scheduleOf(*task, plan);
+        const py::gil_scoped_release release;
+        const RodSystem system = nominalSystem(task->task.material, task->task.rope());
+        return recordTrajectory(task->task.dynamics(), system.rod, system.initial, schedule, plan.plan.theta,
+                                every);
+      },
+      py::arg("task"), py::arg("plan"), py::kw_only(), py::arg("every") = 1);
+
+  m.def(
+      "evaluate",
+      [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, int systems,
+         std::optional<std::uint64_t> seed, std::optional<double> perturbation_std,
+         std::optional<double> material_std, double tolerance, std::optional<int> threads) {
+        checkThreads(threads);
+        if (systems < 1 || systems > 100000) throw InputError("systems", "must be between 1 and 100000");
+        if (perturbation_std && !(*perturbation_std >= 0.0 && *perturbation_std <= M_PI))
+          throw InputError("perturbation_std", "must be between 0 and pi rad");
+        if (material_std && !(*material_std >= 0.0 && *material_std <= 2.0))
+          throw InputError("material_std", "must be between 0 and 2");
+        if (!(tolerance > 0.0) || !std::isfinite(tolerance))
+          throw InputError("tolerance", "must be a positive distance in m");
+        const Task& t = task->task;
+        const ControlSchedule schedule = scheduleOf(*task, plan);
+        EvaluationReport report;
+        report.dt = t.dt;
+        report.options.systems = t.robust;
+        report.options.systems.systems = systems;
+        if (seed) report.options.systems.seed = *seed;
+        if (perturbation_std) report.options.systems.perturbation_std = *perturbation_std;
+        if (material_std)
+          report.options.systems.bending_std = report.options.systems.friction_std = *material_std;
+        report.options.tolerance = tolerance;
+        report.options.threads = threads.value_or(0);
+        {
+          const py::gil_scoped_release release;
+          report.result = evaluateControl(t.dynamics(), t.material, t.rope(), t.target, t.weights.goal,
+                                          schedule, plan.plan.theta, report.options);
+        }
+        if (report.result.diverged == report.result.systems) {
+          throw std::runtime_error("the rollouts of all " + std::to_string(report.result.systems) +
+                                   " systems diverged (non-finite states)");
+        }
+        return loads(evaluationToJson(report));
+      },
+      py::arg("task"), py::arg("plan"), py::kw_only(), py::arg("systems") = 32, py::arg("seed") = py::none(),
+      py::arg("perturbation_std") = py::none(), py::arg("material_std") = py::none(),
+      py::arg("tolerance") = 0.01, py::arg("threads") = py::none());
+
+  m.def(
+      "render",
+      [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, const std::filesystem::path& path,
+         int width, int height, const std::string& layers, std::optional<double> fps) {
+        const unsigned flags = parseRenderLayers(layers, "layers");
+        if (isAnimationPath(path)) {
+          AnimationOptions options;
+          options.layers = flags;
+          if (fps) options.fps = *fps;
+          checkAnimationOptions(options);
+          const py::gil_scoped_release release;
+          renderAnimationToFile(task->task, plan.plan, options, path);
+          return;
+        }
+        if (fps) throw InputError("fps", "only for an animation (a .html path)");
+        (void)renderFormatFor(path, "path");
+        const py::gil_scoped_release release;
+        renderPlanToFile(task->task, plan.plan, RenderOptions{width, height, flags}, path);
+      },
+      py::arg("task"), py::arg("plan"), py::arg("path"), py::kw_only(), py::arg("width") = 1200,
+      py::arg("height") = 800, py::arg("layers") = "all", py::arg("fps") = py::none(),
+      "Draw the plan (.png, .svg, .pdf) or animate it (.html)");
+
+  m.def(
+      "export",
+      [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, const std::filesystem::path& path,
+         double rate) {
+        const ExportFormat format = exportFormatFor(path, "path");
+        if (!std::isfinite(rate) || !(rate > 0.0))
+          throw InputError("rate", "must be a positive number of samples per second");
+        const Task& t = task->task;
+        const ControlSchedule schedule = scheduleOf(*task, plan);
+        std::vector<std::string> warnings;
+        {
+          const py::gil_scoped_release release;
+          const RodSystem system = nominalSystem(t.material, t.rope());
+          const Dynamics integrator = t.dynamics();
+          const GripperExport exported =
+              exportGrippers(integrator, system.rod, system.initial, schedule, plan.plan.theta, rate, "rate");
+          if (exported.diverged) {
+            throw std::runtime_error("the rollout diverged (positions became non-finite); nothing written");
+          }
+          if (t.limits.any()) {
+            warnings = limitWarnings(
+                checkLimits(integrator, system.rod, system.initial, schedule, plan.plan.theta, t.limits));
+          }
+          writeFileAtomically(path,
+                              format == ExportFormat::kCsv ? exportToCsv(exported) : exportToJson(exported));
+        }
+        return warnings;
+      },
+      py::arg("task"), py::arg("plan"), py::arg("path"), py::kw_only(), py::arg("rate") = 1000.0,
+      "Write the grippers' trajectories (.csv or .json) for a robot driver; returns the limit warnings");
+
+  m.def(
+      "calibrate",
+      [](const std::shared_ptr<const PyTask>& task, const std::vector<std::filesystem::path>& trials,
+         std::optional<std::vector<std::string>> fit, std::optional<double> noise) {
+        if (trials.empty()) throw InputError("trials", "give at least one trial file");
+        CalibrationOptions options;
+        if (fit) {
+          options.parameters.clear();
+          for (const std::string& name : *fit) {
+            const auto p = rodParameterFromString(name);
+            if (!p) throw InputError("fit", "unknown rod parameter \"" + name + "\"");
+            options.parameters.push_back(*p);
+          }
+        }
+        if (noise) {
+          if (!(*noise > 0.0)) throw InputError("noise", "must be a positive distance in m");
+          options.noise = *noise;
+        }
+        std::vector<CalibrationTrial> loaded;
+        std::vector<std::string> names;
+        for (const std::filesystem::path& path : trials) {
+          try {
+            loaded.push_back(loadTrial(path, task->task).trial);
+          } catch (const InputError& e) {
+            if (e.field() == path.string()) throw;
+            throw InputError(path.string(), e.what());
+          }
+          names.push_back(path.string());
+        }
+        CalibrationSummary summary;
+        {
+          const py::gil_scoped_release release;
+          summary = dloplan::calibrate(task->task.material, task->task.dt, loaded, options);
+        }
+        return loads(calibrationToJson(summary, names));
+      },
+      py::arg("task"), py::arg("trials"), py::kw_only(), py::arg("fit") = py::none(),
+      py::arg("noise") = py::none(),
+      "Fit the rod's material to recorded trials (trial files); returns the fit file's dict");
+}

@@ -1,0 +1,226 @@
+"""The Python module (docs/python.md) against the files and the CLI it mirrors.
+
+Run by ctest (python_module) with PYTHONPATH at build/python and DLOPLAN_CLI, DLOPLAN_SOURCE set.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dloplan
+
+SOURCE = Path(os.environ.get("DLOPLAN_SOURCE", Path(__file__).resolve().parents[2]))
+CLI = os.environ.get("DLOPLAN_CLI", str(SOURCE / "build" / "dloplan"))
+S_TASK = SOURCE / "examples" / "s_shape.json"
+S_PLAN = SOURCE / "examples" / "plans" / "s_shape_hand.json"
+
+
+def small_task_dict(**extra):
+    """The line task with a small search: 4 one-step sequences, a few iterations (seconds)."""
+    d = json.loads((SOURCE / "examples" / "line.json").read_text())
+    d["grasps"] = {"sequence_length": 1}
+    d["mppi"] = {"iterations": 4}
+    d["refine"] = {"max_iterations": 3}
+    d.update(extra)
+    return d
+
+
+@pytest.fixture(scope="module")
+def small_task():
+    return dloplan.Task.from_dict(small_task_dict())
+
+
+def test_task_load_and_arrays():
+    task = dloplan.Task.load(S_TASK)
+    assert task.num_masses == 20
+    for array in (task.initial, task.target):
+        assert array.shape == (20, 2)
+        assert array.dtype == np.float64
+    assert task.rest is None
+    assert len(task.sequences) == 64
+    assert task.to_dict() == json.loads(S_TASK.read_text())
+    # A task with its own rest shape.
+    d = json.loads(S_TASK.read_text())
+    d["rest"] = d["initial"]
+    d["initial"] = [[x, 0.01 * x * x] for x, _ in d["initial"]]
+    bent = dloplan.Task.from_dict(d)
+    assert bent.rest.shape == (20, 2)
+    assert not np.allclose(bent.rest, bent.initial)
+
+
+def test_input_errors_name_the_field(tmp_path):
+    with pytest.raises(dloplan.InputError) as error:
+        dloplan.Task.from_dict({"initial": [[0, 0], [1, 0]]})
+    assert isinstance(error.value, ValueError)
+    assert error.value.field == "target"
+    assert str(error.value).startswith("target: ")
+    d = json.loads(S_TASK.read_text())
+    d["rod"]["friction"] = -1
+    with pytest.raises(dloplan.InputError, match=r"^rod\.friction: "):
+        dloplan.Task.from_dict(d)
+    missing = tmp_path / "missing.json"
+    with pytest.raises(dloplan.InputError, match=str(missing)):
+        dloplan.Task.load(missing)
+    task = dloplan.Task.load(S_TASK)
+    plan = dloplan.Plan.load(S_PLAN)
+    with pytest.raises(dloplan.InputError, match="^every: "):
+        dloplan.simulate(task, plan, every=0)
+    with pytest.raises(dloplan.InputError, match="^threads: "):
+        dloplan.plan(task, threads=-1)
+    with pytest.raises(dloplan.InputError, match="^layers: "):
+        dloplan.render(task, plan, tmp_path / "a.png", layers="nonsense")
+    assert not (tmp_path / "a.png").exists()
+
+
+def test_plan_file_round_trip(tmp_path):
+    plan = dloplan.Plan.load(S_PLAN)
+    assert plan.sequence == [[0], [18], [6]]
+    assert plan.controls.shape == (36,)
+    assert plan.complete
+    assert isinstance(plan.stats, dict)
+    plan.save(tmp_path / "copy.json")
+    copy = dloplan.Plan.load(tmp_path / "copy.json")
+    assert copy.to_dict() == plan.to_dict()
+    assert np.array_equal(copy.controls, plan.controls)
+    assert dloplan.Plan.from_dict(plan.to_dict()).to_dict() == plan.to_dict()
+
+
+def test_simulate_matches_the_cli(tmp_path):
+    task = dloplan.Task.load(S_TASK)
+    plan = dloplan.Plan.load(S_PLAN)
+    trajectory = dloplan.simulate(task, plan, every=10)
+    assert trajectory.positions.shape == (301, 20, 2)
+    assert trajectory.times.shape == (301,)
+    assert np.all(np.diff(trajectory.times) > 0)
+    assert not trajectory.diverged
+    out = tmp_path / "trajectory.json"
+    subprocess.run([CLI, "simulate", S_TASK, "--plan", S_PLAN, "--every", "10", "-o", out, "-q"], check=True)
+    cli = json.loads(out.read_text())
+    assert np.array_equal(np.array(cli["positions"]), trajectory.positions)
+    assert np.array_equal(np.array(cli["times"]), trajectory.times)
+
+
+def test_plan_equals_the_cli_reproducible_file(tmp_path, small_task):
+    task_file = tmp_path / "task.json"
+    task_file.write_text(json.dumps(small_task_dict()))
+    out = tmp_path / "plan.json"
+    subprocess.run([CLI, "plan", task_file, "-o", out, "--reproducible", "--seed", "3", "-q"], check=True)
+    cli = json.loads(out.read_text())
+    plan = dloplan.plan(small_task, seed=3, reproducible=True)
+    assert plan.complete
+    ours = plan.to_dict()
+    assert ours == cli
+    # Without `reproducible` only the stats differ (timings and memory).
+    timed = dloplan.plan(small_task, seed=3).to_dict()
+    assert {k: v for k, v in timed.items() if k != "stats"} == {k: v for k, v in cli.items() if k != "stats"}
+    # Another seed, another plan.
+    assert dloplan.plan(small_task, seed=4, reproducible=True).to_dict() != cli
+
+
+def test_progress_events_and_a_callback_that_raises(small_task):
+    events = []
+    dloplan.plan(small_task, progress=events.append)
+    kinds = {e["kind"] for e in events}
+    assert {"coarse_done", "refine_iteration", "sequence_done"} <= kinds
+    coarse = [e for e in events if e["kind"] == "coarse_done"]
+    assert len(coarse) == 4 and all(e["num_sequences"] == 4 for e in coarse)
+    assert all(len(e["points"]) == 1 for e in coarse)
+
+    class Stop(Exception):
+        pass
+
+    def stop(event):
+        raise Stop(event["kind"])
+
+    with pytest.raises(Stop):
+        dloplan.plan(small_task, progress=stop)
+
+
+def test_ctrl_c_returns_the_best_plan_so_far_marked_incomplete(small_task):
+    # SIGINT while the planner computes (the GIL released), as a user's Ctrl-C.
+    seen = []
+
+    def interrupt_after_the_first_sequence(event):
+        seen.append(event["kind"])
+        if event["kind"] == "coarse_done" and event["sequence"] == 0:
+            threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        plan = dloplan.plan(small_task, progress=interrupt_after_the_first_sequence)
+    assert not plan.complete
+    assert any("interrupted" in str(w.message) for w in caught)
+    assert seen.count("coarse_done") < 4, "the search stopped early"
+
+
+def test_the_gil_is_released_and_two_threads_plan_at_once(small_task):
+    alone = dloplan.plan(small_task, seed=5, threads=1, reproducible=True).to_dict()
+    results = [None, None]
+    ticks = []
+
+    def work(i):
+        results[i] = dloplan.plan(small_task, seed=5, threads=1, reproducible=True).to_dict()
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    while any(t.is_alive() for t in threads):
+        ticks.append(1)  # Python runs while both plan
+        threading.Event().wait(0.01)
+    for t in threads:
+        t.join()
+    assert results[0] == alone and results[1] == alone
+    assert len(ticks) > 10
+
+
+def test_evaluate_render_export(tmp_path, small_task):
+    task = dloplan.Task.load(S_TASK)
+    plan = dloplan.Plan.load(S_PLAN)
+    report = dloplan.evaluate(task, plan, systems=4, seed=2)
+    assert report["systems"] == 4 and len(report["rms"]) == 4
+    assert 0.0 <= report["success_rate"] <= 1.0
+    out = tmp_path / "evaluation.json"
+    subprocess.run([CLI, "evaluate", S_TASK, "--plan", S_PLAN, "--systems", "4", "--seed", "2", "-o", out, "-q"],
+                   check=True)
+    assert json.loads(out.read_text()) == report
+
+    dloplan.render(task, plan, tmp_path / "plan.png", width=320, height=240)
+    assert (tmp_path / "plan.png").read_bytes()[1:4] == b"PNG"
+    dloplan.render(task, plan, tmp_path / "plan.html", fps=10)
+    assert (tmp_path / "plan.html").read_text().startswith("<!DOCTYPE html>")
+    assert plan._repr_png_() is None  # a loaded plan does not know its task
+    made = dloplan.plan(small_task)
+    assert made._repr_png_()[1:4] == b"PNG"
+
+    warnings_list = dloplan.export(task, plan, tmp_path / "grippers.csv", rate=100)
+    assert isinstance(warnings_list, list)
+    assert (tmp_path / "grippers.csv").read_text().count("\n") > 100
+
+
+def test_replan_and_calibrate():
+    task = dloplan.Task.load(S_TASK)
+    plan = dloplan.Plan.load(S_PLAN)
+    observed = json.loads((SOURCE / "examples" / "closed_loop" / "s_shape_after_step_1.json").read_text())
+    new_plan, observed_task, flipped = dloplan.replan(task, plan, np.array(observed["positions"]), 1,
+                                                      time_limit=60)
+    assert new_plan.sequence == [[18], [6]]
+    assert observed_task.num_masses == 20
+    assert flipped in (True, False)
+    assert dloplan.simulate(observed_task, new_plan).positions.shape[1] == 20
+    with pytest.raises(dloplan.InputError, match="^after: "):
+        dloplan.replan(task, plan, np.array(observed["positions"]), 3)
+    with pytest.raises(dloplan.InputError, match="^observed: "):
+        dloplan.replan(task, plan, np.zeros((5, 3)), 1)
+
+    fit = dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"])
+    assert set(fit["identifiable"]) == {"bending_stiffness", "friction"}
+    assert fit["rod"]["friction"] > 0
+    with pytest.raises(dloplan.InputError, match='^fit: unknown rod parameter "stiffness"'):
+        dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"], fit=["stiffness"])
