@@ -5,7 +5,7 @@
 # the target) and over perturbation sizes 1e-4 ... 0.2 rad (a sweep, drawn). Writes out/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/scripts/build.sh"
+"$root/scripts/build.sh" --target dloplan_cli  # only what the job runs
 mkdir -p "$root/out"
 dloplan="$root/build/dloplan"
 task="$root/examples/s_shape.json"
