@@ -51,6 +51,9 @@ add_library(dloplan STATIC ${DLOPLAN_SOURCES})
 add_library(dloplan::dloplan ALIAS dloplan)
 target_include_directories(dloplan PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The library's own headers (src/): not installed, not part of the API. Tests and benchmarks
+# that look inside add this too.
+target_include_directories(dloplan PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dloplan
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:dloplan_warnings>)

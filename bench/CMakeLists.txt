@@ -1,4 +1,6 @@
 find_package(benchmark REQUIRED)
+# Some benchmarks look inside the library (src/common/threads.hpp).
+include_directories(${PROJECT_SOURCE_DIR}/src)
 add_executable(dloplan_bench_model model_benchmark.cpp)
 target_link_libraries(dloplan_bench_model PRIVATE dloplan benchmark::benchmark fmt::fmt dloplan_warnings)
 

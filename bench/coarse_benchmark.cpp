@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "bench_support.hpp"
+#include "common/threads.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"

@@ -1,5 +1,5 @@
 // Throughput of the double-precision reference model, in mass-steps per second (mass points ×
-// time steps), the unit of DESIGN.md "Where the time goes": the batched float32 rollouts are
+// time steps), the unit of docs/results.md's speed tables: the batched float32 rollouts are
 // measured against this baseline.
 
 #include <benchmark/benchmark.h>

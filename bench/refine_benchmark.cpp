@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bench_support.hpp"
+#include "common/threads.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/refine/gauss_newton.hpp"
 #include "dloplan/refine/sensitivity.hpp"

@@ -3,7 +3,7 @@ include(GoogleTest)
 
 file(GLOB_RECURSE DLOPLAN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(dloplan_tests ${DLOPLAN_TEST_SOURCES} support/numdiff.cpp support/reference_hessian.cpp)
-target_include_directories(dloplan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(dloplan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dloplan_tests PRIVATE dloplan nlohmann_json::nlohmann_json fmt::fmt
   GTest::gtest GTest::gtest_main dloplan_warnings)
 target_compile_definitions(dloplan_tests PRIVATE

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/atomic_file.hpp"
 #include "dloplan/io/task.hpp"

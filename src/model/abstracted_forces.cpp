@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "dloplan/common/error.hpp"
+#include "model/vector2.hpp"
 
 namespace dloplan {
 
@@ -44,10 +45,6 @@ namespace {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
-
-Eigen::Vector2d perp(const Eigen::Vector2d& v) {
-  return {-v.y(), v.x()};
-}
 
 // Energy, gradient and Hessian of node i (masses i−1, i, i+1) of AbstractedBendingForce.
 struct NodeBending {

@@ -1,4 +1,5 @@
 #include "dloplan/model/forces.hpp"
+#include "model/vector2.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <array>
@@ -10,11 +11,6 @@ namespace {
 
 using Eigen::Matrix2d;
 using Eigen::Vector2d;
-
-// J v: v rotated by +90°.
-Vector2d perp(const Vector2d& v) {
-  return {-v.y(), v.x()};
-}
 
 // Hessian of the polar angle of a, ∂(J a / |a|²)/∂a; symmetric.
 Matrix2d angleHessian(const Vector2d& a) {

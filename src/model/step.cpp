@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "dloplan/common/error.hpp"
+#include "model/vector2.hpp"
 
 namespace dloplan {
 
@@ -17,10 +18,6 @@ Matrix2d rotation(double angle) {
   Matrix2d r;
   r << c, -s, s, c;
   return r;
-}
-
-Vector2d perp(const Vector2d& v) {
-  return {-v.y(), v.x()};
 }
 
 }  // namespace

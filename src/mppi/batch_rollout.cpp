@@ -6,15 +6,15 @@
 #include <cstdlib>
 #include <limits>
 
+#include "common/floating_point.hpp"
+#include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
-#include "dloplan/common/floating_point.hpp"
-#include "dloplan/mppi/detail/rollout_kernel.hpp"
+#include "mppi/rollout_kernel.hpp"
 
 namespace dloplan {
 
 namespace {
-constexpr int L = BatchRollout::kLanes;
-static_assert(L == kernel::kLanes);
+constexpr int L = kernel::kLanes;
 
 }  // namespace
 
@@ -47,6 +47,12 @@ struct BatchRollout::Block {
         scratch(static_cast<std::size_t>(2 * n + 4 * (n - 1)) * L),
         sums(4 * L) {}
 };
+
+BatchRollout::~BatchRollout() = default;
+BatchRollout::BatchRollout(const BatchRollout&) = default;
+BatchRollout& BatchRollout::operator=(const BatchRollout&) = default;
+BatchRollout::BatchRollout(BatchRollout&&) noexcept = default;
+BatchRollout& BatchRollout::operator=(BatchRollout&&) noexcept = default;
 
 BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedule_(problem.schedule()) {
   // Auto: AVX-512 where the CPU has it, unless DLOPLAN_PORTABLE_KERNEL is set (to compare).

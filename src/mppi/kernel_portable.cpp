@@ -1,5 +1,5 @@
 // The rollout kernel for the project's baseline instruction set (DLOPLAN_ARCH).
-#include "dloplan/mppi/detail/rollout_kernel.hpp"
+#include "mppi/rollout_kernel.hpp"
 
 namespace dloplan::kernel::portable {
 #define DLOPLAN_KERNEL_WIDTH 8

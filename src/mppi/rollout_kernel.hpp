@@ -7,6 +7,7 @@
 
 namespace dloplan::kernel {
 
+// Lanes per block: 16 floats fill one AVX-512 register, two AVX2 ones.
 inline constexpr int kLanes = 16;
 
 // What the grippers do during one time step (the same for every lane).

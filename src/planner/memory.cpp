@@ -4,8 +4,10 @@
 
 #include <algorithm>
 
+#include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
+#include "mppi/rollout_kernel.hpp"
 
 namespace dloplan {
 
@@ -69,8 +71,8 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   if (coarse) {
     // The noise (double) and the candidates (float) of one iteration; the kernel's lanes.
     e.parts.push_back({"MPPI samples", "mppi.samples", params * samples * 12.0});
-    e.parts.push_back({"batched rollouts", "robust.systems",
-                       systems * n * 16.0 + threads * BatchRollout::kLanes * n * 64.0});
+    e.parts.push_back(
+        {"batched rollouts", "robust.systems", systems * n * 16.0 + threads * kernel::kLanes * n * 64.0});
   }
   // Per system a Hessian (kept until they are summed in a fixed order); per thread the
   // sensitivities (x, v, now and next), the rank-update rows (16 steps of 3N rows, 4N more at

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/problem/robust_problem.hpp"

@@ -4,13 +4,10 @@
 
 #include <limits>
 
+#include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 
 namespace dloplan {
-
-int resolveThreads(int requested) {
-  return requested > 0 ? requested : omp_get_max_threads();
-}
 
 RobustProblem::RobustProblem(std::vector<RodSystem> systems, ControlSchedule schedule, Objective objective,
                              Dynamics integrator)

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 
 namespace dloplan {

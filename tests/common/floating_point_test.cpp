@@ -1,4 +1,4 @@
-#include "dloplan/common/floating_point.hpp"
+#include "common/floating_point.hpp"
 
 #include <gtest/gtest.h>
 

@@ -7,7 +7,7 @@
 #include <xmmintrin.h>
 #endif
 
-#include "dloplan/common/floating_point.hpp"
+#include "common/floating_point.hpp"
 #include "dloplan/control/random_controls.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/io/task.hpp"

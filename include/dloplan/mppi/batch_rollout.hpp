@@ -3,26 +3,32 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "dloplan/mppi/detail/rollout_kernel.hpp"
 #include "dloplan/problem/robust_problem.hpp"
 
 namespace dloplan {
 
+namespace kernel {
+struct StepInfo;  // src/mppi/rollout_kernel.hpp
+}  // namespace kernel
+
 // Float32 rollouts of many controls over the whole ensemble at once: the coarse search's hot
-// loop (DESIGN.md, "Where the time goes"). The batch is (control sample × system) pairs,
-// stored as structure of arrays with the batch innermost, in blocks of kLanes lanes that the
+// loop (docs/results.md). The batch is (control sample × system) pairs,
+// stored as structure of arrays with the batch innermost, in blocks of 16 lanes that the
 // compiler turns into SIMD registers. Costs accumulate on the fly (no trajectory is stored),
 // in double per lane; the physics and the objective are those of the double-precision
 // reference (RobustProblem), term by term. A lane whose state becomes non-finite costs +inf.
 class BatchRollout {
  public:
-  static constexpr int kLanes = 16;
-
   // Which build of the kernel runs: the best this CPU supports, or a given one (for tests;
   // kAvx512 on a CPU without AVX-512 falls back to kPortable).
   enum class Kernel { kAuto, kPortable, kAvx512 };
 
   explicit BatchRollout(const RobustProblem& problem, Kernel kernel = Kernel::kAuto);
+  ~BatchRollout();
+  BatchRollout(const BatchRollout&);
+  BatchRollout& operator=(const BatchRollout&);
+  BatchRollout(BatchRollout&&) noexcept;
+  BatchRollout& operator=(BatchRollout&&) noexcept;
 
   [[nodiscard]] int parameterCount() const { return parameters_; }
   [[nodiscard]] int numSystems() const { return systems_; }

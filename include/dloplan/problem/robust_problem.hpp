@@ -48,7 +48,4 @@ class RobustProblem {
   Dynamics integrator_;
 };
 
-// Number of threads to use: `requested` if positive, else OpenMP's default.
-int resolveThreads(int requested);
-
 }  // namespace dloplan
