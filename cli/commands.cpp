@@ -360,16 +360,8 @@ int runReplan(const ReplanArgs& args) {
   const RopeObservation observation =
       loadNamed(args.observed, [&](const std::string& p) { return loadObservation(p, rope_length); });
 
-  const RodSystem nominal = nominalSystem(task.material, task.rope());
-  const RodState expected = stateAfterSteps(task.dynamics(), nominal, schedule, plan.theta, args.after);
-  ObservedRope observed = observeRope(observation, expected.x, task.rope().restShape(), task.rest_length);
-  if (args.after == 0) {
-    // Before the first step the rope lies at rest, and the camera saw the shape it rests in
-    // (a refined plan for a newly calibrated material, or a rope laid out again).
-    if (observation.previous)
-      throw InputError("--after", "0: the rope is at rest before the first step; drop \"previous\"");
-    observed.rope = NominalRope(observed.rope.shape);
-  }
+  const ObservedRope observed =
+      observeAfterSteps(task, schedule, plan.theta, args.after, observation, "--after");
   const Eigen::Matrix2Xd rest = observed.rope.restShape();
   if (!args.quiet) {
     if (observed.flipped) {

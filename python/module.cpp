@@ -373,13 +373,12 @@ PYBIND11_MODULE(_core, m) {
         }
         RopeObservation observation;
         observation.points = pointsFrom(observed, "observed");
+        checkObservedPoints(observation.points, t.rest_length * (t.num_masses - 1), "observed");
         ReplanOptions replan_options;
         replan_options.search = search;
         if (perturbation_std) replan_options.perturbation_std = *perturbation_std;
-        const RodState expected = stateAfterSteps(t.dynamics(), nominalSystem(t.material, t.rope()), schedule,
-                                                  plan.plan.theta, after);
-        ObservedRope seen = observeRope(observation, expected.x, t.rope().restShape(), t.rest_length);
-        if (after == 0) seen.rope = NominalRope(seen.rope.shape);  // at rest: its rest shape too
+        const ObservedRope seen =
+            observeAfterSteps(t, schedule, plan.plan.theta, after, observation, "after");
         const RemainingPlan remaining = remainingSteps(schedule, plan.plan.theta, after);
         const PlanningTask original = t.planningTask();
         const PlanningTask next = replanningTask(original, seen.rope, remaining, replan_options);

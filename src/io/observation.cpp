@@ -23,6 +23,15 @@ Eigen::Matrix2Xd readObservedPoints(detail::ObjectReader& reader, const char* ke
                                     double rope_length) {
   const std::string field = prefix + key;
   Eigen::Matrix2Xd points = detail::readPolyline(reader.find(key), field);
+  checkObservedPoints(points, rope_length, field);
+  return points;
+}
+
+}  // namespace
+
+void checkObservedPoints(const Eigen::Matrix2Xd& points, double rope_length, const std::string& field) {
+  DLOPLAN_ASSERT(rope_length > 0.0, "the rope needs a length");
+  if (!points.allFinite()) throw InputError(field, "must hold finite numbers");
   if (points.cols() < kMinObservedPoints) {
     throw InputError(field, fmt::format("has {} points; at least {} are needed to describe the rope's shape",
                                         points.cols(), kMinObservedPoints));
@@ -34,10 +43,23 @@ Eigen::Matrix2Xd readObservedPoints(detail::ObjectReader& reader, const char* ke
                                         "off, so not this rope (or not all of it)",
                                         length, rope_length, 100.0 * off, 100.0 * kSameRope));
   }
-  return points;
 }
 
-}  // namespace
+ObservedRope observeAfterSteps(const Task& task, const ControlSchedule& schedule,
+                               const Eigen::VectorXd& theta, int after, const RopeObservation& observation,
+                               const std::string& after_field) {
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const RodState expected = stateAfterSteps(task.dynamics(), nominal, schedule, theta, after);
+  ObservedRope observed = observeRope(observation, expected.x, task.rope().restShape(), task.rest_length);
+  if (after == 0) {
+    // Before the first step the rope lies at rest, and the camera saw the shape it rests in
+    // (a refined plan for a newly calibrated material, or a rope laid out again).
+    if (observation.previous)
+      throw InputError(after_field, "0: the rope is at rest before the first step; drop \"previous\"");
+    observed.rope = NominalRope(observed.rope.shape);
+  }
+  return observed;
+}
 
 RopeObservation parseObservation(std::string_view json_text, double rope_length) {
   DLOPLAN_ASSERT(rope_length > 0.0, "the rope needs a length");

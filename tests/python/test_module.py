@@ -218,6 +218,10 @@ def test_replan_and_calibrate():
         dloplan.replan(task, plan, np.array(observed["positions"]), 3)
     with pytest.raises(dloplan.InputError, match="^observed: "):
         dloplan.replan(task, plan, np.zeros((5, 3)), 1)
+    with pytest.raises(dloplan.InputError, match="^observed: has 3 points"):
+        dloplan.replan(task, plan, np.array(observed["positions"][:3]), 1)
+    with pytest.raises(dloplan.InputError, match="^observed: .* not this rope"):
+        dloplan.replan(task, plan, 2.0 * np.array(observed["positions"]), 1)
 
     fit = dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"])
     assert set(fit["identifiable"]) == {"bending_stiffness", "friction"}

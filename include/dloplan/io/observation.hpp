@@ -19,6 +19,16 @@ namespace dloplan {
 inline constexpr int kMinObservedPoints = 5;
 RopeObservation parseObservation(std::string_view json_text, double rope_length);
 RopeObservation loadObservation(const std::filesystem::path& path, double rope_length);
+// The same checks for points from elsewhere (an array from Python): InputError naming `field`.
+void checkObservedPoints(const Eigen::Matrix2Xd& points, double rope_length, const std::string& field);
+
+struct Task;
+// The observed rope after `after` grasp steps of the plan (θ under `schedule`): its direction
+// told by the task's nominal rollout up to then; at `after` 0 the rope is at rest, so the
+// observed shape is its rest shape too (an earlier frame is refused, naming `after_field`).
+ObservedRope observeAfterSteps(const Task& task, const ControlSchedule& schedule,
+                               const Eigen::VectorXd& theta, int after, const RopeObservation& observation,
+                               const std::string& after_field);
 
 // A calibration trial file (docs/files.md): what the robot did and what the camera saw,
 //   {"initial": [[x, y], ...], "plan": {a plan object}, "observed": [{"time": t, "positions": [...]}, ...]},
@@ -26,7 +36,6 @@ RopeObservation loadObservation(const std::filesystem::path& path, double rope_l
 // there), the plan run at the task's Δt, each frame at a whole time step inside the plan and
 // resampled to the rope's masses, turned the way the previous frame (or the initial shape)
 // lies. `flipped` counts the frames that were listed from the other end.
-struct Task;
 struct TrialFile {
   CalibrationTrial trial;
   int flipped = 0;
