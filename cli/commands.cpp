@@ -674,9 +674,9 @@ int runExport(const ExportArgs& args) {
     return 3;
   }
   if (!args.quiet && task.limits.any()) {
-    const std::vector<LimitViolation> violations =
-        checkLimits(integrator, system.rod, system.initial, schedule, plan.theta, task.limits);
-    for (const std::string& line : limitWarnings(violations))
+    const std::vector<LimitViolation> violations = checkLimits(
+        integrator, system.rod, system.initial, schedule, plan.theta, task.limits, plan.armAssignment(task));
+    for (const std::string& line : limitWarnings(violations, task.limits))
       fmt::print(stderr, "dloplan: warning: {}\n", line);
   }
   writeFileAtomically(args.output,

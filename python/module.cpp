@@ -514,8 +514,9 @@ PYBIND11_MODULE(_core, m) {
             throw std::runtime_error("the rollout diverged (positions became non-finite); nothing written");
           }
           if (t.limits.any()) {
-            warnings = limitWarnings(
-                checkLimits(integrator, system.rod, system.initial, schedule, plan.plan.theta, t.limits));
+            warnings = limitWarnings(checkLimits(integrator, system.rod, system.initial, schedule,
+                                                 plan.plan.theta, t.limits, plan.plan.armAssignment(t)),
+                                     t.limits);
           }
           writeFileAtomically(path,
                               format == ExportFormat::kCsv ? exportToCsv(exported) : exportToJson(exported));

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/threads.hpp"
@@ -20,9 +21,11 @@ constexpr int kMaxPoint = 100000;
 namespace {
 
 json costTermsJson(const CostTerms& t) {
-  return {{"total", t.total()},     {"goal", t.goal},
-          {"velocity", t.velocity}, {"acceleration", t.acceleration},
-          {"control", t.control},   {"fold", t.fold}};
+  json out = {{"total", t.total()},     {"goal", t.goal},
+              {"velocity", t.velocity}, {"acceleration", t.acceleration},
+              {"control", t.control},   {"fold", t.fold}};
+  if (t.limits != 0.0) out["limits"] = t.limits;  // only a task with limits has the term
+  return out;
 }
 
 json sequenceJson(const GraspSequence& sequence) {
@@ -90,6 +93,12 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   plan.settle = task.settle;
   plan.theta = best.theta;
   plan.complete = summary.complete;
+  for (const auto& step : summary.arms.arms) {
+    std::vector<std::string> names;
+    for (std::size_t g = 0; g < best.sequence[plan.arms.size()].points.size(); ++g)
+      names.push_back(task.limits.arms[static_cast<std::size_t>(step[g])].name);
+    plan.arms.push_back(std::move(names));
+  }
   json sequences = json::array();
   for (std::size_t index = 0; index < summary.sequences.size(); ++index) {
     const SequenceOutcome& o = summary.sequences[index];
@@ -132,6 +141,16 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
                 {"version", DLOPLAN_VERSION},
                 {"warnings", summary.warnings},
                 {"sequences", std::move(sequences)}};
+  if (task.limits.any()) {
+    // The chosen plan's nominal rollout against the limits themselves: the largest excess
+    // of each kind, 0 where met.
+    json limits = json::object();
+    for (int k = 0; k < kLimitKinds; ++k) {
+      const double excess = summary.limit_excess[static_cast<std::size_t>(k)];
+      if (!std::isnan(excess)) limits[limitKindName(static_cast<LimitKind>(k))] = excess;
+    }
+    stats["limit_excess"] = std::move(limits);
+  }
   // The estimate depends on the thread count, the peak on the machine: both go with the times.
   stats["memory"] = {{"estimate_bytes", reproducible ? json() : json(memory.estimate_bytes)},
                      {"peak_bytes", reproducible || !memory.peak_bytes ? json() : json(*memory.peak_bytes)}};
@@ -159,6 +178,26 @@ Plan parsePlan(std::string_view json_text) {
   plan.pieces = top.integer("pieces", plan.pieces, 1, 64);
   if (top.find("settle") != nullptr) plan.settle = top.number("settle", 0.0, 0.0, 1e9);
   plan.complete = top.boolean("complete", true);
+  if (const json* arms = top.find("arms")) {
+    if (!arms->is_array() || arms->size() != plan.sequence.size())
+      throw InputError("arms", fmt::format("must be a list of {} grasp steps' arm names, got {}",
+                                           plan.sequence.size(), detail::describe(*arms)));
+    for (std::size_t k = 0; k < arms->size(); ++k) {
+      const json& step = (*arms)[k];
+      const std::string name = fmt::format("arms[{}]", k);
+      if (!step.is_array() || step.size() != plan.sequence[k].points.size())
+        throw InputError(name, fmt::format("must name one arm per grasp point of step {}, got {}", k,
+                                           detail::describe(step)));
+      std::vector<std::string> names;
+      for (std::size_t g = 0; g < step.size(); ++g) {
+        if (!step[g].is_string())
+          throw InputError(fmt::format("{}[{}]", name, g),
+                           "must be an arm's name, got " + detail::describe(step[g]));
+        names.push_back(step[g].get<std::string>());
+      }
+      plan.arms.push_back(std::move(names));
+    }
+  }
   if (const json* stats = top.find("stats")) plan.stats_json = stats->dump();
   for (const char* informational : {"description", "costs", "summary", "version"})
     (void)top.find(informational);
@@ -225,6 +264,32 @@ ControlSchedule Plan::schedule(const Task& task) const {
   return schedule;
 }
 
+ArmAssignment Plan::armAssignment(const Task& task) const {
+  if (task.limits.arms.empty()) return {};
+  if (arms.empty()) {
+    std::string why;
+    std::optional<ArmAssignment> assigned = assignArms(task.limits, sequence, task.nominal, &why);
+    if (!assigned) throw InputError("limits.arms", "no arm can execute the plan's sequence: " + why);
+    return *assigned;
+  }
+  ArmAssignment out;
+  for (std::size_t k = 0; k < arms.size(); ++k) {
+    std::array<int, kMaxGrippers> step{-1, -1};
+    for (std::size_t g = 0; g < arms[k].size(); ++g) {
+      const auto& all = task.limits.arms;
+      const auto it =
+          std::find_if(all.begin(), all.end(), [&](const Arm& a) { return a.name == arms[k][g]; });
+      if (it == all.end()) {
+        throw InputError(fmt::format("arms[{}][{}]", k, g),
+                         fmt::format("the task's limits.arms has no arm \"{}\"", arms[k][g]));
+      }
+      step[g] = static_cast<int>(it - all.begin());
+    }
+    out.arms.push_back(step);
+  }
+  return out;
+}
+
 std::string planToJson(const Plan& plan) {
   json root = json::object();
   json sequence = json::array();
@@ -234,6 +299,7 @@ std::string planToJson(const Plan& plan) {
   root["pieces"] = plan.pieces;
   if (plan.settle) root["settle"] = *plan.settle;
   root["complete"] = plan.complete;
+  if (!plan.arms.empty()) root["arms"] = plan.arms;
   // Rebuild [step][gripper][channel][piece][a] from θ in schedule order.
   json controls = json::array();
   std::size_t index = 0;

@@ -150,38 +150,172 @@ void readGrasps(ObjectReader& top, Task& task) {
   grasps.finish();
 }
 
+Eigen::Vector2d readPoint(const json& value, const std::string& name) {
+  if (!value.is_array() || value.size() != 2)
+    throw InputError(name, "must be a point [x, y] in m, got " + detail::describe(value));
+  return {detail::toNumber(value[0], name + "[0]"), detail::toNumber(value[1], name + "[1]")};
+}
+
+// limits.workspace: a box [[xmin, ymin], [xmax, ymax]] or a convex polygon of 3 or more
+// vertices, either orientation (stored counter-clockwise).
+void readWorkspace(const json& value, RobotLimits& l) {
+  const std::string field = "limits.workspace";
+  if (!value.is_array() || value.size() < 2 || !value[0].is_array()) {
+    throw InputError(
+        field, "must be a box [[xmin, ymin], [xmax, ymax]] or a convex polygon [[x, y], ...] in m, got " +
+                   detail::describe(value));
+  }
+  std::vector<Eigen::Vector2d> points;
+  for (std::size_t i = 0; i < value.size(); ++i)
+    points.push_back(readPoint(value[i], fmt::format("{}[{}]", field, i)));
+  if (points.size() == 2) {
+    for (int axis = 0; axis < 2; ++axis) {
+      if (!(points[0](axis) < points[1](axis))) {
+        throw InputError(
+            field, fmt::format("{}min must be less than {}max, got {:g} and {:g}", axis == 0 ? 'x' : 'y',
+                               axis == 0 ? 'x' : 'y', points[0](axis), points[1](axis)));
+      }
+    }
+    l.workspace = boxPolygon(points[0], points[1]);
+    l.workspace_is_box = true;
+    return;
+  }
+  const std::size_t n = points.size();
+  const auto turn = [&](std::size_t i) {
+    const Eigen::Vector2d a = points[(i + 1) % n] - points[i];
+    const Eigen::Vector2d b = points[(i + 2) % n] - points[(i + 1) % n];
+    return a.x() * b.y() - a.y() * b.x();
+  };
+  double area = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    area += points[i].x() * points[(i + 1) % n].y() - points[(i + 1) % n].x() * points[i].y();
+  if (!(std::abs(area) > 0.0)) throw InputError(field, "the polygon has no area");
+  if (area < 0.0) std::reverse(points.begin(), points.end());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(turn(i) > 0.0)) {
+      throw InputError(
+          field, fmt::format("the polygon must be convex with distinct vertices; it turns the wrong way "
+                             "at vertex {}",
+                             (i + 1) % n));
+    }
+  }
+  l.workspace = std::move(points);
+}
+
+Arm readArm(const json& value, std::size_t index) {
+  const std::string path = fmt::format("limits.arms[{}]", index);
+  ObjectReader arm(value, path);
+  Arm a;
+  a.name = arm.string("name", fmt::format("arm {}", index));
+  const json* base = arm.find("base");
+  if (base == nullptr) throw InputError(path + ".base", "is required: the arm's base position [x, y] in m");
+  a.base = readPoint(*base, path + ".base");
+  if (arm.find("max_reach") == nullptr)
+    throw InputError(path + ".max_reach", "is required: the arm's reach in m");
+  a.max_reach = arm.positiveNumber("max_reach", 0.0);
+  a.min_reach = arm.number("min_reach", 0.0, 0.0, kInf);
+  if (!(a.min_reach < a.max_reach)) {
+    throw InputError(path + ".min_reach",
+                     fmt::format("must be less than max_reach ({:g} m), got {:g}", a.max_reach, a.min_reach));
+  }
+  if (const json* sector = arm.find("sector")) {
+    const std::string field = path + ".sector";
+    if (!sector->is_array() || sector->size() != 2) {
+      throw InputError(
+          field, "must be [from, to] in rad (counter-clockwise from +x), got " + detail::describe(*sector));
+    }
+    const std::array<double, 2> s{detail::toNumber((*sector)[0], field + "[0]"),
+                                  detail::toNumber((*sector)[1], field + "[1]")};
+    const double width = s[1] - s[0];
+    if (!(width > 0.0) || !(width < 2.0 * M_PI)) {
+      throw InputError(
+          field, fmt::format("must turn counter-clockwise by less than a full turn from `from` to `to`, "
+                             "got {:g} to {:g} rad",
+                             s[0], s[1]));
+    }
+    a.sector = s;
+  }
+  arm.finish();
+  return a;
+}
+
 void readLimits(ObjectReader& top, Task& task) {
   const json* value = top.find("limits");
   if (value == nullptr) return;
   ObjectReader limits(*value, "limits");
-  Limits& l = task.limits;
-  if (const json* box = limits.find("workspace")) {
-    const char* shape = "must be a box [[xmin, ymin], [xmax, ymax]] in m, got ";
-    if (!box->is_array() || box->size() != 2)
-      throw InputError("limits.workspace", shape + detail::describe(*box));
-    Eigen::Vector2d corners[2];
-    for (std::size_t c = 0; c < 2; ++c) {
-      const json& corner = (*box)[c];
-      const std::string name = fmt::format("limits.workspace[{}]", c);
-      if (!corner.is_array() || corner.size() != 2)
-        throw InputError(name, "must be a point [x, y], got " + detail::describe(corner));
-      corners[c] = {detail::toNumber(corner[0], name + "[0]"), detail::toNumber(corner[1], name + "[1]")};
-    }
-    for (int axis = 0; axis < 2; ++axis) {
-      if (!(corners[0](axis) < corners[1](axis))) {
-        throw InputError("limits.workspace", fmt::format("{}min must be less than {}max, got {:g} and {:g}",
-                                                         axis == 0 ? 'x' : 'y', axis == 0 ? 'x' : 'y',
-                                                         corners[0](axis), corners[1](axis)));
-      }
-    }
-    l.workspace = Limits::Box{corners[0], corners[1]};
-  }
-  if (limits.find("max_speed") != nullptr) l.max_speed = limits.positiveNumber("max_speed", 0.0);
-  if (limits.find("max_angular_speed") != nullptr)
-    l.max_angular_speed = limits.positiveNumber("max_angular_speed", 0.0);
+  RobotLimits& l = task.limits;
+  if (const json* workspace = limits.find("workspace")) readWorkspace(*workspace, l);
+  const auto optionalPositive = [&](const char* key, std::optional<double>& out) {
+    if (limits.find(key) != nullptr) out = limits.positiveNumber(key, 0.0);
+  };
+  optionalPositive("max_speed", l.max_speed);
+  optionalPositive("max_angular_speed", l.max_angular_speed);
+  optionalPositive("max_acceleration", l.max_acceleration);
   if (limits.find("min_gripper_distance") != nullptr)
     l.min_gripper_distance = limits.number("min_gripper_distance", 0.0, 0.0, kInf);
+  optionalPositive("max_gripper_distance", l.max_gripper_distance);
+  if (l.min_gripper_distance && l.max_gripper_distance &&
+      !(*l.min_gripper_distance < *l.max_gripper_distance)) {
+    throw InputError("limits.max_gripper_distance",
+                     fmt::format("must be more than limits.min_gripper_distance ({:g} m), got {:g}",
+                                 *l.min_gripper_distance, *l.max_gripper_distance));
+  }
+  if (const json* arms = limits.find("arms")) {
+    if (!arms->is_array() || arms->empty())
+      throw InputError(
+          "limits.arms",
+          "must be a list of arms {\"name\", \"base\", \"max_reach\", ...}, got " + detail::describe(*arms));
+    for (std::size_t i = 0; i < arms->size(); ++i) {
+      l.arms.push_back(readArm((*arms)[i], i));
+      for (std::size_t j = 0; j < i; ++j) {
+        if (l.arms[j].name == l.arms[i].name)
+          throw InputError(fmt::format("limits.arms[{}].name", i),
+                           fmt::format("\"{}\" names two arms", l.arms[i].name));
+      }
+    }
+  }
+  if (const json* weights = limits.find("weights")) {
+    ObjectReader w(*weights, "limits.weights");
+    LimitWeights& lw = l.weights;
+    lw.workspace = w.number("workspace", lw.workspace, 0.0, kInf);
+    lw.reach = w.number("reach", lw.reach, 0.0, kInf);
+    lw.speed = w.number("speed", lw.speed, 0.0, kInf);
+    lw.angular_speed = w.number("angular_speed", lw.angular_speed, 0.0, kInf);
+    lw.acceleration = w.number("acceleration", lw.acceleration, 0.0, kInf);
+    lw.gripper_distance = w.number("gripper_distance", lw.gripper_distance, 0.0, kInf);
+    w.finish();
+  }
+  l.rate_margin = limits.number("rate_margin", l.rate_margin, 0.0, 0.5);
+  l.distance_margin = limits.number("distance_margin", l.distance_margin, 0.0, 1.0);
   limits.finish();
+}
+
+// Drops the sequences that no arm can execute on the rope as it lies, with a warning; refuses a
+// task that has none left.
+void keepExecutableSequences(Task& task) {
+  if (task.limits.arms.empty()) return;
+  std::vector<GraspSequence> kept;
+  std::string first_why;
+  for (const GraspSequence& sequence : task.grasps.sequences) {
+    std::string why;
+    if (assignArms(task.limits, sequence, task.nominal, &why)) {
+      kept.push_back(sequence);
+    } else if (first_why.empty()) {
+      first_why = why;
+    }
+  }
+  if (kept.empty()) {
+    throw InputError("limits.arms", fmt::format("no grasp sequence can be executed by these arms: of the {} "
+                                                "sequences, the first fails at {}",
+                                                task.grasps.sequences.size(), first_why));
+  }
+  if (kept.size() < task.grasps.sequences.size()) {
+    task.warnings.push_back(
+        fmt::format("limits.arms: {} of the {} grasp sequences cannot be executed by these arms "
+                    "and are skipped (the first at {})",
+                    task.grasps.sequences.size() - kept.size(), task.grasps.sequences.size(), first_why));
+  }
+  task.grasps.sequences = std::move(kept);
 }
 
 // "model" and "abstracted" (docs/abstracted.md). Needs the material (the damping's default).
@@ -358,6 +492,7 @@ Task parseTask(std::string_view json_text) {
   refine.finish();
   readLimits(top, task);
   top.finish();
+  keepExecutableSequences(task);
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.
   try {
@@ -411,6 +546,7 @@ PlanningTask Task::planningTask() const {
   p.early_stopping = early_stopping;
   p.weights = weights;
   p.model = model;
+  p.limits = limits;
   return p;
 }
 

@@ -9,6 +9,7 @@
 #include "common/floating_point.hpp"
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
+#include "dloplan/control/gripper_path.hpp"
 #include "mppi/rollout_kernel.hpp"
 
 namespace dloplan {
@@ -32,8 +33,9 @@ struct BatchRollout::Block {
   std::vector<float> x, y, vx, vy, edge_x, edge_y, rest_curvature, bend_weights, friction, coefficients,
       scratch;
   std::vector<double> sums;
+  std::vector<float> grasp_starts;
 
-  Block(int n, int parameters)
+  Block(int n, int parameters, int grasp_steps)
       : x(static_cast<std::size_t>(n) * L),
         y(x.size()),
         vx(x.size()),
@@ -45,7 +47,8 @@ struct BatchRollout::Block {
         friction(L),
         coefficients(static_cast<std::size_t>(parameters) * L),
         scratch(static_cast<std::size_t>(2 * n + 4 * (n - 1)) * L),
-        sums(4 * L) {}
+        sums(4 * L),
+        grasp_starts(static_cast<std::size_t>(grasp_steps) * kernel::kMaxStepGrippers * 4 * L) {}
 };
 
 BatchRollout::~BatchRollout() = default;
@@ -90,6 +93,7 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
     info.s = static_cast<float>(instant.s);
     if (instant.step >= 0) {
       info.grippers = schedule_.numGrippers(instant.step);
+      if (t % schedule_.stepsPerGrasp() == 0) info.grasp = instant.step;
       for (int g = 0; g < info.grippers; ++g) {
         info.point[g] =
             schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
@@ -142,6 +146,43 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
     initial_edges_.push_back(std::move(edges));
     initial_x_.push_back(s.initial.x);
   }
+  limits_ = problem.limits();
+}
+
+double BatchRollout::positionCost(const Eigen::MatrixXf& thetas, int sample, int system, const float* starts,
+                                  int l) const {
+  const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>(system)];
+  const double h = schedule_.dt();
+  double sum = 0.0;
+  std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> at;
+  for (int k = 0; k < schedule_.numSteps(); ++k) {
+    const int grippers = schedule_.numGrippers(k);
+    for (int g = 0; g < grippers; ++g) {
+      const int p = schedule_.sequence()[static_cast<std::size_t>(k)].points[static_cast<std::size_t>(g)];
+      const float* d = starts + (k * kernel::kMaxStepGrippers + g) * 4 * L;
+      at[static_cast<std::size_t>(g)] =
+          graspFramePosition(x0, p) +
+          0.5 * Eigen::Vector2d(static_cast<double>(d[l]) + static_cast<double>(d[2 * L + l]),
+                                static_cast<double>(d[L + l]) + static_cast<double>(d[3 * L + l]));
+    }
+    const int t0 = k * schedule_.stepsPerGrasp();
+    for (int t = t0; t < t0 + schedule_.stepsPerGrasp(); ++t) {
+      const kernel::StepInfo& info = steps_[static_cast<std::size_t>(t)];
+      const auto powers = ControlSchedule::powers(schedule_.at(t).s);
+      for (int g = 0; g < grippers; ++g) {
+        for (int c = 0; c < 2; ++c) {
+          const int a0 = info.coefficient[g][c];
+          double u = 0.0;
+          for (int j = ControlSchedule::kCoefficients; j-- > 0;)
+            u += powers[static_cast<std::size_t>(j)] * static_cast<double>(thetas(a0 + j, sample));
+          at[static_cast<std::size_t>(g)](c) += h * u;
+        }
+      }
+      sum += limits_.positionCost(
+          k, std::span<const Eigen::Vector2d>(at.data(), static_cast<std::size_t>(grippers)));
+    }
+  }
+  return sum;
 }
 
 double BatchRollout::massStepsPerSample() const {
@@ -151,7 +192,7 @@ double BatchRollout::massStepsPerSample() const {
 void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
                             std::vector<Eigen::Matrix2Xd>* positions) const {
   const int n = masses_;
-  Block b(n, parameters_);
+  Block b(n, parameters_, limits_.hasPositionTerms() ? schedule_.numSteps() : 0);
   // Lane l holds (sample, system) = ((first_lane + l) / systems, (first_lane + l) % systems);
   // unused lanes of the last block repeat its last pair.
   for (int l = 0; l < L; ++l) {
@@ -203,7 +244,8 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
                            b.friction.data(),
                            b.coefficients.data(),
                            b.scratch.data(),
-                           b.sums.data()};
+                           b.sums.data(),
+                           b.grasp_starts.empty() ? nullptr : b.grasp_starts.data()};
   {
     // Subnormal floats (below 1.2e-38) arise from the geometric decay of velocities at rest
     // under the smooth friction; flushing them made the kernel about 13 % faster (docs/mppi.md).
@@ -243,6 +285,13 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
       }
       (*positions)[static_cast<std::size_t>(first_lane + l)] = x;
     }
+  }  // Apart from the loop above, which stays as it was without limits.
+  if (!b.grasp_starts.empty()) {
+    for (int l = 0; l < lanes; ++l) {
+      if (!std::isfinite(lane_costs[l])) continue;
+      const int lane = first_lane + l;
+      lane_costs[l] += positionCost(thetas, lane / systems_, lane % systems_, b.grasp_starts.data(), l);
+    }
   }
 }
 
@@ -262,6 +311,7 @@ void BatchRollout::evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& cost
     double sum = 0.0;
     for (int i = 0; i < systems_; ++i) sum += lane_costs[static_cast<std::size_t>(k * systems_ + i)];
     costs(k) = sum / systems_;
+    if (limits_.hasRateTerms()) costs(k) += limits_.rateCost(thetas.col(k).data());
   }
 }
 

@@ -9,13 +9,16 @@ namespace dloplan::kernel {
 
 // Lanes per block: 16 floats fill one AVX-512 register, two AVX2 ones.
 inline constexpr int kLanes = 16;
+// Grippers per grasp step (one, or two for bimanual work).
+inline constexpr int kMaxStepGrippers = 2;
 
 // What the grippers do during one time step (the same for every lane).
 struct StepInfo {
   int grippers = 0;
-  int point[2] = {0, 0};
+  int point[kMaxStepGrippers] = {0, 0};
   int coefficient[2][3] = {{0, 0, 0}, {0, 0, 0}};  // index of a0 of (gripper, channel) in θ
   float s = 0.0F;                                  // position inside the cubic piece
+  int grasp = -1;  // at the first time step of grasp step k: k (its grippers' start is recorded)
 };
 
 struct Shared {
@@ -46,6 +49,9 @@ struct Lanes {
   const float* coefficients;    // per θ entry
   float* scratch;               // 2 masses + 4 (masses − 1) rows of kLanes
   double* sums;                 // [4][kLanes]: Σ|v|², Σ|Δv|², Σ|u|², Σρ over the run
+  // Null, or [grasp step][gripper][x_p, y_p, x_q, y_q][kLanes]: the displacements of each
+  // grasped pair at its grasp (for the limits' terms, which follow the frame from there).
+  float* grasp_starts = nullptr;
 };
 
 // κ = 2 (a × b) / (|a||b| + a·b) as the kernel evaluates it (same operations, same order, no

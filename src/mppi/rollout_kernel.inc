@@ -221,6 +221,15 @@ void simulateLanes(const Shared& k, const Lanes& b) {
       // In displacements: the midpoint moves by h u; the half-edge r = (x_p − x_q)/2 turns;
       // x_p = c + r, so u_p = (midpoint displacement) + e0/2 + r with e0 the initial edge p→q.
       const vf xp = load(b.x + p * L), yp = load(b.y + p * L), xq = load(b.x + q * L), yq = load(b.y + q * L);
+      if (b.grasp_starts != nullptr && step.grasp >= 0) {
+        // The pair as it is grasped, stored as loaded: computing the midpoint here would share
+        // a product with the rigid motion below and change how it is contracted.
+        float* start = b.grasp_starts + (step.grasp * kMaxStepGrippers + g) * 4 * L;
+        store(start, xp);
+        store(start + L, yp);
+        store(start + 2 * L, xq);
+        store(start + 3 * L, yq);
+      }
       const vf half_ex = 0.5F * load(b.edge_x + p * L);
       const vf half_ey = 0.5F * load(b.edge_y + p * L);
       const vf cx = 0.5F * (xp + xq) + h * u[0] + half_ex;
@@ -265,7 +274,8 @@ void simulate(const Shared& k, const Lanes& b) {
                      b.friction + offset,
                      b.coefficients + offset,
                      b.scratch,
-                     b.sums + offset};
+                     b.sums + offset,
+                     b.grasp_starts != nullptr ? b.grasp_starts + offset : nullptr};
     if (k.damping_weights != nullptr && k.stretch_damping != 0.0F) {
       simulateLanes<true, true>(k, part);
     } else if (k.damping_weights != nullptr) {

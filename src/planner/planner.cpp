@@ -50,6 +50,15 @@ void collectWarnings(const PlanningTask& task, PlannerSummary& summary) {
   for (const std::string& line : health.describe(task.dt)) {
     summary.warnings.push_back(fmt::format("the chosen plan on the nominal rope: {}", line));
   }
+  if (task.limits.any()) {
+    summary.arms = task.limitTerms(best.sequence).assignment();
+    summary.limit_violations =
+        checkLimits(task.dynamics(), nominal.rod, nominal.initial, task.schedule(best.sequence), best.theta,
+                    task.limits, summary.arms);
+    summary.limit_excess = largestExcess(summary.limit_violations, task.limits);
+    for (const std::string& line : limitWarnings(summary.limit_violations, task.limits))
+      summary.warnings.push_back(fmt::format("the chosen plan breaks a limit: {}", line));
+  }
 }
 
 }  // namespace
@@ -65,16 +74,24 @@ Eigen::VectorXd PlanningTask::startingControl(int index) const {
   return Eigen::VectorXd::Zero(size);
 }
 
+LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence) const {
+  if (!limits.any()) return {};
+  std::string why;
+  std::optional<ArmAssignment> arms = assignArms(limits, sequence, nominal, &why);
+  DLOPLAN_ASSERT(arms.has_value(), "a sequence no arm can execute reached the planner");
+  return {limits, schedule(sequence), std::move(*arms)};
+}
+
 RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
   return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization), schedule(sequence),
-          Objective(weights, target, dt), dynamics()};
+          Objective(weights, target, dt), dynamics(), limitTerms(sequence)};
 }
 
 RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence) const {
   EnsembleOptions refine = ensemble;
   if (refine_systems > 0) refine.systems = refine_systems;
   return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization), schedule(sequence),
-          Objective(weights, target, dt), dynamics()};
+          Objective(weights, target, dt), dynamics(), limitTerms(sequence)};
 }
 
 RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence) const {
@@ -82,7 +99,7 @@ RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence) con
   EnsembleOptions held_out = ensemble;
   held_out.systems = validation_systems;
   return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation), schedule(sequence),
-          Objective(weights, target, dt), dynamics()};
+          Objective(weights, target, dt), dynamics(), limitTerms(sequence)};
 }
 
 namespace {

@@ -6,15 +6,17 @@
 
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
+#include "dloplan/control/gripper_path.hpp"
 
 namespace dloplan {
 
 RobustProblem::RobustProblem(std::vector<RodSystem> systems, ControlSchedule schedule, Objective objective,
-                             Dynamics integrator)
+                             Dynamics integrator, LimitTerms limits)
     : systems_(std::move(systems)),
       schedule_(std::move(schedule)),
       objective_(std::move(objective)),
-      integrator_(std::move(integrator)) {
+      integrator_(std::move(integrator)),
+      limits_(std::move(limits)) {
   DLOPLAN_ASSERT(!systems_.empty(), "a robust problem needs at least one system");
   DLOPLAN_ASSERT(std::abs(schedule_.dt() - integrator_.dt()) <= 1e-12 * integrator_.dt(),
                  "schedule and integrator disagree on dt");
@@ -43,9 +45,20 @@ RobustProblem::SystemResult RobustProblem::evaluateSystem(int system, const Eige
       break;
     }
     objective_.addRunning(current, next, active, result.terms);
+    if (limits_.hasPositionTerms() && count > 0) {
+      std::array<Eigen::Vector2d, kMaxGrippers> at;
+      for (int g = 0; g < count; ++g)
+        at[static_cast<std::size_t>(g)] =
+            graspFramePosition(next.x, commands[static_cast<std::size_t>(g)].point);
+      result.terms.limits += limits_.positionCost(
+          schedule_.at(t).step, std::span<const Eigen::Vector2d>(at.data(), static_cast<std::size_t>(count)));
+    }
     std::swap(current, next);
   }
-  if (!result.diverged) objective_.addTerminal(current, result.terms);
+  if (!result.diverged) {
+    objective_.addTerminal(current, result.terms);
+    result.terms.limits += limits_.rateCost(theta);
+  }
   result.final_state = std::move(current);
   return result;
 }

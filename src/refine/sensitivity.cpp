@@ -5,6 +5,7 @@
 
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
+#include "dloplan/control/gripper_path.hpp"
 
 namespace dloplan {
 
@@ -111,7 +112,12 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   SystemDerivatives out;
   out.gradient = Eigen::VectorXd::Zero(params);
   constexpr int kStepsPerFlush = 16;
-  HessianAccumulator hessian(kStepsPerFlush * (m + n) + 2 * m, params);
+  // Rows per step: velocities (m), folds (< n) and, with limits, the grasp frames' residuals.
+  const LimitTerms& limits = problem.limits();
+  const int limit_rows = limits.hasPositionTerms() ? kMaxPositionResiduals : 0;
+  HessianAccumulator hessian(kStepsPerFlush * (m + n + limit_rows) + 2 * m, params);
+  std::vector<LimitTerms::PositionResidual> position_residuals;
+  Eigen::RowVectorXd limit_row(params);
   const bool with_running = c_vel > 0.0 || c_acc > 0.0;
 
   RowMatrix sx = RowMatrix::Zero(m, params);
@@ -235,7 +241,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
     out.gradient.head(cols).noalias() += sv_next.leftCols(cols).transpose() * weighted_v;
     dv *= c_acc;
     out.gradient.head(cols).noalias() -= sv.leftCols(cols).transpose() * dv;
-    hessian.reserve(m + n);
+    hessian.reserve(m + n + limit_rows);
     hessian.setActiveColumns(cols);
     if (with_running && t > 0) {  // the rows of V_t = sv (V_0 = 0 contributes none)
       const auto s = static_cast<std::size_t>(t) - 1;
@@ -250,12 +256,37 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
             hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
           });
     }
+    if (limit_rows > 0 && count > 0) {
+      // The grasp frames' residuals: ∂r/∂θ = Σ_g ∂r/∂p_g (S_p + S_q)/2 of the frame's masses.
+      std::array<Eigen::Vector2d, kMaxGrippers> at;
+      for (int g = 0; g < count; ++g)
+        at[static_cast<std::size_t>(g)] =
+            graspFramePosition(next.x, commands[static_cast<std::size_t>(g)].point);
+      limits.positionResiduals(instant.step,
+                               std::span<const Eigen::Vector2d>(at.data(), static_cast<std::size_t>(count)),
+                               position_residuals);
+      DLOPLAN_ASSERT(static_cast<int>(position_residuals.size()) <= limit_rows, "too many limit residuals");
+      for (const LimitTerms::PositionResidual& res : position_residuals) {
+        auto row = limit_row.head(cols);
+        row.setZero();
+        for (int g = 0; g < count; ++g) {
+          const int p = commands[static_cast<std::size_t>(g)].point;
+          const Eigen::RowVector2d d = 0.5 * res.d[static_cast<std::size_t>(g)].transpose();
+          row.noalias() += d * sx_next.middleRows<2>(2 * p).leftCols(cols);
+          row.noalias() += d * sx_next.middleRows<2>(2 * p + 2).leftCols(cols);
+        }
+        out.terms.limits += res.r * res.r;
+        out.gradient.head(cols) += (2.0 * res.r) * row.transpose();
+        hessian.row(cols) = std::sqrt(2.0) * row;
+      }
+    }
     std::swap(current, next);
     std::swap(sx, sx_next);
     std::swap(sv, sv_next);
   }
 
   objective.addTerminal(current, out.terms);
+  out.terms.limits += limits.addRateDerivatives(theta, out.gradient, hessian.lower());
   const double c_goal = 2.0 * w.goal;
   const Eigen::Map<const Eigen::VectorXd> x_final(current.x.data(), m);
   const Eigen::Map<const Eigen::VectorXd> x_target(objective.target().data(), m);

@@ -358,25 +358,25 @@ TEST(ExportLimits, SpeedAboveTheLimitIsReportedWithGripperTimeAndValue) {
   // Step 1 drags point 8 at 0.5 m/s along y; step 0 stays at 0.1 m/s.
   theta(schedule.offset(0, 0, 0, 0)) = 0.1;
   theta(schedule.offset(1, 0, 1, 0)) = 0.5;
-  Limits limits;
+  RobotLimits limits;
   limits.max_speed = 0.4;
   const std::vector<LimitViolation> v =
-      checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits);
+      checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits, {});
   ASSERT_EQ(v.size(), 1U);
-  EXPECT_EQ(v[0].kind, LimitViolation::Kind::kSpeed);
+  EXPECT_EQ(v[0].kind, LimitKind::kSpeed);
   EXPECT_EQ(v[0].step, 1);
   EXPECT_EQ(v[0].gripper, 0);
   EXPECT_EQ(v[0].point, 8);
   EXPECT_NEAR(v[0].value, 0.5, 1e-9);
   EXPECT_NEAR(v[0].start_time, 0.201, 1e-12);
   EXPECT_NEAR(v[0].end_time, 0.4, 1e-12);
-  const std::vector<std::string> lines = limitWarnings(v);
+  const std::vector<std::string> lines = limitWarnings(v, limits);
   ASSERT_EQ(lines.size(), 1U);
   EXPECT_NE(lines[0].find("gripper 0 of step 1 (point 8) at t = 0."), std::string::npos) << lines[0];
   EXPECT_NE(lines[0].find("speed 0.5 m/s exceeds limits.max_speed 0.4"), std::string::npos) << lines[0];
 
   limits.max_speed = 0.6;
-  EXPECT_TRUE(checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits).empty());
+  EXPECT_TRUE(checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits, {}).empty());
 }
 
 TEST(ExportLimits, WorkspaceAngularSpeedAndGripperDistance) {
@@ -387,26 +387,26 @@ TEST(ExportLimits, WorkspaceAngularSpeedAndGripperDistance) {
   theta(schedule.offset(0, 0, 0, 0)) = 0.1;
   theta(schedule.offset(0, 1, 0, 0)) = -0.1;
   theta(schedule.offset(0, 0, 2, 0)) = 2.0;
-  Limits limits;
-  limits.workspace = Limits::Box{Eigen::Vector2d(-0.075, -1.0), Eigen::Vector2d(1.0, 1.0)};
+  RobotLimits limits;
+  limits.workspace = boxPolygon(Eigen::Vector2d(-0.075, -1.0), Eigen::Vector2d(1.0, 1.0));
   limits.max_angular_speed = 1.0;
   limits.min_gripper_distance = 0.1;
   const std::vector<LimitViolation> v =
-      checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits);
+      checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits, {});
   ASSERT_EQ(v.size(), 3U);
-  EXPECT_EQ(v[0].kind, LimitViolation::Kind::kWorkspace);
+  EXPECT_EQ(v[0].kind, LimitKind::kWorkspace);
   EXPECT_EQ(v[0].gripper, 0);
   EXPECT_EQ(v[0].time, 0.0);  // the grasp frame starts at x = −0.09 + 0.01: 5 mm outside
   EXPECT_NEAR(v[0].value, 0.005, 1e-9);
-  EXPECT_EQ(v[1].kind, LimitViolation::Kind::kAngularSpeed);
+  EXPECT_EQ(v[1].kind, LimitKind::kAngularSpeed);
   EXPECT_NEAR(v[1].value, 2.0, 1e-6);
-  EXPECT_EQ(v[2].kind, LimitViolation::Kind::kGripperDistance);
+  EXPECT_EQ(v[2].kind, LimitKind::kMinGripperDistance);
   EXPECT_EQ(v[2].other_point, 8);
   // 0.16 m apart, closing at 0.2 m/s: below 0.1 m after 0.3 s, 0.06 m at the release.
   EXPECT_NEAR(v[2].start_time, 0.301, 2e-3);
   EXPECT_NEAR(v[2].time, 0.5, 1e-12);
   EXPECT_NEAR(v[2].value, 0.06, 1e-6);
-  const std::vector<std::string> lines = limitWarnings(v);
+  const std::vector<std::string> lines = limitWarnings(v, limits);
   ASSERT_EQ(lines.size(), 3U);
   EXPECT_NE(lines[0].find("outside limits.workspace"), std::string::npos) << lines[0];
   EXPECT_NE(lines[1].find("angular speed 2 rad/s exceeds limits.max_angular_speed 1"), std::string::npos)
@@ -421,12 +421,12 @@ TEST(ExportLimits, AtMostAFewLinesPerKindThenACount) {
   for (int k = 0; k < 6; ++k) sequence.push_back(GraspStep{{k % 2 == 0 ? 0 : 8}});
   const ControlSchedule schedule(sequence, 0.05, 1, kDt);
   const Eigen::VectorXd theta = constantTwist(schedule, 0.5, 0.0, 0.0);
-  Limits limits;
+  RobotLimits limits;
   limits.max_speed = 0.1;
   const std::vector<LimitViolation> v =
-      checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits);
+      checkLimits(c.integrator, c.rope.rod, c.rope.initial, schedule, theta, limits, {});
   EXPECT_EQ(v.size(), 6U);
-  const std::vector<std::string> lines = limitWarnings(v, 3);
+  const std::vector<std::string> lines = limitWarnings(v, limits, 3);
   ASSERT_EQ(lines.size(), 4U);
   EXPECT_NE(lines[0].find("of step 0"), std::string::npos) << lines[0];
   EXPECT_NE(lines[3].find("and 3 more speed violations"), std::string::npos) << lines[3];

@@ -600,8 +600,9 @@ TEST(TaskValidation, TrajectoryLengthIsBounded) {
 TEST(TaskLimits, AbsentByDefault) {
   const Task task = parseTask(minimalTask().dump());
   EXPECT_FALSE(task.limits.any());
-  EXPECT_FALSE(task.limits.workspace.has_value());
+  EXPECT_TRUE(task.limits.workspace.empty());
   EXPECT_FALSE(task.limits.max_speed.has_value());
+  EXPECT_TRUE(task.limits.arms.empty());
 }
 
 TEST(TaskLimits, EveryFieldIsReadAndEachIsOptional) {
@@ -611,9 +612,10 @@ TEST(TaskLimits, EveryFieldIsReadAndEachIsOptional) {
                     {"max_angular_speed", 2.0},
                     {"min_gripper_distance", 0.05}};
   const Task t = parseTask(task.dump());
-  ASSERT_TRUE(t.limits.workspace.has_value());
-  EXPECT_EQ(t.limits.workspace->min, Eigen::Vector2d(-0.5, -0.4));
-  EXPECT_EQ(t.limits.workspace->max, Eigen::Vector2d(0.5, 0.3));
+  ASSERT_EQ(t.limits.workspace.size(), 4U);
+  EXPECT_TRUE(t.limits.workspace_is_box);
+  EXPECT_EQ(t.limits.workspace[0], Eigen::Vector2d(-0.5, -0.4));
+  EXPECT_EQ(t.limits.workspace[2], Eigen::Vector2d(0.5, 0.3));
   EXPECT_EQ(t.limits.max_speed, 0.4);
   EXPECT_EQ(t.limits.max_angular_speed, 2.0);
   EXPECT_EQ(t.limits.min_gripper_distance, 0.05);
@@ -622,7 +624,7 @@ TEST(TaskLimits, EveryFieldIsReadAndEachIsOptional) {
   const Task only = parseTask(task.dump());
   EXPECT_TRUE(only.limits.any());
   EXPECT_EQ(only.limits.max_speed, 0.4);
-  EXPECT_FALSE(only.limits.workspace.has_value());
+  EXPECT_TRUE(only.limits.workspace.empty());
   EXPECT_FALSE(only.limits.max_angular_speed.has_value());
   EXPECT_FALSE(only.limits.min_gripper_distance.has_value());
 }

@@ -13,6 +13,7 @@
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/model/health.hpp"
 #include "dloplan/model/rod.hpp"
+#include "dloplan/problem/limits.hpp"
 
 namespace dloplan {
 
@@ -50,36 +51,6 @@ struct GripperExport {
 GripperExport exportGrippers(const Dynamics& integrator, const Rod& rod, const RodState& initial,
                              const ControlSchedule& schedule, const Eigen::VectorXd& theta, double rate,
                              const std::string& rate_field = "rate");
-
-// A place where the exported motion breaks one of the task's limits. Contiguous simulation
-// steps in violation make one violation, reported at its worst value.
-struct LimitViolation {
-  enum class Kind { kWorkspace, kSpeed, kAngularSpeed, kGripperDistance };
-  Kind kind = Kind::kSpeed;
-  int step = 0;
-  int gripper = 0;
-  int point = 0;
-  double time = 0.0;        // s, of the worst value
-  double start_time = 0.0;  // s, first and last instants in violation
-  double end_time = 0.0;
-  double value = 0.0;  // speed (m/s), angular speed (rad/s), distance (m) or, for the
-                       // workspace, how far outside the box (m)
-  double limit = 0.0;
-  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // workspace: where
-  int other_point = -1;                                // gripper distance: the other gripper's point
-};
-
-// Checks every simulation step of every grasp (finer than the export): the grasp frame's
-// position against limits.workspace, its speed and angular speed over each step against
-// limits.max_speed and limits.max_angular_speed, and the distance between the two grippers of
-// a bimanual step against limits.min_gripper_distance. Ordered by kind, then time.
-std::vector<LimitViolation> checkLimits(const Dynamics& integrator, const Rod& rod, const RodState& initial,
-                                        const ControlSchedule& schedule, const Eigen::VectorXd& theta,
-                                        const Limits& limits);
-
-// One line per violation ("gripper 0 of step 2 (point 18) at t = 1.234 s: speed 0.52 m/s
-// exceeds limits.max_speed 0.4 ..."), at most `per_kind` per kind, then "and N more ...".
-std::vector<std::string> limitWarnings(const std::vector<LimitViolation>& violations, int per_kind = 3);
 
 enum class ExportFormat { kCsv, kJson };
 // By the extension of `path` (.csv or .json), or InputError naming `field`.

@@ -6,9 +6,11 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/planner/planner.hpp"
+#include "dloplan/problem/limits.hpp"
 
 namespace dloplan {
 
@@ -23,12 +25,19 @@ struct Plan {
   std::optional<double> settle;  // absent: the task's grasps.settle
   Eigen::VectorXd theta;
   bool complete = true;
+  // Which arm of the task's limits.arms runs each gripper of each step, by name; empty: the
+  // task has no arms (or the plan was written without them, then they are assigned again).
+  std::vector<std::vector<std::string>> arms;
   std::string stats_json = "{}";  // costs, timings, summaries: written as given
 
   // The schedule to run this plan under `task` (its dt and rod); throws InputError when
   // the plan does not fit the task (grasp points outside the rod, duration not a whole
   // number of time steps).
   [[nodiscard]] ControlSchedule schedule(const Task& task) const;
+  // The arms that run it under `task`: the plan's own, by name, or assigned on the task's rope
+  // when the plan names none. Throws InputError for a name the task lacks or a sequence no
+  // arm can execute.
+  [[nodiscard]] ArmAssignment armAssignment(const Task& task) const;
 };
 
 // The plan of the best sequence of a planner run, with the costs, the solvers' summaries and

@@ -13,6 +13,7 @@
 #include "dloplan/mppi/options.hpp"
 #include "dloplan/planner/planner.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/limits.hpp"
 #include "dloplan/problem/objective.hpp"
 #include "dloplan/refine/gauss_newton.hpp"
 
@@ -25,23 +26,6 @@ struct GraspSettings {
   int pieces = 2;                        // H, cubic pieces per step and channel
   double settle = 0.0;                   // s without grasp after the last step
   std::vector<GraspSequence> sequences;  // explicit list, or all points^sequence_length
-};
-
-// Optional limits of the robot that runs the plan (the task's "limits"); `dloplan export`
-// checks the gripper motion against them and warns. Absent: not checked.
-struct Limits {
-  struct Box {
-    Eigen::Vector2d min;  // m, lower-left corner
-    Eigen::Vector2d max;  // m, upper-right corner
-  };
-  std::optional<Box> workspace;                // where the grasp frames may go
-  std::optional<double> max_speed;             // m/s, of a grasp frame's origin
-  std::optional<double> max_angular_speed;     // rad/s, of a grasp frame
-  std::optional<double> min_gripper_distance;  // m, between the two grippers of a bimanual step
-
-  [[nodiscard]] bool any() const {
-    return workspace || max_speed || max_angular_speed || min_gripper_distance;
-  }
 };
 
 // A planning task as read from a task file, validated, with every default filled in.
@@ -65,7 +49,7 @@ struct Task {
   ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
   CandidateScreening screening;       // refine.candidates and refine.screen_iterations
-  Limits limits;                      // optional robot limits (not used by the planner)
+  RobotLimits limits;                 // the robot's limits: terms of the objective (docs/limits.md)
   StabilityEstimate stability;        // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors
 

@@ -52,6 +52,9 @@ class BatchRollout {
   struct Block;
   void runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
                 std::vector<Eigen::Matrix2Xd>* positions) const;
+  // Σ of the position terms of lane l of a block, whose grasped pairs started at `starts`.
+  [[nodiscard]] double positionCost(const Eigen::MatrixXf& thetas, int sample, int system,
+                                    const float* starts, int l) const;
 
   bool avx512_ = false;
   // Shared by all lanes.
@@ -79,6 +82,9 @@ class BatchRollout {
   std::vector<float> friction_;                     // [system]: μ
   std::vector<std::vector<float>> initial_edges_;   // [system][2(N−1)], interleaved
   std::vector<Eigen::Matrix2Xd> initial_x_;         // [system]
+  // The limits' terms, in double outside the kernel: the grasp frames' paths from their grasp
+  // (recorded by the kernel) and θ, and the rates from θ alone.
+  LimitTerms limits_;
 };
 
 }  // namespace dloplan

@@ -13,6 +13,7 @@
 #include "dloplan/mppi/mppi.hpp"
 #include "dloplan/mppi/options.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/limits.hpp"
 #include "dloplan/problem/objective.hpp"
 #include "dloplan/problem/robust_problem.hpp"
 #include "dloplan/refine/gauss_newton.hpp"
@@ -46,6 +47,9 @@ struct PlanningTask {
   bool early_stopping = false;
   ObjectiveWeights weights;
   ModelSettings model;  // full (default) or abstracted
+  // The robot's limits: terms of every stage's objective, the arms assigned per sequence on
+  // the nominal rope (docs/limits.md).
+  RobotLimits limits;
 
   [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
     return {sequence, duration, pieces, dt, settle};
@@ -54,6 +58,9 @@ struct PlanningTask {
   [[nodiscard]] NominalRope rope() const { return {nominal, rest, velocity}; }
   // Sequence `index`'s starting control: its warm start, or zero.
   [[nodiscard]] Eigen::VectorXd startingControl(int index) const;
+  // The limits' terms of one sequence, its arms assigned on the nominal rope (empty without
+  // limits). The sequence must be executable (the task reader drops those that are not).
+  [[nodiscard]] LimitTerms limitTerms(const GraspSequence& sequence) const;
   // The robust problem of one sequence over the coarse search's ensemble.
   [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
   // The same over the refinement's ensemble.
@@ -128,6 +135,12 @@ struct PlannerSummary {
   // Numerical faults met on the way (diverged samples or trial steps) and found in the
   // chosen plan's nominal rollout (torn, folded, collapsed, too fast), one line each.
   std::vector<std::string> warnings;
+  // The chosen plan against the robot's limits, checked on its nominal rollout at every
+  // simulation step: the arms that run it, every violation and the largest excess of each
+  // kind (0: met, NaN: not a limit of the task).
+  ArmAssignment arms;
+  std::vector<LimitViolation> limit_violations;
+  std::array<double, kLimitKinds> limit_excess{};
   [[nodiscard]] bool hasResult() const { return chosen >= 0; }
   [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
 };

@@ -23,14 +23,16 @@ struct CostTerms {
   double acceleration = 0.0;
   double control = 0.0;
   double fold = 0.0;
+  double limits = 0.0;  // the robot's limits (problem/limits.hpp); 0 without
 
-  [[nodiscard]] double total() const { return goal + velocity + acceleration + control + fold; }
+  [[nodiscard]] double total() const { return goal + velocity + acceleration + control + fold + limits; }
   CostTerms& operator+=(const CostTerms& o) {
     goal += o.goal;
     velocity += o.velocity;
     acceleration += o.acceleration;
     control += o.control;
     fold += o.fold;
+    limits += o.limits;
     return *this;
   }
   CostTerms& operator*=(double s) {
@@ -39,6 +41,7 @@ struct CostTerms {
     acceleration *= s;
     control *= s;
     fold *= s;
+    limits *= s;
     return *this;
   }
 };

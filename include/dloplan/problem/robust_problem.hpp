@@ -6,6 +6,7 @@
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/limits.hpp"
 #include "dloplan/problem/objective.hpp"
 
 namespace dloplan {
@@ -16,7 +17,7 @@ namespace dloplan {
 class RobustProblem {
  public:
   RobustProblem(std::vector<RodSystem> systems, ControlSchedule schedule, Objective objective,
-                Dynamics dynamics);
+                Dynamics dynamics, LimitTerms limits = {});
 
   [[nodiscard]] const std::vector<RodSystem>& systems() const { return systems_; }
   [[nodiscard]] int numSystems() const { return static_cast<int>(systems_.size()); }
@@ -25,6 +26,8 @@ class RobustProblem {
   // The integrator of the problem's model (symplectic Euler for the full model, implicit Euler
   // for the abstracted one).
   [[nodiscard]] const Dynamics& integrator() const { return integrator_; }
+  // The robot's limits as terms of every system's cost (empty: none).
+  [[nodiscard]] const LimitTerms& limits() const { return limits_; }
   [[nodiscard]] int parameterCount() const { return schedule_.parameterCount(); }
 
   // One system's rollout cost; +inf when its rollout diverges (non-finite state, or an implicit
@@ -46,6 +49,7 @@ class RobustProblem {
   ControlSchedule schedule_;
   Objective objective_;
   Dynamics integrator_;
+  LimitTerms limits_;
 };
 
 }  // namespace dloplan

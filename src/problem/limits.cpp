@@ -1,0 +1,669 @@
+#include "dloplan/problem/limits.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "dloplan/common/error.hpp"
+#include "dloplan/control/gripper_path.hpp"
+
+namespace dloplan {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Eigen::Vector2d perpendicular(const Eigen::Vector2d& v) {
+  return {-v.y(), v.x()};
+}
+
+// Outward unit normal of polygon edge i (counter-clockwise) and the signed distance of p to
+// its line (> 0 outside).
+double edgeDistance(const std::vector<Eigen::Vector2d>& polygon, std::size_t i, const Eigen::Vector2d& p,
+                    Eigen::Vector2d* normal) {
+  const Eigen::Vector2d& a = polygon[i];
+  const Eigen::Vector2d& b = polygon[(i + 1) % polygon.size()];
+  const Eigen::Vector2d n = -perpendicular(b - a).normalized();  // right of a→b
+  if (normal != nullptr) *normal = n;
+  return n.dot(p - a);
+}
+
+// max_i of the edges' signed distances: <= 0 inside, and its edge's normal.
+double polygonExcess(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p,
+                     Eigen::Vector2d* normal) {
+  double best = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    Eigen::Vector2d n;
+    const double d = edgeDistance(polygon, i, p, &n);
+    if (d > best) {
+      best = d;
+      if (normal != nullptr) *normal = n;
+    }
+  }
+  return best;
+}
+
+// The sector's middle direction and half width.
+struct SectorShape {
+  double middle = 0.0;
+  double half = 0.0;
+};
+SectorShape sectorShape(const std::array<double, 2>& sector) {
+  double width = std::remainder(sector[1] - sector[0], 2.0 * M_PI);
+  if (width <= 0.0) width += 2.0 * M_PI;
+  return {sector[0] + 0.5 * width, 0.5 * width};
+}
+
+// Whether segments a0–a1 and b0–b1 cross (proper intersection).
+bool segmentsCross(const Eigen::Vector2d& a0, const Eigen::Vector2d& a1, const Eigen::Vector2d& b0,
+                   const Eigen::Vector2d& b1) {
+  const auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
+    return u.x() * v.y() - u.y() * v.x();
+  };
+  const double d1 = cross(a1 - a0, b0 - a0);
+  const double d2 = cross(a1 - a0, b1 - a0);
+  const double d3 = cross(b1 - b0, a0 - b0);
+  const double d4 = cross(b1 - b0, a1 - b0);
+  return d1 * d2 < 0.0 && d3 * d4 < 0.0;
+}
+
+}  // namespace
+
+const char* limitKindName(LimitKind kind) {
+  switch (kind) {
+    case LimitKind::kWorkspace:
+      return "workspace";
+    case LimitKind::kReach:
+      return "reach";
+    case LimitKind::kSpeed:
+      return "speed";
+    case LimitKind::kAngularSpeed:
+      return "angular_speed";
+    case LimitKind::kAcceleration:
+      return "acceleration";
+    case LimitKind::kMinGripperDistance:
+      return "min_gripper_distance";
+    case LimitKind::kMaxGripperDistance:
+      return "max_gripper_distance";
+    case LimitKind::kCrossing:
+      return "crossing";
+  }
+  return "limit";
+}
+
+const char* limitKindField(LimitKind kind) {
+  switch (kind) {
+    case LimitKind::kWorkspace:
+      return "limits.workspace";
+    case LimitKind::kReach:
+    case LimitKind::kCrossing:
+      return "limits.arms";
+    case LimitKind::kSpeed:
+      return "limits.max_speed";
+    case LimitKind::kAngularSpeed:
+      return "limits.max_angular_speed";
+    case LimitKind::kAcceleration:
+      return "limits.max_acceleration";
+    case LimitKind::kMinGripperDistance:
+      return "limits.min_gripper_distance";
+    case LimitKind::kMaxGripperDistance:
+      return "limits.max_gripper_distance";
+  }
+  return "limits";
+}
+
+double distanceOutside(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
+  if (polygon.empty() || polygonExcess(polygon, p, nullptr) <= 0.0) return 0.0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    const Eigen::Vector2d& a = polygon[i];
+    const Eigen::Vector2d& b = polygon[(i + 1) % polygon.size()];
+    const double s = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (a + s * (b - a) - p).norm());
+  }
+  return best;
+}
+
+double reachExcess(const Arm& arm, const Eigen::Vector2d& p) {
+  const Eigen::Vector2d r = p - arm.base;
+  const double d = r.norm();
+  double excess = std::max(d - arm.max_reach, arm.min_reach - d);
+  if (arm.sector && d > 0.0) {
+    const SectorShape s = sectorShape(*arm.sector);
+    const double off = std::abs(std::remainder(std::atan2(r.y(), r.x()) - s.middle, 2.0 * M_PI));
+    excess = std::max(excess, arm.max_reach * (off - s.half));
+  }
+  return excess;
+}
+
+std::optional<ArmAssignment> assignArms(const RobotLimits& limits, const GraspSequence& sequence,
+                                        const Eigen::Matrix2Xd& x, std::string* why) {
+  ArmAssignment out;
+  if (limits.arms.empty()) return out;
+  const int arms = static_cast<int>(limits.arms.size());
+  for (std::size_t k = 0; k < sequence.size(); ++k) {
+    const std::vector<int>& points = sequence[k].points;
+    std::array<int, kMaxGrippers> chosen{-1, -1};
+    std::array<Eigen::Vector2d, kMaxGrippers> at{};
+    for (std::size_t g = 0; g < points.size(); ++g) at[g] = graspFramePosition(x, points[g]);
+    // Depth of point g in arm a's reach (>= 0: reachable).
+    const auto depth = [&](int a, std::size_t g) {
+      return -reachExcess(limits.arms[static_cast<std::size_t>(a)], at[g]);
+    };
+    double best = -1.0;
+    if (points.size() == 1) {
+      for (int a = 0; a < arms; ++a) {
+        const double d = depth(a, 0);
+        if (d >= 0.0 && d > best) {
+          best = d;
+          chosen[0] = a;
+        }
+      }
+    } else {
+      for (int a = 0; a < arms; ++a) {
+        for (int b = 0; b < arms; ++b) {
+          if (a == b) continue;
+          const double d = std::min(depth(a, 0), depth(b, 1));
+          if (d < 0.0 || !(d > best)) continue;
+          if (segmentsCross(limits.arms[static_cast<std::size_t>(a)].base, at[0],
+                            limits.arms[static_cast<std::size_t>(b)].base, at[1]))
+            continue;
+          best = d;
+          chosen = {a, b};
+        }
+      }
+    }
+    if (chosen[0] < 0) {
+      if (why != nullptr) {
+        *why = points.size() == 1
+                   ? fmt::format("step {}: grasp point {} at ({:.3g}, {:.3g}) m is out of every arm's reach",
+                                 k, points[0], at[0].x(), at[0].y())
+                   : fmt::format(
+                         "step {}: no two arms reach grasp points {} and {} at ({:.3g}, {:.3g}) and "
+                         "({:.3g}, {:.3g}) m without crossing",
+                         k, points[0], points[1], at[0].x(), at[0].y(), at[1].x(), at[1].y());
+      }
+      return std::nullopt;
+    }
+    out.arms.push_back(chosen);
+  }
+  return out;
+}
+
+LimitTerms::LimitTerms(const RobotLimits& limits, const ControlSchedule& schedule, ArmAssignment assignment)
+    : limits_(limits), schedule_(schedule), assignment_(std::move(assignment)), dt_(schedule.dt()) {
+  DLOPLAN_ASSERT(assignment_.empty() || static_cast<int>(assignment_.arms.size()) == schedule.numSteps(),
+                 "an arm assignment per grasp step");
+  bool bimanual = false;
+  for (int k = 0; k < schedule.numSteps(); ++k) bimanual = bimanual || schedule.numGrippers(k) > 1;
+  positions_ = !limits_.workspace.empty() || !assignment_.empty() ||
+               (bimanual && (limits_.min_gripper_distance || limits_.max_gripper_distance));
+  rates_ = limits_.max_speed || limits_.max_angular_speed || limits_.max_acceleration;
+}
+
+namespace {
+
+// Calls visit(r, d0, d1) with ∂r/∂p_g for every active position residual.
+template <class Visit>
+void forEachPosition(const RobotLimits& l, const ArmAssignment& assignment, double dt, int step,
+                     std::span<const Eigen::Vector2d> positions, Visit&& visit) {
+  const Eigen::Vector2d zero = Eigen::Vector2d::Zero();
+  const double margin = l.distance_margin;
+  const auto one = [&](std::size_t g, double r, const Eigen::Vector2d& d) {
+    if (g == 0) {
+      visit(r, d, zero);
+    } else {
+      visit(r, zero, d);
+    }
+  };
+  for (std::size_t g = 0; g < positions.size(); ++g) {
+    const Eigen::Vector2d& p = positions[g];
+    if (!l.workspace.empty()) {
+      Eigen::Vector2d n;
+      const double e = polygonExcess(l.workspace, p, &n) + margin;
+      if (e > 0.0) {
+        const double s = std::sqrt(dt * l.weights.workspace);
+        one(g, s * e, s * n);
+      }
+    }
+    if (!assignment.empty()) {
+      const int a = assignment.arms[static_cast<std::size_t>(step)][g];
+      if (a < 0) continue;
+      const Arm& arm = l.arms[static_cast<std::size_t>(a)];
+      const double s = std::sqrt(dt * l.weights.reach);
+      const Eigen::Vector2d r = p - arm.base;
+      const double d = r.norm();
+      if (!(d > 0.0)) continue;
+      const Eigen::Vector2d u = r / d;
+      if (const double e = d - arm.max_reach + margin; e > 0.0) one(g, s * e, s * u);
+      if (const double e = arm.min_reach - d + margin; e > 0.0) one(g, s * e, -s * u);
+      if (arm.sector) {
+        const SectorShape shape = sectorShape(*arm.sector);
+        const double off = std::remainder(std::atan2(r.y(), r.x()) - shape.middle, 2.0 * M_PI);
+        const double e = arm.max_reach * (std::abs(off) - shape.half) + margin;
+        // ∂φ/∂p = perp(r)/|r|².
+        if (e > 0.0)
+          one(g, s * e, (s * arm.max_reach * (off < 0.0 ? -1.0 : 1.0) / (d * d)) * perpendicular(r));
+      }
+    }
+  }
+  if (positions.size() == 2 && (l.min_gripper_distance || l.max_gripper_distance)) {
+    const Eigen::Vector2d r = positions[0] - positions[1];
+    const double d = r.norm();
+    if (d > 0.0) {
+      const Eigen::Vector2d u = r / d;
+      const double s = std::sqrt(dt * l.weights.gripper_distance);
+      if (l.min_gripper_distance) {
+        if (const double e = *l.min_gripper_distance - d + margin; e > 0.0) visit(s * e, -s * u, s * u);
+      }
+      if (l.max_gripper_distance) {
+        if (const double e = d - *l.max_gripper_distance + margin; e > 0.0) visit(s * e, s * u, -s * u);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void LimitTerms::positionResiduals(int step, std::span<const Eigen::Vector2d> positions,
+                                   std::vector<PositionResidual>& out) const {
+  out.clear();
+  if (!positions_) return;
+  forEachPosition(limits_, assignment_, dt_, step, positions,
+                  [&](double r, const Eigen::Vector2d& d0, const Eigen::Vector2d& d1) {
+                    out.push_back(PositionResidual{r, {d0, d1}});
+                  });
+}
+
+double LimitTerms::positionCost(int step, std::span<const Eigen::Vector2d> positions) const {
+  double sum = 0.0;
+  if (!positions_) return sum;
+  forEachPosition(limits_, assignment_, dt_, step, positions,
+                  [&](double r, const Eigen::Vector2d&, const Eigen::Vector2d&) { sum += r * r; });
+  return sum;
+}
+
+template <class Theta, class Visit>
+void LimitTerms::forEachRate(int t, const Theta& theta, Visit&& visit) const {
+  const ControlSchedule& schedule = *schedule_;
+  const ControlSchedule::Instant now = schedule.at(t);
+  if (now.step < 0) return;
+  const int per_step = schedule.stepsPerGrasp();
+  const bool first = t % per_step == 0;
+  const bool last = (t + 1) % per_step == 0;
+  const ControlSchedule::Instant before = first ? now : schedule.at(t - 1);
+  const double keep = 1.0 - limits_.rate_margin;
+  const auto twist = [&](const ControlSchedule::Instant& at, int g) -> Eigen::Vector3d {
+    const auto powers = ControlSchedule::powers(at.s);
+    Eigen::Vector3d u;
+    for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+      const int a0 = schedule.offset(at.step, g, c, at.piece);
+      double value = 0.0;
+      for (int k = ControlSchedule::kCoefficients; k-- > 0;)
+        value += powers[static_cast<std::size_t>(k)] * static_cast<double>(theta[a0 + k]);
+      u(c) = value;
+    }
+    return u;
+  };
+  for (int g = 0; g < schedule.numGrippers(now.step); ++g) {
+    const Eigen::Vector3d u = twist(now, g);
+    RateResidual res;
+    res.gripper = g;
+    const double speed = u.head<2>().norm();
+    if (limits_.max_speed) {
+      const double e = speed - keep * *limits_.max_speed;
+      if (e > 0.0) {
+        const double s = std::sqrt(dt_ * limits_.weights.speed);
+        res.r = s * e;
+        res.d_now << s * u.head<2>() / speed, 0.0;
+        res.d_previous.setZero();
+        res.uses_previous = false;
+        visit(res);
+      }
+    }
+    if (limits_.max_angular_speed) {
+      const double e = std::abs(u.z()) - keep * *limits_.max_angular_speed;
+      if (e > 0.0) {
+        const double s = std::sqrt(dt_ * limits_.weights.angular_speed);
+        res.r = s * e;
+        res.d_now << 0.0, 0.0, u.z() < 0.0 ? -s : s;
+        res.d_previous.setZero();
+        res.uses_previous = false;
+        visit(res);
+      }
+    }
+    if (limits_.max_acceleration) {
+      const double s = std::sqrt(dt_ * limits_.weights.acceleration);
+      const double bound = keep * *limits_.max_acceleration;
+      // From the previous time step's twist (rest at the grasp) to this one's.
+      Eigen::Vector2d change(u.x(), u.y());
+      if (!first) {
+        const Eigen::Vector3d previous = twist(before, g);
+        change -= Eigen::Vector2d(previous.x(), previous.y());
+      }
+      const double a = change.norm() / dt_;
+      if (const double e = a - bound; e > 0.0) {
+        const Eigen::Vector2d d = (s / (dt_ * change.norm())) * change;
+        res.r = s * e;
+        res.d_now << d, 0.0;
+        res.d_previous << -d, 0.0;
+        res.uses_previous = !first;
+        visit(res);
+      }
+      // The release: from this twist to rest.
+      if (last && speed > 0.0) {
+        if (const double e = speed / dt_ - bound; e > 0.0) {
+          res.r = s * e;
+          res.d_now << (s / (dt_ * speed)) * u.head<2>(), 0.0;
+          res.d_previous.setZero();
+          res.uses_previous = false;
+          visit(res);
+        }
+      }
+    }
+  }
+}
+
+void LimitTerms::rateResiduals(int t, const Eigen::VectorXd& theta, std::vector<RateResidual>& out) const {
+  out.clear();
+  if (!rates_) return;
+  forEachRate(t, theta, [&](const RateResidual& r) { out.push_back(r); });
+}
+
+template <class Theta>
+double LimitTerms::rateCostOf(const Theta& theta) const {
+  double sum = 0.0;
+  if (!rates_) return sum;
+  for (int t = 0; t < schedule_->numTimeSteps(); ++t)
+    forEachRate(t, theta, [&](const RateResidual& r) { sum += r.r * r.r; });
+  return sum;
+}
+
+double LimitTerms::rateCost(const Eigen::VectorXd& theta) const {
+  return rateCostOf(theta);
+}
+double LimitTerms::rateCost(const float* theta) const {
+  return rateCostOf(theta);
+}
+
+double LimitTerms::addRateDerivatives(const Eigen::VectorXd& theta, Eigen::VectorXd& gradient,
+                                      Eigen::MatrixXd& hessian_lower) const {
+  double sum = 0.0;
+  if (!rates_) return sum;
+  const ControlSchedule& schedule = *schedule_;
+  // ∂r/∂θ of one residual: at most 2 instants × 3 channels × 4 coefficients, merged by index.
+  std::vector<std::pair<int, double>> row;
+  for (int t = 0; t < schedule.numTimeSteps(); ++t) {
+    forEachRate(t, theta, [&](const RateResidual& res) {
+      row.clear();
+      const auto add = [&](const ControlSchedule::Instant& at, const Eigen::Vector3d& d) {
+        const auto powers = ControlSchedule::powers(at.s);
+        for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+          if (d(c) == 0.0) continue;
+          const int a0 = schedule.offset(at.step, res.gripper, c, at.piece);
+          for (int k = 0; k < ControlSchedule::kCoefficients; ++k)
+            row.emplace_back(a0 + k, d(c) * powers[static_cast<std::size_t>(k)]);
+        }
+      };
+      add(schedule.at(t), res.d_now);
+      if (res.uses_previous) add(schedule.at(t - 1), res.d_previous);
+      std::sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      std::size_t unique = 0;
+      for (std::size_t i = 0; i < row.size(); ++i) {
+        if (unique > 0 && row[unique - 1].first == row[i].first) {
+          row[unique - 1].second += row[i].second;
+        } else {
+          row[unique++] = row[i];
+        }
+      }
+      row.resize(unique);
+      sum += res.r * res.r;
+      for (std::size_t i = 0; i < row.size(); ++i) {
+        gradient(row[i].first) += 2.0 * res.r * row[i].second;
+        for (std::size_t j = 0; j <= i; ++j)
+          hessian_lower(row[i].first, row[j].first) += 2.0 * row[i].second * row[j].second;
+      }
+    });
+  }
+  return sum;
+}
+
+std::vector<LimitViolation> checkLimits(const Dynamics& integrator, const Rod& rod, const RodState& initial,
+                                        const ControlSchedule& schedule, const Eigen::VectorXd& theta,
+                                        const RobotLimits& limits, const ArmAssignment& assignment) {
+  std::vector<LimitViolation> found;
+  if (!limits.any()) return found;
+  const double dt = schedule.dt();
+  // An open violation per gripper of the active step and kind (pair kinds: on gripper 0).
+  struct Open {
+    bool active = false;
+    LimitViolation v;
+  };
+  std::array<std::array<Open, kLimitKinds>, kMaxGrippers> open{};
+  std::array<Eigen::Vector2d, kMaxGrippers> last_position{};
+  std::array<Eigen::Vector2d, kMaxGrippers> last_velocity{};
+  std::array<double, kMaxGrippers> last_theta{};
+  std::array<Eigen::Vector2d, kMaxGrippers> position_now{};
+  std::array<int, kMaxGrippers> point_now{};
+  const auto cleanTime = [dt](int t) {
+    return std::stod(fmt::format("{:.15g}", t * dt));
+  };
+
+  const auto close = [&](int g, LimitKind kind) {
+    Open& o = open[static_cast<std::size_t>(g)][static_cast<std::size_t>(kind)];
+    if (o.active) found.push_back(o.v);
+    o.active = false;
+  };
+  // Extends or closes gripper's open violation of `kind` with its excess at this visit.
+  const auto note = [&](const GripperVisit& at, LimitKind kind, double excess, double value, double limit,
+                        int gripper, int arm) {
+    Open& o = open[static_cast<std::size_t>(gripper)][static_cast<std::size_t>(kind)];
+    if (!(excess > 0.0)) {
+      close(gripper, kind);
+      return;
+    }
+    const double time = cleanTime(at.t);
+    if (!o.active) {
+      o.active = true;
+      o.v = LimitViolation{};
+      o.v.kind = kind;
+      o.v.step = at.step;
+      o.v.gripper = gripper;
+      o.v.point = point_now[static_cast<std::size_t>(gripper)];
+      o.v.arm = arm;
+      o.v.start_time = time;
+      o.v.time = time;
+      o.v.excess = excess;
+      o.v.value = value;
+      o.v.limit = limit;
+      o.v.position = position_now[static_cast<std::size_t>(gripper)];
+    } else if (excess > o.v.excess + 1e-9 * std::abs(o.v.excess)) {
+      // Worse beyond rounding: a constant excess is reported where it starts.
+      o.v.time = time;
+      o.v.excess = excess;
+      o.v.value = value;
+      o.v.position = position_now[static_cast<std::size_t>(gripper)];
+    }
+    o.v.end_time = time;
+    if (kind == LimitKind::kMinGripperDistance || kind == LimitKind::kMaxGripperDistance ||
+        kind == LimitKind::kCrossing)
+      o.v.other_point = point_now[1];
+  };
+  const auto armOf = [&](int step, int g) {
+    return assignment.empty() ? -1
+                              : assignment.arms[static_cast<std::size_t>(step)][static_cast<std::size_t>(g)];
+  };
+
+  walkGrippers(integrator, rod, initial, schedule, theta, [&](const GripperVisit& v) {
+    const auto g = static_cast<std::size_t>(v.gripper);
+    if (v.grasp) {
+      for (int kind = 0; kind < kLimitKinds; ++kind) close(v.gripper, static_cast<LimitKind>(kind));
+      last_velocity[g].setZero();
+    }
+    point_now[g] = v.point;
+    position_now[g] = v.position;
+    if (!limits.workspace.empty()) {
+      const double d = distanceOutside(limits.workspace, v.position);
+      note(v, LimitKind::kWorkspace, d, d, 0.0, v.gripper, -1);
+    }
+    if (const int a = armOf(v.step, v.gripper); a >= 0) {
+      const Arm& arm = limits.arms[static_cast<std::size_t>(a)];
+      const double e = reachExcess(arm, v.position);
+      note(v, LimitKind::kReach, e, (v.position - arm.base).norm(), arm.max_reach, v.gripper, a);
+    }
+    if (!v.grasp) {
+      const Eigen::Vector2d velocity = (v.position - last_position[g]) / dt;
+      if (limits.max_speed) {
+        const double speed = velocity.norm();
+        note(v, LimitKind::kSpeed, speed - *limits.max_speed, speed, *limits.max_speed, v.gripper, -1);
+      }
+      if (limits.max_angular_speed) {
+        const double omega = std::abs(v.theta - last_theta[g]) / dt;
+        note(v, LimitKind::kAngularSpeed, omega - *limits.max_angular_speed, omega, *limits.max_angular_speed,
+             v.gripper, -1);
+      }
+      if (limits.max_acceleration) {
+        double a = (velocity - last_velocity[g]).norm() / dt;
+        if (v.release) a = std::max(a, velocity.norm() / dt);  // and then to rest
+        note(v, LimitKind::kAcceleration, a - *limits.max_acceleration, a, *limits.max_acceleration,
+             v.gripper, -1);
+      }
+      last_velocity[g] = velocity;
+    }
+    if (v.gripper == 1) {
+      const double distance = (position_now[1] - position_now[0]).norm();
+      if (limits.min_gripper_distance) {
+        note(v, LimitKind::kMinGripperDistance, *limits.min_gripper_distance - distance, distance,
+             *limits.min_gripper_distance, 0, -1);
+      }
+      if (limits.max_gripper_distance) {
+        note(v, LimitKind::kMaxGripperDistance, distance - *limits.max_gripper_distance, distance,
+             *limits.max_gripper_distance, 0, -1);
+      }
+      const int a0 = armOf(v.step, 0);
+      const int a1 = armOf(v.step, 1);
+      if (a0 >= 0 && a1 >= 0) {
+        const bool crossing = segmentsCross(limits.arms[static_cast<std::size_t>(a0)].base, position_now[0],
+                                            limits.arms[static_cast<std::size_t>(a1)].base, position_now[1]);
+        // A crossing has no size: its excess is 1 while it lasts.
+        note(v, LimitKind::kCrossing, crossing ? 1.0 : 0.0, 0.0, 0.0, 0, a0);
+      }
+    }
+    last_position[g] = v.position;
+    last_theta[g] = v.theta;
+    if (v.release) {
+      // The pair kinds belong to the step: they close with its last gripper.
+      for (int kind = 0; kind < kLimitKinds; ++kind) {
+        const auto k = static_cast<LimitKind>(kind);
+        if (k != LimitKind::kMinGripperDistance && k != LimitKind::kMaxGripperDistance &&
+            k != LimitKind::kCrossing)
+          close(v.gripper, k);
+      }
+      if (v.gripper + 1 == schedule.numGrippers(v.step)) {
+        close(0, LimitKind::kMinGripperDistance);
+        close(0, LimitKind::kMaxGripperDistance);
+        close(0, LimitKind::kCrossing);
+      }
+    }
+  });
+  // A diverged rollout ends without a release.
+  for (int g = 0; g < kMaxGrippers; ++g) {
+    for (int kind = 0; kind < kLimitKinds; ++kind) close(g, static_cast<LimitKind>(kind));
+  }
+  std::stable_sort(found.begin(), found.end(), [](const LimitViolation& a, const LimitViolation& b) {
+    if (a.kind != b.kind) return static_cast<int>(a.kind) < static_cast<int>(b.kind);
+    if (a.start_time != b.start_time) return a.start_time < b.start_time;
+    if (a.step != b.step) return a.step < b.step;
+    return a.gripper < b.gripper;
+  });
+  return found;
+}
+
+std::array<double, kLimitKinds> largestExcess(const std::vector<LimitViolation>& violations,
+                                              const RobotLimits& limits) {
+  std::array<double, kLimitKinds> out{};
+  const auto set = [&](LimitKind kind, bool present) {
+    out[static_cast<std::size_t>(kind)] = present ? 0.0 : kNaN;
+  };
+  set(LimitKind::kWorkspace, !limits.workspace.empty());
+  set(LimitKind::kReach, !limits.arms.empty());
+  set(LimitKind::kSpeed, limits.max_speed.has_value());
+  set(LimitKind::kAngularSpeed, limits.max_angular_speed.has_value());
+  set(LimitKind::kAcceleration, limits.max_acceleration.has_value());
+  set(LimitKind::kMinGripperDistance, limits.min_gripper_distance.has_value());
+  set(LimitKind::kMaxGripperDistance, limits.max_gripper_distance.has_value());
+  set(LimitKind::kCrossing, limits.arms.size() > 1);
+  for (const LimitViolation& v : violations) {
+    double& slot = out[static_cast<std::size_t>(v.kind)];
+    slot = std::max(slot, v.excess);
+  }
+  return out;
+}
+
+std::vector<std::string> limitWarnings(const std::vector<LimitViolation>& violations,
+                                       const RobotLimits& limits, int per_kind) {
+  std::vector<std::string> lines;
+  std::array<int, kLimitKinds> count{};
+  const auto armName = [&](int a) {
+    return a >= 0 ? fmt::format("arm \"{}\"", limits.arms[static_cast<std::size_t>(a)].name)
+                  : std::string("its arm");
+  };
+  for (const LimitViolation& v : violations) {
+    const auto kind = static_cast<std::size_t>(v.kind);
+    if (++count[kind] > per_kind) continue;
+    const std::string span = v.start_time == v.end_time
+                                 ? ""
+                                 : fmt::format(" (from t = {:.3f} to {:.3f} s)", v.start_time, v.end_time);
+    const std::string who =
+        fmt::format("gripper {} of step {} (point {}) at t = {:.3f} s", v.gripper, v.step, v.point, v.time);
+    const std::string pair = fmt::format("grippers 0 and 1 of step {} (points {} and {}) at t = {:.3f} s",
+                                         v.step, v.point, v.other_point, v.time);
+    switch (v.kind) {
+      case LimitKind::kWorkspace:
+        lines.push_back(fmt::format("{}: position ({:.4g}, {:.4g}) m is {:.3g} m outside limits.workspace{}",
+                                    who, v.position.x(), v.position.y(), v.excess, span));
+        break;
+      case LimitKind::kReach:
+        lines.push_back(
+            fmt::format("{}: position ({:.4g}, {:.4g}) m is {:.3g} m out of the reach of {} "
+                        "(limits.arms){}",
+                        who, v.position.x(), v.position.y(), v.excess, armName(v.arm), span));
+        break;
+      case LimitKind::kSpeed:
+        lines.push_back(
+            fmt::format("{}: speed {:.3g} m/s exceeds limits.max_speed {:g}{}", who, v.value, v.limit, span));
+        break;
+      case LimitKind::kAngularSpeed:
+        lines.push_back(fmt::format("{}: angular speed {:.3g} rad/s exceeds limits.max_angular_speed {:g}{}",
+                                    who, v.value, v.limit, span));
+        break;
+      case LimitKind::kAcceleration:
+        lines.push_back(fmt::format("{}: acceleration {:.3g} m/s² exceeds limits.max_acceleration {:g}{}",
+                                    who, v.value, v.limit, span));
+        break;
+      case LimitKind::kMinGripperDistance:
+        lines.push_back(fmt::format("{}: distance {:.3g} m is below limits.min_gripper_distance {:g}{}", pair,
+                                    v.value, v.limit, span));
+        break;
+      case LimitKind::kMaxGripperDistance:
+        lines.push_back(fmt::format("{}: distance {:.3g} m is above limits.max_gripper_distance {:g}{}", pair,
+                                    v.value, v.limit, span));
+        break;
+      case LimitKind::kCrossing:
+        lines.push_back(fmt::format("{}: the two arms cross (limits.arms){}", pair, span));
+        break;
+    }
+  }
+  for (std::size_t kind = 0; kind < count.size(); ++kind) {
+    if (count[kind] > per_kind) {
+      const auto k = static_cast<LimitKind>(kind);
+      lines.push_back(fmt::format("and {} more {} violations ({})", count[kind] - per_kind, limitKindName(k),
+                                  limitKindField(k)));
+    }
+  }
+  return lines;
+}
+
+}  // namespace dloplan
