@@ -32,7 +32,6 @@
 
 #include <atomic>
 #include <csignal>
-#include <nlohmann/json.hpp>
 
 namespace dloplan::cli {
 
@@ -168,11 +167,11 @@ using Solve =
     std::function<PlannerSummary(const PlanningTask&, const PlannerOptions&, const PlannerCallback&)>;
 
 // Runs `solve` on `planning` with the task's solver settings, Ctrl-C and the time limit,
-// prints progress and the outcome, writes the plan (with `extra_stats` under "stats") and its
+// prints progress and the outcome, writes the plan (with `replan_stats` under "stats") and its
 // picture. `render_task` is the task the picture is drawn for.
 int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask& planning,
                   const PlannerRun& args, const Solve& solve,
-                  const nlohmann::json& extra_stats = nlohmann::json::object(),
+                  const std::optional<ReplanStats>& replan_stats = std::nullopt,
                   const std::function<void()>& after_writing = {}) {
   PlannerOptions options = task.plannerOptions(args.threads);
   options.interrupt = &g_interrupted;
@@ -248,11 +247,7 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   PlanMemory recorded{memory.bytes, std::nullopt};
   if (const auto peak = peakResidentBytes()) recorded.peak_bytes = *peak;
   Plan result = makePlan(summary, planning, args.threads, args.reproducible, recorded);
-  if (!extra_stats.empty()) {
-    nlohmann::json stats = nlohmann::json::parse(result.stats_json);
-    stats.update(extra_stats);
-    result.stats_json = stats.dump();
-  }
+  result.stats->replan = replan_stats;
   writeFileAtomically(args.output, planToJson(result));
   if (after_writing) after_writing();
   if (!args.quiet) {
@@ -386,14 +381,12 @@ int runReplan(const ReplanArgs& args) {
   observed_task.initial = observed.rope.shape;
   observed_task.nominal = observed.rope.shape;
   observed_task.rest = rest;
-  const nlohmann::json replan_stats = {
-      {"replan",
-       {{"after", args.after},
-        {"search", args.search},
-        {"flipped", observed.flipped},
-        {"velocity", observation.previous ? "from the earlier frame" : "at rest"},
-        {"observed_rms_to_expected", observed.rms_to_expected},
-        {"perturbation_std", next.ensemble.perturbation_std}}}};
+  const ReplanStats replan_stats{args.after,
+                                 args.search,
+                                 observed.flipped,
+                                 observation.previous ? "from the earlier frame" : "at rest",
+                                 observed.rms_to_expected,
+                                 next.ensemble.perturbation_std};
   const PlannerRun run{args.task,       args.output, args.render,      args.threads,
                        args.time_limit, args.quiet,  args.reproducible};
   return solveAndWrite(

@@ -21,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if (back.sequence != plan.sequence || back.duration != plan.duration || back.pieces != plan.pieces ||
         back.settle != plan.settle || back.complete != plan.complete || back.theta != plan.theta ||
-        back.stats_json != plan.stats_json)
+        planStatsToJson(back.stats) != planStatsToJson(plan.stats))
       fuzz::finding("a plan changed on the round trip through planToJson");
   });
   return 0;

@@ -321,7 +321,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("duration", [](const PyPlan& p) { return p.plan.duration; })
       .def_property_readonly("pieces", [](const PyPlan& p) { return p.plan.pieces; })
       .def_property_readonly("complete", [](const PyPlan& p) { return p.plan.complete; })
-      .def_property_readonly("stats", [](const PyPlan& p) { return loads(p.plan.stats_json); })
+      .def_property_readonly("stats", [](const PyPlan& p) { return loads(planStatsToJson(p.plan.stats)); })
       .def("_repr_png_",
            [](const PyPlan& p) -> py::object {
              if (!p.task) return py::none();

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
 
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
@@ -19,6 +20,11 @@ constexpr int kMaxPoint = 100000;
 
 namespace {
 
+// ---- writing the stats --------------------------------------------------------------------
+
+// nlohmann writes a number that is not finite as null: an unrecorded time (NaN) or a cost of
+// a diverged rollout.
+
 json costTermsJson(const CostTerms& t) {
   return {{"total", t.total()},     {"goal", t.goal},
           {"velocity", t.velocity}, {"acceleration", t.acceleration},
@@ -29,6 +35,18 @@ json sequenceJson(const GraspSequence& sequence) {
   json out = json::array();
   for (const GraspStep& step : sequence) out.push_back(step.points);
   return out;
+}
+
+json mppiJson(const MppiSummary& s) {
+  return {{"initial_cost", s.initial_cost},
+          {"final_cost", s.final_cost},
+          {"seconds", s.seconds},
+          {"mass_steps", s.mass_steps},
+          {"best_cost", s.best_cost},
+          {"mean_cost", s.mean_cost},
+          {"effective_samples", s.effective_samples},
+          {"samples", s.samples},
+          {"diverged", s.diverged}};
 }
 
 json refineJson(const GaussNewtonSummary& s) {
@@ -56,24 +74,266 @@ json refineJson(const GaussNewtonSummary& s) {
           {"iterations", std::move(iterations)}};
 }
 
-}  // namespace
+json sequenceStatsJson(const SequenceStats& s) {
+  json entry = {{"index", s.index},
+                {"sequence", sequenceJson(s.sequence)},
+                {"initial_cost", s.initial_cost},
+                {"cost", s.cost}};
+  if (s.mppi) entry["mppi"] = mppiJson(*s.mppi);
+  if (s.refine) entry["refine"] = refineJson(*s.refine);
+  if (s.validation_cost) entry["validation_cost"] = *s.validation_cost;
+  if (s.validation_costs.size() > 1) {
+    entry["validation"] = {{"costs", s.validation_costs}, {"kept_iteration", s.kept_iteration}};
+  }
+  return entry;
+}
 
-namespace {
+json replanJson(const ReplanStats& r) {
+  return {{"after", r.after},
+          {"search", r.search},
+          {"flipped", r.flipped},
+          {"velocity", r.velocity},
+          {"observed_rms_to_expected", r.observed_rms_to_expected},
+          {"perturbation_std", r.perturbation_std}};
+}
 
-// Wall-clock times and the thread count are the only things in a plan that depend on more
-// than the task and the seed.
-void dropTimings(json& value) {
-  if (value.is_array()) {
-    for (json& v : value) dropTimings(v);
-  } else if (value.is_object()) {
-    value.erase("threads");
-    for (auto it = value.begin(); it != value.end(); ++it) {
-      const std::string& key = it.key();
-      if (key.size() >= 7 && key.compare(key.size() - 7, 7, "seconds") == 0) {
-        it.value() = nullptr;
-      } else {
-        dropTimings(it.value());
+template <class T>
+json orNull(const std::optional<T>& value) {
+  return value ? json(*value) : json();
+}
+
+json statsJson(const std::optional<PlanStats>& stats) {
+  if (!stats) return json::object();
+  const PlanStats& s = *stats;
+  json sequences = json::array();
+  for (const SequenceStats& entry : s.sequences) sequences.push_back(sequenceStatsJson(entry));
+  json out = {
+      {"cost", s.cost},
+      {"coarse_cost", orNull(s.coarse_cost)},
+      {"terms", s.terms ? costTermsJson(*s.terms) : json()},
+      {"chosen", s.chosen},
+      {"coarse_seconds", s.coarse_seconds},
+      {"refine_seconds", s.refine_seconds},
+      {"total_seconds", s.total_seconds},
+      {"rollout_mass_steps", s.rollout_mass_steps},
+      {"seed", s.seed},
+      {"systems", s.systems},
+      {"refine_systems", s.refine_systems},
+      {"validation_systems", s.validation_systems},
+      {"version", s.version},
+      {"warnings", s.warnings},
+      {"sequences", std::move(sequences)},
+      {"memory",
+       {{"estimate_bytes", orNull(s.memory_estimate_bytes)}, {"peak_bytes", orNull(s.memory_peak_bytes)}}}};
+  if (s.threads) out["threads"] = *s.threads;
+  if (s.replan) out["replan"] = replanJson(*s.replan);
+  return out;
+}
+
+// ---- reading the stats --------------------------------------------------------------------
+
+// Informational: what is missing or of another type reads as absent, never as an error.
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const json* member(const json& object, const char* key) {
+  if (!object.is_object()) return nullptr;
+  const auto it = object.find(key);
+  return it == object.end() ? nullptr : &*it;
+}
+
+double numberAt(const json& object, const char* key) {
+  const json* v = member(object, key);
+  return v != nullptr && v->is_number() ? v->get<double>() : kNaN;
+}
+
+std::optional<double> optionalNumberAt(const json& object, const char* key) {
+  const json* v = member(object, key);
+  return v != nullptr && v->is_number() ? std::optional<double>(v->get<double>()) : std::nullopt;
+}
+
+template <class Int>
+Int integerAt(const json& object, const char* key, Int fallback = 0) {
+  const json* v = member(object, key);
+  return v != nullptr && v->is_number_integer() ? v->get<Int>() : fallback;
+}
+
+bool booleanAt(const json& object, const char* key) {
+  const json* v = member(object, key);
+  return v != nullptr && v->is_boolean() && v->get<bool>();
+}
+
+std::string stringAt(const json& object, const char* key) {
+  const json* v = member(object, key);
+  return v != nullptr && v->is_string() ? v->get<std::string>() : std::string();
+}
+
+std::vector<double> numbersAt(const json& object, const char* key) {
+  std::vector<double> out;
+  const json* v = member(object, key);
+  if (v == nullptr || !v->is_array()) return out;
+  for (const json& x : *v) out.push_back(x.is_number() ? x.get<double>() : kNaN);
+  return out;
+}
+
+std::vector<std::string> stringsAt(const json& object, const char* key) {
+  std::vector<std::string> out;
+  const json* v = member(object, key);
+  if (v == nullptr || !v->is_array()) return out;
+  for (const json& x : *v) {
+    if (x.is_string()) out.push_back(x.get<std::string>());
+  }
+  return out;
+}
+
+CostTerms readCostTerms(const json& t) {  // "total" is their sum
+  CostTerms terms;
+  terms.goal = numberAt(t, "goal");
+  terms.velocity = numberAt(t, "velocity");
+  terms.acceleration = numberAt(t, "acceleration");
+  terms.control = numberAt(t, "control");
+  terms.fold = numberAt(t, "fold");
+  return terms;
+}
+
+GraspSequence readSequence(const json* value) {
+  GraspSequence sequence;
+  if (value == nullptr || !value->is_array()) return sequence;
+  for (const json& step : *value) {
+    GraspStep s;
+    if (step.is_array()) {
+      for (const json& p : step) {
+        if (p.is_number_integer()) s.points.push_back(p.get<int>());
       }
+    }
+    sequence.push_back(std::move(s));
+  }
+  return sequence;
+}
+
+MppiSummary readMppi(const json& m) {
+  MppiSummary s;
+  s.initial_cost = numberAt(m, "initial_cost");
+  s.final_cost = numberAt(m, "final_cost");
+  s.seconds = numberAt(m, "seconds");
+  s.mass_steps = numberAt(m, "mass_steps");
+  s.best_cost = numbersAt(m, "best_cost");
+  s.mean_cost = numbersAt(m, "mean_cost");
+  s.effective_samples = numbersAt(m, "effective_samples");
+  s.samples = integerAt<long long>(m, "samples");
+  s.diverged = integerAt<long long>(m, "diverged");
+  return s;
+}
+
+GaussNewtonTermination readTermination(const std::string& text) {
+  for (const GaussNewtonTermination t :
+       {GaussNewtonTermination::kGradientTolerance, GaussNewtonTermination::kFunctionTolerance,
+        GaussNewtonTermination::kMaxIterations, GaussNewtonTermination::kNoProgress,
+        GaussNewtonTermination::kTimeLimit, GaussNewtonTermination::kInterrupted,
+        GaussNewtonTermination::kDiverged, GaussNewtonTermination::kPaused}) {
+    if (text == toString(t)) return t;
+  }
+  return GaussNewtonSummary{}.termination;
+}
+
+GaussNewtonSummary readRefine(const json& r) {
+  GaussNewtonSummary s;
+  s.termination = readTermination(stringAt(r, "termination"));
+  s.message = stringAt(r, "message");
+  s.initial_cost = numberAt(r, "initial_cost");
+  s.final_cost = numberAt(r, "final_cost");
+  s.final_gradient_norm = numberAt(r, "final_gradient_norm");
+  if (const json* terms = member(r, "terms")) s.final_terms = readCostTerms(*terms);
+  s.total_seconds = numberAt(r, "seconds");
+  s.derivative_seconds = numberAt(r, "derivative_seconds");
+  s.trial_seconds = numberAt(r, "trial_seconds");
+  s.linear_solver_seconds = kNaN;  // not written
+  s.trials = integerAt<int>(r, "trials");
+  s.diverged_trials = integerAt<int>(r, "diverged_trials");
+  if (const json* iterations = member(r, "iterations"); iterations != nullptr && iterations->is_array()) {
+    for (const json& it : *iterations) {
+      GaussNewtonIteration i;
+      i.iteration = integerAt<int>(it, "iteration");
+      i.cost = numberAt(it, "cost");
+      i.gradient_norm = numberAt(it, "gradient_norm");
+      i.step_norm = numberAt(it, "step_norm");
+      i.damping = numberAt(it, "damping");
+      i.trials = integerAt<int>(it, "trials");
+      i.seconds = numberAt(it, "seconds");
+      s.iterations.push_back(i);
+    }
+  }
+  return s;
+}
+
+SequenceStats readSequenceStats(const json& e) {
+  SequenceStats s;
+  s.index = integerAt<int>(e, "index", -1);
+  s.sequence = readSequence(member(e, "sequence"));
+  s.initial_cost = numberAt(e, "initial_cost");
+  s.cost = numberAt(e, "cost");
+  if (const json* m = member(e, "mppi"); m != nullptr && m->is_object()) s.mppi = readMppi(*m);
+  if (const json* r = member(e, "refine"); r != nullptr && r->is_object()) s.refine = readRefine(*r);
+  s.validation_cost = optionalNumberAt(e, "validation_cost");
+  if (const json* v = member(e, "validation")) {
+    s.validation_costs = numbersAt(*v, "costs");
+    s.kept_iteration = integerAt<int>(*v, "kept_iteration");
+  }
+  return s;
+}
+
+std::optional<PlanStats> readStats(const json& value) {
+  if (!value.is_object() || value.empty()) return std::nullopt;
+  PlanStats s;
+  s.cost = numberAt(value, "cost");
+  s.coarse_cost = optionalNumberAt(value, "coarse_cost");
+  if (const json* t = member(value, "terms"); t != nullptr && t->is_object()) s.terms = readCostTerms(*t);
+  s.chosen = integerAt<int>(value, "chosen", -1);
+  s.coarse_seconds = numberAt(value, "coarse_seconds");
+  s.refine_seconds = numberAt(value, "refine_seconds");
+  s.total_seconds = numberAt(value, "total_seconds");
+  s.rollout_mass_steps = numberAt(value, "rollout_mass_steps");
+  if (const json* t = member(value, "threads"); t != nullptr && t->is_number_integer())
+    s.threads = t->get<int>();
+  s.seed = integerAt<std::uint64_t>(value, "seed");
+  s.systems = integerAt<int>(value, "systems");
+  s.refine_systems = integerAt<int>(value, "refine_systems");
+  s.validation_systems = integerAt<int>(value, "validation_systems");
+  s.version = stringAt(value, "version");
+  s.warnings = stringsAt(value, "warnings");
+  if (const json* sequences = member(value, "sequences"); sequences != nullptr && sequences->is_array()) {
+    for (const json& entry : *sequences) s.sequences.push_back(readSequenceStats(entry));
+  }
+  if (const json* memory = member(value, "memory")) {
+    s.memory_estimate_bytes = optionalNumberAt(*memory, "estimate_bytes");
+    if (const json* peak = member(*memory, "peak_bytes"); peak != nullptr && peak->is_number_integer())
+      s.memory_peak_bytes = peak->get<std::uint64_t>();
+  }
+  if (const json* r = member(value, "replan"); r != nullptr && r->is_object()) {
+    ReplanStats replan;
+    replan.after = integerAt<int>(*r, "after");
+    replan.search = booleanAt(*r, "search");
+    replan.flipped = booleanAt(*r, "flipped");
+    replan.velocity = stringAt(*r, "velocity");
+    replan.observed_rms_to_expected = numberAt(*r, "observed_rms_to_expected");
+    replan.perturbation_std = numberAt(*r, "perturbation_std");
+    s.replan = replan;
+  }
+  return s;
+}
+
+// Wall-clock times, the thread count and the memory are the only things in a plan's record
+// that depend on more than the task and the seed.
+void dropTimings(PlanStats& s) {
+  s.coarse_seconds = s.refine_seconds = s.total_seconds = kNaN;
+  s.threads.reset();
+  s.memory_estimate_bytes.reset();
+  s.memory_peak_bytes.reset();
+  for (SequenceStats& entry : s.sequences) {
+    if (entry.mppi) entry.mppi->seconds = kNaN;
+    if (entry.refine) {
+      GaussNewtonSummary& r = *entry.refine;
+      r.total_seconds = r.derivative_seconds = r.trial_seconds = r.linear_solver_seconds = kNaN;
+      for (GaussNewtonIteration& it : r.iterations) it.seconds = kNaN;
     }
   }
 }
@@ -90,53 +350,40 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   plan.settle = task.settle;
   plan.theta = best.theta;
   plan.complete = summary.complete;
-  json sequences = json::array();
+  PlanStats& stats = plan.stats.emplace();
   for (std::size_t index = 0; index < summary.sequences.size(); ++index) {
     const SequenceOutcome& o = summary.sequences[index];
     if (!o.coarse && !o.refined) continue;  // never reached (an interrupted search)
-    json entry = {{"index", index},
-                  {"sequence", sequenceJson(o.sequence)},
-                  {"initial_cost", o.initial_cost},
-                  {"cost", o.cost}};
-    if (o.coarse) {
-      entry["mppi"] = {{"initial_cost", o.mppi.initial_cost},
-                       {"final_cost", o.mppi.final_cost},
-                       {"seconds", o.mppi.seconds},
-                       {"mass_steps", o.mppi.mass_steps},
-                       {"best_cost", o.mppi.best_cost},
-                       {"mean_cost", o.mppi.mean_cost},
-                       {"effective_samples", o.mppi.effective_samples},
-                       {"samples", o.mppi.samples},
-                       {"diverged", o.mppi.diverged}};
-    }
-    if (o.refined) entry["refine"] = refineJson(o.refine);
-    if (std::isfinite(o.validation_cost)) entry["validation_cost"] = o.validation_cost;
-    if (o.validation_costs.size() > 1) {
-      entry["validation"] = {{"costs", o.validation_costs}, {"kept_iteration", o.kept_iteration}};
-    }
-    sequences.push_back(std::move(entry));
+    SequenceStats& entry = stats.sequences.emplace_back();
+    entry.index = static_cast<int>(index);
+    entry.sequence = o.sequence;
+    entry.initial_cost = o.initial_cost;
+    entry.cost = o.cost;
+    if (o.coarse) entry.mppi = o.mppi;
+    if (o.refined) entry.refine = o.refine;
+    if (std::isfinite(o.validation_cost)) entry.validation_cost = o.validation_cost;
+    entry.validation_costs = o.validation_costs;
+    entry.kept_iteration = o.kept_iteration;
   }
-  json stats = {{"cost", best.cost},
-                {"coarse_cost", best.coarse ? json(best.mppi.final_cost) : json(nullptr)},
-                {"terms", best.refined ? costTermsJson(best.refine.final_terms) : json(nullptr)},
-                {"chosen", summary.chosen},
-                {"coarse_seconds", summary.coarse_seconds},
-                {"refine_seconds", summary.refine_seconds},
-                {"total_seconds", summary.total_seconds},
-                {"rollout_mass_steps", summary.rollout_mass_steps},
-                {"threads", resolveThreads(threads)},
-                {"seed", task.ensemble.seed},
-                {"systems", task.ensemble.systems},
-                {"refine_systems", task.refine_systems > 0 ? task.refine_systems : task.ensemble.systems},
-                {"validation_systems", task.validation_systems},
-                {"version", DLOPLAN_VERSION},
-                {"warnings", summary.warnings},
-                {"sequences", std::move(sequences)}};
+  stats.cost = best.cost;
+  if (best.coarse) stats.coarse_cost = best.mppi.final_cost;
+  if (best.refined) stats.terms = best.refine.final_terms;
+  stats.chosen = summary.chosen;
+  stats.coarse_seconds = summary.coarse_seconds;
+  stats.refine_seconds = summary.refine_seconds;
+  stats.total_seconds = summary.total_seconds;
+  stats.rollout_mass_steps = summary.rollout_mass_steps;
+  stats.threads = resolveThreads(threads);
+  stats.seed = task.ensemble.seed;
+  stats.systems = task.ensemble.systems;
+  stats.refine_systems = task.refine_systems > 0 ? task.refine_systems : task.ensemble.systems;
+  stats.validation_systems = task.validation_systems;
+  stats.version = DLOPLAN_VERSION;
+  stats.warnings = summary.warnings;
   // The estimate depends on the thread count, the peak on the machine: both go with the times.
-  stats["memory"] = {{"estimate_bytes", reproducible ? json() : json(memory.estimate_bytes)},
-                     {"peak_bytes", reproducible || !memory.peak_bytes ? json() : json(*memory.peak_bytes)}};
+  stats.memory_estimate_bytes = memory.estimate_bytes;
+  stats.memory_peak_bytes = memory.peak_bytes;
   if (reproducible) dropTimings(stats);
-  plan.stats_json = stats.dump();
   return plan;
 }
 
@@ -159,7 +406,7 @@ Plan parsePlan(std::string_view json_text) {
   plan.pieces = top.integer("pieces", plan.pieces, 1, 64);
   if (top.find("settle") != nullptr) plan.settle = top.number("settle", 0.0, 0.0, 1e9);
   plan.complete = top.boolean("complete", true);
-  if (const json* stats = top.find("stats")) plan.stats_json = stats->dump();
+  if (const json* stats = top.find("stats")) plan.stats = readStats(*stats);
   for (const char* informational : {"description", "costs", "summary", "version"})
     (void)top.find(informational);
 
@@ -258,8 +505,12 @@ std::string planToJson(const Plan& plan) {
   }
   DLOPLAN_ASSERT(index == static_cast<std::size_t>(plan.theta.size()), "θ does not fit the sequence");
   root["controls"] = controls;
-  root["stats"] = json::parse(plan.stats_json);
+  root["stats"] = statsJson(plan.stats);
   return root.dump(2) + "\n";
+}
+
+std::string planStatsToJson(const std::optional<PlanStats>& stats) {
+  return statsJson(stats).dump();
 }
 
 }  // namespace dloplan

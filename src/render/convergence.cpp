@@ -6,7 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,7 +18,6 @@
 namespace dloplan {
 
 using namespace render_detail;
-using nlohmann::json;
 
 namespace {
 
@@ -41,14 +40,18 @@ struct Records {
   std::size_t chosen = 0;  // into sequences
 };
 
-double number(const json& v) {
-  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-const json* member(const json& object, const char* key) {
-  if (!object.is_object()) return nullptr;
-  const auto it = object.find(key);
-  return it == object.end() ? nullptr : &*it;
+// "[[0],[6,12]]", as the plan file writes the sequence.
+std::string sequenceText(const GraspSequence& sequence) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < sequence.size(); ++k) {
+    out += k > 0 ? ",[" : "[";
+    for (std::size_t g = 0; g < sequence[k].points.size(); ++g) {
+      if (g > 0) out += ',';
+      out += std::to_string(sequence[k].points[g]);
+    }
+    out += "]";
+  }
+  return out + "]";
 }
 
 Records readRecords(const ConvergenceSource& source) {
@@ -56,52 +59,33 @@ Records readRecords(const ConvergenceSource& source) {
   const auto fail = [&](const std::string& problem) {
     throw InputError(where, "stats.sequences: " + problem);
   };
-  json stats;
-  try {
-    stats = json::parse(source.plan->stats_json);
-  } catch (const json::exception&) {
-    fail("the plan's stats are not JSON");
-  }
-  const json* sequences = member(stats, "sequences");
-  if (sequences == nullptr || !sequences->is_array() || sequences->empty()) {
+  const std::optional<PlanStats>& stats = source.plan->stats;
+  if (!stats || stats->sequences.empty()) {
     fail("missing or empty: the plan has no optimizer records (write it with `dloplan plan`)");
   }
-  const json* chosen_index = member(stats, "chosen");
   Records records;
   bool found_chosen = false;
-  for (const json& entry : *sequences) {
+  for (const SequenceStats& entry : stats->sequences) {
     SequenceRecord r;
-    if (const json* seq = member(entry, "sequence")) r.sequence = seq->dump();
-    if (const json* mppi = member(entry, "mppi")) {
-      const json* best = member(*mppi, "best_cost");
-      if (best != nullptr && best->is_array() && !best->empty()) {
-        if (const json* initial = member(*mppi, "initial_cost")) {
-          r.mppi.x.push_back(0.0);
-          r.mppi.y.push_back(number(*initial));
-        }
-        for (std::size_t i = 0; i < best->size(); ++i) {
-          r.mppi.x.push_back(static_cast<double>(i + 1));
-          r.mppi.y.push_back(number((*best)[i]));
-        }
+    r.sequence = sequenceText(entry.sequence);
+    if (entry.mppi && !entry.mppi->best_cost.empty()) {
+      r.mppi.x.push_back(0.0);
+      r.mppi.y.push_back(entry.mppi->initial_cost);
+      for (std::size_t i = 0; i < entry.mppi->best_cost.size(); ++i) {
+        r.mppi.x.push_back(static_cast<double>(i + 1));
+        r.mppi.y.push_back(entry.mppi->best_cost[i]);
       }
     }
-    if (const json* refine = member(entry, "refine")) {
-      if (const json* initial = member(*refine, "initial_cost")) {
-        r.refine.x.push_back(0.0);
-        r.refine.y.push_back(number(*initial));
-      }
-      if (const json* iterations = member(*refine, "iterations");
-          iterations != nullptr && iterations->is_array()) {
-        for (std::size_t i = 0; i < iterations->size(); ++i) {
-          const json* cost = member((*iterations)[i], "cost");
-          r.refine.x.push_back(static_cast<double>(i + 1));
-          r.refine.y.push_back(cost != nullptr ? number(*cost) : std::numeric_limits<double>::quiet_NaN());
-        }
+    if (entry.refine) {
+      r.refine.x.push_back(0.0);
+      r.refine.y.push_back(entry.refine->initial_cost);
+      for (std::size_t i = 0; i < entry.refine->iterations.size(); ++i) {
+        r.refine.x.push_back(static_cast<double>(i + 1));
+        r.refine.y.push_back(entry.refine->iterations[i].cost);
       }
     }
     if (r.mppi.empty() && r.refine.empty()) continue;
-    const json* index = member(entry, "index");
-    if (!found_chosen && chosen_index != nullptr && index != nullptr && *index == *chosen_index) {
+    if (!found_chosen && stats->chosen >= 0 && entry.index == stats->chosen) {
       r.chosen = true;
       found_chosen = true;
       records.chosen = records.sequences.size();

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
@@ -45,7 +47,6 @@ TEST(PlanFile, RoundTripIsExact) {
   plan.pieces = 3;
   plan.settle = 0.25;
   plan.complete = false;
-  plan.stats_json = R"({"coarse_seconds":1.5,"rollout_mass_steps":123456789012})";
   std::mt19937 rng(3);
   std::normal_distribution<double> normal;
   plan.theta.resize((1 + 2 + 1) * 3 * 3 * 4);
@@ -62,10 +63,151 @@ TEST(PlanFile, RoundTripIsExact) {
   ASSERT_TRUE(back.settle.has_value());
   EXPECT_EQ(*back.settle, 0.25);
   EXPECT_FALSE(back.complete);
-  EXPECT_EQ(json::parse(back.stats_json), json::parse(plan.stats_json));
+  EXPECT_FALSE(back.stats.has_value());  // written as {}, read as none
+  EXPECT_EQ(json::parse(planToJson(back))["stats"], json::object());
   ASSERT_EQ(back.theta.size(), plan.theta.size());
   for (Eigen::Index i = 0; i < plan.theta.size(); ++i)
     EXPECT_EQ(back.theta(i), plan.theta(i)) << "theta " << i;
+}
+
+// A record with every field set, none of them at its default.
+PlanStats fullStats() {
+  PlanStats s;
+  s.cost = 1.0 / 3.0;
+  s.coarse_cost = 2.5;
+  s.terms = CostTerms{0.1, 0.2, 0.3, 0.4, 0.5};
+  s.chosen = 1;
+  s.coarse_seconds = 1.5;
+  s.refine_seconds = 2.25;
+  s.total_seconds = 3.75;
+  s.rollout_mass_steps = 123456789012.0;
+  s.threads = 7;
+  s.seed = 9007199254740993ULL;  // beyond a double's whole numbers
+  s.systems = 8;
+  s.refine_systems = 12;
+  s.validation_systems = 16;
+  s.version = "1.2.3";
+  s.warnings = {"a warning", "another"};
+  SequenceStats coarse;
+  coarse.index = 0;
+  coarse.sequence = {GraspStep{{0}}, GraspStep{{6, 12}}};
+  coarse.initial_cost = 10.0;
+  coarse.cost = 4.0;
+  coarse.mppi.emplace();
+  coarse.mppi->best_cost = {9.0, 5.0, 4.0};
+  coarse.mppi->mean_cost = {9.5, std::numeric_limits<double>::quiet_NaN(), 4.5};  // written null
+  coarse.mppi->effective_samples = {3.0, 2.0, 1.5};
+  coarse.mppi->initial_cost = 10.0;
+  coarse.mppi->final_cost = 4.0;
+  coarse.mppi->seconds = 0.75;
+  coarse.mppi->mass_steps = 1e9;
+  coarse.mppi->samples = 384;
+  coarse.mppi->diverged = 2;
+  s.sequences.push_back(coarse);
+  SequenceStats refined = coarse;
+  refined.index = 1;
+  refined.sequence = {GraspStep{{18}}};
+  refined.refine.emplace();
+  GaussNewtonSummary& r = *refined.refine;
+  r.termination = GaussNewtonTermination::kPaused;
+  r.message = "paused after 2 iterations";
+  r.initial_cost = 4.0;
+  r.final_cost = 1.0 / 3.0;
+  r.final_gradient_norm = 1e-4;
+  r.final_terms = CostTerms{0.1, 0.2, 0.3, 0.4, 0.5};
+  r.total_seconds = 2.0;
+  r.derivative_seconds = 1.25;
+  r.trial_seconds = 0.5;
+  r.trials = 3;
+  r.diverged_trials = 1;
+  r.iterations = {GaussNewtonIteration{1, 2.0, 0.5, 0.25, 1e-3, 2, 1.0},
+                  GaussNewtonIteration{2, 1.0 / 3.0, 0.1, 0.05, 1e-4, 1, 2.0}};
+  refined.validation_cost = 0.5;
+  refined.validation_costs = {0.7, 0.6, 0.5};
+  refined.kept_iteration = 2;
+  s.sequences.push_back(refined);
+  s.memory_estimate_bytes = 1.5e8;
+  s.memory_peak_bytes = 123456789;
+  s.replan = ReplanStats{1, true, true, "from the earlier frame", 0.004, 0.05};
+  return s;
+}
+
+TEST(PlanFile, StatsRoundTripExactly) {
+  Plan plan = parsePlan(basePlan().dump());
+  plan.stats = fullStats();
+  const std::string text = planToJson(plan);
+  const Plan back = parsePlan(text);
+  EXPECT_EQ(planToJson(back), text);
+  ASSERT_TRUE(back.stats.has_value());
+  const PlanStats& s = *back.stats;
+  EXPECT_EQ(s.cost, 1.0 / 3.0);
+  ASSERT_TRUE(s.coarse_cost && s.terms && s.threads && s.memory_estimate_bytes && s.memory_peak_bytes);
+  EXPECT_EQ(*s.coarse_cost, 2.5);
+  EXPECT_EQ(s.terms->fold, 0.5);
+  EXPECT_EQ(*s.threads, 7);
+  EXPECT_EQ(s.seed, 9007199254740993ULL);
+  EXPECT_EQ(s.rollout_mass_steps, 123456789012.0);
+  EXPECT_EQ(*s.memory_peak_bytes, 123456789U);
+  EXPECT_EQ(s.warnings, fullStats().warnings);
+  ASSERT_EQ(s.sequences.size(), 2U);
+  EXPECT_EQ(s.sequences[0].sequence, fullStats().sequences[0].sequence);
+  EXPECT_FALSE(s.sequences[0].refine.has_value());
+  EXPECT_FALSE(s.sequences[0].validation_cost.has_value());
+  ASSERT_TRUE(s.sequences[0].mppi.has_value());
+  EXPECT_EQ(s.sequences[0].mppi->samples, 384);
+  EXPECT_TRUE(std::isnan(s.sequences[0].mppi->mean_cost[1]));
+  ASSERT_TRUE(s.sequences[1].refine.has_value());
+  const GaussNewtonSummary& r = *s.sequences[1].refine;
+  EXPECT_EQ(r.termination, GaussNewtonTermination::kPaused);
+  EXPECT_EQ(r.message, "paused after 2 iterations");
+  ASSERT_EQ(r.iterations.size(), 2U);
+  EXPECT_EQ(r.iterations[1].cost, 1.0 / 3.0);
+  EXPECT_EQ(r.iterations[1].trials, 1);
+  EXPECT_EQ(s.sequences[1].validation_costs.size(), 3U);
+  EXPECT_EQ(s.sequences[1].kept_iteration, 2);
+  ASSERT_TRUE(s.replan.has_value());
+  EXPECT_EQ(s.replan->velocity, "from the earlier frame");
+  EXPECT_TRUE(s.replan->flipped);
+  EXPECT_EQ(s.replan->perturbation_std, 0.05);
+}
+
+TEST(PlanFile, StatsAreWrittenUnderTheDocumentedKeys) {
+  Plan plan = parsePlan(basePlan().dump());
+  plan.stats = fullStats();
+  plan.stats->coarse_seconds = std::numeric_limits<double>::quiet_NaN();  // not recorded
+  plan.stats->threads.reset();
+  const json stats = json::parse(planToJson(plan))["stats"];
+  for (const char* key : {"cost", "coarse_cost", "terms", "chosen", "coarse_seconds", "refine_seconds",
+                          "total_seconds", "rollout_mass_steps", "seed", "systems", "refine_systems",
+                          "validation_systems", "version", "warnings", "sequences", "memory", "replan"}) {
+    EXPECT_TRUE(stats.contains(key)) << key;
+  }
+  EXPECT_FALSE(stats.contains("threads"));
+  EXPECT_TRUE(stats["coarse_seconds"].is_null());
+  EXPECT_EQ(stats["terms"]["total"], 0.1 + 0.2 + 0.3 + 0.4 + 0.5);
+  EXPECT_EQ(stats["sequences"][1]["refine"]["termination"], "paused");
+  EXPECT_EQ(stats["sequences"][1]["refine"]["seconds"], 2.0);
+  EXPECT_EQ(stats["sequences"][1]["validation"]["kept_iteration"], 2);
+  EXPECT_EQ(stats["sequences"][0]["mppi"]["mean_cost"][1], json());
+  EXPECT_FALSE(stats["sequences"][0].contains("validation"));
+}
+
+// Stats are informational: what another writer left out or typed otherwise reads as absent.
+TEST(PlanFile, ForeignStatsReadAsAbsent) {
+  json text = basePlan();
+  text["stats"] = json::parse(R"({"cost": "low", "sequences": [{"index": 3, "mppi": {"best_cost": [1, "x"]}}],
+                                 "extra": true})");
+  const Plan plan = parsePlan(text.dump());
+  ASSERT_TRUE(plan.stats.has_value());
+  EXPECT_TRUE(std::isnan(plan.stats->cost));
+  EXPECT_EQ(plan.stats->chosen, -1);
+  ASSERT_EQ(plan.stats->sequences.size(), 1U);
+  EXPECT_EQ(plan.stats->sequences[0].index, 3);
+  ASSERT_TRUE(plan.stats->sequences[0].mppi.has_value());
+  ASSERT_EQ(plan.stats->sequences[0].mppi->best_cost.size(), 2U);
+  EXPECT_TRUE(std::isnan(plan.stats->sequences[0].mppi->best_cost[1]));
+  text["stats"] = 5;
+  EXPECT_FALSE(parsePlan(text.dump()).stats.has_value());
 }
 
 TEST(PlanFile, ThetaFollowsStepGripperChannelPieceOrder) {

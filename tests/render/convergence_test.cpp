@@ -86,13 +86,16 @@ Plan* Convergence::warm_ = nullptr;
 Plan* Convergence::zero_ = nullptr;
 
 TEST_F(Convergence, TheSmallPlansHaveTheRecordsDrawn) {
-  const json warm = json::parse(warm_->stats_json);
-  ASSERT_EQ(warm["sequences"].size(), 2U);
-  for (const json& s : warm["sequences"]) EXPECT_EQ(s["mppi"]["best_cost"].size(), 4U);
-  const json zero = json::parse(zero_->stats_json);
-  for (const json& s : zero["sequences"]) {
-    EXPECT_FALSE(s.contains("mppi"));
-    EXPECT_TRUE(s.contains("refine"));
+  ASSERT_TRUE(warm_->stats.has_value());
+  ASSERT_EQ(warm_->stats->sequences.size(), 2U);
+  for (const SequenceStats& s : warm_->stats->sequences) {
+    ASSERT_TRUE(s.mppi.has_value());
+    EXPECT_EQ(s.mppi->best_cost.size(), 4U);
+  }
+  ASSERT_TRUE(zero_->stats.has_value());
+  for (const SequenceStats& s : zero_->stats->sequences) {
+    EXPECT_FALSE(s.mppi.has_value());
+    EXPECT_TRUE(s.refine.has_value());
   }
 }
 
@@ -177,10 +180,8 @@ TEST_F(Convergence, PlansWithoutRecordsAreInputErrors) {
   EXPECT_THROW((void)renderConvergence(warm, &none, options, RenderFormat::kPng), InputError);
 
   // An interrupted plan: records without a refinement still draw.
-  json stats = json::parse(warm_->stats_json);
-  for (json& s : stats["sequences"]) s.erase("refine");
   Plan interrupted = *warm_;
-  interrupted.stats_json = stats.dump();
+  for (SequenceStats& s : interrupted.stats->sequences) s.refine.reset();
   const ConvergenceSource partial{&interrupted, "partial.json", ""};
   EXPECT_FALSE(renderConvergence(partial, nullptr, options, RenderFormat::kPng).empty());
   // ... but it cannot be the plan compared with.

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/planner/planner.hpp"
@@ -13,6 +14,57 @@
 namespace dloplan {
 
 struct Task;
+
+// What the planner records of one sequence it searched (a plan's "stats.sequences").
+struct SequenceStats {
+  int index = 0;  // into the task's list of sequences
+  GraspSequence sequence;
+  double initial_cost = 0.0;                 // of the starting control
+  double cost = 0.0;                         // after the last stage run on it
+  std::optional<MppiSummary> mppi;           // when MPPI ran on it
+  std::optional<GaussNewtonSummary> refine;  // when Gauss–Newton ran on it (linear_solver_seconds
+                                             // is not written)
+  std::optional<double> validation_cost;     // on the held-out systems
+  // With early stopping (more than one entry): the held-out cost of every iterate, and the
+  // one kept.
+  std::vector<double> validation_costs;
+  int kept_iteration = 0;
+};
+
+// What `dloplan replan` adds (a plan's "stats.replan", docs/files.md).
+struct ReplanStats {
+  int after = 0;  // steps of the earlier plan that had run
+  bool search = false;
+  bool flipped = false;                   // the observation was listed from the rope's other end
+  std::string velocity;                   // "at rest" or "from the earlier frame"
+  double observed_rms_to_expected = 0.0;  // m
+  double perturbation_std = 0.0;          // rad, of the ensemble around the observation
+};
+
+// The planner's record in a plan file ("stats", docs/files.md): costs after each stage, the
+// solvers' summaries, timings, the systems and the memory. Times are NaN where not recorded
+// (--reproducible) and are written as null, as are costs that are not finite.
+struct PlanStats {
+  double cost = 0.0;                  // of the plan
+  std::optional<double> coarse_cost;  // MPPI's, when it ran on the chosen sequence
+  std::optional<CostTerms> terms;     // Gauss–Newton's final terms, when it refined the chosen one
+  int chosen = -1;                    // index of the chosen sequence in the task's list
+  double coarse_seconds = 0.0;
+  double refine_seconds = 0.0;
+  double total_seconds = 0.0;
+  double rollout_mass_steps = 0.0;
+  std::optional<int> threads;  // left out with --reproducible
+  std::uint64_t seed = 0;
+  int systems = 0;
+  int refine_systems = 0;
+  int validation_systems = 0;
+  std::string version;
+  std::vector<std::string> warnings;
+  std::vector<SequenceStats> sequences;            // the sequences searched, in task order
+  std::optional<double> memory_estimate_bytes;     // null with --reproducible
+  std::optional<std::uint64_t> memory_peak_bytes;  // null with --reproducible or unmeasured
+  std::optional<ReplanStats> replan;
+};
 
 // A plan: the grasp sequence and the piecewise-cubic controls of every gripper
 // (docs/files.md). `theta` is in ControlSchedule order.
@@ -23,7 +75,7 @@ struct Plan {
   std::optional<double> settle;  // absent: the task's grasps.settle
   Eigen::VectorXd theta;
   bool complete = true;
-  std::string stats_json = "{}";  // costs, timings, summaries: written as given
+  std::optional<PlanStats> stats;  // the planner's record; absent in a plan written by hand
 
   // The schedule to run this plan under `task` (its dt and rod); throws InputError when
   // the plan does not fit the task (grasp points outside the rod, duration not a whole
@@ -43,8 +95,13 @@ struct PlanMemory {
 Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threads, bool reproducible = false,
               const PlanMemory& memory = {});
 
+// Reads a plan file. Its "stats" are informational: a field there that is missing or not of
+// its type reads as absent (NaN, empty), never as an error; an empty or absent "stats" reads
+// as none.
 Plan parsePlan(std::string_view json_text);
 Plan loadPlan(const std::filesystem::path& path);
 std::string planToJson(const Plan& plan);
+// The "stats" object of a plan file, as JSON text (`{}` for none), e.g. for Python's dict.
+std::string planStatsToJson(const std::optional<PlanStats>& stats);
 
 }  // namespace dloplan
