@@ -342,7 +342,7 @@ int runReplan(const ReplanArgs& args) {
   checkRenderPath(args.render, args.output, {args.task, args.plan, args.observed});
   auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
   if (args.seed) task.robust.seed = *args.seed;
-  if (args.perturbation_std && !(*args.perturbation_std >= 0.0 && *args.perturbation_std <= M_PI)) {
+  if (args.perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*args.perturbation_std)) {
     throw InputError("--perturbation-std",
                      fmt::format("must be between 0 and π rad, got {}", *args.perturbation_std));
   }
@@ -499,11 +499,11 @@ int runEvaluate(const EvaluateArgs& args) {
   if (args.systems < 1 || args.systems > 100000) {
     throw InputError("--systems", fmt::format("must be between 1 and 100000, got {}", args.systems));
   }
-  if (args.perturbation_std && !(*args.perturbation_std >= 0.0 && *args.perturbation_std <= M_PI)) {
+  if (args.perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*args.perturbation_std)) {
     throw InputError("--perturbation-std",
                      fmt::format("must be between 0 and pi rad, got {}", *args.perturbation_std));
   }
-  if (args.material_std && !(*args.material_std >= 0.0 && *args.material_std <= 2.0)) {
+  if (args.material_std && !EnsembleOptions::kMaterialStdRange.contains(*args.material_std)) {
     throw InputError("--material-std", fmt::format("must be between 0 and 2, got {}", *args.material_std));
   }
   if (!(args.tolerance > 0.0) || !std::isfinite(args.tolerance)) {

@@ -438,9 +438,9 @@ PYBIND11_MODULE(_core, m) {
          std::optional<double> material_std, double tolerance, std::optional<int> threads) {
         checkThreads(threads);
         if (systems < 1 || systems > 100000) throw InputError("systems", "must be between 1 and 100000");
-        if (perturbation_std && !(*perturbation_std >= 0.0 && *perturbation_std <= M_PI))
+        if (perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*perturbation_std))
           throw InputError("perturbation_std", "must be between 0 and pi rad");
-        if (material_std && !(*material_std >= 0.0 && *material_std <= 2.0))
+        if (material_std && !EnsembleOptions::kMaterialStdRange.contains(*material_std))
           throw InputError("material_std", "must be between 0 and 2");
         if (!(tolerance > 0.0) || !std::isfinite(tolerance))
           throw InputError("tolerance", "must be a positive distance in m");

@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "dloplan/common/range.hpp"
 #include "dloplan/control/schedule.hpp"
 
 namespace dloplan::detail {
@@ -44,6 +45,12 @@ class ObjectReader {
   double number(std::string_view key, double fallback, double min, double max);
   double positiveNumber(std::string_view key, double fallback);
   int integer(std::string_view key, int fallback, int min, int max);
+  double number(std::string_view key, double fallback, Range<double> range) {
+    return number(key, fallback, range.min, range.max);
+  }
+  int integer(std::string_view key, int fallback, Range<int> range) {
+    return integer(key, fallback, range.min, range.max);
+  }
   std::string string(std::string_view key, std::string fallback);
   bool boolean(std::string_view key, bool fallback);
   void finish() const;

@@ -202,8 +202,8 @@ void readModel(ObjectReader& top, Task& task) {
   task.model.damping = abstracted.number("damping", task.model.damping, 0.0, kInf);
   task.model.implicit.tolerance =
       abstracted.positiveNumber("newton_tolerance", task.model.implicit.tolerance);
-  task.model.implicit.max_iterations =
-      abstracted.integer("newton_max_iterations", task.model.implicit.max_iterations, 1, 10000);
+  task.model.implicit.max_iterations = abstracted.integer(
+      "newton_max_iterations", task.model.implicit.max_iterations, ImplicitEulerOptions::kMaxIterationsRange);
   abstracted.finish();
   if (task.model.kind == ModelKind::kFull) {
     task.warnings.push_back(
@@ -295,32 +295,36 @@ Task parseTask(std::string_view json_text) {
 
   const json* robust_value = top.find("robust");
   ObjectReader robust(robust_value != nullptr ? *robust_value : kEmpty, "robust");
-  task.robust.systems = robust.integer("systems", task.robust.systems, 1, 4096);
-  task.robust.perturbation_std = robust.number("perturbation_std", task.robust.perturbation_std, 0.0, M_PI);
+  task.robust.systems = robust.integer("systems", task.robust.systems, EnsembleOptions::kSystemsRange);
+  task.robust.perturbation_std =
+      robust.number("perturbation_std", task.robust.perturbation_std, EnsembleOptions::kPerturbationStdRange);
   const double seed = robust.number("seed", 1.0, 0.0, 9007199254740992.0);
   if (seed != std::floor(seed))
     throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
   task.robust.seed = static_cast<std::uint64_t>(seed);
   // One std for both parameters, or each its own (the latter win).
-  const double material_std = robust.number("material_std", task.robust.bending_std, 0.0, 2.0);
-  task.robust.bending_std = robust.number("bending_std", material_std, 0.0, 2.0);
-  task.robust.friction_std = robust.number("friction_std", material_std, 0.0, 2.0);
+  constexpr Range<double> kMaterialStd = EnsembleOptions::kMaterialStdRange;
+  const double material_std = robust.number("material_std", task.robust.bending_std, kMaterialStd);
+  task.robust.bending_std = robust.number("bending_std", material_std, kMaterialStd);
+  task.robust.friction_std = robust.number("friction_std", material_std, kMaterialStd);
   task.robust.placement =
       readPlacement(robust.string("placement", toString(task.robust.placement)), "robust.placement");
-  task.refine_systems = robust.integer("refine_systems", task.robust.systems, 1, 4096);
+  task.refine_systems = robust.integer("refine_systems", task.robust.systems, EnsembleOptions::kSystemsRange);
   if (task.refine_systems < task.robust.systems) {
     throw InputError("robust.refine_systems",
                      fmt::format("must be at least robust.systems ({}): the refinement's systems include the "
                                  "coarse search's, got {}",
                                  task.robust.systems, task.refine_systems));
   }
-  task.validation_systems = robust.integer("validation_systems", task.validation_systems, 0, 4096);
+  task.validation_systems =
+      robust.integer("validation_systems", task.validation_systems, 0, EnsembleOptions::kSystemsRange.max);
   robust.finish();
 
   const json* mppi_value = top.find("mppi");
   ObjectReader mppi(mppi_value != nullptr ? *mppi_value : kEmpty, "mppi");
-  task.mppi.samples = mppi.integer("samples", task.mppi.samples, 1, 1 << 16);
-  task.mppi.iterations = mppi.integer("iterations", abstracted ? 0 : task.mppi.iterations, 0, 1000000);
+  task.mppi.samples = mppi.integer("samples", task.mppi.samples, MppiOptions::kSamplesRange);
+  task.mppi.iterations =
+      mppi.integer("iterations", abstracted ? 0 : task.mppi.iterations, MppiOptions::kIterationsRange);
   if (abstracted && task.mppi.iterations > 0) {
     throw InputError("mppi.iterations",
                      fmt::format("the abstracted model has no coarse search (the batched MPPI kernel "
@@ -328,10 +332,11 @@ Task parseTask(std::string_view json_text) {
                                  "control, got {}",
                                  task.mppi.iterations));
   }
-  task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, 0.0, kInf);
+  task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, MppiOptions::kSigmaRange);
   task.mppi.lambda = mppi.positiveNumber("lambda", task.mppi.lambda);
-  task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, 1e-6, 1.0);
-  task.mppi.prune_rounds = mppi.integer("prune_rounds", task.mppi.prune_rounds, 1, 20);
+  task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, MppiOptions::kPruneKeepRange);
+  task.mppi.prune_rounds =
+      mppi.integer("prune_rounds", task.mppi.prune_rounds, MppiOptions::kPruneRoundsRange);
   mppi.finish();
 
   const json* weights_value = top.find("weights");
@@ -348,12 +353,16 @@ Task parseTask(std::string_view json_text) {
   ObjectReader refine(refine_value != nullptr ? *refine_value : kEmpty, "refine");
   task.refine.gradient_tolerance =
       refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
-  task.refine.function_tolerance =
-      refine.number("function_tolerance", task.refine.function_tolerance, 0.0, 1.0);
-  task.refine.function_window = refine.integer("function_window", task.refine.function_window, 1, 1000000);
-  task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
-  task.screening.candidates = refine.integer("candidates", task.screening.candidates, 1, 1000000);
-  task.screening.iterations = refine.integer("screen_iterations", task.screening.iterations, 0, 1000000);
+  task.refine.function_tolerance = refine.number("function_tolerance", task.refine.function_tolerance,
+                                                 GaussNewtonOptions::kFunctionToleranceRange);
+  task.refine.function_window = refine.integer("function_window", task.refine.function_window,
+                                               GaussNewtonOptions::kFunctionWindowRange);
+  task.refine.max_iterations =
+      refine.integer("max_iterations", task.refine.max_iterations, GaussNewtonOptions::kMaxIterationsRange);
+  task.screening.candidates =
+      refine.integer("candidates", task.screening.candidates, CandidateScreening::kCandidatesRange);
+  task.screening.iterations =
+      refine.integer("screen_iterations", task.screening.iterations, CandidateScreening::kIterationsRange);
   task.early_stopping = refine.boolean("early_stopping", task.early_stopping);
   refine.finish();
   readLimits(top, task);

@@ -67,12 +67,15 @@ const char* toString(StepStatus status) {
 }
 
 bool ImplicitEulerOptions::isValid(std::string* error) const {
-  const auto fail = [&](const char* field, const char* what) {
+  const auto fail = [&](const char* field, const std::string& what) {
     if (error != nullptr) *error = fmt::format("{}: {}", field, what);
     return false;
   };
   if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return fail("tolerance", "must be positive");
-  if (max_iterations < 1) return fail("max_iterations", "must be at least 1");
+  if (!kMaxIterationsRange.contains(max_iterations)) {
+    return fail("max_iterations",
+                fmt::format("must be between {} and {}", kMaxIterationsRange.min, kMaxIterationsRange.max));
+  }
   if (max_line_search < 1) return fail("max_line_search", "must be at least 1");
   return true;
 }

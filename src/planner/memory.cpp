@@ -2,12 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
 #include "mppi/rollout_kernel.hpp"
+#include "refine/derivative_rows.hpp"
 
 namespace dloplan {
 
@@ -18,6 +20,24 @@ namespace {
 constexpr double kProgramBytes = 16.0 * 1024 * 1024;
 // A number in the plan's JSON: nlohmann's DOM node plus its text.
 constexpr double kJsonNumberBytes = 64.0;
+// MPPI's samples of one iteration, per coefficient: the noise (double) and the candidates
+// the batched rollout takes (BatchRollout::evaluate's float matrix).
+constexpr double kSampleBytes = sizeof(double) + sizeof(Eigen::MatrixXf::Scalar);
+// Per system and mass, the batched rollout's initial state and shape; per lane and mass of a
+// thread's block, its float state and scratch (measured, docs/results.md).
+constexpr double kSystemBytesPerMass = 16.0;
+constexpr double kLaneBytesPerMass = 64.0;
+// Doubles of the derivative pass's rows and of the per-system Hessians.
+constexpr double kDouble = sizeof(double);
+// Gauss–Newton's own P × P matrices (its Hessian, the damped system, its factorization and the
+// sum over systems); the screening keeps one more (a second solver beside the best).
+constexpr double kSolverMatrices = 4.0;
+// Numbers in a plan's record (PlanStats, io/plan.hpp): per sequence searched, per MPPI
+// iteration (best_cost, mean_cost, effective_samples) and per Gauss–Newton iteration (a
+// GaussNewtonIteration's fields).
+constexpr double kRecordNumbersPerSequence = 20.0;
+constexpr double kRecordNumbersPerMppiIteration = 3.0;
+constexpr double kRecordNumbersPerRefineIteration = 7.0;
 
 }  // namespace
 
@@ -70,27 +90,30 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   MemoryEstimate e;
   if (coarse) {
     // The noise (double) and the candidates (float) of one iteration; the kernel's lanes.
-    e.parts.push_back({"MPPI samples", "mppi.samples", params * samples * 12.0});
-    e.parts.push_back(
-        {"batched rollouts", "robust.systems", systems * n * 16.0 + threads * kernel::kLanes * n * 64.0});
+    e.parts.push_back({"MPPI samples", "mppi.samples", params * samples * kSampleBytes});
+    e.parts.push_back({"batched rollouts", "robust.systems",
+                       systems * n * kSystemBytesPerMass + threads * kernel::kLanes * n * kLaneBytesPerMass});
   }
   // Per system a Hessian (kept until they are summed in a fixed order); per thread the
-  // sensitivities (x, v, now and next), the rank-update rows (16 steps of 3N rows, 4N more at
-  // the end) and the accumulating Hessian; Gauss-Newton's own Hessian, damped system and
-  // factorization.
+  // sensitivities and the rank-update rows (derivative_rows.hpp) and the accumulating Hessian;
+  // Gauss-Newton's own matrices.
+  const int masses = static_cast<int>(task.nominal.cols());
+  const double rows = detail::sensitivityRows(masses) + detail::rankUpdateRows(masses);
   e.parts.push_back({"Gauss-Newton Hessians (one per system)",
                      task.refine_systems > task.ensemble.systems ? "robust.refine_systems" : "robust.systems",
-                     refine_systems * params * params * 8.0});
-  e.parts.push_back({"sensitivities", "rod.num_masses",
-                     threads * (params * params + (8.0 * n + 16.0 * 3.0 * n + 4.0 * n) * params) * 8.0 +
-                         (screened > 1.0 ? 5.0 : 4.0) * params * params * 8.0});
+                     refine_systems * params * params * kDouble});
+  e.parts.push_back(
+      {"sensitivities", "rod.num_masses",
+       threads * (params * params + rows * params) * kDouble +
+           (screened > 1.0 ? kSolverMatrices + 1.0 : kSolverMatrices) * params * params * kDouble});
   // Every sequence's record: its control, MPPI's per-iteration costs and, where refined, the
   // refiner's iterations, in memory and as JSON.
-  const double record_numbers = sequences * (3.0 * options.mppi.iterations + 20.0) +
-                                refined * gn_iterations * 7.0 +
-                                std::max(0.0, screened - 1.0) * options.screening.iterations * 7.0;
+  const double record_numbers =
+      sequences * (kRecordNumbersPerMppiIteration * options.mppi.iterations + kRecordNumbersPerSequence) +
+      refined * gn_iterations * kRecordNumbersPerRefineIteration +
+      std::max(0.0, screened - 1.0) * options.screening.iterations * kRecordNumbersPerRefineIteration;
   e.parts.push_back({"record of every sequence searched", "grasps.sequence_length",
-                     sequences * params * 8.0 + record_numbers * kJsonNumberBytes * 2.0});
+                     sequences * params * kDouble + record_numbers * kJsonNumberBytes * 2.0});
   e.bytes = kProgramBytes;
   for (const auto& part : e.parts) e.bytes += part.bytes;
   return e;

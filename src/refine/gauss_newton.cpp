@@ -15,16 +15,21 @@
 namespace dloplan {
 
 bool GaussNewtonOptions::isValid(std::string* error) const {
-  const auto fail = [&](const char* field, const char* what) {
+  const auto fail = [&](const char* field, const std::string& what) {
     if (error != nullptr) *error = fmt::format("{}: {}", field, what);
     return false;
   };
+  const auto outside = [](const auto& range) {
+    return fmt::format("must be between {} and {}", range.min, range.max);
+  };
   if (!(gradient_tolerance > 0.0)) return fail("gradient_tolerance", "must be positive");
-  if (max_iterations < 0) return fail("max_iterations", "must be zero or more");
-  if (!(function_tolerance >= 0.0 && function_tolerance <= 1.0)) {
-    return fail("function_tolerance", "must be between 0 and 1");
+  if (!kMaxIterationsRange.contains(max_iterations))
+    return fail("max_iterations", outside(kMaxIterationsRange));
+  if (!kFunctionToleranceRange.contains(function_tolerance)) {
+    return fail("function_tolerance", outside(kFunctionToleranceRange));
   }
-  if (function_window < 1) return fail("function_window", "must be at least 1");
+  if (!kFunctionWindowRange.contains(function_window))
+    return fail("function_window", outside(kFunctionWindowRange));
   if (!(initial_damping > 0.0) || !(max_damping > initial_damping)) {
     return fail("initial_damping", "must be positive and below max_damping");
   }

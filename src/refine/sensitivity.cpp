@@ -5,6 +5,7 @@
 
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
+#include "refine/derivative_rows.hpp"
 
 namespace dloplan {
 
@@ -110,8 +111,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
 
   SystemDerivatives out;
   out.gradient = Eigen::VectorXd::Zero(params);
-  constexpr int kStepsPerFlush = 16;
-  HessianAccumulator hessian(kStepsPerFlush * (m + n) + 2 * m, params);
+  HessianAccumulator hessian(detail::rankUpdateRows(n), params);
   const bool with_running = c_vel > 0.0 || c_acc > 0.0;
 
   RowMatrix sx = RowMatrix::Zero(m, params);

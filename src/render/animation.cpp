@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <string_view>
 
 #include "dloplan/common/error.hpp"
@@ -13,10 +14,13 @@
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "palette.hpp"
 
 namespace dloplan {
 
 namespace {
+
+namespace palette = render_detail::palette;
 
 // Positions are written as whole multiples of this (0.1 mm): far below what a screen shows,
 // and small integers keep the file small.
@@ -145,13 +149,13 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   const nominal = systems[0];
   const perturbed = systems.length - 1;
 
-  const COLOURS = { initial: "#ababab", target: "#0072b2", rope: "#1e1e1e", ensemble: "#3a3a3a", camera: "#c51b7d" };
+  const COLOURS = @COLOURS@;
   const L = D.labels || {};
   // The camera's observations (closed-loop runs only), each shown until the next is taken.
   const observations = (D.observations || []).map(function (o) {
     return { time: o.step * D.dt, count: o.points, x: Float64Array.from(o.x) };
   });
-  const STEP_COLOURS = ["#e69f00", "#009e73", "#d55e00", "#cc79a7", "#9467bd", "#8c564b", "#bcbd22", "#17becf"];
+  const STEP_COLOURS = @STEP_COLOURS@;
   function stepColour(k) { return STEP_COLOURS[k % STEP_COLOURS.length]; }
 
   const $ = function (id) { return document.getElementById(id); };
@@ -524,6 +528,30 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
 </html>
 )DLOPLAN";
 
+// The page's tail with the palette's colours in place of its @COLOURS@ and @STEP_COLOURS@.
+const std::string& pageTail() {
+  static const std::string tail = [] {
+    using palette::css;
+    std::string steps;
+    for (const unsigned c : palette::kSteps)
+      steps += fmt::format("{}\"{}\"", steps.empty() ? "" : ", ", css(c));
+    const std::string colours =
+        fmt::format("{{ initial: \"{}\", target: \"{}\", rope: \"{}\", ensemble: \"{}\", camera: \"{}\" }}",
+                    css(palette::kInitial), css(palette::kTarget), css(palette::kInk),
+                    css(palette::kEnsemble), css(palette::kCamera));
+    std::string text(kPageTail);
+    const auto put = [&text](std::string_view marker, const std::string& value) {
+      const std::size_t at = text.find(marker);
+      DLOPLAN_ASSERT(at != std::string::npos, "the page has the palette's marker");
+      text.replace(at, marker.size(), value);
+    };
+    put("@COLOURS@", colours);
+    put("@STEP_COLOURS@", "[" + steps + "]");
+    return text;
+  }();
+  return tail;
+}
+
 }  // namespace
 
 void checkAnimationOptions(const AnimationOptions& options) {
@@ -613,10 +641,11 @@ std::string animationHtml(const Animation& a) {
   }
   std::string out;
   const std::string json = scriptSafe(data.dump());
-  out.reserve(kPageHead.size() + json.size() + kPageTail.size());
+  const std::string& tail = pageTail();
+  out.reserve(kPageHead.size() + json.size() + tail.size());
   out += kPageHead;
   out += json;
-  out += kPageTail;
+  out += tail;
   return out;
 }
 

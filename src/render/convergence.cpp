@@ -14,6 +14,7 @@
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/atomic_file.hpp"
 #include "dloplan/io/plan.hpp"
+#include "palette.hpp"
 
 namespace dloplan {
 
@@ -107,12 +108,12 @@ Records readRecords(const ConvergenceSource& source) {
 
 // ---- drawing ----------------------------------------------------------------------------
 
-constexpr Rgb kInk = hex(0x1E1E1E);
+constexpr Rgb kInk = hex(palette::kInk);
 constexpr Rgb kOtherColour = hex(0x9A9A9A);
-constexpr Rgb kMppiColour = hex(0xE69F00);
-constexpr Rgb kRefineColour = hex(0x0072B2);
-constexpr Rgb kCompareColour = hex(0x009E73);
-constexpr Rgb kGridColour = hex(0xE4E4E4);
+constexpr Rgb kMppiColour = hex(palette::kOrange);
+constexpr Rgb kRefineColour = hex(palette::kBlue);
+constexpr Rgb kCompareColour = hex(palette::kGreen);
+constexpr Rgb kGridColour = hex(palette::kGrid);
 constexpr Rgb kMinorGridColour = hex(0xF2F2F2);
 constexpr Rgb kSwitchColour = hex(0x6A6A6A);
 

@@ -19,6 +19,7 @@
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "palette.hpp"
 
 namespace dloplan {
 
@@ -160,16 +161,13 @@ Scene buildScene(const Task& task, const Plan& plan) {
 
 // ---- drawing ----------------------------------------------------------------------------
 
-constexpr Rgb kInitialColour = hex(0xABABAB);
-constexpr Rgb kTargetColour = hex(0x0072B2);
-constexpr Rgb kFinalColour = hex(0x1E1E1E);
-constexpr Rgb kEnsembleColour = hex(0x3A3A3A);
-constexpr Rgb kGhostColour = hex(0x5A5A5A);
-// Okabe–Ito and friends, without the target's blue.
-constexpr std::array<Rgb, 8> kStepColours{hex(0xE69F00), hex(0x009E73), hex(0xD55E00), hex(0xCC79A7),
-                                          hex(0x9467BD), hex(0x8C564B), hex(0xBCBD22), hex(0x17BECF)};
+constexpr Rgb kInitialColour = hex(palette::kInitial);
+constexpr Rgb kTargetColour = hex(palette::kTarget);
+constexpr Rgb kFinalColour = hex(palette::kInk);
+constexpr Rgb kEnsembleColour = hex(palette::kEnsemble);
+constexpr Rgb kGhostColour = hex(palette::kGhost);
 Rgb stepColour(int k) {
-  return kStepColours[static_cast<std::size_t>(k) % kStepColours.size()];
+  return hex(palette::kSteps[static_cast<std::size_t>(k) % palette::kSteps.size()]);
 }
 
 // World (m, y up) → device (px, y down), uniform scale.

@@ -6,6 +6,7 @@
 
 #include "cairo_picture.hpp"
 #include "dloplan/io/atomic_file.hpp"
+#include "palette.hpp"
 
 namespace dloplan {
 
@@ -13,10 +14,11 @@ using namespace render_detail;
 
 namespace {
 
-constexpr Rgb kInk = hex(0x1E1E1E);
-constexpr Rgb kGrid = hex(0xE4E4E4);
+constexpr Rgb kInk = hex(palette::kInk);
+constexpr Rgb kGrid = hex(palette::kGrid);
 // Okabe–Ito: the first curve blue, a compared one orange, then green and vermilion.
-constexpr std::array<Rgb, 4> kCurveColours = {hex(0x0072B2), hex(0xE69F00), hex(0x009E73), hex(0xD55E00)};
+constexpr std::array<Rgb, 4> kCurveColours = {hex(palette::kBlue), hex(palette::kOrange),
+                                              hex(palette::kGreen), hex(palette::kVermilion)};
 
 struct Panel {
   double x0, y0, x1, y1;  // frame, px

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dloplan/common/band_cholesky.hpp"
+#include "dloplan/common/range.hpp"
 #include "dloplan/model/forces.hpp"
 #include "dloplan/model/rod.hpp"
 #include "dloplan/model/step.hpp"
@@ -31,6 +32,10 @@ struct ImplicitEulerOptions {
   double tolerance = 1e-9;
   int max_iterations = 50;
   int max_line_search = 40;  // halvings of the step
+
+  // The range isValid checks (and the task file's abstracted.newton_max_iterations); the
+  // tolerance is positive, max_line_search at least 1.
+  static constexpr Range<int> kMaxIterationsRange{1, 10000};
 
   bool isValid(std::string* error) const;
 };

@@ -1,5 +1,7 @@
 #pragma once
 
+#include "dloplan/common/range.hpp"
+
 namespace dloplan {
 
 // MPPI coarse search settings (paper Table I; σ in our units, docs/mppi.md).
@@ -13,6 +15,13 @@ struct MppiOptions {
   // `prune_keep` fraction of the sequences goes on. prune_keep = 1 searches exhaustively.
   double prune_keep = 1.0;
   int prune_rounds = 3;
+
+  // Valid ranges (the task file's mppi.*); lambda is positive.
+  static constexpr Range<int> kSamplesRange{1, 1 << 16};
+  static constexpr Range<int> kIterationsRange{0, 1000000};
+  static constexpr Range<double> kSigmaRange = atLeast(0.0);
+  static constexpr Range<double> kPruneKeepRange{1e-6, 1.0};
+  static constexpr Range<int> kPruneRoundsRange{1, 20};
 };
 
 }  // namespace dloplan

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "dloplan/common/range.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/model/rod.hpp"
@@ -70,6 +71,10 @@ struct PlanningTask {
 struct CandidateScreening {
   int candidates = 5;
   int iterations = 10;
+
+  // Valid ranges (the task file's refine.candidates and refine.screen_iterations).
+  static constexpr Range<int> kCandidatesRange{1, 1000000};
+  static constexpr Range<int> kIterationsRange{0, 1000000};
 };
 
 struct PlannerOptions {

@@ -2,9 +2,11 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <numbers>
 #include <utility>
 #include <vector>
 
+#include "dloplan/common/range.hpp"
 #include "dloplan/model/rod.hpp"
 
 namespace dloplan {
@@ -30,6 +32,11 @@ struct EnsembleOptions {
   double bending_std = 0.2;   // s of α's factor (about ±20 % at 1σ); 0: the paper's ensemble
   double friction_std = 0.2;  // s of μ's factor
   Placement placement = Placement::kRigidFit;  // kFromStart: the paper's
+
+  // Valid ranges (the task file's robust.*, evaluate's options).
+  static constexpr Range<int> kSystemsRange{1, 4096};
+  static constexpr Range<double> kPerturbationStdRange{0.0, std::numbers::pi};  // rad
+  static constexpr Range<double> kMaterialStdRange{0.0, 2.0};                   // bending_std, friction_std
 };
 
 // Which random draws a set of systems uses. Optimization, validation (held-out systems the

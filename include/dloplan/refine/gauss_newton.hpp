@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "dloplan/common/range.hpp"
 #include "dloplan/problem/robust_problem.hpp"
 #include "dloplan/refine/sensitivity.hpp"
 
@@ -29,6 +30,12 @@ struct GaussNewtonOptions {
   double time_limit_seconds = std::numeric_limits<double>::infinity();
   int threads = 0;                               // 0: OpenMP's default
   const std::atomic<bool>* interrupt = nullptr;  // set to stop at the next check
+
+  // The ranges isValid checks (and the task file's refine.* fields); gradient_tolerance is
+  // positive.
+  static constexpr Range<double> kFunctionToleranceRange{0.0, 1.0};
+  static constexpr Range<int> kFunctionWindowRange{1, 1000000};
+  static constexpr Range<int> kMaxIterationsRange{0, 1000000};
 
   // Returns false and sets `error` (naming the field) when an option is out of range.
   bool isValid(std::string* error) const;
