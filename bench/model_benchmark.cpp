@@ -88,7 +88,7 @@ void BM_NominalRollout(benchmark::State& state) {
   const double dt = 1e-3;
   const SymplecticEuler integrator(dt);
   const GraspSequence sequence{{{scaledPoint(0, n)}}, {{scaledPoint(18, n)}}, {{scaledPoint(6, n)}}};
-  const ControlSchedule schedule(sequence, 1.0, sTask().grasps.pieces, dt);
+  const ControlSchedule schedule(sequence, 1.0, sTask().pieces, dt);
   // Small, so the rope slides but stays well inside the stable regime.
   const Eigen::VectorXd theta = Eigen::VectorXd::Constant(schedule.parameterCount(), 0.01);
 

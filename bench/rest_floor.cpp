@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
     const dloplan::Task task = dloplan::loadTask(path);
     const Eigen::Matrix2Xd target = dloplan::nominalShape(task.target, task.rest_length);
     for (const double sigma : sigmas) {
-      dloplan::EnsembleOptions options = task.robust;
+      dloplan::EnsembleOptions options = task.ensemble;
       options.perturbation_std = sigma;
       const double w = task.weights.goal;
       const Floor fit = floorOf(task.nominal, w, options, dloplan::Placement::kRigidFit, samples);

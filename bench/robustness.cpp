@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
       row.nominal = task.weights.goal * (r.final_state.x - task.target).squaredNorm();
 
       EvaluationOptions held_out;
-      held_out.systems = task.robust;
+      held_out.systems = task.ensemble;
       held_out.systems.systems = 32;
       held_out.systems.perturbation_std = 0.2;
       held_out.systems.bending_std = held_out.systems.friction_std = 0.2;

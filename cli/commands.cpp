@@ -323,7 +323,7 @@ int runPlan(const PlanArgs& args) {
   refuseOverwritingInput(args.output, {args.task});
   checkRenderPath(args.render, args.output, {args.task});
   Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
-  if (args.seed) task.robust.seed = *args.seed;
+  if (args.seed) task.ensemble.seed = *args.seed;
   printWarnings(task, args.task, args.quiet);
   const PlannerRun run{args.task,       args.output, args.render,      args.threads,
                        args.time_limit, args.quiet,  args.reproducible};
@@ -341,7 +341,7 @@ int runReplan(const ReplanArgs& args) {
   }
   checkRenderPath(args.render, args.output, {args.task, args.plan, args.observed});
   auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
-  if (args.seed) task.robust.seed = *args.seed;
+  if (args.seed) task.ensemble.seed = *args.seed;
   if (args.perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*args.perturbation_std)) {
     throw InputError("--perturbation-std",
                      fmt::format("must be between 0 and π rad, got {}", *args.perturbation_std));
@@ -527,7 +527,7 @@ int runEvaluate(const EvaluateArgs& args) {
   EvaluationReport report;
   report.dt = task.dt;
   EvaluationOptions& options = report.options;
-  options.systems = task.robust;
+  options.systems = task.ensemble;
   options.systems.systems = args.systems;
   if (args.seed) options.systems.seed = *args.seed;
   if (args.perturbation_std) options.systems.perturbation_std = *args.perturbation_std;

@@ -198,7 +198,7 @@ std::shared_ptr<const PyTask> withSeed(const std::shared_ptr<const PyTask>& task
                                        std::optional<std::uint64_t> seed) {
   if (!seed) return task;
   auto copy = std::make_shared<PyTask>(*task);
-  copy->task.robust.seed = *seed;
+  copy->task.ensemble.seed = *seed;
   return copy;
 }
 
@@ -448,7 +448,7 @@ PYBIND11_MODULE(_core, m) {
         const ControlSchedule schedule = scheduleOf(*task, plan);
         EvaluationReport report;
         report.dt = t.dt;
-        report.options.systems = t.robust;
+        report.options.systems = t.ensemble;
         report.options.systems.systems = systems;
         if (seed) report.options.systems.seed = *seed;
         if (perturbation_std) report.options.systems.perturbation_std = *perturbation_std;

@@ -467,7 +467,7 @@ ControlSchedule Plan::schedule(const Task& task) const {
       }
     }
   }
-  ControlSchedule schedule(sequence, duration, pieces, task.dt, settle.value_or(task.grasps.settle));
+  ControlSchedule schedule(sequence, duration, pieces, task.dt, settle.value_or(task.settle));
   DLOPLAN_ASSERT(schedule.parameterCount() == theta.size(), "plan coefficients do not fit its sequence");
   return schedule;
 }

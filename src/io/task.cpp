@@ -106,9 +106,9 @@ void readGrasps(ObjectReader& top, Task& task) {
     }
   }
   g.sequence_length = grasps.integer("sequence_length", g.sequence_length, 1, 20);
-  g.duration = grasps.positiveNumber("duration", g.duration);
-  g.pieces = grasps.integer("pieces", g.pieces, 1, 64);
-  g.settle = grasps.number("settle", g.settle, 0.0, kInf);
+  task.duration = grasps.positiveNumber("duration", task.duration);
+  task.pieces = grasps.integer("pieces", task.pieces, 1, 64);
+  task.settle = grasps.number("settle", task.settle, 0.0, kInf);
   if (const json* sequences = grasps.find("sequences")) {
     if (!sequences->is_array() || sequences->empty()) {
       throw InputError("grasps.sequences",
@@ -126,7 +126,7 @@ void readGrasps(ObjectReader& top, Task& task) {
         sequence.push_back(
             detail::readGraspStep(seq[k], fmt::format("{}[{}]", name, k), task.num_masses - 2));
       }
-      g.sequences.push_back(std::move(sequence));
+      task.sequences.push_back(std::move(sequence));
     }
   } else {
     const double count = std::pow(static_cast<double>(g.points.size()), g.sequence_length);
@@ -140,7 +140,7 @@ void readGrasps(ObjectReader& top, Task& task) {
     for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
       GraspSequence sequence;
       for (const std::size_t d : digits) sequence.push_back(GraspStep{{g.points[d]}});
-      g.sequences.push_back(std::move(sequence));
+      task.sequences.push_back(std::move(sequence));
       for (std::size_t k = digits.size(); k-- > 0;) {  // odometer, last step fastest
         if (++digits[k] < g.points.size()) break;
         digits[k] = 0;
@@ -295,26 +295,27 @@ Task parseTask(std::string_view json_text) {
 
   const json* robust_value = top.find("robust");
   ObjectReader robust(robust_value != nullptr ? *robust_value : kEmpty, "robust");
-  task.robust.systems = robust.integer("systems", task.robust.systems, EnsembleOptions::kSystemsRange);
-  task.robust.perturbation_std =
-      robust.number("perturbation_std", task.robust.perturbation_std, EnsembleOptions::kPerturbationStdRange);
+  task.ensemble.systems = robust.integer("systems", task.ensemble.systems, EnsembleOptions::kSystemsRange);
+  task.ensemble.perturbation_std = robust.number("perturbation_std", task.ensemble.perturbation_std,
+                                                 EnsembleOptions::kPerturbationStdRange);
   const double seed = robust.number("seed", 1.0, 0.0, 9007199254740992.0);
   if (seed != std::floor(seed))
     throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
-  task.robust.seed = static_cast<std::uint64_t>(seed);
+  task.ensemble.seed = static_cast<std::uint64_t>(seed);
   // One std for both parameters, or each its own (the latter win).
   constexpr Range<double> kMaterialStd = EnsembleOptions::kMaterialStdRange;
-  const double material_std = robust.number("material_std", task.robust.bending_std, kMaterialStd);
-  task.robust.bending_std = robust.number("bending_std", material_std, kMaterialStd);
-  task.robust.friction_std = robust.number("friction_std", material_std, kMaterialStd);
-  task.robust.placement =
-      readPlacement(robust.string("placement", toString(task.robust.placement)), "robust.placement");
-  task.refine_systems = robust.integer("refine_systems", task.robust.systems, EnsembleOptions::kSystemsRange);
-  if (task.refine_systems < task.robust.systems) {
+  const double material_std = robust.number("material_std", task.ensemble.bending_std, kMaterialStd);
+  task.ensemble.bending_std = robust.number("bending_std", material_std, kMaterialStd);
+  task.ensemble.friction_std = robust.number("friction_std", material_std, kMaterialStd);
+  task.ensemble.placement =
+      readPlacement(robust.string("placement", toString(task.ensemble.placement)), "robust.placement");
+  task.refine_systems =
+      robust.integer("refine_systems", task.ensemble.systems, EnsembleOptions::kSystemsRange);
+  if (task.refine_systems < task.ensemble.systems) {
     throw InputError("robust.refine_systems",
                      fmt::format("must be at least robust.systems ({}): the refinement's systems include the "
                                  "coarse search's, got {}",
-                                 task.robust.systems, task.refine_systems));
+                                 task.ensemble.systems, task.refine_systems));
   }
   task.validation_systems =
       robust.integer("validation_systems", task.validation_systems, 0, EnsembleOptions::kSystemsRange.max);
@@ -370,7 +371,7 @@ Task parseTask(std::string_view json_text) {
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.
   try {
-    (void)task.schedule(task.grasps.sequences.front());
+    (void)task.schedule(task.sequences.front());
   } catch (const InputError& e) {
     throw InputError("grasps." + e.field(), std::string(e.what()).substr(e.field().size() + 2));
   }
@@ -401,26 +402,6 @@ Task parseTask(std::string_view json_text) {
                     task.dt, task.stability.max_dt));
   }
   return task;
-}
-
-PlanningTask Task::planningTask() const {
-  PlanningTask p;
-  p.material = material;
-  p.nominal = nominal;
-  p.rest = rest;
-  p.target = target;
-  p.sequences = grasps.sequences;
-  p.duration = grasps.duration;
-  p.pieces = grasps.pieces;
-  p.settle = grasps.settle;
-  p.dt = dt;
-  p.ensemble = robust;
-  p.refine_systems = refine_systems;
-  p.validation_systems = validation_systems;
-  p.early_stopping = early_stopping;
-  p.weights = weights;
-  p.model = model;
-  return p;
 }
 
 std::string taskWithRope(std::string_view task_json, const Eigen::Matrix2Xd& initial,

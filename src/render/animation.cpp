@@ -566,7 +566,7 @@ Animation buildAnimation(const Task& task, const Plan& plan, const AnimationOpti
   const ControlSchedule schedule = plan.schedule(task);
   const SymplecticEuler integrator(task.dt);
   const std::vector<RodSystem> ensemble =
-      makeEnsemble(task.material, task.rope(), task.robust, EnsemblePurpose::kOptimization);
+      makeEnsemble(task.material, task.rope(), task.ensemble, EnsemblePurpose::kOptimization);
 
   Animation a;
   a.description = task.description;
@@ -580,7 +580,7 @@ Animation buildAnimation(const Task& task, const Plan& plan, const AnimationOpti
   a.sequence = schedule.sequence();
   a.duration = schedule.duration();
   a.settle = schedule.settle();
-  a.perturbation_std = task.robust.perturbation_std;
+  a.perturbation_std = task.ensemble.perturbation_std;
   a.layers = options.layers;
 
   for (const RodSystem& system : ensemble) {

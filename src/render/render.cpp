@@ -102,13 +102,13 @@ Scene buildScene(const Task& task, const Plan& plan) {
   const ControlSchedule schedule = plan.schedule(task);
   const Dynamics integrator = task.dynamics();
   const std::vector<RodSystem> systems =
-      makeEnsemble(task.material, task.rope(), task.robust, EnsemblePurpose::kOptimization);
+      makeEnsemble(task.material, task.rope(), task.ensemble, EnsemblePurpose::kOptimization);
 
   Scene scene;
   scene.initial = task.nominal;
   scene.target = task.target;
   scene.sequence = schedule.sequence();
-  scene.perturbation_std = task.robust.perturbation_std;
+  scene.perturbation_std = task.ensemble.perturbation_std;
 
   // Gripper paths, one per step and gripper, sampled at most ~600 times per step.
   std::vector<std::vector<std::size_t>> path_index(static_cast<std::size_t>(schedule.numSteps()));

@@ -53,9 +53,9 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   const Task task = parseTask(minimalTask().dump());
   EXPECT_EQ(task.num_masses, 20);
   EXPECT_EQ(task.dt, 1e-3);
-  EXPECT_EQ(task.robust.systems, 8);
-  EXPECT_EQ(task.robust.perturbation_std, 0.2);
-  EXPECT_EQ(task.robust.seed, 1U);
+  EXPECT_EQ(task.ensemble.systems, 8);
+  EXPECT_EQ(task.ensemble.perturbation_std, 0.2);
+  EXPECT_EQ(task.ensemble.seed, 1U);
   EXPECT_EQ(task.mppi.samples, 128);
   EXPECT_EQ(task.mppi.iterations, 30);
   EXPECT_EQ(task.mppi.lambda, 0.1);
@@ -77,8 +77,8 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   EXPECT_EQ(task.material.stretch_damping, 0.0);
   EXPECT_EQ(task.grasps.points, (std::vector<int>{0, 6, 12, 18}));
   EXPECT_EQ(task.grasps.sequence_length, 3);
-  EXPECT_EQ(task.grasps.duration, 1.0);
-  EXPECT_EQ(task.grasps.settle, 0.0);
+  EXPECT_EQ(task.duration, 1.0);
+  EXPECT_EQ(task.settle, 0.0);
   EXPECT_NEAR(task.rest_length, 0.38 / 19, 1e-15);
   EXPECT_TRUE(task.warnings.empty()) << task.warnings.front();
 }
@@ -86,11 +86,11 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
 TEST(TaskDefaults, SixtyFourSequencesInOdometerOrderLastStepFastest) {
   const Task task = parseTask(minimalTask().dump());
   const std::vector<int> points = {0, 6, 12, 18};
-  ASSERT_EQ(task.grasps.sequences.size(), 64U);
+  ASSERT_EQ(task.sequences.size(), 64U);
   for (std::size_t i = 0; i < 64; ++i) {
     const GraspSequence expected = {GraspStep{{points[i / 16]}}, GraspStep{{points[(i / 4) % 4]}},
                                     GraspStep{{points[i % 4]}}};
-    EXPECT_EQ(task.grasps.sequences[i], expected) << "sequence " << i;
+    EXPECT_EQ(task.sequences[i], expected) << "sequence " << i;
   }
 }
 
@@ -105,9 +105,9 @@ TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
                          {"systems", 6},        {"refine_systems", 12}, {"validation_systems", 9}};
   task_json["rod"] = {{"bending_damping", 3e-6}, {"stretch_damping", 1.5}};
   const Task task = parseTask(task_json.dump());
-  EXPECT_EQ(task.robust.bending_std, 0.2);
-  EXPECT_EQ(task.robust.friction_std, 0.05);
-  EXPECT_EQ(task.robust.placement, Placement::kFromStart);
+  EXPECT_EQ(task.ensemble.bending_std, 0.2);
+  EXPECT_EQ(task.ensemble.friction_std, 0.05);
+  EXPECT_EQ(task.ensemble.placement, Placement::kFromStart);
   EXPECT_EQ(task.refine_systems, 12);
   EXPECT_EQ(task.validation_systems, 9);
   EXPECT_EQ(task.material.bending_damping, 3e-6);
@@ -117,15 +117,15 @@ TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
   EXPECT_EQ(planning.validation_systems, 9);
   EXPECT_EQ(planning.ensemble.bending_std, 0.2);
   task_json["robust"] = {{"placement", "rigid_fit"}};
-  EXPECT_EQ(parseTask(task_json.dump()).robust.placement, Placement::kRigidFit);
+  EXPECT_EQ(parseTask(task_json.dump()).ensemble.placement, Placement::kRigidFit);
 }
 
 TEST(TaskDefaults, WholeNumbersWrittenWithAFractionAreIntegers) {
   json task_json = minimalTask();
   task_json["robust"] = {{"seed", 7.0}, {"systems", 4.0}};
   const Task task = parseTask(task_json.dump());
-  EXPECT_EQ(task.robust.seed, 7U);
-  EXPECT_EQ(task.robust.systems, 4);
+  EXPECT_EQ(task.ensemble.seed, 7U);
+  EXPECT_EQ(task.ensemble.systems, 4);
 }
 
 TEST(TaskShape, ThreePointLShapeIsResampledEvenlyByArcLength) {

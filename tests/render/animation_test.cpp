@@ -57,7 +57,7 @@ TEST_F(AnimationTest, FramesAtTheRequestedRateWithTheFinalState) {
   EXPECT_EQ(a.steps.front(), 0);
   EXPECT_EQ(a.steps.back(), last);
   EXPECT_DOUBLE_EQ(a.time(75), 1.5);
-  ASSERT_EQ(a.systems.size(), static_cast<std::size_t>(task_.robust.systems));
+  ASSERT_EQ(a.systems.size(), static_cast<std::size_t>(task_.ensemble.systems));
   for (std::size_t s = 0; s < a.systems.size(); ++s) {
     EXPECT_FALSE(a.diverged[s]);
     EXPECT_EQ(a.systems[s].size(), a.steps.size());

@@ -18,13 +18,11 @@
 
 namespace dloplan {
 
+// How the task file's "grasps" generates the sequences (Task::sequences: the explicit list, or
+// all points^sequence_length); its duration, pieces and settle are Task's (PlanningTask's).
 struct GraspSettings {
   std::vector<int> points;  // default: 4 evenly spaced including the ends
   int sequence_length = 3;
-  double duration = 1.0;                 // s per grasp step
-  int pieces = 2;                        // H, cubic pieces per step and channel
-  double settle = 0.0;                   // s without grasp after the last step
-  std::vector<GraspSequence> sequences;  // explicit list, or all points^sequence_length
 };
 
 // Optional limits of the robot that runs the plan (the task's "limits"); `dloplan export`
@@ -44,40 +42,27 @@ struct Limits {
   }
 };
 
-// A planning task as read from a task file, validated, with every default filled in.
-struct Task {
+// A planning task as read from a task file, validated, with every default filled in: what
+// Algorithm 1 needs (the PlanningTask it is: the rod's `material`, the `nominal` rope and its
+// `rest` shape, the `target`, the grasp `sequences` with their `duration`, `pieces` and
+// `settle`, `dt`, the `model`, the `ensemble` (the file's "robust"), `refine_systems`,
+// `validation_systems`, `early_stopping` and the `weights`; no `velocity` or `warm_starts`: a
+// task's rope lies at rest), and what the file says besides.
+struct Task : PlanningTask {
   std::string description;
-  RodMaterial material;
   int num_masses = 20;
   double rest_length = 0.0;  // m, uniform; default: the initial polyline's length / (N − 1)
   Eigen::Matrix2Xd initial;  // N points: the file's, resampled by arc length if needed
-  Eigen::Matrix2Xd nominal;  // the nominal rope: `initial` rebuilt with the rest length
-  Eigen::Matrix2Xd rest;     // `rest` rebuilt the same way; empty: the rope rests in `nominal`
-  Eigen::Matrix2Xd target;   // N points
-  GraspSettings grasps;
-  double dt = 1e-3;
-  ModelSettings model;  // "model" and the abstracted model's "abstracted" settings
-  EnsembleOptions robust;
-  int refine_systems = 0;                                      // robust.refine_systems (0: robust.systems)
-  int validation_systems = PlanningTask{}.validation_systems;  // robust.validation_systems
-  bool early_stopping = false;                                 // refine.early_stopping
+  GraspSettings grasps;      // how `sequences` were generated
   MppiOptions mppi;
-  ObjectiveWeights weights;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
   CandidateScreening screening;       // refine.candidates and refine.screen_iterations
   Limits limits;                      // optional robot limits (not used by the planner)
   StabilityEstimate stability;        // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors
 
-  [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
-    return {sequence, grasps.duration, grasps.pieces, dt, grasps.settle};
-  }
-  // The integrator of the task's model at its dt.
-  [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
-  // The rope as the task describes it: where it lies and the shape it rests in.
-  [[nodiscard]] NominalRope rope() const { return {nominal, rest}; }
   // What Algorithm 1 needs from the task, and how its solvers run (on `threads`; 0: all).
-  [[nodiscard]] PlanningTask planningTask() const;
+  [[nodiscard]] const PlanningTask& planningTask() const { return *this; }
   [[nodiscard]] PlannerOptions plannerOptions(int threads = 0) const;
 };
 
