@@ -198,7 +198,7 @@ std::shared_ptr<const PyTask> withSeed(const std::shared_ptr<const PyTask>& task
                                        std::optional<std::uint64_t> seed) {
   if (!seed) return task;
   auto copy = std::make_shared<PyTask>(*task);
-  copy->task.robust.seed = *seed;
+  copy->task.ensemble.seed = *seed;
   return copy;
 }
 
@@ -321,7 +321,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("duration", [](const PyPlan& p) { return p.plan.duration; })
       .def_property_readonly("pieces", [](const PyPlan& p) { return p.plan.pieces; })
       .def_property_readonly("complete", [](const PyPlan& p) { return p.plan.complete; })
-      .def_property_readonly("stats", [](const PyPlan& p) { return loads(p.plan.stats_json); })
+      .def_property_readonly("stats", [](const PyPlan& p) { return loads(planStatsToJson(p.plan.stats)); })
       .def("_repr_png_",
            [](const PyPlan& p) -> py::object {
              if (!p.task) return py::none();
@@ -438,9 +438,9 @@ PYBIND11_MODULE(_core, m) {
          std::optional<double> material_std, double tolerance, std::optional<int> threads) {
         checkThreads(threads);
         if (systems < 1 || systems > 100000) throw InputError("systems", "must be between 1 and 100000");
-        if (perturbation_std && !(*perturbation_std >= 0.0 && *perturbation_std <= M_PI))
+        if (perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*perturbation_std))
           throw InputError("perturbation_std", "must be between 0 and pi rad");
-        if (material_std && !(*material_std >= 0.0 && *material_std <= 2.0))
+        if (material_std && !EnsembleOptions::kMaterialStdRange.contains(*material_std))
           throw InputError("material_std", "must be between 0 and 2");
         if (!(tolerance > 0.0) || !std::isfinite(tolerance))
           throw InputError("tolerance", "must be a positive distance in m");
@@ -448,7 +448,7 @@ PYBIND11_MODULE(_core, m) {
         const ControlSchedule schedule = scheduleOf(*task, plan);
         EvaluationReport report;
         report.dt = t.dt;
-        report.options.systems = t.robust;
+        report.options.systems = t.ensemble;
         report.options.systems.systems = systems;
         if (seed) report.options.systems.seed = *seed;
         if (perturbation_std) report.options.systems.perturbation_std = *perturbation_std;

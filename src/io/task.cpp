@@ -106,9 +106,9 @@ void readGrasps(ObjectReader& top, Task& task) {
     }
   }
   g.sequence_length = grasps.integer("sequence_length", g.sequence_length, 1, 20);
-  g.duration = grasps.positiveNumber("duration", g.duration);
-  g.pieces = grasps.integer("pieces", g.pieces, 1, 64);
-  g.settle = grasps.number("settle", g.settle, 0.0, kInf);
+  task.duration = grasps.positiveNumber("duration", task.duration);
+  task.pieces = grasps.integer("pieces", task.pieces, 1, 64);
+  task.settle = grasps.number("settle", task.settle, 0.0, kInf);
   if (const json* sequences = grasps.find("sequences")) {
     if (!sequences->is_array() || sequences->empty()) {
       throw InputError("grasps.sequences",
@@ -126,7 +126,7 @@ void readGrasps(ObjectReader& top, Task& task) {
         sequence.push_back(
             detail::readGraspStep(seq[k], fmt::format("{}[{}]", name, k), task.num_masses - 2));
       }
-      g.sequences.push_back(std::move(sequence));
+      task.sequences.push_back(std::move(sequence));
     }
   } else {
     const double count = std::pow(static_cast<double>(g.points.size()), g.sequence_length);
@@ -140,7 +140,7 @@ void readGrasps(ObjectReader& top, Task& task) {
     for (std::size_t i = 0; i < static_cast<std::size_t>(count); ++i) {
       GraspSequence sequence;
       for (const std::size_t d : digits) sequence.push_back(GraspStep{{g.points[d]}});
-      g.sequences.push_back(std::move(sequence));
+      task.sequences.push_back(std::move(sequence));
       for (std::size_t k = digits.size(); k-- > 0;) {  // odometer, last step fastest
         if (++digits[k] < g.points.size()) break;
         digits[k] = 0;
@@ -296,7 +296,7 @@ void keepExecutableSequences(Task& task) {
   if (task.limits.arms.empty()) return;
   std::vector<GraspSequence> kept;
   std::string first_why;
-  for (const GraspSequence& sequence : task.grasps.sequences) {
+  for (const GraspSequence& sequence : task.sequences) {
     std::string why;
     if (assignArms(task.limits, sequence, task.nominal, &why)) {
       kept.push_back(sequence);
@@ -307,15 +307,15 @@ void keepExecutableSequences(Task& task) {
   if (kept.empty()) {
     throw InputError("limits.arms", fmt::format("no grasp sequence can be executed by these arms: of the {} "
                                                 "sequences, the first fails at {}",
-                                                task.grasps.sequences.size(), first_why));
+                                                task.sequences.size(), first_why));
   }
-  if (kept.size() < task.grasps.sequences.size()) {
+  if (kept.size() < task.sequences.size()) {
     task.warnings.push_back(
         fmt::format("limits.arms: {} of the {} grasp sequences cannot be executed by these arms "
                     "and are skipped (the first at {})",
-                    task.grasps.sequences.size() - kept.size(), task.grasps.sequences.size(), first_why));
+                    task.sequences.size() - kept.size(), task.sequences.size(), first_why));
   }
-  task.grasps.sequences = std::move(kept);
+  task.sequences = std::move(kept);
 }
 
 // "model" and "abstracted" (docs/abstracted.md). Needs the material (the damping's default).
@@ -336,8 +336,8 @@ void readModel(ObjectReader& top, Task& task) {
   task.model.damping = abstracted.number("damping", task.model.damping, 0.0, kInf);
   task.model.implicit.tolerance =
       abstracted.positiveNumber("newton_tolerance", task.model.implicit.tolerance);
-  task.model.implicit.max_iterations =
-      abstracted.integer("newton_max_iterations", task.model.implicit.max_iterations, 1, 10000);
+  task.model.implicit.max_iterations = abstracted.integer(
+      "newton_max_iterations", task.model.implicit.max_iterations, ImplicitEulerOptions::kMaxIterationsRange);
   abstracted.finish();
   if (task.model.kind == ModelKind::kFull) {
     task.warnings.push_back(
@@ -429,32 +429,37 @@ Task parseTask(std::string_view json_text) {
 
   const json* robust_value = top.find("robust");
   ObjectReader robust(robust_value != nullptr ? *robust_value : kEmpty, "robust");
-  task.robust.systems = robust.integer("systems", task.robust.systems, 1, 4096);
-  task.robust.perturbation_std = robust.number("perturbation_std", task.robust.perturbation_std, 0.0, M_PI);
+  task.ensemble.systems = robust.integer("systems", task.ensemble.systems, EnsembleOptions::kSystemsRange);
+  task.ensemble.perturbation_std = robust.number("perturbation_std", task.ensemble.perturbation_std,
+                                                 EnsembleOptions::kPerturbationStdRange);
   const double seed = robust.number("seed", 1.0, 0.0, 9007199254740992.0);
   if (seed != std::floor(seed))
     throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));
-  task.robust.seed = static_cast<std::uint64_t>(seed);
+  task.ensemble.seed = static_cast<std::uint64_t>(seed);
   // One std for both parameters, or each its own (the latter win).
-  const double material_std = robust.number("material_std", task.robust.bending_std, 0.0, 2.0);
-  task.robust.bending_std = robust.number("bending_std", material_std, 0.0, 2.0);
-  task.robust.friction_std = robust.number("friction_std", material_std, 0.0, 2.0);
-  task.robust.placement =
-      readPlacement(robust.string("placement", toString(task.robust.placement)), "robust.placement");
-  task.refine_systems = robust.integer("refine_systems", task.robust.systems, 1, 4096);
-  if (task.refine_systems < task.robust.systems) {
+  constexpr Range<double> kMaterialStd = EnsembleOptions::kMaterialStdRange;
+  const double material_std = robust.number("material_std", task.ensemble.bending_std, kMaterialStd);
+  task.ensemble.bending_std = robust.number("bending_std", material_std, kMaterialStd);
+  task.ensemble.friction_std = robust.number("friction_std", material_std, kMaterialStd);
+  task.ensemble.placement =
+      readPlacement(robust.string("placement", toString(task.ensemble.placement)), "robust.placement");
+  task.refine_systems =
+      robust.integer("refine_systems", task.ensemble.systems, EnsembleOptions::kSystemsRange);
+  if (task.refine_systems < task.ensemble.systems) {
     throw InputError("robust.refine_systems",
                      fmt::format("must be at least robust.systems ({}): the refinement's systems include the "
                                  "coarse search's, got {}",
-                                 task.robust.systems, task.refine_systems));
+                                 task.ensemble.systems, task.refine_systems));
   }
-  task.validation_systems = robust.integer("validation_systems", task.validation_systems, 0, 4096);
+  task.validation_systems =
+      robust.integer("validation_systems", task.validation_systems, 0, EnsembleOptions::kSystemsRange.max);
   robust.finish();
 
   const json* mppi_value = top.find("mppi");
   ObjectReader mppi(mppi_value != nullptr ? *mppi_value : kEmpty, "mppi");
-  task.mppi.samples = mppi.integer("samples", task.mppi.samples, 1, 1 << 16);
-  task.mppi.iterations = mppi.integer("iterations", abstracted ? 0 : task.mppi.iterations, 0, 1000000);
+  task.mppi.samples = mppi.integer("samples", task.mppi.samples, MppiOptions::kSamplesRange);
+  task.mppi.iterations =
+      mppi.integer("iterations", abstracted ? 0 : task.mppi.iterations, MppiOptions::kIterationsRange);
   if (abstracted && task.mppi.iterations > 0) {
     throw InputError("mppi.iterations",
                      fmt::format("the abstracted model has no coarse search (the batched MPPI kernel "
@@ -462,10 +467,11 @@ Task parseTask(std::string_view json_text) {
                                  "control, got {}",
                                  task.mppi.iterations));
   }
-  task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, 0.0, kInf);
+  task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, MppiOptions::kSigmaRange);
   task.mppi.lambda = mppi.positiveNumber("lambda", task.mppi.lambda);
-  task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, 1e-6, 1.0);
-  task.mppi.prune_rounds = mppi.integer("prune_rounds", task.mppi.prune_rounds, 1, 20);
+  task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, MppiOptions::kPruneKeepRange);
+  task.mppi.prune_rounds =
+      mppi.integer("prune_rounds", task.mppi.prune_rounds, MppiOptions::kPruneRoundsRange);
   mppi.finish();
 
   const json* weights_value = top.find("weights");
@@ -482,12 +488,16 @@ Task parseTask(std::string_view json_text) {
   ObjectReader refine(refine_value != nullptr ? *refine_value : kEmpty, "refine");
   task.refine.gradient_tolerance =
       refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
-  task.refine.function_tolerance =
-      refine.number("function_tolerance", task.refine.function_tolerance, 0.0, 1.0);
-  task.refine.function_window = refine.integer("function_window", task.refine.function_window, 1, 1000000);
-  task.refine.max_iterations = refine.integer("max_iterations", task.refine.max_iterations, 0, 1000000);
-  task.screening.candidates = refine.integer("candidates", task.screening.candidates, 1, 1000000);
-  task.screening.iterations = refine.integer("screen_iterations", task.screening.iterations, 0, 1000000);
+  task.refine.function_tolerance = refine.number("function_tolerance", task.refine.function_tolerance,
+                                                 GaussNewtonOptions::kFunctionToleranceRange);
+  task.refine.function_window = refine.integer("function_window", task.refine.function_window,
+                                               GaussNewtonOptions::kFunctionWindowRange);
+  task.refine.max_iterations =
+      refine.integer("max_iterations", task.refine.max_iterations, GaussNewtonOptions::kMaxIterationsRange);
+  task.screening.candidates =
+      refine.integer("candidates", task.screening.candidates, CandidateScreening::kCandidatesRange);
+  task.screening.iterations =
+      refine.integer("screen_iterations", task.screening.iterations, CandidateScreening::kIterationsRange);
   task.early_stopping = refine.boolean("early_stopping", task.early_stopping);
   refine.finish();
   readLimits(top, task);
@@ -496,7 +506,7 @@ Task parseTask(std::string_view json_text) {
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.
   try {
-    (void)task.schedule(task.grasps.sequences.front());
+    (void)task.schedule(task.sequences.front());
   } catch (const InputError& e) {
     throw InputError("grasps." + e.field(), std::string(e.what()).substr(e.field().size() + 2));
   }
@@ -527,27 +537,6 @@ Task parseTask(std::string_view json_text) {
                     task.dt, task.stability.max_dt));
   }
   return task;
-}
-
-PlanningTask Task::planningTask() const {
-  PlanningTask p;
-  p.material = material;
-  p.nominal = nominal;
-  p.rest = rest;
-  p.target = target;
-  p.sequences = grasps.sequences;
-  p.duration = grasps.duration;
-  p.pieces = grasps.pieces;
-  p.settle = grasps.settle;
-  p.dt = dt;
-  p.ensemble = robust;
-  p.refine_systems = refine_systems;
-  p.validation_systems = validation_systems;
-  p.early_stopping = early_stopping;
-  p.weights = weights;
-  p.model = model;
-  p.limits = limits;
-  return p;
 }
 
 std::string taskWithRope(std::string_view task_json, const Eigen::Matrix2Xd& initial,

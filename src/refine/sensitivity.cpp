@@ -6,6 +6,7 @@
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/gripper_path.hpp"
+#include "refine/derivative_rows.hpp"
 
 namespace dloplan {
 
@@ -111,11 +112,10 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
 
   SystemDerivatives out;
   out.gradient = Eigen::VectorXd::Zero(params);
-  constexpr int kStepsPerFlush = 16;
-  // Rows per step: velocities (m), folds (< n) and, with limits, the grasp frames' residuals.
+  // Rows per step: velocities (2N), folds (< N) and, with limits, the grasp frames' residuals.
   const LimitTerms& limits = problem.limits();
   const int limit_rows = limits.hasPositionTerms() ? kMaxPositionResiduals : 0;
-  HessianAccumulator hessian(kStepsPerFlush * (m + n + limit_rows) + 2 * m, params);
+  HessianAccumulator hessian(detail::rankUpdateRows(n, limit_rows), params);
   std::vector<LimitTerms::PositionResidual> position_residuals;
   Eigen::RowVectorXd limit_row(params);
   const bool with_running = c_vel > 0.0 || c_acc > 0.0;
