@@ -13,6 +13,9 @@ option(DLOPLAN_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF
 option(DLOPLAN_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DLOPLAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(DLOPLAN_PYTHON "Build the Python module into build/python (pybind11, numpy; skipped when absent)" ON)
+# plan under mpirun splits its search over the processes (docs/scaling.md). AUTO: when OpenMPI
+# (or another MPI) is found; without it everything builds and runs in one process as before.
+set(DLOPLAN_MPI AUTO CACHE STRING "Build with MPI for mpirun -n K dloplan plan: AUTO (when found), ON, OFF")
 option(DLOPLAN_FUZZ "Build the libFuzzer targets in fuzz/, everything instrumented (clang only)" OFF)
 if(DLOPLAN_FUZZ)
   include(${PROJECT_SOURCE_DIR}/cmake/fuzz.cmake)
@@ -34,6 +37,15 @@ find_package(fmt REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+set(DLOPLAN_WITH_MPI OFF)
+if(DLOPLAN_MPI STREQUAL "AUTO")
+  find_package(MPI COMPONENTS CXX)
+  set(DLOPLAN_WITH_MPI ${MPI_CXX_FOUND})
+elseif(DLOPLAN_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  set(DLOPLAN_WITH_MPI ON)
+endif()
+message(STATUS "dloplan: MPI ${DLOPLAN_WITH_MPI} (DLOPLAN_MPI=${DLOPLAN_MPI})")
 
 # Warnings for our own code only; third-party headers come in as SYSTEM.
 add_library(dloplan_warnings INTERFACE)
@@ -57,6 +69,14 @@ target_include_directories(dloplan PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dloplan
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt $<BUILD_INTERFACE:dloplan_warnings>)
+# MPI stays inside the library (src/common/process_group.cpp): no MPI header is public, but a
+# program linking the static library links MPI too.
+if(DLOPLAN_WITH_MPI)
+  target_link_libraries(dloplan PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(dloplan PRIVATE DLOPLAN_WITH_MPI=1)
+else()
+  target_compile_definitions(dloplan PRIVATE DLOPLAN_WITH_MPI=0)
+endif()
 # -fno-math-errno lets sqrt vectorize; we never read errno.
 target_compile_options(dloplan PRIVATE -fno-math-errno)
 # The Python module is a shared object that links the static libraries: position-independent

@@ -26,8 +26,11 @@ done
 "$root/scripts/setup.sh"
 start=$SECONDS
 # -O2 for speed, asserts (Eigen's included) left on: a failed assert is a finding too.
+# Without MPI (as the sanitizer build): the fuzzed parsers never reach it, and LSan would report
+# OpenMPI's own allocations.
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DDLOPLAN_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" -DDLOPLAN_BUILD_TESTS=OFF -DDLOPLAN_BUILD_BENCHMARKS=OFF >/dev/null
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" -DDLOPLAN_BUILD_TESTS=OFF -DDLOPLAN_BUILD_BENCHMARKS=OFF \
+  -DDLOPLAN_MPI=OFF >/dev/null
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/dloplan_fuzz_}"
 echo "run_fuzz: build $((SECONDS - start)) s" >&2
 

@@ -14,11 +14,13 @@ start=$SECONDS
 flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 # -O1: -O0 makes the planner tests crawl under ASan; NDEBUG stays off so Eigen checks indices too.
 # No -Werror here: gcc's warnings change under the sanitizers' instrumentation; the normal build
-# has -Werror.
+# has -Werror. Without MPI: OpenMPI keeps its allocations from MPI_Init to exit, which LSan
+# reports as leaks of the library, not ours; the code that splits the work is the same in the
+# normal build, where the mpirun test compares its plans with one process's bit for bit.
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DDLOPLAN_BUILD_BENCHMARKS=OFF -DDLOPLAN_PYTHON=OFF -DDLOPLAN_WERROR=OFF "$@" >/dev/null
+  -DDLOPLAN_BUILD_BENCHMARKS=OFF -DDLOPLAN_PYTHON=OFF -DDLOPLAN_WERROR=OFF -DDLOPLAN_MPI=OFF "$@" >/dev/null
 cmake --build "$build" -j "$(nproc)"
 built=$SECONDS
 
