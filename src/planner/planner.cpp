@@ -8,9 +8,11 @@
 #include <memory>
 #include <optional>
 
+#include "common/distributed.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
 #include "dloplan/control/rollout.hpp"
+#include "planner/distributed_search.hpp"
 
 namespace dloplan {
 
@@ -191,13 +193,21 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   if (task.model.kind != ModelKind::kFull && options.mppi.iterations > 0) {
     throw InputError("mppi.iterations", "the abstracted model has no coarse search; set it to 0");
   }
+  // Under several processes (docs/scaling.md) the refinement's derivatives and costs split
+  // their systems over them (detail::CollectiveScope), the coarse search its sequences (below).
+  const detail::CollectiveScope collective(options.processes);
+  const ProcessGroup* group = detail::collectiveGroup();
   const Stopwatch total;
   PlannerSummary summary;
   double best = std::numeric_limits<double>::infinity();
   const int count = static_cast<int>(task.sequences.size());
-  const auto interrupted = [&] {
+  const auto stopHere = [&] {
     return (options.interrupt != nullptr && options.interrupt->load()) ||
            total.seconds() > options.time_limit_seconds;
+  };
+  // Whether any process has to stop: every process takes the same branch.
+  const auto interrupted = [&] {
+    return detail::agree(stopHere() ? 1 : 0) != 0;
   };
   const auto event = [&](PlannerEvent::Kind kind, int s, double cost) {
     PlannerEvent e;
@@ -239,22 +249,69 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
       states[static_cast<std::size_t>(s)].mean = task.startingControl(s);
     }
+    const auto runMppi = [&](int s, int iterations, const std::function<bool()>& stop) {
+      SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
+      const BatchRollout rollout(task.problem(outcome.sequence));
+      continueMppi(rollout, states[static_cast<std::size_t>(s)], iterations, mppi, task.ensemble.seed,
+                   static_cast<std::uint32_t>(s), options.threads, outcome.mppi, stop);
+    };
+    const auto record = [&](int s, double mass_steps_before, bool announce) {
+      SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
+      outcome.coarse = true;
+      outcome.theta = states[static_cast<std::size_t>(s)].best;
+      outcome.initial_cost = outcome.mppi.initial_cost;
+      outcome.cost = outcome.mppi.final_cost;
+      summary.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
+      best = std::min(best, outcome.cost);
+      if (announce) notify(PlannerEvent::Kind::kCoarseDone, s, outcome.cost);
+    };
     for (int r = 0; r < rounds && !interrupted(); ++r) {
-      for (const int s : alive) {
-        if (interrupted()) break;
-        SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
-        MppiState& state = states[static_cast<std::size_t>(s)];
-        const BatchRollout rollout(task.problem(outcome.sequence));
-        const double mass_steps_before = outcome.mppi.mass_steps;
-        continueMppi(rollout, state, round_iterations[static_cast<std::size_t>(r)], mppi, task.ensemble.seed,
-                     static_cast<std::uint32_t>(s), options.threads, outcome.mppi, interrupted);
-        outcome.coarse = true;
-        outcome.theta = state.best;
-        outcome.initial_cost = outcome.mppi.initial_cost;
-        outcome.cost = outcome.mppi.final_cost;
-        summary.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
-        best = std::min(best, outcome.cost);
-        notify(PlannerEvent::Kind::kCoarseDone, s, outcome.cost);
+      const int iterations = round_iterations[static_cast<std::size_t>(r)];
+      if (group == nullptr) {
+        for (const int s : alive) {
+          if (interrupted()) break;
+          const double mass_steps_before = summary.sequences[static_cast<std::size_t>(s)].mppi.mass_steps;
+          runMppi(s, iterations, interrupted);
+          record(s, mass_steps_before, true);
+        }
+      } else {
+        // Each process runs its own sequences and tells the others when it has to stop; then
+        // every process gets every result and books them in sequence order, as one process
+        // would. Its own are announced as they finish (progress), the others' after.
+        std::vector<double> before(static_cast<std::size_t>(count));
+        for (const int s : alive)
+          before[static_cast<std::size_t>(s)] =
+              summary.sequences[static_cast<std::size_t>(s)].mppi.mass_steps;
+        detail::StopNotices notices(*group);
+        const std::function<bool()> stop = [&] {
+          if (notices.peerStopped()) return true;
+          if (!stopHere()) return false;
+          notices.announce();
+          return true;
+        };
+        std::vector<detail::CoarseResult> mine;
+        for (const int s : detail::sequencesOf(alive, group->rank(), group->size())) {
+          if (stop()) break;
+          runMppi(s, iterations, stop);
+          const SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
+          best = std::min(best, outcome.mppi.final_cost);
+          notify(PlannerEvent::Kind::kCoarseDone, s, outcome.mppi.final_cost);
+          mine.push_back({s, states[static_cast<std::size_t>(s)], outcome.mppi});
+        }
+        (void)notices.finish();  // a stop is seen again by interrupted() below, on every process
+        std::vector<char> ran(static_cast<std::size_t>(count), 0);
+        for (detail::CoarseResult& result : detail::exchangeCoarseResults(*group, mine)) {
+          const auto s = static_cast<std::size_t>(result.sequence);
+          ran[s] = 1;
+          states[s] = std::move(result.state);
+          summary.sequences[s].mppi = std::move(result.summary);
+        }
+        std::vector<char> local(static_cast<std::size_t>(count), 0);
+        for (const detail::CoarseResult& result : mine) local[static_cast<std::size_t>(result.sequence)] = 1;
+        for (const int s : alive) {
+          if (ran[static_cast<std::size_t>(s)] != 0)
+            record(s, before[static_cast<std::size_t>(s)], local[static_cast<std::size_t>(s)] == 0);
+        }
       }
       if (r + 1 < rounds) {
         // Keep the best fraction; ties go to the earlier sequence, so the order is fixed.

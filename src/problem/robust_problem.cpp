@@ -4,6 +4,7 @@
 
 #include <limits>
 
+#include "common/distributed.hpp"
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 
@@ -52,8 +53,22 @@ RobustProblem::SystemResult RobustProblem::evaluateSystem(int system, const Eige
 
 double RobustProblem::cost(const Eigen::VectorXd& theta, CostTerms* terms, int threads) const {
   std::vector<SystemResult> results(systems_.size());
+  // Under several processes each rolls out its share of the systems (common/distributed.hpp);
+  // only the terms travel, and the sum stays in system order.
+  const detail::Share share = detail::localShare(numSystems());
 #pragma omp parallel for schedule(static) num_threads(resolveThreads(threads))
-  for (int i = 0; i < numSystems(); ++i) results[static_cast<std::size_t>(i)] = evaluateSystem(i, theta);
+  for (int i = share.begin; i < share.end; ++i)
+    results[static_cast<std::size_t>(i)] = evaluateSystem(i, theta);
+  detail::shareResults(
+      results, share,
+      [](detail::ByteWriter& out, const SystemResult& r) {
+        out.put(r.diverged);
+        out.put(r.terms);
+      },
+      [](detail::ByteReader& in, SystemResult& r) {
+        in.get(r.diverged);
+        in.get(r.terms);
+      });
   CostTerms mean;
   bool diverged = false;
   for (const SystemResult& r : results) {  // fixed order: the sum does not depend on threads

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/distributed.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
 #include "dloplan/refine/sensitivity.hpp"
@@ -125,16 +126,27 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback,
       summary_.message = fmt::format("paused after {} iterations", summary_.iterations.size());
       break;
     }
+    // The stops that depend on a clock or a signal; under several processes (the planner's,
+    // common/distributed.hpp) they agree on the first, so that every process stops together.
+    int stop = 0;
     if (seconds() > options_.time_limit_seconds) {
+      stop = 1;
+    } else if (watch.seconds() > time_limit_seconds) {
+      stop = 2;
+    } else if (options_.interrupt != nullptr && options_.interrupt->load()) {
+      stop = 3;
+    }
+    stop = detail::agree(stop);
+    if (stop == 1) {
       finish(GaussNewtonTermination::kTimeLimit, fmt::format("{:g} s", options_.time_limit_seconds));
       break;
     }
-    if (watch.seconds() > time_limit_seconds) {
+    if (stop == 2) {
       finish(GaussNewtonTermination::kTimeLimit,
              fmt::format("{:g} s left in the caller's budget", time_limit_seconds));
       break;
     }
-    if (options_.interrupt != nullptr && options_.interrupt->load()) {
+    if (stop == 3) {
       finish(GaussNewtonTermination::kInterrupted, "interrupted");
       break;
     }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/distributed.hpp"
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 
@@ -268,6 +269,32 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   return out;
 }
 
+// One system's part as a message between processes. H is symmetric (symmetric() above), so
+// its lower triangle travels and is mirrored back exactly.
+void packDerivatives(detail::ByteWriter& out, const SystemDerivatives& part) {
+  out.put(part.diverged);
+  if (part.diverged) return;
+  out.put(part.terms);
+  out.put(part.gradient);
+  const Eigen::Index n = part.hessian.rows();
+  out.put(static_cast<long long>(n));
+  for (Eigen::Index j = 0; j < n; ++j)
+    out.put(part.hessian.col(j).data() + j, static_cast<std::size_t>(n - j));
+}
+
+void unpackDerivatives(detail::ByteReader& in, SystemDerivatives& part) {
+  in.get(part.diverged);
+  if (part.diverged) return;
+  in.get(part.terms);
+  in.get(part.gradient);
+  long long n = 0;
+  in.get(n);
+  part.hessian.resize(n, n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    in.get(part.hessian.col(j).data() + j, static_cast<std::size_t>(n - j));
+  part.hessian.triangularView<Eigen::StrictlyUpper>() = part.hessian.transpose();
+}
+
 }  // namespace
 
 RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
@@ -278,9 +305,13 @@ RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::
   const double h = problem.integrator().dt();
   const RunningFactor factor(problem.schedule().numTimeSteps(), 2.0 * h * w.velocity,
                              2.0 * w.acceleration / h);
+  // Under several processes each computes its share of the systems and gets the others'
+  // (common/distributed.hpp); the sum below stays in system order, so the result is the same.
+  const detail::Share share = detail::localShare(problem.numSystems());
 #pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
-  for (int i = 0; i < problem.numSystems(); ++i)
+  for (int i = share.begin; i < share.end; ++i)
     parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta, factor);
+  detail::shareResults(parts, share, packDerivatives, unpackDerivatives);
 
   RobustDerivatives out;
   const int params = problem.parameterCount();

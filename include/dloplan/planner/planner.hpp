@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "dloplan/common/process_group.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/model/rod.hpp"
@@ -82,6 +83,11 @@ struct PlannerOptions {
   // PlannerSummary::complete = false.
   const std::atomic<bool>* interrupt = nullptr;
   double time_limit_seconds = std::numeric_limits<double>::infinity();
+  // The processes that plan together (mpirun, docs/scaling.md), each calling plan() with the
+  // same task and options: the coarse search splits the sequences over them, the refinement
+  // its systems, and every process returns the same summary (wall-clock times aside). Null,
+  // or a group of one: this process alone.
+  const ProcessGroup* processes = nullptr;
 };
 
 // Progress of a plan, for a terminal.
