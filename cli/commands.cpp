@@ -163,6 +163,7 @@ struct PlannerRun {
   std::optional<double> time_limit;
   bool quiet = false;
   bool reproducible = false;
+  const ProcessGroup* processes = nullptr;  // all run the planner; only the leader writes and prints
 };
 using Solve =
     std::function<PlannerSummary(const PlanningTask&, const PlannerOptions&, const PlannerCallback&)>;
@@ -174,8 +175,11 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                   const PlannerRun& args, const Solve& solve,
                   const nlohmann::json& extra_stats = nlohmann::json::object(),
                   const std::function<void()>& after_writing = {}) {
+  const bool leader = args.processes == nullptr || args.processes->leader();
+  const bool quiet = args.quiet || !leader;
   PlannerOptions options = task.plannerOptions(args.threads);
   options.interrupt = &g_interrupted;
+  options.processes = args.processes;
   if (args.time_limit) {
     if (!(*args.time_limit > 0.0)) {
       throw InputError("--time-limit",
@@ -202,9 +206,9 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 
-  const bool terminal = !args.quiet && ::isatty(STDERR_FILENO) != 0;
+  const bool terminal = !quiet && ::isatty(STDERR_FILENO) != 0;
   const auto progress = [&](const PlannerEvent& e) {
-    if (args.quiet) return;
+    if (quiet) return;
     const std::string& seq = sequenceText(planning.sequences[static_cast<std::size_t>(e.sequence)]);
     if (e.kind == PlannerEvent::Kind::kRefineIteration) {
       if (!terminal) return;
@@ -234,6 +238,10 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   };
   const PlannerSummary summary = solve(planning, options, progress);
   const int stopped_exit = g_interrupted.load() ? 130 : 0;
+  if (!leader) {  // the same plan as the leader's, which writes it
+    return summary.hasResult() && std::isfinite(summary.best().cost) ? stopped_exit
+                                                                     : (g_interrupted.load() ? 130 : 3);
+  }
   if (!summary.hasResult()) {
     fmt::print(stderr, "dloplan: error: stopped before any grasp sequence was searched; no plan written\n");
     return g_interrupted.load() ? 130 : 3;
@@ -248,9 +256,13 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   PlanMemory recorded{memory.bytes, std::nullopt};
   if (const auto peak = peakResidentBytes()) recorded.peak_bytes = *peak;
   Plan result = makePlan(summary, planning, args.threads, args.reproducible, recorded);
-  if (!extra_stats.empty()) {
+  nlohmann::json more_stats = extra_stats;
+  // How many processes planned: like the thread count, not part of a reproducible plan, which
+  // is the same for any number of them.
+  if (!args.reproducible) more_stats["processes"] = args.processes != nullptr ? args.processes->size() : 1;
+  if (!more_stats.empty()) {
     nlohmann::json stats = nlohmann::json::parse(result.stats_json);
-    stats.update(extra_stats);
+    stats.update(more_stats);
     result.stats_json = stats.dump();
   }
   writeFileAtomically(args.output, planToJson(result));
@@ -305,6 +317,13 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
                summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,
                summary.total_seconds, args.output);
+    if (args.processes != nullptr && args.processes->distributed()) {
+      const ProcessGroup::Traffic& traffic = args.processes->traffic();
+      fmt::print(
+          stderr,
+          "dloplan: {} processes: {} collective calls, {:.3g} MB received by rank 0, {:.2f} s in them\n",
+          args.processes->size(), traffic.collectives, 1e-6 * traffic.bytes_received, traffic.seconds);
+    }
     if (!summary.complete) {
       fmt::print(stderr, "dloplan: {}: the plan is the best found so far and is marked \"complete\": false\n",
                  g_interrupted.load() ? "interrupted" : "time limit reached");
@@ -323,21 +342,21 @@ void checkRenderPath(const std::string& render, const std::string& output,
 
 }  // namespace
 
-int runPlan(const PlanArgs& args) {
+int runPlan(const PlanArgs& args, const ProcessGroup& processes) {
   checkThreads(args.threads);
   refuseOverwritingInput(args.output, {args.task});
   checkRenderPath(args.render, args.output, {args.task});
   Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
   if (args.seed) task.robust.seed = *args.seed;
-  printWarnings(task, args.task, args.quiet);
-  const PlannerRun run{args.task,       args.output, args.render,      args.threads,
-                       args.time_limit, args.quiet,  args.reproducible};
+  printWarnings(task, args.task, args.quiet || !processes.leader());
+  const PlannerRun run{args.task,       args.output, args.render,       args.threads,
+                       args.time_limit, args.quiet,  args.reproducible, &processes};
   return solveAndWrite(task, task, task.planningTask(), run,
                        [](const PlanningTask& planning, const PlannerOptions& options,
                           const PlannerCallback& progress) { return plan(planning, options, progress); });
 }
 
-int runReplan(const ReplanArgs& args) {
+int runReplan(const ReplanArgs& args, const ProcessGroup& processes) {
   checkThreads(args.threads);
   refuseOverwritingInput(args.output, {args.task, args.plan, args.observed});
   if (!args.task_output.empty()) {
@@ -345,7 +364,8 @@ int runReplan(const ReplanArgs& args) {
     if (args.task_output == args.output) throw InputError("--task-out", "must differ from -o");
   }
   checkRenderPath(args.render, args.output, {args.task, args.plan, args.observed});
-  auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  const bool quiet = args.quiet || !processes.leader();  // the others say nothing
+  auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, quiet);
   if (args.seed) task.robust.seed = *args.seed;
   if (args.perturbation_std && !(*args.perturbation_std >= 0.0 && *args.perturbation_std <= M_PI)) {
     throw InputError("--perturbation-std",
@@ -363,7 +383,7 @@ int runReplan(const ReplanArgs& args) {
   const ObservedRope observed =
       observeAfterSteps(task, schedule, plan.theta, args.after, observation, "--after");
   const Eigen::Matrix2Xd rest = observed.rope.restShape();
-  if (!args.quiet) {
+  if (!quiet) {
     if (observed.flipped) {
       fmt::print(stderr, "dloplan: {}: the positions run from the rope's other end; reversed them\n",
                  args.observed);
@@ -394,8 +414,8 @@ int runReplan(const ReplanArgs& args) {
         {"velocity", observation.previous ? "from the earlier frame" : "at rest"},
         {"observed_rms_to_expected", observed.rms_to_expected},
         {"perturbation_std", next.ensemble.perturbation_std}}}};
-  const PlannerRun run{args.task,       args.output, args.render,      args.threads,
-                       args.time_limit, args.quiet,  args.reproducible};
+  const PlannerRun run{args.task,       args.output, args.render,       args.threads,
+                       args.time_limit, args.quiet,  args.reproducible, &processes};
   return solveAndWrite(
       task, observed_task, next, run,
       [&](const PlanningTask& /*planning*/, const PlannerOptions& options, const PlannerCallback& progress) {
@@ -403,7 +423,7 @@ int runReplan(const ReplanArgs& args) {
       },
       replan_stats,
       [&] {
-        if (args.task_output.empty()) return;
+        if (args.task_output.empty()) return;  // (only the leader gets here)
         writeFileAtomically(args.task_output,
                             taskWithRope(readFile(args.task, args.task), observed.rope.shape, rest));
         if (!args.quiet)

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "dloplan/common/process_group.hpp"
+
 namespace dloplan::cli {
 
 struct SimulateArgs {
@@ -101,8 +103,10 @@ struct ExportArgs {
 
 // Each returns the process exit code; input errors are thrown as InputError.
 int runSimulate(const SimulateArgs& args);
-int runPlan(const PlanArgs& args);
-int runReplan(const ReplanArgs& args);
+// plan and replan under mpirun: every process of `processes` runs the command, splits the
+// planner's work with the others (docs/scaling.md), and the first (rank 0) writes the files.
+int runPlan(const PlanArgs& args, const ProcessGroup& processes);
+int runReplan(const ReplanArgs& args, const ProcessGroup& processes);
 int runEvaluate(const EvaluateArgs& args);
 int runCalibrate(const CalibrateArgs& args);
 int runRender(const RenderArgs& args);

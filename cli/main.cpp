@@ -4,11 +4,14 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cstdio>
 #include <exception>
+#include <memory>
 #include <string>
 
 #include "commands.hpp"
 #include "dloplan/common/error.hpp"
+#include "dloplan/common/process_group.hpp"
 
 namespace {
 constexpr int kInputErrorExit = 2;
@@ -199,21 +202,39 @@ int main(int argc, char** argv) {
     return kInputErrorExit;
   }
 
+  // Under mpirun, plan and replan run on every process and split the work (docs/scaling.md);
+  // any other command runs on the first process alone. Without mpirun nothing touches MPI.
+  std::unique_ptr<dloplan::ProcessGroup> processes;
+  // An error on one process of several ends them all (MPI_Abort): the others may be waiting
+  // for it in a collective. Each says why, so that the reason is seen whichever ends first.
+  const auto fail = [&](const std::string& what, int code) {
+    if (processes && processes->distributed()) {
+      fmt::print(stderr, "dloplan: error{}: {}\n",
+                 processes->leader() ? std::string() : fmt::format(" (process {})", processes->rank()), what);
+      std::fflush(stderr);
+      processes->abort(code);
+    }
+    fmt::print(stderr, "dloplan: error: {}\n", what);
+    return code;
+  };
   try {
+    if (pl->parsed() || rp->parsed()) {
+      processes = dloplan::ProcessGroup::fromEnvironment();
+    } else if (dloplan::ProcessGroup::launchedByMpirun() && dloplan::ProcessGroup::launcherRank() != 0) {
+      return 0;
+    }
     if (sim->parsed()) return dloplan::cli::runSimulate(simulate);
-    if (pl->parsed()) return dloplan::cli::runPlan(plan);
-    if (rp->parsed()) return dloplan::cli::runReplan(replan);
+    if (pl->parsed()) return dloplan::cli::runPlan(plan, *processes);
+    if (rp->parsed()) return dloplan::cli::runReplan(replan, *processes);
     if (ev->parsed()) return dloplan::cli::runEvaluate(evaluate);
     if (ca->parsed()) return dloplan::cli::runCalibrate(calibrate);
     if (rd->parsed()) return dloplan::cli::runRender(render);
     if (ex->parsed()) return dloplan::cli::runExport(exporting);
     if (cv->parsed()) return dloplan::cli::runConvergence(convergence);
   } catch (const dloplan::InputError& e) {
-    fmt::print(stderr, "dloplan: error: {}\n", e.what());
-    return kInputErrorExit;
+    return fail(e.what(), kInputErrorExit);
   } catch (const std::exception& e) {
-    fmt::print(stderr, "dloplan: error: {}\n", e.what());
-    return 1;
+    return fail(e.what(), 1);
   }
   return kInputErrorExit;
 }

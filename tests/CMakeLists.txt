@@ -46,3 +46,13 @@ if(DLOPLAN_PYTHON_MODULE)
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DLOPLAN_CLI=$<TARGET_FILE:dloplan_cli>;DLOPLAN_SOURCE=${PROJECT_SOURCE_DIR}"
     REQUIRED_FILES $<TARGET_FILE:dloplan_python>)
 endif()
+
+# plan under mpirun (docs/scaling.md): byte-identical to one process, when built with MPI.
+if(DLOPLAN_WITH_MPI)
+  add_test(NAME mpi_plan_equals_single_process
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/run.sh $<TARGET_FILE:dloplan_cli> ${MPIEXEC_EXECUTABLE}
+      ${CMAKE_CURRENT_SOURCE_DIR}/mpi/task.json ${CMAKE_CURRENT_BINARY_DIR}/mpi)
+  # RUN_SERIAL: its processes oversubscribe the cores already; beside other tests it would crawl.
+  set_tests_properties(mpi_plan_equals_single_process PROPERTIES TIMEOUT 120 LABELS mpi RUN_SERIAL TRUE
+    REQUIRED_FILES $<TARGET_FILE:dloplan_cli>)
+endif()

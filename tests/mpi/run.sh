@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The plan under mpirun equals the plan of one process (docs/scaling.md): the same task planned
+# with --reproducible by one process on 2 threads, by 2 processes on 1 thread each and by 3
+# (more processes than some stages have systems) must be byte-identical; without the flag the
+# plan says how many processes made it; and --time-limit stops every process together.
+# Usage: run.sh DLOPLAN MPIEXEC TASK WORK_DIR
+set -euo pipefail
+cli="$1"; mpiexec="$2"; task="$3"; work="$4"
+rm -rf "$work"; mkdir -p "$work"; cd "$work"
+# CI runs as root, which OpenMPI refuses unless told (it asks even for --version).
+if [ "$(id -u)" -eq 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
+launch=("$mpiexec")
+# The test machine has 2 cores, fewer than 3 processes: OpenMPI needs to be told.
+if "$mpiexec" --version 2>&1 | grep -q "Open MPI\|OpenRTE"; then launch+=(--oversubscribe); fi
+fail() { echo "mpi test: $*" >&2; exit 1; }
+
+"$cli" plan "$task" -o one.json --reproducible --threads 2 -q
+"${launch[@]}" -n 2 "$cli" plan "$task" -o two.json --reproducible --threads 1 -q
+cmp one.json two.json || fail "2 processes planned another plan than 1"
+"${launch[@]}" -n 3 "$cli" plan "$task" -o three.json --reproducible --threads 1 -q
+cmp one.json three.json || fail "3 processes planned another plan than 1"
+
+"${launch[@]}" -n 2 "$cli" plan "$task" -o stats.json --threads 1 -q
+field() { python3 -c "import json, sys; print(json.dumps(json.load(open(sys.argv[1]))$2))" "$1"; }
+[ "$(field stats.json '["stats"]["processes"]')" = 2 ] || fail "stats.processes is not 2 under mpirun -n 2"
+"$cli" plan "$task" -o stats1.json --threads 1 -q
+[ "$(field stats1.json '["stats"]["processes"]')" = 1 ] || fail "stats.processes is not 1 without mpirun"
+
+# A long search stopped by the time limit: every process stops, the first writes an
+# incomplete plan, and the exit code is 0 as for one process.
+python3 - "$task" long.json <<'PY'
+import json, sys
+task = json.load(open(sys.argv[1]))
+task["mppi"] = {"iterations": 1000, "samples": 64}
+json.dump(task, open(sys.argv[2], "w"))
+PY
+start=$SECONDS
+"${launch[@]}" -n 2 "$cli" plan long.json -o limited.json --threads 1 -q --time-limit 2
+elapsed=$((SECONDS - start))
+[ "$(field limited.json '["complete"]')" = false ] || fail "the time-limited plan is not marked incomplete"
+[ "$elapsed" -lt 20 ] || fail "the time-limited plan took $elapsed s"
+echo "mpi test: 1, 2 and 3 processes agree; time limit stopped both processes after $elapsed s"
