@@ -162,6 +162,7 @@ Share localShare(int count) {
 #if DLOPLAN_WITH_MPI
 
 std::vector<std::vector<std::byte>> allGather(const ProcessGroup& group, const std::vector<std::byte>& mine) {
+  if (!group.distributed()) return {mine};  // also a group that never started MPI
   const Stopwatch watch;
   const MPI_Comm comm = group.impl().world;
   const int size = group.size();
