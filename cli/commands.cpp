@@ -162,6 +162,7 @@ struct PlannerRun {
   std::optional<double> time_limit;
   bool quiet = false;
   bool reproducible = false;
+  const ProcessGroup* processes = nullptr;  // all run the planner; only the leader writes and prints
 };
 using Solve =
     std::function<PlannerSummary(const PlanningTask&, const PlannerOptions&, const PlannerCallback&)>;
@@ -173,8 +174,11 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                   const PlannerRun& args, const Solve& solve,
                   const std::optional<ReplanStats>& replan_stats = std::nullopt,
                   const std::function<void()>& after_writing = {}) {
+  const bool leader = args.processes == nullptr || args.processes->leader();
+  const bool quiet = args.quiet || !leader;
   PlannerOptions options = task.plannerOptions(args.threads);
   options.interrupt = &g_interrupted;
+  options.processes = args.processes;
   if (args.time_limit) {
     if (!(*args.time_limit > 0.0)) {
       throw InputError("--time-limit",
@@ -201,9 +205,9 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 
-  const bool terminal = !args.quiet && ::isatty(STDERR_FILENO) != 0;
+  const bool terminal = !quiet && ::isatty(STDERR_FILENO) != 0;
   const auto progress = [&](const PlannerEvent& e) {
-    if (args.quiet) return;
+    if (quiet) return;
     const std::string& seq = sequenceText(planning.sequences[static_cast<std::size_t>(e.sequence)]);
     if (e.kind == PlannerEvent::Kind::kRefineIteration) {
       if (!terminal) return;
@@ -233,6 +237,10 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   };
   const PlannerSummary summary = solve(planning, options, progress);
   const int stopped_exit = g_interrupted.load() ? 130 : 0;
+  if (!leader) {  // the same plan as the leader's, which writes it
+    return summary.hasResult() && std::isfinite(summary.best().cost) ? stopped_exit
+                                                                     : (g_interrupted.load() ? 130 : 3);
+  }
   if (!summary.hasResult()) {
     fmt::print(stderr, "dloplan: error: stopped before any grasp sequence was searched; no plan written\n");
     return g_interrupted.load() ? 130 : 3;
@@ -248,6 +256,9 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   if (const auto peak = peakResidentBytes()) recorded.peak_bytes = *peak;
   Plan result = makePlan(summary, planning, args.threads, args.reproducible, recorded);
   result.stats->replan = replan_stats;
+  // How many processes planned: like the thread count, not part of a reproducible plan, which
+  // is the same for any number of them.
+  if (!args.reproducible) result.stats->processes = args.processes != nullptr ? args.processes->size() : 1;
   writeFileAtomically(args.output, planToJson(result));
   if (after_writing) after_writing();
   if (!args.quiet) {
@@ -300,6 +311,13 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
                summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,
                summary.total_seconds, args.output);
+    if (args.processes != nullptr && args.processes->distributed()) {
+      const ProcessGroup::Traffic& traffic = args.processes->traffic();
+      fmt::print(
+          stderr,
+          "dloplan: {} processes: {} collective calls, {:.3g} MB received by rank 0, {:.2f} s in them\n",
+          args.processes->size(), traffic.collectives, 1e-6 * traffic.bytes_received, traffic.seconds);
+    }
     if (!summary.complete) {
       fmt::print(stderr, "dloplan: {}: the plan is the best found so far and is marked \"complete\": false\n",
                  g_interrupted.load() ? "interrupted" : "time limit reached");
@@ -318,21 +336,21 @@ void checkRenderPath(const std::string& render, const std::string& output,
 
 }  // namespace
 
-int runPlan(const PlanArgs& args) {
+int runPlan(const PlanArgs& args, const ProcessGroup& processes) {
   checkThreads(args.threads);
   refuseOverwritingInput(args.output, {args.task});
   checkRenderPath(args.render, args.output, {args.task});
   Task task = loadNamed(args.task, [](const std::string& p) { return loadTask(p); });
   if (args.seed) task.ensemble.seed = *args.seed;
-  printWarnings(task, args.task, args.quiet);
-  const PlannerRun run{args.task,       args.output, args.render,      args.threads,
-                       args.time_limit, args.quiet,  args.reproducible};
+  printWarnings(task, args.task, args.quiet || !processes.leader());
+  const PlannerRun run{args.task,       args.output, args.render,       args.threads,
+                       args.time_limit, args.quiet,  args.reproducible, &processes};
   return solveAndWrite(task, task, task.planningTask(), run,
                        [](const PlanningTask& planning, const PlannerOptions& options,
                           const PlannerCallback& progress) { return plan(planning, options, progress); });
 }
 
-int runReplan(const ReplanArgs& args) {
+int runReplan(const ReplanArgs& args, const ProcessGroup& processes) {
   checkThreads(args.threads);
   refuseOverwritingInput(args.output, {args.task, args.plan, args.observed});
   if (!args.task_output.empty()) {
@@ -340,7 +358,8 @@ int runReplan(const ReplanArgs& args) {
     if (args.task_output == args.output) throw InputError("--task-out", "must differ from -o");
   }
   checkRenderPath(args.render, args.output, {args.task, args.plan, args.observed});
-  auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  const bool quiet = args.quiet || !processes.leader();  // the others say nothing
+  auto [task, plan, schedule] = loadTaskAndPlan(args.task, args.plan, quiet);
   if (args.seed) task.ensemble.seed = *args.seed;
   if (args.perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*args.perturbation_std)) {
     throw InputError("--perturbation-std",
@@ -358,7 +377,7 @@ int runReplan(const ReplanArgs& args) {
   const ObservedRope observed =
       observeAfterSteps(task, schedule, plan.theta, args.after, observation, "--after");
   const Eigen::Matrix2Xd rest = observed.rope.restShape();
-  if (!args.quiet) {
+  if (!quiet) {
     if (observed.flipped) {
       fmt::print(stderr, "dloplan: {}: the positions run from the rope's other end; reversed them\n",
                  args.observed);
@@ -387,8 +406,8 @@ int runReplan(const ReplanArgs& args) {
                                  observation.previous ? "from the earlier frame" : "at rest",
                                  observed.rms_to_expected,
                                  next.ensemble.perturbation_std};
-  const PlannerRun run{args.task,       args.output, args.render,      args.threads,
-                       args.time_limit, args.quiet,  args.reproducible};
+  const PlannerRun run{args.task,       args.output, args.render,       args.threads,
+                       args.time_limit, args.quiet,  args.reproducible, &processes};
   return solveAndWrite(
       task, observed_task, next, run,
       [&](const PlanningTask& /*planning*/, const PlannerOptions& options, const PlannerCallback& progress) {
@@ -396,7 +415,7 @@ int runReplan(const ReplanArgs& args) {
       },
       replan_stats,
       [&] {
-        if (args.task_output.empty()) return;
+        if (args.task_output.empty()) return;  // (only the leader gets here)
         writeFileAtomically(args.task_output,
                             taskWithRope(readFile(args.task, args.task), observed.rope.shape, rest));
         if (!args.quiet)

@@ -129,6 +129,7 @@ json statsJson(const std::optional<PlanStats>& stats) {
       {"memory",
        {{"estimate_bytes", orNull(s.memory_estimate_bytes)}, {"peak_bytes", orNull(s.memory_peak_bytes)}}}};
   if (s.threads) out["threads"] = *s.threads;
+  if (s.processes) out["processes"] = *s.processes;
   if (s.replan) out["replan"] = replanJson(*s.replan);
   if (!s.limit_excess.empty()) {
     json limits = json::object();
@@ -303,6 +304,8 @@ std::optional<PlanStats> readStats(const json& value) {
   s.rollout_mass_steps = numberAt(value, "rollout_mass_steps");
   if (const json* t = member(value, "threads"); t != nullptr && t->is_number_integer())
     s.threads = t->get<int>();
+  if (const json* p = member(value, "processes"); p != nullptr && p->is_number_integer())
+    s.processes = p->get<int>();
   s.seed = integerAt<std::uint64_t>(value, "seed");
   s.systems = integerAt<int>(value, "systems");
   s.refine_systems = integerAt<int>(value, "refine_systems");
@@ -340,6 +343,7 @@ std::optional<PlanStats> readStats(const json& value) {
 void dropTimings(PlanStats& s) {
   s.coarse_seconds = s.refine_seconds = s.total_seconds = kNaN;
   s.threads.reset();
+  s.processes.reset();
   s.memory_estimate_bytes.reset();
   s.memory_peak_bytes.reset();
   for (SequenceStats& entry : s.sequences) {

@@ -54,7 +54,8 @@ struct PlanStats {
   double refine_seconds = 0.0;
   double total_seconds = 0.0;
   double rollout_mass_steps = 0.0;
-  std::optional<int> threads;  // left out with --reproducible
+  std::optional<int> threads;    // left out with --reproducible
+  std::optional<int> processes;  // under mpirun; left out with --reproducible
   std::uint64_t seed = 0;
   int systems = 0;
   int refine_systems = 0;
