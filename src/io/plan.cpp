@@ -409,7 +409,8 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
     // of each kind, 0 where met.
     for (int k = 0; k < kLimitKinds; ++k) {
       const double excess = summary.limit_excess[static_cast<std::size_t>(k)];
-      if (!std::isnan(excess)) stats.limit_excess.emplace_back(limitKindName(static_cast<LimitKind>(k)), excess);
+      if (!std::isnan(excess))
+        stats.limit_excess.emplace_back(limitKindName(static_cast<LimitKind>(k)), excess);
     }
   }
   // The estimate depends on the thread count, the peak on the machine: both go with the times.

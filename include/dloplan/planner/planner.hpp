@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "dloplan/common/range.hpp"
 #include "dloplan/common/process_group.hpp"
+#include "dloplan/common/range.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/model/rod.hpp"
