@@ -335,5 +335,41 @@ TEST(PlanSchedule, SettleDefaultsToTheTasksAndThePlansOverrides) {
   EXPECT_EQ(parsePlan(plan_json.dump()).schedule(task).numTimeSteps(), 2500);
 }
 
+TEST(PlanFile, ArmsAreWrittenReadAndMappedToTheTasksArms) {
+  json file = basePlan();
+  file["arms"] = json::parse(R"([["left"], ["right", "left"]])");
+  const Plan plan = parsePlan(file.dump());
+  ASSERT_EQ(plan.arms.size(), 2U);
+  EXPECT_EQ(plan.arms[1][0], "right");
+  EXPECT_EQ(json::parse(planToJson(plan))["arms"], file["arms"]);
+  Task task = straightTask();
+  EXPECT_TRUE(plan.armAssignment(task).empty()) << "a task without arms";
+  Arm left;
+  left.name = "left";
+  left.max_reach = 1.0;
+  Arm right = left;
+  right.name = "right";
+  task.limits.arms = {left, right};
+  const ArmAssignment a = plan.armAssignment(task);
+  ASSERT_EQ(a.arms.size(), 2U);
+  EXPECT_EQ(a.arms[0][0], 0);
+  EXPECT_EQ(a.arms[1][0], 1);
+  EXPECT_EQ(a.arms[1][1], 0);
+  task.limits.arms[1].name = "other";
+  try {
+    (void)plan.armAssignment(task);
+    ADD_FAILURE() << "an arm the task lacks was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "arms[1][0]");
+  }
+  file["arms"] = json::parse(R"([["left"], ["right"]])");
+  try {
+    (void)parsePlan(file.dump());
+    ADD_FAILURE() << "one name for a bimanual step accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "arms[1]");
+  }
+}
+
 }  // namespace
 }  // namespace dloplan

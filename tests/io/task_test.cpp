@@ -710,5 +710,98 @@ TEST(TaskModel, AbstractedSettingsWithTheFullModelAreIgnoredWithAWarning) {
   EXPECT_NE(task.warnings[0].find("abstracted: ignored"), std::string::npos);
 }
 
+TEST(TaskLimits, PolygonArmsWeightsAndMarginsAreRead) {
+  json task = minimalTask();
+  // A clockwise polygon is stored counter-clockwise.
+  task["limits"] = {{"workspace", {{-0.5, -0.4}, {-0.5, 0.3}, {0.5, 0.3}, {0.6, -0.4}}},
+                    {"max_acceleration", 3.0},
+                    {"max_gripper_distance", 0.3},
+                    {"arms",
+                     {{{"name", "left"}, {"base", {-0.2, -0.5}}, {"max_reach", 0.8}},
+                      {{"name", "right"},
+                       {"base", {0.2, -0.5}},
+                       {"min_reach", 0.1},
+                       {"max_reach", 0.8},
+                       {"sector", {0.2, 2.5}}}}},
+                    {"weights", {{"speed", 5.0}}},
+                    {"rate_margin", 0.1},
+                    {"distance_margin", 0.01}};
+  const Task t = parseTask(task.dump());
+  ASSERT_EQ(t.limits.workspace.size(), 4U);
+  EXPECT_FALSE(t.limits.workspace_is_box);
+  EXPECT_EQ(t.limits.workspace[0], Eigen::Vector2d(0.6, -0.4));  // reversed
+  EXPECT_EQ(distanceOutside(t.limits.workspace, Eigen::Vector2d(0.0, 0.0)), 0.0);
+  EXPECT_NEAR(distanceOutside(t.limits.workspace, Eigen::Vector2d(0.0, 0.5)), 0.2, 1e-12);
+  EXPECT_EQ(t.limits.max_acceleration, 3.0);
+  EXPECT_EQ(t.limits.max_gripper_distance, 0.3);
+  ASSERT_EQ(t.limits.arms.size(), 2U);
+  EXPECT_EQ(t.limits.arms[0].name, "left");
+  EXPECT_EQ(t.limits.arms[0].min_reach, 0.0);
+  EXPECT_FALSE(t.limits.arms[0].sector.has_value());
+  ASSERT_TRUE(t.limits.arms[1].sector.has_value());
+  EXPECT_EQ((*t.limits.arms[1].sector)[1], 2.5);
+  EXPECT_EQ(t.limits.weights.speed, 5.0);
+  EXPECT_EQ(t.limits.weights.reach, LimitWeights{}.reach);
+  EXPECT_EQ(t.limits.rate_margin, 0.1);
+  EXPECT_EQ(t.limits.distance_margin, 0.01);
+  EXPECT_EQ(t.sequences.size(), 64U) << "both arms reach the whole rope";
+}
+
+TEST(TaskLimits, NewFieldsAreValidatedAndNamed) {
+  const auto withLimits = [](const json& limits) {
+    json task = minimalTask();
+    task["limits"] = limits;
+    return task.dump();
+  };
+  const json arm = {{"name", "a"}, {"base", {0.0, -0.3}}, {"max_reach", 1.0}};
+  expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0, 0.0}, {0.2, 0.2}, {0.0, 1.0}}}}),
+                   "limits.workspace", "must be convex");
+  expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0, 0.0}, {2.0, 0.0}}}}), "limits.workspace",
+                   "no area");
+  expectInputError(withLimits({{"max_acceleration", -1.0}}), "limits.max_acceleration", "must be positive");
+  expectInputError(withLimits({{"min_gripper_distance", 0.3}, {"max_gripper_distance", 0.2}}),
+                   "limits.max_gripper_distance", "must be more than limits.min_gripper_distance");
+  expectInputError(withLimits({{"arms", json::array()}}), "limits.arms", "must be a list of arms");
+  expectInputError(withLimits({{"arms", {{{"name", "a"}, {"base", {0.0, 0.0}}}}}}),
+                   "limits.arms[0].max_reach", "is required");
+  expectInputError(withLimits({{"arms", {{{"name", "a"}, {"max_reach", 1.0}}}}}), "limits.arms[0].base",
+                   "is required");
+  expectInputError(withLimits({{"arms", {{{"name", "a"}, {"base", {0.0}}, {"max_reach", 1.0}}}}}),
+                   "limits.arms[0].base", "must be a point");
+  json inner = arm;
+  inner["min_reach"] = 2.0;
+  expectInputError(withLimits({{"arms", {inner}}}), "limits.arms[0].min_reach",
+                   "must be less than max_reach");
+  json sector = arm;
+  sector["sector"] = {1.0, 0.5};
+  expectInputError(withLimits({{"arms", {sector}}}), "limits.arms[0].sector", "counter-clockwise");
+  json typo = arm;
+  typo["max_rech"] = 1.0;
+  expectInputError(withLimits({{"arms", {typo}}}), "limits.arms[0].max_rech", "did you mean \"max_reach\"");
+  expectInputError(withLimits({{"arms", {arm, arm}}}), "limits.arms[1].name", "names two arms");
+  expectInputError(withLimits({{"weights", {{"sped", 1.0}}}}), "limits.weights.sped",
+                   "did you mean \"speed\"");
+  expectInputError(withLimits({{"weights", {{"speed", -1.0}}}}), "limits.weights.speed", "must be >= 0");
+  expectInputError(withLimits({{"rate_margin", 0.9}}), "limits.rate_margin", "");
+}
+
+TEST(TaskLimits, SequencesNoArmCanExecuteAreSkippedAndNoneLeftIsRefused) {
+  json task = minimalTask();  // the rope lies along x from −0.19 to 0.19 m
+  // One arm that reaches only the rope's left half: every sequence with a right-half point goes.
+  task["limits"] = {{"arms", {{{"name", "left"}, {"base", {-0.19, -0.1}}, {"max_reach", 0.2}}}}};
+  const Task t = parseTask(task.dump());
+  // Default points 0, 6, 12, 18 at x = −0.18, −0.06, 0.06, 0.18: only 0 and 6 are in reach.
+  EXPECT_EQ(t.sequences.size(), 8U);
+  for (const GraspSequence& sequence : t.sequences) {
+    for (const GraspStep& step : sequence) EXPECT_LE(step.points[0], 6);
+  }
+  bool warned = false;
+  for (const std::string& w : t.warnings)
+    warned = warned || w.find("56 of the 64 grasp sequences") != std::string::npos;
+  EXPECT_TRUE(warned);
+  task["limits"] = {{"arms", {{{"name", "far"}, {"base", {5.0, 5.0}}, {"max_reach", 0.5}}}}};
+  expectInputError(task.dump(), "limits.arms", "no grasp sequence can be executed");
+}
+
 }  // namespace
 }  // namespace dloplan
