@@ -80,7 +80,8 @@ LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence) const {
   if (!limits.any()) return {};
   std::string why;
   std::optional<ArmAssignment> arms = assignArms(limits, sequence, nominal, &why);
-  DLOPLAN_ASSERT(arms.has_value(), "a sequence no arm can execute reached the planner");
+  // The task reader drops such sequences; a replan's rope may have moved a point out of reach.
+  if (!arms) throw InputError("limits.arms", "no arm can execute the grasp sequence on this rope: " + why);
   return {limits, schedule(sequence), std::move(*arms)};
 }
 

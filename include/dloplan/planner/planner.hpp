@@ -61,7 +61,8 @@ struct PlanningTask {
   // Sequence `index`'s starting control: its warm start, or zero.
   [[nodiscard]] Eigen::VectorXd startingControl(int index) const;
   // The limits' terms of one sequence, its arms assigned on the nominal rope (empty without
-  // limits). The sequence must be executable (the task reader drops those that are not).
+  // limits). Throws InputError naming limits.arms when no arm can execute the sequence on the
+  // nominal rope (the task reader drops such sequences; a replan's rope may have moved).
   [[nodiscard]] LimitTerms limitTerms(const GraspSequence& sequence) const;
   // The robust problem of one sequence over the coarse search's ensemble.
   [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
