@@ -28,6 +28,7 @@ class ByteWriter {
     bytes_.insert(bytes_.end(), p, p + sizeof(T));
   }
   void put(const double* values, std::size_t count) {
+    if (count == 0) return;  // values may be null then
     const auto* p = reinterpret_cast<const std::byte*>(values);
     bytes_.insert(bytes_.end(), p, p + count * sizeof(double));
   }
@@ -73,6 +74,7 @@ class ByteReader {
   }
   void take(void* out, std::size_t size) {
     DLOPLAN_ASSERT(used_ + size <= bytes_.size(), "a message from another process is shorter than expected");
+    if (size == 0) return;  // an empty vector's data() may be null, which memcpy must not get
     std::memcpy(out, bytes_.data() + used_, size);
     used_ += size;
   }
