@@ -102,6 +102,7 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
       }
     }
     steps_.push_back(info);
+    if (problem.limits().hasPositionTerms()) powers_.push_back(ControlSchedule::powers(instant.s));
   }
   for (const RodSystem& s : problem.systems()) {
     DLOPLAN_ASSERT(s.initial.v.isZero(0.0), "the batch kernel starts every system at rest");
@@ -149,39 +150,58 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
   limits_ = problem.limits();
 }
 
-double BatchRollout::positionCost(const Eigen::MatrixXf& thetas, int sample, int system, const float* starts,
-                                  int l) const {
-  const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>(system)];
+void BatchRollout::frameDisplacements(const Eigen::MatrixXf& thetas, int sample,
+                                      std::vector<Eigen::Vector2d>& out) const {
+  out.clear();
   const double h = schedule_.dt();
-  double sum = 0.0;
-  std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> at;
   for (int k = 0; k < schedule_.numSteps(); ++k) {
     const int grippers = schedule_.numGrippers(k);
-    for (int g = 0; g < grippers; ++g) {
-      const int p = schedule_.sequence()[static_cast<std::size_t>(k)].points[static_cast<std::size_t>(g)];
-      const float* d = starts + (k * kernel::kMaxStepGrippers + g) * 4 * L;
-      at[static_cast<std::size_t>(g)] =
-          graspFramePosition(x0, p) +
-          0.5 * Eigen::Vector2d(static_cast<double>(d[l]) + static_cast<double>(d[2 * L + l]),
-                                static_cast<double>(d[L + l]) + static_cast<double>(d[3 * L + l]));
-    }
+    std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> moved;
+    moved.fill(Eigen::Vector2d::Zero());
     const int t0 = k * schedule_.stepsPerGrasp();
     for (int t = t0; t < t0 + schedule_.stepsPerGrasp(); ++t) {
       const kernel::StepInfo& info = steps_[static_cast<std::size_t>(t)];
-      const auto powers = ControlSchedule::powers(schedule_.at(t).s);
+      const auto& powers = powers_[static_cast<std::size_t>(t)];
       for (int g = 0; g < grippers; ++g) {
         for (int c = 0; c < 2; ++c) {
           const int a0 = info.coefficient[g][c];
           double u = 0.0;
           for (int j = ControlSchedule::kCoefficients; j-- > 0;)
             u += powers[static_cast<std::size_t>(j)] * static_cast<double>(thetas(a0 + j, sample));
-          at[static_cast<std::size_t>(g)](c) += h * u;
+          moved[static_cast<std::size_t>(g)](c) += h * u;
         }
       }
+      if (limits_.positionsAt(t)) out.insert(out.end(), moved.begin(), moved.end());
+    }
+  }
+}
+
+double BatchRollout::positionCost(const std::vector<Eigen::Vector2d>& displacements, int system,
+                                  const float* starts, int l) const {
+  const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>(system)];
+  const int per_step = schedule_.stepsPerGrasp() / limits_.positionStride();
+  double sum = 0.0;
+  std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> start;
+  std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> at;
+  std::size_t next = 0;
+  for (int k = 0; k < schedule_.numSteps(); ++k) {
+    const int grippers = schedule_.numGrippers(k);
+    for (int g = 0; g < grippers; ++g) {
+      const int p = schedule_.sequence()[static_cast<std::size_t>(k)].points[static_cast<std::size_t>(g)];
+      const float* d = starts + (k * kernel::kMaxStepGrippers + g) * 4 * L;
+      start[static_cast<std::size_t>(g)] =
+          graspFramePosition(x0, p) +
+          0.5 * Eigen::Vector2d(static_cast<double>(d[l]) + static_cast<double>(d[2 * L + l]),
+                                static_cast<double>(d[L + l]) + static_cast<double>(d[3 * L + l]));
+    }
+    for (int e = 0; e < per_step; ++e, next += kernel::kMaxStepGrippers) {
+      for (int g = 0; g < grippers; ++g)
+        at[static_cast<std::size_t>(g)] = start[static_cast<std::size_t>(g)] + displacements[next + g];
       sum += limits_.positionCost(
           k, std::span<const Eigen::Vector2d>(at.data(), static_cast<std::size_t>(grippers)));
     }
   }
+  DLOPLAN_ASSERT(next == displacements.size(), "a displacement per evaluation of the position terms");
   return sum;
 }
 
@@ -287,10 +307,16 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     }
   }  // Apart from the loop above, which stays as it was without limits.
   if (!b.grasp_starts.empty()) {
+    std::vector<Eigen::Vector2d> displacements;
+    int displaced = -1;  // whose sample's displacements those are
     for (int l = 0; l < lanes; ++l) {
       if (!std::isfinite(lane_costs[l])) continue;
       const int lane = first_lane + l;
-      lane_costs[l] += positionCost(thetas, lane / systems_, lane % systems_, b.grasp_starts.data(), l);
+      if (lane / systems_ != displaced) {
+        displaced = lane / systems_;
+        frameDisplacements(thetas, displaced, displacements);
+      }
+      lane_costs[l] += positionCost(displacements, lane % systems_, b.grasp_starts.data(), l);
     }
   }
 }

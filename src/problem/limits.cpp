@@ -194,6 +194,23 @@ std::optional<ArmAssignment> assignArms(const RobotLimits& limits, const GraspSe
 
 LimitTerms::LimitTerms(const RobotLimits& limits, const ControlSchedule& schedule, ArmAssignment assignment)
     : limits_(limits), schedule_(schedule), assignment_(std::move(assignment)), dt_(schedule.dt()) {
+  for (std::size_t i = 0; i < limits_.workspace.size(); ++i) {
+    Eigen::Vector2d n;
+    edgeDistance(limits_.workspace, i, Eigen::Vector2d::Zero(), &n);
+    workspace_edges_.emplace_back(n.x(), n.y(), n.dot(limits_.workspace[i]));
+  }
+  const int per_step = schedule.stepsPerGrasp();
+  for (int i = 0; i < per_step; ++i) {
+    const ControlSchedule::Instant phase = schedule.at(i);
+    phases_.emplace_back(phase.piece, ControlSchedule::powers(phase.s));
+  }
+  const int most = std::max(1, static_cast<int>(std::floor(kPositionInterval / dt_ + 1e-9)));
+  for (int stride = std::min(most, per_step); stride >= 1; --stride) {
+    if (per_step % stride == 0) {
+      position_stride_ = stride;
+      break;
+    }
+  }
   DLOPLAN_ASSERT(assignment_.empty() || static_cast<int>(assignment_.arms.size()) == schedule.numSteps(),
                  "an arm assignment per grasp step");
   bool bimanual = false;
@@ -205,9 +222,11 @@ LimitTerms::LimitTerms(const RobotLimits& limits, const ControlSchedule& schedul
 
 namespace {
 
-// Calls visit(r, d0, d1) with ∂r/∂p_g for every active position residual.
+// Calls visit(r, d0, d1) with ∂r/∂p_g for every active position residual; `dt` is the time
+// each evaluation stands for, `edges` the workspace's half-planes.
 template <class Visit>
-void forEachPosition(const RobotLimits& l, const ArmAssignment& assignment, double dt, int step,
+void forEachPosition(const RobotLimits& l, std::span<const Eigen::Vector3d> edges,
+                     const ArmAssignment& assignment, double dt, int step,
                      std::span<const Eigen::Vector2d> positions, Visit&& visit) {
   const Eigen::Vector2d zero = Eigen::Vector2d::Zero();
   const double margin = l.distance_margin;
@@ -220,12 +239,18 @@ void forEachPosition(const RobotLimits& l, const ArmAssignment& assignment, doub
   };
   for (std::size_t g = 0; g < positions.size(); ++g) {
     const Eigen::Vector2d& p = positions[g];
-    if (!l.workspace.empty()) {
-      Eigen::Vector2d n;
-      const double e = polygonExcess(l.workspace, p, &n) + margin;
-      if (e > 0.0) {
+    if (!edges.empty()) {
+      // max_i n_i·p − c_i: the polygon's excess, as polygonExcess, without a square root.
+      double excess = -std::numeric_limits<double>::infinity();
+      std::size_t worst = 0;
+      for (std::size_t i = 0; i < edges.size(); ++i) {  // without branches: the worst edge varies
+        const double d = edges[i].x() * p.x() + edges[i].y() * p.y() - edges[i].z();
+        worst = d > excess ? i : worst;
+        excess = std::max(excess, d);
+      }
+      if (const double e = excess + margin; e > 0.0) {
         const double s = std::sqrt(dt * l.weights.workspace);
-        one(g, s * e, s * n);
+        one(g, s * e, s * edges[worst].head<2>());
       }
     }
     if (!assignment.empty()) {
@@ -271,7 +296,7 @@ void LimitTerms::positionResiduals(int step, std::span<const Eigen::Vector2d> po
                                    std::vector<PositionResidual>& out) const {
   out.clear();
   if (!positions_) return;
-  forEachPosition(limits_, assignment_, dt_, step, positions,
+  forEachPosition(limits_, workspace_edges_, assignment_, dt_ * position_stride_, step, positions,
                   [&](double r, const Eigen::Vector2d& d0, const Eigen::Vector2d& d1) {
                     out.push_back(PositionResidual{r, {d0, d1}});
                   });
@@ -280,9 +305,83 @@ void LimitTerms::positionResiduals(int step, std::span<const Eigen::Vector2d> po
 double LimitTerms::positionCost(int step, std::span<const Eigen::Vector2d> positions) const {
   double sum = 0.0;
   if (!positions_) return sum;
-  forEachPosition(limits_, assignment_, dt_, step, positions,
+  forEachPosition(limits_, workspace_edges_, assignment_, dt_ * position_stride_, step, positions,
                   [&](double r, const Eigen::Vector2d&, const Eigen::Vector2d&) { sum += r * r; });
   return sum;
+}
+
+template <class Theta>
+Eigen::Vector3d LimitTerms::twistAt(int k, int g, int piece, const std::array<double, 4>& powers,
+                                    const Theta& theta) const {
+  Eigen::Vector3d u;
+  for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+    const int a0 = schedule_->offset(k, g, c, piece);
+    double value = 0.0;
+    for (int j = ControlSchedule::kCoefficients; j-- > 0;)
+      value += powers[static_cast<std::size_t>(j)] * static_cast<double>(theta[a0 + j]);
+    u(c) = value;
+  }
+  return u;
+}
+
+template <class Visit>
+void LimitTerms::visitRates(int g, const Eigen::Vector3d& u, const Eigen::Vector3d* previous, bool last,
+                            Visit&& visit) const {
+  const double keep = 1.0 - limits_.rate_margin;
+  RateResidual res;
+  res.gripper = g;
+  // The speed's square root only where a term is active: most time steps are inside the limit.
+  const double speed2 = u.x() * u.x() + u.y() * u.y();
+  if (limits_.max_speed) {
+    const double bound = keep * *limits_.max_speed;
+    if (speed2 > bound * bound) {
+      const double speed = std::sqrt(speed2);
+      const double s = std::sqrt(dt_ * limits_.weights.speed);
+      res.r = s * (speed - bound);
+      res.d_now << s * u.head<2>() / speed, 0.0;
+      res.d_previous.setZero();
+      res.uses_previous = false;
+      visit(res);
+    }
+  }
+  if (limits_.max_angular_speed) {
+    const double e = std::abs(u.z()) - keep * *limits_.max_angular_speed;
+    if (e > 0.0) {
+      const double s = std::sqrt(dt_ * limits_.weights.angular_speed);
+      res.r = s * e;
+      res.d_now << 0.0, 0.0, u.z() < 0.0 ? -s : s;
+      res.d_previous.setZero();
+      res.uses_previous = false;
+      visit(res);
+    }
+  }
+  if (limits_.max_acceleration) {
+    const double s = std::sqrt(dt_ * limits_.weights.acceleration);
+    const double bound = keep * *limits_.max_acceleration;
+    // From the previous time step's twist (rest at the grasp) to this one's.
+    Eigen::Vector2d change(u.x(), u.y());
+    if (previous != nullptr) change -= previous->head<2>();
+    const double a = change.norm() / dt_;
+    if (const double e = a - bound; e > 0.0) {
+      const Eigen::Vector2d d = (s / (dt_ * change.norm())) * change;
+      res.r = s * e;
+      res.d_now << d, 0.0;
+      res.d_previous << -d, 0.0;
+      res.uses_previous = previous != nullptr;
+      visit(res);
+    }
+    // The release: from this twist to rest.
+    const double speed = std::sqrt(speed2);
+    if (last && speed > 0.0) {
+      if (const double e = speed / dt_ - bound; e > 0.0) {
+        res.r = s * e;
+        res.d_now << (s / (dt_ * speed)) * u.head<2>(), 0.0;
+        res.d_previous.setZero();
+        res.uses_previous = false;
+        visit(res);
+      }
+    }
+  }
 }
 
 template <class Theta, class Visit>
@@ -291,78 +390,18 @@ void LimitTerms::forEachRate(int t, const Theta& theta, Visit&& visit) const {
   const ControlSchedule::Instant now = schedule.at(t);
   if (now.step < 0) return;
   const int per_step = schedule.stepsPerGrasp();
-  const bool first = t % per_step == 0;
-  const bool last = (t + 1) % per_step == 0;
-  const ControlSchedule::Instant before = first ? now : schedule.at(t - 1);
-  const double keep = 1.0 - limits_.rate_margin;
-  const auto twist = [&](const ControlSchedule::Instant& at, int g) -> Eigen::Vector3d {
-    const auto powers = ControlSchedule::powers(at.s);
-    Eigen::Vector3d u;
-    for (int c = 0; c < ControlSchedule::kChannels; ++c) {
-      const int a0 = schedule.offset(at.step, g, c, at.piece);
-      double value = 0.0;
-      for (int k = ControlSchedule::kCoefficients; k-- > 0;)
-        value += powers[static_cast<std::size_t>(k)] * static_cast<double>(theta[a0 + k]);
-      u(c) = value;
-    }
-    return u;
-  };
+  const int i = t % per_step;
+  const bool first = i == 0;
+  const bool last = i + 1 == per_step;
   for (int g = 0; g < schedule.numGrippers(now.step); ++g) {
-    const Eigen::Vector3d u = twist(now, g);
-    RateResidual res;
-    res.gripper = g;
-    const double speed = u.head<2>().norm();
-    if (limits_.max_speed) {
-      const double e = speed - keep * *limits_.max_speed;
-      if (e > 0.0) {
-        const double s = std::sqrt(dt_ * limits_.weights.speed);
-        res.r = s * e;
-        res.d_now << s * u.head<2>() / speed, 0.0;
-        res.d_previous.setZero();
-        res.uses_previous = false;
-        visit(res);
-      }
+    const auto& [piece, powers] = phases_[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d u = twistAt(now.step, g, piece, powers, theta);
+    Eigen::Vector3d previous = Eigen::Vector3d::Zero();
+    if (!first && limits_.max_acceleration) {
+      const auto& [piece_before, powers_before] = phases_[static_cast<std::size_t>(i - 1)];
+      previous = twistAt(now.step, g, piece_before, powers_before, theta);
     }
-    if (limits_.max_angular_speed) {
-      const double e = std::abs(u.z()) - keep * *limits_.max_angular_speed;
-      if (e > 0.0) {
-        const double s = std::sqrt(dt_ * limits_.weights.angular_speed);
-        res.r = s * e;
-        res.d_now << 0.0, 0.0, u.z() < 0.0 ? -s : s;
-        res.d_previous.setZero();
-        res.uses_previous = false;
-        visit(res);
-      }
-    }
-    if (limits_.max_acceleration) {
-      const double s = std::sqrt(dt_ * limits_.weights.acceleration);
-      const double bound = keep * *limits_.max_acceleration;
-      // From the previous time step's twist (rest at the grasp) to this one's.
-      Eigen::Vector2d change(u.x(), u.y());
-      if (!first) {
-        const Eigen::Vector3d previous = twist(before, g);
-        change -= Eigen::Vector2d(previous.x(), previous.y());
-      }
-      const double a = change.norm() / dt_;
-      if (const double e = a - bound; e > 0.0) {
-        const Eigen::Vector2d d = (s / (dt_ * change.norm())) * change;
-        res.r = s * e;
-        res.d_now << d, 0.0;
-        res.d_previous << -d, 0.0;
-        res.uses_previous = !first;
-        visit(res);
-      }
-      // The release: from this twist to rest.
-      if (last && speed > 0.0) {
-        if (const double e = speed / dt_ - bound; e > 0.0) {
-          res.r = s * e;
-          res.d_now << (s / (dt_ * speed)) * u.head<2>(), 0.0;
-          res.d_previous.setZero();
-          res.uses_previous = false;
-          visit(res);
-        }
-      }
-    }
+    visitRates(g, u, first ? nullptr : &previous, last, visit);
   }
 }
 
@@ -376,8 +415,23 @@ template <class Theta>
 double LimitTerms::rateCostOf(const Theta& theta) const {
   double sum = 0.0;
   if (!rates_) return sum;
-  for (int t = 0; t < schedule_->numTimeSteps(); ++t)
-    forEachRate(t, theta, [&](const RateResidual& r) { sum += r.r * r.r; });
+  // forEachRate over every time step, each twist evaluated once (MPPI calls this per sample).
+  const auto add = [&](const RateResidual& r) {
+    sum += r.r * r.r;
+  };
+  const int per_step = schedule_->stepsPerGrasp();
+  std::array<Eigen::Vector3d, kMaxGrippers> previous;
+  for (int k = 0; k < schedule_->numSteps(); ++k) {
+    const int grippers = schedule_->numGrippers(k);
+    for (int i = 0; i < per_step; ++i) {
+      const auto& [piece, powers] = phases_[static_cast<std::size_t>(i)];
+      for (int g = 0; g < grippers; ++g) {
+        const Eigen::Vector3d u = twistAt(k, g, piece, powers, theta);
+        visitRates(g, u, i == 0 ? nullptr : &previous[static_cast<std::size_t>(g)], i + 1 == per_step, add);
+        previous[static_cast<std::size_t>(g)] = u;
+      }
+    }
+  }
   return sum;
 }
 

@@ -46,7 +46,7 @@ RobustProblem::SystemResult RobustProblem::evaluateSystem(int system, const Eige
       break;
     }
     objective_.addRunning(current, next, active, result.terms);
-    if (limits_.hasPositionTerms() && count > 0) {
+    if (limits_.positionsAt(t) && count > 0) {
       std::array<Eigen::Vector2d, kMaxGrippers> at;
       for (int g = 0; g < count; ++g)
         at[static_cast<std::size_t>(g)] =

@@ -257,7 +257,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
             hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
           });
     }
-    if (limit_rows > 0 && count > 0) {
+    if (limit_rows > 0 && count > 0 && limits.positionsAt(t)) {
       // The grasp frames' residuals: ∂r/∂θ = Σ_g ∂r/∂p_g (S_p + S_q)/2 of the frame's masses.
       std::array<Eigen::Vector2d, kMaxGrippers> at;
       for (int g = 0; g < count; ++g)

@@ -14,6 +14,7 @@
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "limits_outline.hpp"
 #include "palette.hpp"
 
 namespace dloplan {
@@ -118,6 +119,7 @@ body { display: flex; flex-direction: column; font: 14px/1.35 "DejaVu Sans", "Se
   <label><input id="show-initial" type="checkbox"> initial</label>
   <label><input id="show-grippers" type="checkbox"> gripper paths</label>
   <label id="camera-toggle" hidden><input id="show-camera" type="checkbox" checked> camera</label>
+  <label id="limits-toggle" hidden><input id="show-limits" type="checkbox"> limits</label>
 </div>
 <div id="desc"></div>
 <div id="stage"><canvas id="view"></canvas></div>
@@ -157,6 +159,13 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   });
   const STEP_COLOURS = @STEP_COLOURS@;
   function stepColour(k) { return STEP_COLOURS[k % STEP_COLOURS.length]; }
+  const ARM_COLOURS = @ARM_COLOURS@;
+  function armColour(j) { return ARM_COLOURS[j % ARM_COLOURS.length]; }
+  // The task's workspace and arms' reach, when it has limits (flat arrays in units, like the rope).
+  const LIM = D.limits || null;
+  function armsOf(k) {
+    return LIM && LIM.step_arms.length ? " (arm" + (D.sequence[k].length > 1 ? "s " : " ") + LIM.step_arms[k].join(", ") + ")" : "";
+  }
 
   const $ = function (id) { return document.getElementById(id); };
   const canvas = $("view"), ctx = canvas.getContext("2d");
@@ -169,6 +178,9 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   if (L.others) toggles.ensemble.parentNode.lastChild.textContent = " " + L.others;
   const cameraToggle = $("show-camera");
   $("camera-toggle").hidden = observations.length === 0;
+  const limitsToggle = $("show-limits");
+  $("limits-toggle").hidden = !LIM;
+  limitsToggle.checked = !!(LIM && D.show.limits);
   $("desc").textContent = D.description;
   slider.max = String(times.length - 1);
 
@@ -202,6 +214,22 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   include(initial); include(target);
   systems.forEach(function (frames) { frames.forEach(function (a) { include(a); }); });
   observations.forEach(function (o) { include(o.x, o.count); });
+  if (LIM) {
+    // The workspace's corners and the arms' bases where they lie near the rope; far ones are cut
+    // at the canvas's edge instead of shrinking the rope.
+    const r = Math.max(hi[0] - lo[0], hi[1] - lo[1]);
+    const nlo = [lo[0] - r, lo[1] - r], nhi = [hi[0] + r, hi[1] + r];
+    const includeNear = function (a) {
+      for (let i = 0; 2 * i < a.length; i++) {
+        const x = a[2 * i], y = a[2 * i + 1];
+        if (x < nlo[0] || x > nhi[0] || y < nlo[1] || y > nhi[1]) continue;
+        lo[0] = Math.min(lo[0], x); hi[0] = Math.max(hi[0], x);
+        lo[1] = Math.min(lo[1], y); hi[1] = Math.max(hi[1], y);
+      }
+    };
+    includeNear(LIM.workspace);
+    LIM.arms.forEach(function (arm) { includeNear(arm.base); });
+  }
 
   let view = { scale: 1, ox: 0, oy: 0 }, css = { w: 1, h: 1 };
   let t = 0, playing = false, lastNow = null;
@@ -249,7 +277,11 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
     for (let k = 0; k < K; k++) {
       const pts = D.sequence[k];
       e.push({ kind: "step", colour: stepColour(k),
-               text: "step " + (k + 1) + ": point" + (pts.length > 1 ? "s " : " ") + pts.join(", ") });
+               text: "step " + (k + 1) + ": point" + (pts.length > 1 ? "s " : " ") + pts.join(", ") + armsOf(k) });
+    }
+    if (LIM && limitsToggle.checked) {
+      if (LIM.workspace.length) e.push({ kind: "area", colour: COLOURS.workspace, dashed: true, text: "workspace" });
+      LIM.arms.forEach(function (arm, j) { e.push({ kind: "area", colour: armColour(j), text: "reach of arm " + arm.name }); });
     }
     return e;
   }
@@ -278,6 +310,10 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   function polyline(a) {
     ctx.beginPath();
     for (let i = 0; i < N; i++) { const p = px(a, i); if (i === 0) ctx.moveTo(p[0], p[1]); else ctx.lineTo(p[0], p[1]); }
+  }
+  function loopPath(a) {  // a closed polygon, added to the current path
+    for (let i = 0; 2 * i < a.length; i++) { const p = px(a, i); if (i === 0) ctx.moveTo(p[0], p[1]); else ctx.lineTo(p[0], p[1]); }
+    ctx.closePath();
   }
   function cross(x, y, r) { ctx.moveTo(x - r, y - r); ctx.lineTo(x + r, y + r); ctx.moveTo(x - r, y + r); ctx.lineTo(x + r, y - r); }
   function midpoint(a, p) {
@@ -320,6 +356,24 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
     if (entries.length) legendW += SWATCH + 10 + 2 * PAD;
     const plot = fitView(legendW);
 
+    if (LIM && limitsToggle.checked) {
+      LIM.arms.forEach(function (arm, j) {
+        ctx.beginPath(); arm.loops.forEach(loopPath);
+        ctx.fillStyle = armColour(j); ctx.globalAlpha = 0.10; ctx.fill("evenodd");
+        ctx.strokeStyle = armColour(j); ctx.globalAlpha = 0.7; ctx.lineWidth = 1.5; ctx.stroke();
+        ctx.globalAlpha = 1;
+        const b = px(arm.base, 0);
+        ctx.fillStyle = armColour(j); ctx.fillRect(b[0] - 5, b[1] - 5, 10, 10);
+        ctx.fillStyle = COLOURS.rope; ctx.textBaseline = "middle"; ctx.fillText(arm.name, b[0] + 9, b[1]);
+        ctx.textBaseline = "alphabetic";
+      });
+      if (LIM.workspace.length) {
+        ctx.beginPath(); ctx.rect(0, 0, css.w, css.h); loopPath(LIM.workspace);
+        ctx.fillStyle = COLOURS.workspace; ctx.globalAlpha = 0.12; ctx.fill("evenodd"); ctx.globalAlpha = 1;
+        ctx.beginPath(); loopPath(LIM.workspace);
+        ctx.strokeStyle = COLOURS.workspace; ctx.lineWidth = 1.5; ctx.setLineDash([5, 3.5]); ctx.stroke(); ctx.setLineDash([]);
+      }
+    }
     if (toggles.ensemble.checked) {
       for (let s = 1; s < systems.length; s++) {
         const a = positionsAt(systems[s], t);
@@ -426,6 +480,16 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
       entries.forEach(function (e) {
         const a = x0 + PAD, b = a + SWATCH;
         ctx.strokeStyle = e.colour;
+        if (e.kind === "area") {
+          ctx.fillStyle = e.colour; ctx.globalAlpha = 0.14; ctx.fillRect(a, y - 6, SWATCH, 12); ctx.globalAlpha = 1;
+          ctx.lineWidth = 1.5; if (e.dashed) ctx.setLineDash([5, 3.5]);
+          ctx.strokeRect(a, y - 6, SWATCH, 12); ctx.setLineDash([]);
+          ctx.fillStyle = COLOURS.rope; ctx.textBaseline = "middle";
+          ctx.fillText(e.text, b + 10, y);
+          ctx.textBaseline = "alphabetic";
+          y += ROW;
+          return;
+        }
         if (e.kind === "cross") {
           ctx.lineWidth = 1.8; ctx.beginPath();
           for (let j = 0; j < 3; j++) cross(a + 5 + 12 * j, y, 4.5);
@@ -460,7 +524,7 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
     let text;
     if (current >= 0) {
       const pts = D.sequence[current];
-      text = "step " + (current + 1) + " of " + K + ": gripper" + (pts.length > 1 ? "s on points " : " on point ") + pts.join(", ");
+      text = "step " + (current + 1) + " of " + K + ": gripper" + (pts.length > 1 ? "s on points " : " on point ") + pts.join(", ") + armsOf(current);
     } else if (t >= T - 1e-9) {
       text = "end";
     } else {
@@ -491,6 +555,7 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   slider.addEventListener("input", function () { playing = false; t = times[Number(slider.value)]; draw(); });
   Object.keys(toggles).forEach(function (k) { toggles[k].addEventListener("change", draw); });
   cameraToggle.addEventListener("change", draw);
+  limitsToggle.addEventListener("change", draw);
   document.addEventListener("keydown", function (e) {
     const tag = e.target && e.target.tagName;
     if (tag === "INPUT" || tag === "SELECT" || tag === "BUTTON") return;
@@ -535,10 +600,13 @@ const std::string& pageTail() {
     std::string steps;
     for (const unsigned c : palette::kSteps)
       steps += fmt::format("{}\"{}\"", steps.empty() ? "" : ", ", css(c));
-    const std::string colours =
-        fmt::format("{{ initial: \"{}\", target: \"{}\", rope: \"{}\", ensemble: \"{}\", camera: \"{}\" }}",
-                    css(palette::kInitial), css(palette::kTarget), css(palette::kInk),
-                    css(palette::kEnsemble), css(palette::kCamera));
+    std::string arms;
+    for (const unsigned c : palette::kArms) arms += fmt::format("{}\"{}\"", arms.empty() ? "" : ", ", css(c));
+    const std::string colours = fmt::format(
+        "{{ initial: \"{}\", target: \"{}\", rope: \"{}\", ensemble: \"{}\", camera: \"{}\", workspace: "
+        "\"{}\" }}",
+        css(palette::kInitial), css(palette::kTarget), css(palette::kInk), css(palette::kEnsemble),
+        css(palette::kCamera), css(palette::kWorkspace));
     std::string text(kPageTail);
     const auto put = [&text](std::string_view marker, const std::string& value) {
       const std::size_t at = text.find(marker);
@@ -547,6 +615,7 @@ const std::string& pageTail() {
     };
     put("@COLOURS@", colours);
     put("@STEP_COLOURS@", "[" + steps + "]");
+    put("@ARM_COLOURS@", "[" + arms + "]");
     return text;
   }();
   return tail;
@@ -582,6 +651,19 @@ Animation buildAnimation(const Task& task, const Plan& plan, const AnimationOpti
   a.settle = schedule.settle();
   a.perturbation_std = task.ensemble.perturbation_std;
   a.layers = options.layers;
+  if (task.limits.any()) {
+    a.workspace = task.limits.workspace;
+    for (const Arm& arm : task.limits.arms)
+      a.arms.push_back({arm.name, arm.base, render_detail::reachOutline(arm)});
+    const ArmAssignment arms = plan.armAssignment(task);
+    for (std::size_t k = 0; k < arms.arms.size(); ++k) {
+      std::vector<std::string> names;
+      for (std::size_t g = 0; g < a.sequence[k].points.size(); ++g) {
+        names.push_back(task.limits.arms[static_cast<std::size_t>(arms.arms[k][g])].name);
+      }
+      a.step_arms.push_back(std::move(names));
+    }
+  }
 
   for (const RodSystem& system : ensemble) {
     std::vector<Eigen::Matrix2Xd> frames;
@@ -638,6 +720,21 @@ std::string animationHtml(const Animation& a) {
   }
   if (!a.rope_label.empty() || !a.others_label.empty()) {
     data["labels"] = {{"rope", a.rope_label}, {"others", a.others_label}};
+  }
+  if (!a.workspace.empty() || !a.arms.empty()) {
+    const auto points = [](const std::vector<Eigen::Vector2d>& loop) {
+      Eigen::Matrix2Xd x(2, static_cast<Eigen::Index>(loop.size()));
+      for (std::size_t i = 0; i < loop.size(); ++i) x.col(static_cast<Eigen::Index>(i)) = loop[i];
+      return quantized(x.cwiseMax(-kMaxCoordinate).cwiseMin(kMaxCoordinate));  // far edges stay far
+    };
+    nlohmann::json arms = nlohmann::json::array();
+    for (const Animation::ArmReach& arm : a.arms) {
+      nlohmann::json loops = nlohmann::json::array();
+      for (const auto& loop : arm.loops) loops.push_back(points(loop));
+      arms.push_back({{"name", arm.name}, {"base", points({arm.base})}, {"loops", loops}});
+    }
+    data["limits"] = {{"workspace", points(a.workspace)}, {"arms", arms}, {"step_arms", a.step_arms}};
+    data["show"]["limits"] = (a.layers & kLayerLimits) != 0;
   }
   std::string out;
   const std::string json = scriptSafe(data.dump());

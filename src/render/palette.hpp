@@ -23,6 +23,10 @@ constexpr unsigned kEnsemble = 0x3A3A3A;  // the perturbed copies
 constexpr unsigned kGhost = 0x5A5A5A;     // intermediate frames
 constexpr unsigned kCamera = 0xC51B7D;    // observations (animation)
 constexpr unsigned kGrid = 0xE4E4E4;
+constexpr unsigned kWorkspace = 0x6B6B6B;  // the workspace's edge and the tint outside it
+constexpr unsigned kViolation = 0xD62728;  // where a plan breaks a limit
+// One per arm of the task's limits, apart from the steps' hues.
+constexpr std::array<unsigned, 4> kArms{0x56B4E9, 0xA6761D, 0x7F7F7F, 0x1B9E77};
 // One per grasp step: Okabe–Ito and friends, without the target's blue.
 constexpr std::array<unsigned, 8> kSteps{kOrange,  kGreen,   kVermilion, 0xCC79A7,
                                          0x9467BD, 0x8C564B, 0xBCBD22,   0x17BECF};

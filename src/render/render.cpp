@@ -19,6 +19,8 @@
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/problem/ensemble.hpp"
+#include "dloplan/problem/limits.hpp"
+#include "limits_outline.hpp"
 #include "palette.hpp"
 
 namespace dloplan {
@@ -31,14 +33,15 @@ struct LayerName {
   const char* name;
   unsigned flag;
 };
-constexpr std::array<LayerName, 8> kLayerNames{{{"initial", kLayerInitial},
+constexpr std::array<LayerName, 9> kLayerNames{{{"initial", kLayerInitial},
                                                 {"target", kLayerTarget},
                                                 {"final", kLayerFinal},
                                                 {"ensemble", kLayerEnsemble},
                                                 {"grippers", kLayerGrippers},
                                                 {"ghosts", kLayerGhosts},
                                                 {"scale", kLayerScale},
-                                                {"legend", kLayerLegend}}};
+                                                {"legend", kLayerLegend},
+                                                {"limits", kLayerLimits}}};
 
 std::string knownLayers() {
   std::string out;
@@ -57,6 +60,7 @@ std::string trim(std::string_view s) {
 struct GripperPath {
   int step = 0;
   int point = 0;
+  int arm = -1;                         // index into the task's limits.arms; -1: no arms
   std::vector<Eigen::Vector2d> points;  // midpoint of the grasped pair over time
 };
 
@@ -77,6 +81,9 @@ struct Scene {
   std::vector<GripperPath> paths;
   GraspSequence sequence;
   double perturbation_std = 0.0;
+  // The task's limits and where the nominal rollout breaks them (checked at every time step).
+  RobotLimits limits;
+  std::vector<LimitViolation> violations;
 };
 
 // Time steps at which to keep a ghost: the middle of every grasp step and the boundaries
@@ -110,12 +117,17 @@ Scene buildScene(const Task& task, const Plan& plan) {
   scene.sequence = schedule.sequence();
   scene.perturbation_std = task.ensemble.perturbation_std;
 
+  scene.limits = task.limits;
+  const ArmAssignment arms = plan.armAssignment(task);
+
   // Gripper paths, one per step and gripper, sampled at most ~600 times per step.
   std::vector<std::vector<std::size_t>> path_index(static_cast<std::size_t>(schedule.numSteps()));
   for (int k = 0; k < schedule.numSteps(); ++k) {
-    for (int point : scene.sequence[static_cast<std::size_t>(k)].points) {
+    const auto& points = scene.sequence[static_cast<std::size_t>(k)].points;
+    for (std::size_t g = 0; g < points.size(); ++g) {
       path_index[static_cast<std::size_t>(k)].push_back(scene.paths.size());
-      scene.paths.push_back({k, point, {}});
+      const int arm = arms.empty() ? -1 : arms.arms[static_cast<std::size_t>(k)][g];
+      scene.paths.push_back({k, points[g], arm, {}});
     }
   }
   const int per = schedule.stepsPerGrasp();
@@ -149,6 +161,10 @@ Scene buildScene(const Task& task, const Plan& plan) {
       simulateRollout(integrator, nominal.rod, nominal.initial, schedule, plan.theta, observe);
   scene.nominal_diverged = result.diverged;
   scene.nominal_diverged_at = result.steps_taken * schedule.dt();
+  if (task.limits.any()) {
+    scene.violations =
+        checkLimits(integrator, nominal.rod, nominal.initial, schedule, plan.theta, task.limits, arms);
+  }
 
   for (std::size_t i = 1; i < systems.size(); ++i) {
     const RolloutResult r =
@@ -166,8 +182,13 @@ constexpr Rgb kTargetColour = hex(palette::kTarget);
 constexpr Rgb kFinalColour = hex(palette::kInk);
 constexpr Rgb kEnsembleColour = hex(palette::kEnsemble);
 constexpr Rgb kGhostColour = hex(palette::kGhost);
+constexpr Rgb kWorkspaceColour = hex(palette::kWorkspace);
+constexpr Rgb kViolationColour = hex(palette::kViolation);
 Rgb stepColour(int k) {
   return hex(palette::kSteps[static_cast<std::size_t>(k) % palette::kSteps.size()]);
+}
+Rgb armColour(int arm) {
+  return hex(palette::kArms[static_cast<std::size_t>(arm) % palette::kArms.size()]);
 }
 
 // World (m, y up) → device (px, y down), uniform scale.
@@ -248,7 +269,7 @@ std::string shortNumber(double v) {
 }
 
 struct LegendEntry {
-  enum class Kind { kLine, kDots, kFaint, kGhost, kStep } kind;
+  enum class Kind { kLine, kDots, kFaint, kGhost, kStep, kWorkspace, kReach, kViolation } kind;
   Rgb colour;
   double alpha;
   std::string text;
@@ -283,10 +304,33 @@ std::vector<LegendEntry> legendEntries(const Scene& scene, unsigned layers) {
       const auto& points = scene.sequence[k].points;
       std::string names;
       for (int p : points) names += (names.empty() ? "" : ", ") + std::to_string(p);
-      out.push_back({LegendEntry::Kind::kStep, stepColour(static_cast<int>(k)), 1.0,
-                     fmt::format("step {}: point{} {}", k + 1, points.size() > 1 ? "s" : "", names),
-                     static_cast<int>(k)});
+      std::string arms;
+      for (const GripperPath& path : scene.paths) {
+        if (path.step != static_cast<int>(k) || path.arm < 0) continue;
+        arms += (arms.empty() ? "" : ", ") + scene.limits.arms[static_cast<std::size_t>(path.arm)].name;
+      }
+      std::string text = fmt::format("step {}: point{} {}", k + 1, points.size() > 1 ? "s" : "", names);
+      if (!arms.empty()) text += fmt::format(" (arm{} {})", points.size() > 1 ? "s" : "", arms);
+      out.push_back(
+          {LegendEntry::Kind::kStep, stepColour(static_cast<int>(k)), 1.0, text, static_cast<int>(k)});
     }
+  }
+  if ((layers & kLayerLimits) && scene.limits.any()) {
+    if (!scene.limits.workspace.empty()) {
+      out.push_back({LegendEntry::Kind::kWorkspace, kWorkspaceColour, 1.0, "workspace", 0});
+    }
+    for (std::size_t a = 0; a < scene.limits.arms.size(); ++a) {
+      const Arm& arm = scene.limits.arms[a];
+      out.push_back({LegendEntry::Kind::kReach, armColour(static_cast<int>(a)), 1.0,
+                     fmt::format("reach of arm {} ({}–{} m)", arm.name, shortNumber(arm.min_reach),
+                                 shortNumber(arm.max_reach)),
+                     0});
+    }
+    const std::size_t n = scene.violations.size();
+    out.push_back({LegendEntry::Kind::kViolation, n == 0 ? hex(palette::kGreen) : kViolationColour, 1.0,
+                   n == 0 ? std::string("limits met at every time step")
+                          : fmt::format("{} limit violation{} (nominal rope)", n, n == 1 ? "" : "s"),
+                   0});
   }
   return out;
 }
@@ -307,6 +351,58 @@ std::string lengthLabel(double metres) {
   if (cm >= 100.0) return fmt::format("{:g} m", metres);
   if (cm < 0.1) return fmt::format("{:g} mm", cm * 10.0);
   return fmt::format("{:g} cm", cm);
+}
+
+void closedPath(cairo_t* cr, const View& view, const std::vector<Eigen::Vector2d>& loop) {
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    const Eigen::Vector2d p = view(loop[i]);
+    if (i == 0) {
+      cairo_move_to(cr, p.x(), p.y());
+    } else {
+      cairo_line_to(cr, p.x(), p.y());
+    }
+  }
+  cairo_close_path(cr);
+}
+
+// The workspace (the outside tinted, the edge dashed) and each arm's reach (tinted in the arm's
+// colour, the base a square with its name), cut at the plot's edge.
+void drawLimits(cairo_t* cr, const Scene& scene, const View& view, const Box& plot, double u, double font) {
+  cairo_save(cr);
+  cairo_rectangle(cr, plot.x0, plot.y0, plot.x1 - plot.x0, plot.y1 - plot.y0);
+  cairo_clip(cr);
+  cairo_set_fill_rule(cr, CAIRO_FILL_RULE_EVEN_ODD);
+  for (std::size_t a = 0; a < scene.limits.arms.size(); ++a) {
+    const Arm& arm = scene.limits.arms[a];
+    const Rgb colour = armColour(static_cast<int>(a));
+    for (const auto& loop : reachOutline(arm)) closedPath(cr, view, loop);
+    setColour(cr, colour, 0.10);
+    cairo_fill_preserve(cr);
+    setColour(cr, colour, 0.7);
+    cairo_set_line_width(cr, 1.5 * u);
+    cairo_stroke(cr);
+    const Eigen::Vector2d b = view(arm.base);
+    const double half = 0.35 * font;
+    cairo_rectangle(cr, b.x() - half, b.y() - half, 2.0 * half, 2.0 * half);
+    setColour(cr, colour);
+    cairo_fill(cr);
+    setColour(cr, kFinalColour);
+    textLeftMiddle(cr, arm.name, b.x() + 1.6 * half, b.y());
+  }
+  if (!scene.limits.workspace.empty()) {
+    cairo_rectangle(cr, plot.x0, plot.y0, plot.x1 - plot.x0, plot.y1 - plot.y0);
+    closedPath(cr, view, scene.limits.workspace);
+    setColour(cr, kWorkspaceColour, 0.12);
+    cairo_fill(cr);
+    closedPath(cr, view, scene.limits.workspace);
+    setColour(cr, kWorkspaceColour);
+    cairo_set_line_width(cr, 1.5 * u);
+    const std::array<double, 2> dashes{5.0 * u, 3.5 * u};
+    cairo_set_dash(cr, dashes.data(), 2, 0.0);
+    cairo_stroke(cr);
+    cairo_set_dash(cr, nullptr, 0, 0.0);
+  }
+  cairo_restore(cr);
 }
 
 void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
@@ -373,6 +469,21 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
       for (const Eigen::Vector2d& q : p.points)
         if (q.allFinite()) include(q);
   if (!lo.allFinite()) lo = hi = Eigen::Vector2d::Zero();
+  if ((layers & kLayerLimits) && scene.limits.any()) {
+    // The workspace's corners and the arms' bases, where they lie near the rope; far ones would
+    // shrink the rope to a speck, and their outlines are cut at the picture's edge instead.
+    const double reach = std::max({(hi - lo).maxCoeff(), 1e-6});
+    const Eigen::Vector2d near_lo = lo.array() - reach;
+    const Eigen::Vector2d near_hi = hi.array() + reach;
+    const auto include_near = [&](const Eigen::Vector2d& q) {
+      if ((q.array() >= near_lo.array()).all() && (q.array() <= near_hi.array()).all()) {
+        lo = lo.cwiseMin(q);
+        hi = hi.cwiseMax(q);
+      }
+    };
+    for (const Eigen::Vector2d& q : scene.limits.workspace) include_near(q);
+    for (const Arm& arm : scene.limits.arms) include_near(arm.base);
+  }
   Eigen::Vector2d size = hi - lo;
   const double extent = std::max({size.x(), size.y(), 1e-6});
   size = size.cwiseMax(0.05 * extent);
@@ -387,6 +498,7 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
   view.oy = 0.5 * (plot.y0 + plot.y1) + view.scale * centre.y();
 
   // Back to front.
+  if ((layers & kLayerLimits) && scene.limits.any()) drawLimits(cr, scene, view, plot, u, font);
   if (layers & kLayerGhosts) {
     const std::size_t n = scene.ghosts.size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -453,6 +565,19 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
     cairo_set_font_size(cr, font);
   }
 
+  if ((layers & kLayerLimits) && !scene.violations.empty()) {
+    // A ring where each violation is worst, over everything but the legend.
+    setColour(cr, kViolationColour, 0.9);
+    cairo_set_line_width(cr, 2.2 * u);
+    for (const LimitViolation& v : scene.violations) {
+      if (!v.position.allFinite()) continue;
+      const Eigen::Vector2d c = view(v.position);
+      cairo_new_sub_path(cr);
+      cairo_arc(cr, c.x(), c.y(), 8.0 * u, 0.0, 2.0 * M_PI);
+    }
+    cairo_stroke(cr);
+  }
+
   if (layers & kLayerScale) {
     const double length = niceLength(0.25 * (plot.x1 - plot.x0) / view.scale);
     const double px = length * view.scale;
@@ -508,6 +633,35 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
           cairo_set_dash(cr, dashes.data(), 2, 0.0);
           cairo_stroke(cr);
           cairo_set_dash(cr, nullptr, 0, 0.0);
+          break;
+        }
+        case LegendEntry::Kind::kWorkspace: {
+          cairo_rectangle(cr, sx0, y - 0.45 * font, swatch, 0.9 * font);
+          setColour(cr, e.colour, 0.12);
+          cairo_fill_preserve(cr);
+          setColour(cr, e.colour);
+          cairo_set_line_width(cr, 1.5 * u);
+          const std::array<double, 2> dashes{5.0 * u, 3.5 * u};
+          cairo_set_dash(cr, dashes.data(), 2, 0.0);
+          cairo_stroke(cr);
+          cairo_set_dash(cr, nullptr, 0, 0.0);
+          break;
+        }
+        case LegendEntry::Kind::kReach: {
+          cairo_rectangle(cr, sx0, y - 0.45 * font, swatch, 0.9 * font);
+          setColour(cr, e.colour, 0.14);
+          cairo_fill_preserve(cr);
+          setColour(cr, e.colour, 0.8);
+          cairo_set_line_width(cr, 1.5 * u);
+          cairo_stroke(cr);
+          break;
+        }
+        case LegendEntry::Kind::kViolation: {
+          cairo_new_sub_path(cr);
+          cairo_arc(cr, 0.5 * (sx0 + sx1), y, 8.0 * u, 0.0, 2.0 * M_PI);
+          setColour(cr, e.colour, 0.9);
+          cairo_set_line_width(cr, 2.2 * u);
+          cairo_stroke(cr);
           break;
         }
         case LegendEntry::Kind::kDots: {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/control/gripper_path.hpp"
 #include "dloplan/model/polyline.hpp"
 #include "dloplan/model/rod.hpp"
 #include "dloplan/problem/ensemble.hpp"
@@ -801,6 +802,29 @@ TEST(TaskLimits, SequencesNoArmCanExecuteAreSkippedAndNoneLeftIsRefused) {
   EXPECT_TRUE(warned);
   task["limits"] = {{"arms", {{{"name", "far"}, {"base", {5.0, 5.0}}, {"max_reach", 0.5}}}}};
   expectInputError(task.dump(), "limits.arms", "no grasp sequence can be executed");
+}
+
+// examples/yumi_s_shape.json: the rope's right end lies out of the right arm's reach, so the left
+// arm takes it, and with the right arm alone no sequence that grasps it is left.
+TEST(TaskLimits, DualArmExampleHasTheRopesRightEndOutOfTheRightArmsReach) {
+  const Task t = loadTask(std::filesystem::path(DLOPLAN_SOURCE_DIR) / "examples/yumi_s_shape.json");
+  ASSERT_EQ(t.limits.arms.size(), 2U);
+  const Arm& left = t.limits.arms[0];
+  const Arm& right = t.limits.arms[1];
+  ASSERT_EQ(right.name, "right");
+  const Eigen::Vector2d end = graspFramePosition(t.nominal, 18);  // (0.18, 0)
+  EXPECT_NEAR(reachExcess(right, end), 0.0139, 2e-4) << "1.4 cm beyond the right arm's 0.48 m";
+  EXPECT_LT(reachExcess(left, end), -0.05);
+  EXPECT_EQ(t.sequences.size(), 64U) << "both arms together reach every grasp point";
+  const std::optional<ArmAssignment> assigned = assignArms(t.limits, {GraspStep{{18}}}, t.nominal);
+  ASSERT_TRUE(assigned);
+  EXPECT_EQ(assigned->arms[0][0], 0) << "the left arm";
+
+  RobotLimits right_only = t.limits;
+  right_only.arms = {right};
+  std::string why;
+  EXPECT_FALSE(assignArms(right_only, {GraspStep{{18}}}, t.nominal, &why));
+  EXPECT_NE(why.find("out of every arm's reach"), std::string::npos) << why;
 }
 
 }  // namespace

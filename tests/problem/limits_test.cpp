@@ -92,11 +92,14 @@ TEST(LimitTerms, EachPositionKindIsZeroInsideAndGrowsOutside) {
   RobotLimits box;
   box.workspace = boxPolygon({-0.3, -0.3}, {0.3, 0.3});
   const LimitTerms terms(box, single, {});
+  // Each evaluation stands for the 5 ms until the next one.
+  ASSERT_EQ(terms.positionStride(), 5);
+  const double interval = 5 * kDt;
   EXPECT_EQ(terms.positionCost(0, inside), 0.0);
   const double margin = box.distance_margin;
-  EXPECT_NEAR(terms.positionCost(0, near), kDt * box.weights.workspace * std::pow(0.298 - 0.3 + margin, 2),
-              1e-15);
-  EXPECT_NEAR(terms.positionCost(0, outside), kDt * box.weights.workspace * std::pow(0.01 + margin, 2),
+  EXPECT_NEAR(terms.positionCost(0, near),
+              interval * box.weights.workspace * std::pow(0.298 - 0.3 + margin, 2), 1e-15);
+  EXPECT_NEAR(terms.positionCost(0, outside), interval * box.weights.workspace * std::pow(0.01 + margin, 2),
               1e-12);
   // Inactive: no workspace, no terms at all.
   const LimitTerms none(RobotLimits{}, single, {});
@@ -109,13 +112,36 @@ TEST(LimitTerms, EachPositionKindIsZeroInsideAndGrowsOutside) {
   one.arms = {{0, -1}};
   const LimitTerms arm_terms(reach, single, one);
   // (0, 0) is 0.5 m from the base: 5 cm beyond the reach, plus the margin.
-  EXPECT_NEAR(arm_terms.positionCost(0, inside), kDt * reach.weights.reach * std::pow(0.05 + margin, 2),
+  EXPECT_NEAR(arm_terms.positionCost(0, inside), interval * reach.weights.reach * std::pow(0.05 + margin, 2),
               1e-12);
   const std::array<Eigen::Vector2d, 1> reachable{Eigen::Vector2d(0.0, -0.2)};
   EXPECT_EQ(arm_terms.positionCost(0, reachable), 0.0) << "0.3 m from the base";
   const std::array<Eigen::Vector2d, 1> too_close{Eigen::Vector2d(0.0, -0.4)};
-  EXPECT_NEAR(arm_terms.positionCost(0, too_close), kDt * reach.weights.reach * std::pow(0.1 + margin, 2),
-              1e-12);
+  EXPECT_NEAR(arm_terms.positionCost(0, too_close),
+              interval * reach.weights.reach * std::pow(0.1 + margin, 2), 1e-12);
+}
+
+TEST(LimitTerms, PositionsAreEvaluatedEveryFiveMillisecondsOnTheGraspStepsGrid) {
+  RobotLimits box;
+  box.workspace = boxPolygon({-0.3, -0.3}, {0.3, 0.3});
+  // 10 ms steps at 1 ms: after time steps 4 and 9 of each step, the steps' last included.
+  const ControlSchedule even({GraspStep{{0}}, GraspStep{{4}}}, 0.01, 1, kDt);
+  const LimitTerms terms(box, even, {});
+  std::vector<int> at;
+  for (int t = 0; t < even.numTimeSteps(); ++t)
+    if (terms.positionsAt(t)) at.push_back(t);
+  EXPECT_EQ(at, (std::vector<int>{4, 9, 14, 19}));
+  // 7 ms steps: the largest divisor of 7 time steps within 5 ms is 1, every time step.
+  const ControlSchedule odd({GraspStep{{0}}}, 0.007, 1, kDt);
+  EXPECT_EQ(LimitTerms(box, odd, {}).positionStride(), 1);
+  // 2 ms time steps, 12 ms steps: every 2nd time step (4 ms).
+  const ControlSchedule coarse({GraspStep{{0}}}, 0.012, 1, 2e-3);
+  EXPECT_EQ(LimitTerms(box, coarse, {}).positionStride(), 2);
+  // No position limits: never.
+  RobotLimits rates;
+  rates.max_speed = 0.1;
+  const LimitTerms speed_only(rates, even, {});
+  for (int t = 0; t < even.numTimeSteps(); ++t) EXPECT_FALSE(speed_only.positionsAt(t));
 }
 
 TEST(LimitTerms, RateDerivativesMatchFiniteDifferences) {

@@ -142,6 +142,30 @@ TEST_F(AnimationTest, ObservationsAndLabelsAreWrittenOnlyWhenGiven) {
   EXPECT_NE(html.find("\"labels\":{\"others\":\"open loop\",\"rope\":\"real rope\"}"), std::string::npos);
 }
 
+TEST_F(AnimationTest, LimitsAreWrittenOnlyForATaskWithLimits) {
+  const std::string plain = animationHtml(buildAnimation(task_, plan_));
+  EXPECT_EQ(plain.find("\"limits\":"), std::string::npos);
+
+  const Task robot = loadTask(kSource / "examples/yumi_s_shape.json");
+  const Animation a = buildAnimation(robot, plan_);
+  ASSERT_EQ(a.arms.size(), 2U);
+  EXPECT_EQ(a.workspace.size(), 4U);
+  // The hand plan grasps points 0, 18 and 6 (s_shape_hand.json): the rope's right end (18) only
+  // the left arm reaches.
+  ASSERT_EQ(a.step_arms.size(), 3U);
+  EXPECT_EQ(a.step_arms[1], std::vector<std::string>{"left"});
+  const std::string html = animationHtml(a);
+  EXPECT_NE(html.find("\"limits\":{\"arms\":[{\"base\":"), std::string::npos);
+  EXPECT_NE(html.find("\"step_arms\":[[\""), std::string::npos);
+  EXPECT_NE(html.find("\"limits\":true"), std::string::npos);
+  // The workspace's corners in units of 0.1 mm, counter-clockwise from (xmin, ymin).
+  EXPECT_NE(html.find("\"workspace\":[-4500,-2500,3500,-2500,3500,3000,-4500,3000]"), std::string::npos);
+
+  AnimationOptions off;
+  off.layers = kAllLayers & ~kLayerLimits;
+  EXPECT_NE(animationHtml(buildAnimation(robot, plan_, off)).find("\"limits\":false"), std::string::npos);
+}
+
 TEST(AnimationPath, KnowsHtml) {
   EXPECT_TRUE(isAnimationPath("a/b.html"));
   EXPECT_TRUE(isAnimationPath("B.HTM"));

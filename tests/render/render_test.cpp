@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -176,6 +177,57 @@ TEST_F(Render, PlanThatDoesNotFitTheTaskIsAnInputError) {
   Plan bad = plan_;
   bad.sequence[0].points[0] = 19;  // outside a rope of 20 masses (grasp points 0 … 18)
   EXPECT_THROW(renderPlan(task_, bad, RenderOptions{}, RenderFormat::kPng), InputError);
+}
+
+// Pixels in the violations' red (rings at 90 % over white, and their anti-aliased edges), apart
+// from the steps' vermilion, whose green and blue differ.
+std::size_t violationRedPixels(const Decoded& d) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < d.pixels.size(); i += 4) {
+    const int b = d.pixels[i], g = d.pixels[i + 1], r = d.pixels[i + 2];  // cairo: BGRA
+    n += (r > 190 && r - g > 90 && std::abs(g - b) < 20) ? 1 : 0;
+  }
+  return n;
+}
+
+TEST_F(Render, LimitsLayerDrawsTheWorkspaceTheArmsAndWhereThePlanBreaksThem) {
+  const Task robot = loadTask(kSource / "examples/yumi_s_shape.json");
+  ASSERT_EQ(robot.limits.arms.size(), 2U);
+  RenderOptions all;
+  all.width = 600;
+  all.height = 400;
+  RenderOptions without = all;
+  without.layers = kAllLayers & ~kLayerLimits;
+  renderPlanToFile(robot, plan_, all, dir_ / "limits.png");
+  renderPlanToFile(robot, plan_, without, dir_ / "without.png");
+  const Decoded with_limits = decodePng(dir_ / "limits.png");
+  const Decoded plain = decodePng(dir_ / "without.png");
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < plain.pixels.size(); i += 4)
+    differ += std::memcmp(&plain.pixels[i], &with_limits.pixels[i], 4) != 0 ? 1 : 0;
+  EXPECT_GT(differ, 600U * 400U / 4) << "the reach and the workspace's outside are tinted";
+  // The hand-made plan is faster than the robot's 0.25 m/s: rings where it breaks the limits.
+  EXPECT_EQ(violationRedPixels(plain), 0U);
+  EXPECT_GT(violationRedPixels(with_limits), 50U);
+
+  // The same limits, none of them binding: everything drawn, no ring.
+  Task loose = robot;
+  loose.limits.max_speed = 10.0;
+  loose.limits.max_angular_speed.reset();
+  loose.limits.max_acceleration.reset();
+  loose.limits.workspace = boxPolygon({-1.0, -1.0}, {1.0, 1.0});
+  for (Arm& arm : loose.limits.arms) {
+    arm.min_reach = 0.0;
+    arm.max_reach = 2.0;
+    arm.sector.reset();
+  }
+  renderPlanToFile(loose, plan_, all, dir_ / "loose.png");
+  EXPECT_EQ(violationRedPixels(decodePng(dir_ / "loose.png")), 0U);
+
+  // A task without limits: the layer draws nothing.
+  EXPECT_EQ(renderPlan(task_, plan_, all, RenderFormat::kPng),
+            renderPlan(task_, plan_, without, RenderFormat::kPng));
+  EXPECT_EQ(parseRenderLayers("limits"), kLayerLimits);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <vector>
 
 #include "dloplan/problem/robust_problem.hpp"
@@ -52,8 +53,13 @@ class BatchRollout {
   struct Block;
   void runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
                 std::vector<Eigen::Matrix2Xd>* positions) const;
-  // Σ of the position terms of lane l of a block, whose grasped pairs started at `starts`.
-  [[nodiscard]] double positionCost(const Eigen::MatrixXf& thetas, int sample, int system,
+  // The grasp frames' displacements since their grasp, Σ h·u of sample `sample`'s twists,
+  // after every time step at which the position terms are evaluated (the same for all the
+  // sample's systems): [evaluation][gripper], kMaxStepGrippers per evaluation.
+  void frameDisplacements(const Eigen::MatrixXf& thetas, int sample, std::vector<Eigen::Vector2d>& out) const;
+  // Σ of the position terms of lane l of a block, whose grasped pairs started at `starts` and
+  // then moved by `displacements` (its sample's).
+  [[nodiscard]] double positionCost(const std::vector<Eigen::Vector2d>& displacements, int system,
                                     const float* starts, int l) const;
 
   bool avx512_ = false;
@@ -72,6 +78,8 @@ class BatchRollout {
   std::vector<double> target_;  // 2N, interleaved
   ControlSchedule schedule_;
   std::vector<kernel::StepInfo> steps_;  // what the grippers do at each time step
+  // With position limits: the powers of s at each time step, for the grasp frames' paths.
+  std::vector<std::array<double, ControlSchedule::kCoefficients>> powers_;
   // Per system.
   // The kernel stores each mass's displacement from its initial position (small numbers, so
   // float keeps its precision) and the initial edges separately; the rest curvature is the

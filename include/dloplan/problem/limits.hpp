@@ -110,6 +110,10 @@ std::optional<ArmAssignment> assignArms(const RobotLimits& limits, const GraspSe
 
 // Per gripper: workspace and three of the arm's (outer, inner, sector); per pair: two distances.
 inline constexpr int kMaxPositionResiduals = kMaxGrippers * 4 + 2;
+// The longest time between two evaluations of the position terms (s). A grasp frame at
+// 0.4 m/s moves 2 mm in it, less than the default distance margin of 5 mm, so a plan that
+// keeps the margin at the evaluated instants meets the limit between them (docs/limits.md).
+inline constexpr double kPositionInterval = 0.005;
 
 // The penalty terms of one grasp sequence under RobotLimits and an arm assignment: a sum of
 // squared residuals r per time step, exact in θ and in the rod's positions (docs/limits.md).
@@ -125,6 +129,12 @@ class LimitTerms {
   [[nodiscard]] bool hasPositionTerms() const { return positions_; }
   [[nodiscard]] bool hasRateTerms() const { return rates_; }
   [[nodiscard]] const ArmAssignment& assignment() const { return assignment_; }
+  // The position terms are evaluated after every positionStride()-th time step (at most
+  // kPositionInterval apart, a divisor of a grasp step's time steps), each weighted by the
+  // time between evaluations. Every stage evaluates them at the same instants.
+  [[nodiscard]] int positionStride() const { return position_stride_; }
+  // Whether the position terms are evaluated after time step t.
+  [[nodiscard]] bool positionsAt(int t) const { return positions_ && (t + 1) % position_stride_ == 0; }
 
   // A residual of the grasp frames' positions: r and ∂r/∂(position of gripper 0, 1). At most
   // kMaxPositionResiduals per time step.
@@ -166,11 +176,25 @@ class LimitTerms {
   double rateCostOf(const Theta& theta) const;
   template <class Theta, class Visit>
   void forEachRate(int t, const Theta& theta, Visit&& visit) const;
+  // The rate residuals of gripper g from its twist u and the previous time step's (nullptr at
+  // the grasp: from rest); `last`: the grasp step's last time step (then also to rest).
+  template <class Visit>
+  void visitRates(int g, const Eigen::Vector3d& u, const Eigen::Vector3d* previous, bool last,
+                  Visit&& visit) const;
+  // Gripper g's twist in grasp step k at the phase (piece, powers of s) under θ.
+  template <class Theta>
+  Eigen::Vector3d twistAt(int k, int g, int piece, const std::array<double, 4>& powers,
+                          const Theta& theta) const;
 
   RobotLimits limits_;
   std::optional<ControlSchedule> schedule_;
   ArmAssignment assignment_;
+  // The workspace's edges as half-planes n·p <= c: (n_x, n_y, c), n the outward unit normal.
+  std::vector<Eigen::Vector3d> workspace_edges_;
   double dt_ = 0.0;
+  int position_stride_ = 1;
+  // Per time step of a grasp step (the same in every step): its piece and the powers of s.
+  std::vector<std::pair<int, std::array<double, 4>>> phases_;
   bool positions_ = false;
   bool rates_ = false;
 };

@@ -50,6 +50,17 @@ struct Animation {
   std::vector<AnimationObservation> observations;
   std::string rope_label;
   std::string others_label;
+  // The task's limits, drawn behind the rope when it has any: the workspace (a convex polygon,
+  // m), each arm's reach as closed loops (even-odd) with its base, and the arm of each gripper
+  // of each step by name. Left empty, the page is the same as without these fields.
+  struct ArmReach {
+    std::string name;
+    Eigen::Vector2d base = Eigen::Vector2d::Zero();
+    std::vector<std::vector<Eigen::Vector2d>> loops;
+  };
+  std::vector<Eigen::Vector2d> workspace;
+  std::vector<ArmReach> arms;
+  std::vector<std::vector<std::string>> step_arms;
 };
 
 // InputError("--fps", ...) for an fps outside 1 … 1000.

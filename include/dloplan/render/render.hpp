@@ -19,8 +19,9 @@ enum RenderLayer : unsigned {
   kLayerGhosts = 1U << 5,    // intermediate frames of the nominal rope, faint
   kLayerScale = 1U << 6,     // scale bar in centimetres
   kLayerLegend = 1U << 7,
+  kLayerLimits = 1U << 8,  // the task's workspace, its arms' reach and the plan's violations
 };
-inline constexpr unsigned kAllLayers = (1U << 8) - 1;
+inline constexpr unsigned kAllLayers = (1U << 9) - 1;
 
 enum class RenderFormat { kPng, kSvg, kPdf };
 
@@ -30,7 +31,7 @@ struct RenderOptions {
   unsigned layers = kAllLayers;
 };
 
-// "initial,target,final,ensemble,grippers,ghosts,scale,legend" (any subset, any order;
+// "initial,target,final,ensemble,grippers,ghosts,scale,legend,limits" (any subset, any order;
 // "all" for every layer) → flags; InputError naming `field` on an unknown or empty name.
 unsigned parseRenderLayers(std::string_view list, const std::string& field = "--layers");
 
