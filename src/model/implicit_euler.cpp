@@ -81,9 +81,7 @@ bool ImplicitEulerOptions::isValid(std::string* error) const {
 }
 
 ImplicitStepJacobians::ImplicitStepJacobians(int num_masses)
-    : force(num_masses),
-      free_index(static_cast<std::size_t>(num_masses), -1),
-      grasped(static_cast<std::size_t>(num_masses), 0) {}
+    : GraspJacobians(num_masses), force(num_masses), free_index(static_cast<std::size_t>(num_masses), -1) {}
 
 ImplicitStepData::ImplicitStepData(int num_masses)
     : iterate(num_masses),
@@ -111,10 +109,11 @@ ImplicitEuler::ImplicitEuler(double dt, std::vector<std::shared_ptr<const ForceT
 }
 
 ImplicitEuler ImplicitEuler::abstracted(double dt, double damping, ImplicitEulerOptions options) {
-  return {dt,
-          {std::make_shared<TensionOnlyStretchForce>(), std::make_shared<AbstractedBendingForce>()},
-          damping,
-          options};
+  ImplicitEuler integrator(
+      dt, {std::make_shared<TensionOnlyStretchForce>(), std::make_shared<AbstractedBendingForce>()}, damping,
+      options);
+  integrator.abstracted_model_ = true;
+  return integrator;
 }
 
 double ImplicitEuler::potentialEnergy(const Rod& rod, const Eigen::Matrix2Xd& x) const {
@@ -298,7 +297,7 @@ Eigen::MatrixXd ImplicitStepJacobians::denseStateJacobian() const {
   // gripper_dx[j] holds ∂x'_j/∂x_k for the grasped masses j.
   std::vector<std::array<std::pair<int, Matrix2d>, 2>> gripper_dx(static_cast<std::size_t>(n));
   for (int k = 0; k < num_grippers; ++k) {
-    const StepJacobians::Gripper& g = grippers[static_cast<std::size_t>(k)];
+    const GraspJacobians::Gripper& g = grippers[static_cast<std::size_t>(k)];
     const int p = g.point;
     const int q = p + 1;
     gripper_dx[static_cast<std::size_t>(p)] = {{{p, g.dpp}, {q, g.dpq}}};
@@ -340,13 +339,46 @@ Eigen::MatrixXd ImplicitStepJacobians::denseStateJacobian() const {
   return jac;
 }
 
+void ImplicitStepJacobians::propagateFree(const StateTangent& tangent, StateTangent& next, int cols,
+                                          StateTangent::Rows& rhs) const {
+  if (free_masses == 0) return;
+  const int n = numMasses();
+  const double h = dt;
+  const double h_m = dt / mass;
+  const double inertia = mass / (h * h) + damping / h;
+  // Sized as the tangents once, so the solve's layout (and its rounding) never varies.
+  if (rhs.rows() != tangent.x.rows() || rhs.cols() != tangent.x.cols())
+    rhs = StateTangent::Rows::Zero(tangent.x.rows(), tangent.x.cols());
+  // A T'_f = (m/h² + c/h) T_x,f + (m/h) T_v,f + ∂F_f/∂x'_g T'_x,g (docs/abstracted.md).
+  auto r = rhs.topLeftCorner(2 * free_masses, cols);
+  for (int i = 0; i < n; ++i) {
+    const int fi = free_index[static_cast<std::size_t>(i)];
+    if (fi < 0) continue;
+    auto row = r.middleRows<2>(2 * fi);
+    row = inertia * tangent.x.middleRows<2>(2 * i).leftCols(cols) +
+          (1.0 / h_m) * tangent.v.middleRows<2>(2 * i).leftCols(cols);
+    for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j) {
+      if (grasped[static_cast<std::size_t>(j)])
+        row.noalias() += force.dx(i, j) * next.x.middleRows<2>(2 * j).leftCols(cols);
+    }
+  }
+  hessian_factor.solveInPlace(r);
+  for (int i = 0; i < n; ++i) {
+    const int fi = free_index[static_cast<std::size_t>(i)];
+    if (fi < 0) continue;
+    next.x.middleRows<2>(2 * i).leftCols(cols) = r.middleRows<2>(2 * fi);
+    next.v.middleRows<2>(2 * i).leftCols(cols) =
+        (r.middleRows<2>(2 * fi) - tangent.x.middleRows<2>(2 * i).leftCols(cols)) / h;
+  }
+}
+
 Eigen::MatrixXd ImplicitStepJacobians::denseControlJacobian() const {
   const int n = numMasses();
   const double h = dt;
   Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(4 * n, 3 * num_grippers);
   Eigen::MatrixXd grasped_du = Eigen::MatrixXd::Zero(2 * n, 3 * num_grippers);  // ∂x'_g/∂u
   for (int k = 0; k < num_grippers; ++k) {
-    const StepJacobians::Gripper& g = grippers[static_cast<std::size_t>(k)];
+    const GraspJacobians::Gripper& g = grippers[static_cast<std::size_t>(k)];
     grasped_du.block<2, 3>(2 * g.point, 3 * k) = g.dp_du;
     grasped_du.block<2, 3>(2 * (g.point + 1), 3 * k) = g.dq_du;
   }

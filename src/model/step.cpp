@@ -33,7 +33,9 @@ void moveGraspedPair(const Vector2d& xp, const Vector2d& xq, const Eigen::Vector
 SymplecticEuler::SymplecticEuler(double dt)
     : SymplecticEuler(dt, {std::make_shared<StretchForce>(), std::make_shared<BendingForce>(),
                            std::make_shared<FrictionForce>(), std::make_shared<BendingDampingForce>(),
-                           std::make_shared<StretchDampingForce>()}) {}
+                           std::make_shared<StretchDampingForce>()}) {
+  full_model_ = true;
+}
 
 SymplecticEuler::SymplecticEuler(double dt, std::vector<std::shared_ptr<const ForceTerm>> terms)
     : dt_(dt), terms_(std::move(terms)) {
@@ -95,9 +97,9 @@ void SymplecticEuler::step(const Rod& rod, const RodState& in, std::span<const G
   }
 }
 
-StepJacobians::Gripper graspJacobian(const GripperCommand& g, const Vector2d& xp, const Vector2d& xq,
-                                     double dt) {
-  StepJacobians::Gripper blocks;
+GraspJacobians::Gripper graspJacobian(const GripperCommand& g, const Vector2d& xp, const Vector2d& xq,
+                                      double dt) {
+  GraspJacobians::Gripper blocks;
   const Matrix2d r = rotation(dt * g.twist.z());
   const Matrix2d half_identity = 0.5 * Matrix2d::Identity();
   blocks.point = g.point;
@@ -109,6 +111,50 @@ StepJacobians::Gripper graspJacobian(const GripperCommand& g, const Vector2d& xp
   blocks.dp_du.col(2) = dt * perp(half_next);
   blocks.dq_du.col(2) = -dt * perp(half_next);
   return blocks;
+}
+
+void GraspJacobians::propagateGraspedPositions(const StateTangent& tangent, StateTangent& next,
+                                               int cols) const {
+  for (const Gripper& grip : active()) {
+    const int p = grip.point;
+    const int q = p + 1;
+    auto xp = next.x.middleRows<2>(2 * p).leftCols(cols);
+    auto xq = next.x.middleRows<2>(2 * q).leftCols(cols);
+    xp.noalias() = grip.dpp * tangent.x.middleRows<2>(2 * p).leftCols(cols);
+    xp.noalias() += grip.dpq * tangent.x.middleRows<2>(2 * q).leftCols(cols);
+    xq.noalias() = grip.dqp * tangent.x.middleRows<2>(2 * p).leftCols(cols);
+    xq.noalias() += grip.dqq * tangent.x.middleRows<2>(2 * q).leftCols(cols);
+  }
+}
+
+void GraspJacobians::propagateGraspedVelocities(const StateTangent& tangent, StateTangent& next,
+                                                int cols) const {
+  const double h = dt;
+  for (const Gripper& grip : active()) {
+    for (const int a : {grip.point, grip.point + 1}) {
+      next.v.middleRows<2>(2 * a).leftCols(cols) =
+          (next.x.middleRows<2>(2 * a).leftCols(cols) - tangent.x.middleRows<2>(2 * a).leftCols(cols)) / h;
+    }
+  }
+}
+
+void StepJacobians::propagateFree(const StateTangent& tangent, StateTangent& next, int cols) const {
+  const int n = numMasses();
+  const double h = dt;
+  const double h_m = dt / mass;
+  for (int i = 0; i < n; ++i) {
+    if (grasped[static_cast<std::size_t>(i)]) continue;
+    // v'_i = v_i + h/m F_i;  x'_i = x_i + h v'_i. Zero blocks (a term's idle coupling) skipped.
+    auto v_row = next.v.middleRows<2>(2 * i).leftCols(cols);
+    v_row = tangent.v.middleRows<2>(2 * i).leftCols(cols);
+    for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j) {
+      const Matrix2d& fx = force.dx(i, j);
+      const Matrix2d& fv = force.dv(i, j);
+      if (!fx.isZero(0.0)) v_row.noalias() += (h_m * fx) * tangent.x.middleRows<2>(2 * j).leftCols(cols);
+      if (!fv.isZero(0.0)) v_row.noalias() += (h_m * fv) * tangent.v.middleRows<2>(2 * j).leftCols(cols);
+    }
+    next.x.middleRows<2>(2 * i).leftCols(cols) = tangent.x.middleRows<2>(2 * i).leftCols(cols) + h * v_row;
+  }
 }
 
 Eigen::MatrixXd StepJacobians::denseStateJacobian() const {

@@ -72,9 +72,8 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
   inv_mass_ = static_cast<float>(1.0 / m.mass);
   smoothing2_ = static_cast<float>(m.friction_smoothing * m.friction_smoothing);
   weights_ = problem.objective().weights();
-  DLOPLAN_ASSERT(
-      problem.integrator().symplectic() != nullptr && problem.integrator().symplectic()->terms().size() == 5,
-      "the batch kernel implements the full model only");
+  DLOPLAN_ASSERT(problem.integrator().kind() == ModelKind::kFull,
+                 "the batch kernel implements the full model only");
   for (int e = 0; e < first.rod.numEdges(); ++e)
     rest_lengths_.push_back(static_cast<float>(first.rod.restLengths()(e)));
   stretch_damping_ = static_cast<float>(m.stretch_damping);

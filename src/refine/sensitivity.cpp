@@ -103,7 +103,6 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   const int m = 2 * n;
   const int params = schedule.parameterCount();
   const double h = problem.integrator().dt();
-  const double h_m = h / system.rod.material().mass;
 
   // Coefficients of the quadratic terms' gradients (c · r) and Hessians (c · ∂rᵀ∂r).
   const double c_vel = 2.0 * h * w.velocity;
@@ -121,22 +120,13 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   Eigen::RowVectorXd limit_row(params);
   const bool with_running = c_vel > 0.0 || c_acc > 0.0;
 
-  RowMatrix sx = RowMatrix::Zero(m, params);
-  RowMatrix sv = RowMatrix::Zero(m, params);
-  RowMatrix sx_next = sx;
-  RowMatrix sv_next = sv;
+  // S_t = ∂X_t/∂θ, propagated through each step's derivatives (StepDerivatives).
+  StateTangent sens(n, params);
+  StateTangent sens_next(n, params);
   RodState current = system.initial;
   RodState next(n);
-  // One of the two integrators; the grasped rows are shared, the free rows differ.
-  const SymplecticEuler* symplectic = problem.integrator().symplectic();
-  const ImplicitEuler* implicit = problem.integrator().implicit();
-  StepData data(n);
-  StepJacobians jac(n);
-  ImplicitStepData implicit_data(n);
-  ImplicitStepJacobians implicit_jac(n);
-  RowMatrix rhs = implicit != nullptr ? RowMatrix::Zero(m, params) : RowMatrix();
-  const double inertia =
-      implicit != nullptr ? system.rod.material().mass / (h * h) + implicit->damping() / h : 0.0;
+  DynamicsData data(n);
+  StepDerivatives derivatives(n);
   std::array<GripperCommand, kMaxGrippers> commands{};
   // Per-step temporaries, allocated once.
   Eigen::VectorXd dv(m);
@@ -147,35 +137,22 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
     const int count = schedule.commands(t, theta, commands);
     const std::span<const GripperCommand> active(commands.data(), static_cast<std::size_t>(count));
     const int cols = activeColumns(schedule, t);
-    if (symplectic != nullptr) {
-      symplectic->step(system.rod, current, active, next, data, &jac);
-      if (!next.x.allFinite() || !next.v.allFinite()) {
-        out.diverged = true;
-        return out;
-      }
-    } else if (implicit->step(system.rod, current, active, next, implicit_data, &implicit_jac) !=
-               StepStatus::kOk) {
+    if (problem.integrator().step(system.rod, current, active, next, data, &derivatives) != StepStatus::kOk) {
       out.diverged = true;
       return out;
     }
     objective.addRunning(current, next, active, out.terms);
-    const auto& grippers = symplectic != nullptr ? jac.grippers : implicit_jac.grippers;
-    const auto& grasped = symplectic != nullptr ? jac.grasped : implicit_jac.grasped;
 
-    // S_{t+1} from S_t. Grasped pairs first (the implicit step's free masses depend on them),
-    // by the rigid motion, with the control term.
+    // S_{t+1} from S_t: the grasped pairs' rigid motion, its control term (du/dθ of the schedule's
+    // pieces), then the rest, which may depend on the grasped pairs (an implicit step's free masses).
+    derivatives.propagateGrasped(sens, sens_next, cols);
     const ControlSchedule::Instant instant = schedule.at(t);
     const auto powers = ControlSchedule::powers(instant.s);
+    const std::span<const GraspJacobians::Gripper> grippers = derivatives.grippers();
     for (int g = 0; g < count; ++g) {
-      const StepJacobians::Gripper& grip = grippers[static_cast<std::size_t>(g)];
-      const int p = grip.point;
-      const int q = p + 1;
-      auto xp = sx_next.middleRows<2>(2 * p).leftCols(cols);
-      auto xq = sx_next.middleRows<2>(2 * q).leftCols(cols);
-      xp.noalias() = grip.dpp * sx.middleRows<2>(2 * p).leftCols(cols);
-      xp.noalias() += grip.dpq * sx.middleRows<2>(2 * q).leftCols(cols);
-      xq.noalias() = grip.dqp * sx.middleRows<2>(2 * p).leftCols(cols);
-      xq.noalias() += grip.dqq * sx.middleRows<2>(2 * q).leftCols(cols);
+      const GraspJacobians::Gripper& grip = grippers[static_cast<std::size_t>(g)];
+      auto xp = sens_next.x.middleRows<2>(2 * grip.point).leftCols(cols);
+      auto xq = sens_next.x.middleRows<2>(2 * (grip.point + 1)).leftCols(cols);
       for (int c = 0; c < ControlSchedule::kChannels; ++c) {
         const int a0 = schedule.offset(instant.step, g, c, instant.piece);
         for (int k = 0; k < ControlSchedule::kCoefficients; ++k) {
@@ -191,71 +168,31 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
           }
         }
       }
-      sv_next.middleRows<2>(2 * p).leftCols(cols) = (xp - sx.middleRows<2>(2 * p).leftCols(cols)) / h;
-      sv_next.middleRows<2>(2 * q).leftCols(cols) = (xq - sx.middleRows<2>(2 * q).leftCols(cols)) / h;
     }
-    if (symplectic != nullptr) {
-      // Free masses by symplectic Euler.
-      for (int i = 0; i < n; ++i) {
-        if (grasped[static_cast<std::size_t>(i)]) continue;
-        auto v_row = sv_next.middleRows<2>(2 * i).leftCols(cols);
-        v_row = sv.middleRows<2>(2 * i).leftCols(cols);
-        for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j) {
-          const Eigen::Matrix2d& fx = jac.force.dx(i, j);
-          const Eigen::Matrix2d& fv = jac.force.dv(i, j);
-          if (!fx.isZero(0.0)) v_row.noalias() += (h_m * fx) * sx.middleRows<2>(2 * j).leftCols(cols);
-          if (!fv.isZero(0.0)) v_row.noalias() += (h_m * fv) * sv.middleRows<2>(2 * j).leftCols(cols);
-        }
-        sx_next.middleRows<2>(2 * i).leftCols(cols) = sx.middleRows<2>(2 * i).leftCols(cols) + h * v_row;
-      }
-    } else if (implicit_jac.free_masses > 0) {
-      // Free masses by the implicit function theorem (docs/abstracted.md):
-      //   A S'_f = (m/h² + c/h) S_x,f + (m/h) S_v,f + ∂F_f/∂x'_g S'_x,g.
-      auto r = rhs.topLeftCorner(2 * implicit_jac.free_masses, cols);
-      for (int i = 0; i < n; ++i) {
-        const int fi = implicit_jac.free_index[static_cast<std::size_t>(i)];
-        if (fi < 0) continue;
-        auto row = r.middleRows<2>(2 * fi);
-        row = inertia * sx.middleRows<2>(2 * i).leftCols(cols) +
-              (1.0 / h_m) * sv.middleRows<2>(2 * i).leftCols(cols);
-        for (int j = std::max(0, i - 2); j <= std::min(n - 1, i + 2); ++j) {
-          if (grasped[static_cast<std::size_t>(j)]) {
-            row.noalias() += implicit_jac.force.dx(i, j) * sx_next.middleRows<2>(2 * j).leftCols(cols);
-          }
-        }
-      }
-      implicit_jac.hessian_factor.solveInPlace(r);
-      for (int i = 0; i < n; ++i) {
-        const int fi = implicit_jac.free_index[static_cast<std::size_t>(i)];
-        if (fi < 0) continue;
-        sx_next.middleRows<2>(2 * i).leftCols(cols) = r.middleRows<2>(2 * fi);
-        sv_next.middleRows<2>(2 * i).leftCols(cols) =
-            (r.middleRows<2>(2 * fi) - sx.middleRows<2>(2 * i).leftCols(cols)) / h;
-      }
-    }
+    derivatives.propagateRest(sens, sens_next, cols);
 
     // Velocity and acceleration terms: r_v = v^{t+1}, r_a = v^{t+1} − v^t.
     const Eigen::Map<const Eigen::VectorXd> v_next(next.v.data(), m);
     const Eigen::Map<const Eigen::VectorXd> v_now(current.v.data(), m);
     dv = v_next - v_now;
     weighted_v = c_vel * v_next + c_acc * dv;
-    out.gradient.head(cols).noalias() += sv_next.leftCols(cols).transpose() * weighted_v;
+    out.gradient.head(cols).noalias() += sens_next.v.leftCols(cols).transpose() * weighted_v;
     dv *= c_acc;
-    out.gradient.head(cols).noalias() -= sv.leftCols(cols).transpose() * dv;
+    out.gradient.head(cols).noalias() -= sens.v.leftCols(cols).transpose() * dv;
     hessian.reserve(m + n + limit_rows);
     hessian.setActiveColumns(cols);
-    if (with_running && t > 0) {  // the rows of V_t = sv (V_0 = 0 contributes none)
+    if (with_running && t > 0) {  // the rows of V_t = sens.v (V_0 = 0 contributes none)
       const auto s = static_cast<std::size_t>(t) - 1;
       hessian.rows(m, cols) =
-          factor.diagonal[s] * sv.leftCols(cols) + factor.below[s] * sv_next.leftCols(cols);
+          factor.diagonal[s] * sens.v.leftCols(cols) + factor.below[s] * sens_next.v.leftCols(cols);
     }
     if (w_fold > 0.0) {
-      objective.forEachFold(
-          next.x, [&](int s, double, double d_rho, double d2_rho, const Eigen::Matrix<double, 6, 1>& dc) {
-            const Eigen::RowVectorXd dc_dtheta = dc.transpose() * sx_next.middleRows<6>(2 * s).leftCols(cols);
-            out.gradient.head(cols) += (w_fold * d_rho) * dc_dtheta.transpose();
-            hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
-          });
+      objective.forEachFold(next.x, [&](int s, double, double d_rho, double d2_rho,
+                                        const Eigen::Matrix<double, 6, 1>& dc) {
+        const Eigen::RowVectorXd dc_dtheta = dc.transpose() * sens_next.x.middleRows<6>(2 * s).leftCols(cols);
+        out.gradient.head(cols) += (w_fold * d_rho) * dc_dtheta.transpose();
+        hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
+      });
     }
     if (limit_rows > 0 && count > 0) {
       // The grasp frames' residuals: ∂r/∂θ = Σ_g ∂r/∂p_g (S_p + S_q)/2 of the frame's masses.
@@ -273,8 +210,8 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
         for (int g = 0; g < count; ++g) {
           const int p = commands[static_cast<std::size_t>(g)].point;
           const Eigen::RowVector2d d = 0.5 * res.d[static_cast<std::size_t>(g)].transpose();
-          row.noalias() += d * sx_next.middleRows<2>(2 * p).leftCols(cols);
-          row.noalias() += d * sx_next.middleRows<2>(2 * p + 2).leftCols(cols);
+          row.noalias() += d * sens_next.x.middleRows<2>(2 * p).leftCols(cols);
+          row.noalias() += d * sens_next.x.middleRows<2>(2 * p + 2).leftCols(cols);
         }
         out.terms.limits += res.r * res.r;
         out.gradient.head(cols) += (2.0 * res.r) * row.transpose();
@@ -282,8 +219,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
       }
     }
     std::swap(current, next);
-    std::swap(sx, sx_next);
-    std::swap(sv, sv_next);
+    std::swap(sens, sens_next);
   }
 
   objective.addTerminal(current, out.terms);
@@ -291,11 +227,12 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   const double c_goal = 2.0 * w.goal;
   const Eigen::Map<const Eigen::VectorXd> x_final(current.x.data(), m);
   const Eigen::Map<const Eigen::VectorXd> x_target(objective.target().data(), m);
-  out.gradient.noalias() += sx.transpose() * (c_goal * (x_final - x_target));
+  out.gradient.noalias() += sens.x.transpose() * (c_goal * (x_final - x_target));
   hessian.reserve(2 * m);
   hessian.setActiveColumns(params);
-  if (with_running && !factor.diagonal.empty()) hessian.rows(m, params) = factor.diagonal.back() * sv;  // V_T
-  hessian.rows(m, params) = std::sqrt(c_goal) * sx;
+  if (with_running && !factor.diagonal.empty())
+    hessian.rows(m, params) = factor.diagonal.back() * sens.v;  // V_T
+  hessian.rows(m, params) = std::sqrt(c_goal) * sens.x;
   out.hessian = hessian.symmetric();
   return out;
 }

@@ -666,7 +666,7 @@ namespace {
 TEST(TaskModel, FullByDefault) {
   const Task task = parseTask(minimalTask().dump());
   EXPECT_EQ(task.model.kind, ModelKind::kFull);
-  EXPECT_NE(task.dynamics().symplectic(), nullptr);
+  EXPECT_EQ(task.dynamics().kind(), ModelKind::kFull);
   EXPECT_EQ(task.planningTask().model.kind, ModelKind::kFull);
 }
 
@@ -679,7 +679,7 @@ TEST(TaskModel, AbstractedDefaultsToThePriorWorksStepNoMppiAndDampingMuOverD) {
   EXPECT_EQ(task.dt, 0.05);  // refused as unstable by the full model (next test)
   EXPECT_EQ(task.mppi.iterations, 0);
   EXPECT_DOUBLE_EQ(task.model.damping, 2.0);
-  ASSERT_NE(task.dynamics().implicit(), nullptr);
+  EXPECT_EQ(task.dynamics().kind(), ModelKind::kAbstracted);
   EXPECT_EQ(task.dynamics().dt(), 0.05);
   EXPECT_EQ(task.planningTask().model.kind, ModelKind::kAbstracted);
   EXPECT_TRUE(task.warnings.empty());
@@ -698,7 +698,20 @@ TEST(TaskModel, AbstractedSettingsAreRead) {
   EXPECT_EQ(task.model.damping, 3.5);
   EXPECT_EQ(task.model.implicit.tolerance, 1e-11);
   EXPECT_EQ(task.model.implicit.max_iterations, 80);
-  EXPECT_EQ(task.dynamics().implicit()->damping(), 3.5);
+  // The dynamics step as the abstracted model with this damping (it acts on a moving rope).
+  const Rod rod = Rod::restingIn(task.material, task.nominal);
+  RodState in(task.num_masses);
+  in.x = task.nominal;
+  in.v.row(1).setConstant(0.1);
+  const auto stepped = [&](const Dynamics& dynamics) {
+    RodState out(task.num_masses);
+    DynamicsData data(task.num_masses);
+    EXPECT_EQ(dynamics.step(rod, in, {}, out, data), StepStatus::kOk);
+    return out.x;
+  };
+  const Eigen::Matrix2Xd x = stepped(task.dynamics());
+  EXPECT_EQ(x, stepped(ImplicitEuler::abstracted(0.01, 3.5, task.model.implicit)));
+  EXPECT_NE(x, stepped(ImplicitEuler::abstracted(0.01, 2.0, task.model.implicit)));
 }
 
 TEST(TaskModel, AbstractedSettingsWithTheFullModelAreIgnoredWithAWarning) {

@@ -164,9 +164,9 @@ struct StepFixture {
   }
 };
 
-class StepDerivatives : public ::testing::TestWithParam<std::tuple<Shape, int>> {};
+class SymplecticStepDerivatives : public ::testing::TestWithParam<std::tuple<Shape, int>> {};
 
-TEST_P(StepDerivatives, StateJacobianMatchesFiniteDifferences) {
+TEST_P(SymplecticStepDerivatives, StateJacobianMatchesFiniteDifferences) {
   const auto [shape, num_grippers] = GetParam();
   for (unsigned seed = 1; seed <= 3; ++seed) {
     const StepFixture fx(shape, seed, num_grippers);
@@ -180,7 +180,7 @@ TEST_P(StepDerivatives, StateJacobianMatchesFiniteDifferences) {
   }
 }
 
-TEST_P(StepDerivatives, ControlJacobianMatchesFiniteDifferences) {
+TEST_P(SymplecticStepDerivatives, ControlJacobianMatchesFiniteDifferences) {
   const auto [shape, num_grippers] = GetParam();
   if (num_grippers == 0) GTEST_SKIP() << "no control without a gripper";
   for (unsigned seed = 1; seed <= 3; ++seed) {
@@ -192,7 +192,7 @@ TEST_P(StepDerivatives, ControlJacobianMatchesFiniteDifferences) {
   }
 }
 
-TEST_P(StepDerivatives, TaylorRemainderDecaysQuadratically) {
+TEST_P(SymplecticStepDerivatives, TaylorRemainderDecaysQuadratically) {
   const auto [shape, num_grippers] = GetParam();
   const StepFixture fx(shape, 7, num_grippers);
   const StepJacobians jac = fx.jacobians();
@@ -217,7 +217,7 @@ std::string stepCaseName(const ::testing::TestParamInfo<std::tuple<Shape, int>>&
          "_grippers";
 }
 
-INSTANTIATE_TEST_SUITE_P(Configurations, StepDerivatives,
+INSTANTIATE_TEST_SUITE_P(Configurations, SymplecticStepDerivatives,
                          ::testing::Combine(::testing::Values(Shape::kRandom, Shape::kNearlyStraight,
                                                               Shape::kStronglyBent),
                                             ::testing::Values(0, 1, 2)),

@@ -43,16 +43,11 @@ struct ImplicitEulerOptions {
 // Derivatives of one implicit step through the implicit function theorem (docs/abstracted.md):
 // the free masses' new positions y solve ∇Φ(y; X, u) = 0, so dy = −A⁻¹ (∂∇Φ/∂X dX + ∂∇Φ/∂u du)
 // with A = ∇²Φ the potential's Hessian over the free coordinates at the solution.
-struct ImplicitStepJacobians {
+struct ImplicitStepJacobians : GraspJacobians {
   ForceJacobians force;         // ∂F/∂x at the new positions (∂F/∂v unused)
   BandCholesky hessian_factor;  // of A, free coordinates in mass order
   std::vector<int> free_index;  // per mass: its index among the free masses, −1 if grasped
   int free_masses = 0;
-  std::vector<char> grasped;
-  std::array<StepJacobians::Gripper, kMaxGrippers> grippers{};
-  int num_grippers = 0;
-  double dt = 0.0;
-  double mass = 0.0;
   double damping = 0.0;
 
   ImplicitStepJacobians() = default;
@@ -61,6 +56,10 @@ struct ImplicitStepJacobians {
   // ∂X'/∂X (4N × 4N) and ∂X'/∂u (4N × 3G) in the dense order of StepJacobians.
   [[nodiscard]] Eigen::MatrixXd denseStateJacobian() const;
   [[nodiscard]] Eigen::MatrixXd denseControlJacobian() const;
+  // The free masses' rows of `next` from `tangent` and the grasped position rows of `next`
+  // (complete, control part included), by the implicit function theorem; `rhs` is scratch.
+  void propagateFree(const StateTangent& tangent, StateTangent& next, int cols,
+                     StateTangent::Rows& rhs) const;
 };
 
 // Scratch for one implicit step; one per thread. Sized once.
@@ -102,6 +101,8 @@ class ImplicitEuler {
 
   [[nodiscard]] double dt() const { return dt_; }
   [[nodiscard]] double damping() const { return damping_; }
+  // Built by abstracted(), not from terms chosen in code.
+  [[nodiscard]] bool isAbstractedModel() const { return abstracted_model_; }
   [[nodiscard]] const ImplicitEulerOptions& options() const { return options_; }
   [[nodiscard]] const std::vector<std::shared_ptr<const ForceTerm>>& terms() const { return terms_; }
 
@@ -121,6 +122,7 @@ class ImplicitEuler {
   std::vector<std::shared_ptr<const ForceTerm>> terms_;
   double damping_;
   ImplicitEulerOptions options_;
+  bool abstracted_model_ = false;
 };
 
 }  // namespace dloplan
