@@ -10,6 +10,7 @@
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/gripper_path.hpp"
+#include "mppi/batch_buffers.hpp"
 #include "mppi/rollout_kernel.hpp"
 
 namespace dloplan {
@@ -28,27 +29,29 @@ bool BatchRollout::cpuHasAvx512() {
   return has;
 }
 
-// Scratch of one block of lanes; one per thread.
+// Scratch of one block of lanes; one per thread. Sized by detail::BlockLayout.
 struct BatchRollout::Block {
   std::vector<float> x, y, vx, vy, edge_x, edge_y, rest_curvature, bend_weights, friction, coefficients,
       scratch;
   std::vector<double> sums;
   std::vector<float> grasp_starts;
 
-  Block(int n, int parameters, int grasp_steps)
-      : x(static_cast<std::size_t>(n) * L),
+  explicit Block(const detail::BlockLayout& layout)
+      : x(lanes(layout.masses)),
         y(x.size()),
         vx(x.size()),
         vy(x.size()),
-        edge_x(static_cast<std::size_t>(n - 1) * L),
+        edge_x(lanes(layout.edges)),
         edge_y(edge_x.size()),
-        rest_curvature(static_cast<std::size_t>(n - 2) * L),
+        rest_curvature(lanes(layout.nodes)),
         bend_weights(rest_curvature.size()),
         friction(L),
-        coefficients(static_cast<std::size_t>(parameters) * L),
-        scratch(static_cast<std::size_t>(2 * n + 4 * (n - 1)) * L),
-        sums(4 * L),
-        grasp_starts(static_cast<std::size_t>(grasp_steps) * kernel::kMaxStepGrippers * 4 * L) {}
+        coefficients(lanes(layout.parameters)),
+        scratch(lanes(layout.scratch)),
+        sums(lanes(detail::BlockLayout::kSums)),
+        grasp_starts(lanes(layout.grasp_starts)) {}
+
+  static std::size_t lanes(int per_lane) { return static_cast<std::size_t>(per_lane) * L; }
 };
 
 BatchRollout::~BatchRollout() = default;
@@ -191,7 +194,7 @@ double BatchRollout::massStepsPerSample() const {
 void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
                             std::vector<Eigen::Matrix2Xd>* positions) const {
   const int n = masses_;
-  Block b(n, parameters_, limits_.hasPositionTerms() ? schedule_.numSteps() : 0);
+  Block b(detail::BlockLayout(n, parameters_, limits_.hasPositionTerms() ? schedule_.numSteps() : 0));
   // Lane l holds (sample, system) = ((first_lane + l) / systems, (first_lane + l) % systems);
   // unused lanes of the last block repeat its last pair.
   for (int l = 0; l < L; ++l) {

@@ -8,6 +8,7 @@
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
+#include "mppi/batch_buffers.hpp"
 #include "mppi/rollout_kernel.hpp"
 #include "refine/derivative_rows.hpp"
 
@@ -23,10 +24,6 @@ constexpr double kJsonNumberBytes = 64.0;
 // MPPI's samples of one iteration, per coefficient: the noise (double) and the candidates
 // the batched rollout takes (BatchRollout::evaluate's float matrix).
 constexpr double kSampleBytes = sizeof(double) + sizeof(Eigen::MatrixXf::Scalar);
-// Per system and mass, the batched rollout's initial state and shape; per lane and mass of a
-// thread's block, its float state and scratch (measured, docs/results.md).
-constexpr double kSystemBytesPerMass = 16.0;
-constexpr double kLaneBytesPerMass = 64.0;
 // Doubles of the derivative pass's rows and of the per-system Hessians.
 constexpr double kDouble = sizeof(double);
 // Gauss–Newton's own P × P matrices (its Hessian, the damped system, its factorization and the
@@ -70,10 +67,13 @@ std::string formatBytes(double bytes) {
 
 MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions& options) {
   double params = 0.0;
+  int grasp_steps = 0;
   for (const GraspSequence& sequence : task.sequences) {
-    params = std::max(params, static_cast<double>(task.schedule(sequence).parameterCount()));
+    const ControlSchedule schedule = task.schedule(sequence);
+    params = std::max(params, static_cast<double>(schedule.parameterCount()));
+    grasp_steps = std::max(grasp_steps, schedule.numSteps());
   }
-  const double n = static_cast<double>(task.nominal.cols());
+  const int masses = static_cast<int>(task.nominal.cols());
   const double systems = task.ensemble.systems;
   const double refine_systems = std::max(systems, static_cast<double>(task.refine_systems));
   const double sequences = static_cast<double>(task.sequences.size());
@@ -89,15 +89,17 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
 
   MemoryEstimate e;
   if (coarse) {
-    // The noise (double) and the candidates (float) of one iteration; the kernel's lanes.
+    // The noise (double) and the candidates (float) of one iteration; the batched rollout's
+    // systems and, per thread, its block of lanes (batch_buffers.hpp).
     e.parts.push_back({"MPPI samples", "mppi.samples", params * samples * kSampleBytes});
-    e.parts.push_back({"batched rollouts", "robust.systems",
-                       systems * n * kSystemBytesPerMass + threads * kernel::kLanes * n * kLaneBytesPerMass});
+    const detail::BlockLayout block(masses, static_cast<int>(params), task.limits.any() ? grasp_steps : 0);
+    e.parts.push_back(
+        {"batched rollouts", "robust.systems",
+         systems * detail::batchSystemBytes(masses) + threads * kernel::kLanes * block.bytesPerLane()});
   }
   // Per system a Hessian (kept until they are summed in a fixed order); per thread the
   // sensitivities and the rank-update rows (derivative_rows.hpp) and the accumulating Hessian;
   // Gauss-Newton's own matrices.
-  const int masses = static_cast<int>(task.nominal.cols());
   const double rows = detail::sensitivityRows(masses) + detail::rankUpdateRows(masses);
   e.parts.push_back({"Gauss-Newton Hessians (one per system)",
                      task.refine_systems > task.ensemble.systems ? "robust.refine_systems" : "robust.systems",
