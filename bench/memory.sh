@@ -5,16 +5,17 @@
 #   B  one bimanual sequence of 6 steps × 16 pieces, 8 systems, MPPI 2, Gauss–Newton 1 (θ of 2304)
 #   C  8 grasp points over 4 steps = 4096 sequences, 1 piece, MPPI 1 iteration, Gauss–Newton 1 (θ of 48)
 #   D  bimanual 4 steps × 16 pieces, 64 systems, from zero (no MPPI), Gauss–Newton 1 (θ of 1536)
+#   E  7 grasp points over 4 steps = 2401 sequences, the beam search (width 4), MPPI 2, Gauss–Newton 1
 # B and D run 0.1 s grasps, so that one Gauss–Newton iteration takes seconds: their peak is the
 # per-system Hessians and per-thread buffers, which do not grow with the horizon.
 # Prints the estimate (stats.memory.estimate_bytes), the peak the plan records (VmHWM) and
 # /usr/bin/time's maximum resident size (which includes writing the plan file). Usage:
-# bench/memory.sh [VARIANTS] (default "A B C D"; about 8 minutes on two shared cores, 6 of them
+# bench/memory.sh [VARIANTS] (default "A B C D E"; about 8 minutes on two shared cores, 6 of them
 # C's search over 4096 sequences)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/build.sh" >/dev/null
-variants="${1:-A B C D}"
+variants="${1:-A B C D E}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
@@ -43,6 +44,10 @@ elif v == "D":
     task["grasps"] = {"sequences": [[bimanual[k % 2] for k in range(4)]], "pieces": 16, "duration": 0.1}
     task["robust"] = {"systems": 64}
     task["mppi"] = {"iterations": 0}
+    task["refine"] = {"max_iterations": 1}
+elif v == "E":
+    task["grasps"] = {"points": [0, 3, 6, 9, 12, 15, 18], "sequence_length": 4, "search": "beam", "beam_width": 4}
+    task["mppi"] = {"iterations": 2}
     task["refine"] = {"max_iterations": 1}
 else:
     sys.exit(f"unknown variant {v}")

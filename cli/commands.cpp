@@ -215,13 +215,27 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                  "refine {}/{} {}  it {:3d}  cost {:.6g}  |g| {:.3g}  step {:.3g}  λ {:.2g}  {:.1f} s\n",
                  e.sequence + 1, e.num_sequences, seq, e.iteration.iteration, e.iteration.cost,
                  e.iteration.gradient_norm, e.iteration.step_norm, e.iteration.damping, e.elapsed_seconds);
-    } else if (e.kind == PlannerEvent::Kind::kCoarseDone) {
-      const double remaining = e.elapsed_seconds / (e.sequence + 1) * (e.num_sequences - e.sequence - 1);
-      if (terminal || e.sequence + 1 == e.num_sequences) {
+    } else if (e.kind == PlannerEvent::Kind::kCoarseDone || e.kind == PlannerEvent::Kind::kPrefixDone) {
+      // Runs of this round (successive halving) or beam stage, and the time left of it at the
+      // pace of the runs so far.
+      const double remaining = e.round_seconds / e.searched * (e.to_search - e.searched);
+      const bool last = e.searched == e.to_search;
+      if (!terminal && !last) return;
+      const char* start = terminal ? "\r\033[K" : "";
+      const char* end = terminal && !last ? "" : "\n";
+      if (e.kind == PlannerEvent::Kind::kPrefixDone) {
+        const GraspSequence& full = planning.sequences[static_cast<std::size_t>(e.sequence)];
+        const GraspSequence prefix(full.begin(), full.begin() + e.prefix_length);
         fmt::print(
-            stderr, "{}coarse [{}/{}] {}  cost {:.6g}  best {:.6g}  {:.1f} s elapsed, ~{:.0f} s left{}",
-            terminal ? "\r\033[K" : "", e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost,
-            e.elapsed_seconds, remaining, terminal && e.sequence + 1 < e.num_sequences ? "" : "\n");
+            stderr,
+            "{}beam stage {}/{} [{}/{}] {}  cost {:.6g}  {:.1f} s elapsed, ~{:.0f} s left in the stage{}",
+            start, e.prefix_length, e.num_stages, e.searched, e.to_search, sequenceText(prefix),
+            e.sequence_cost, e.elapsed_seconds, remaining, end);
+      } else {
+        fmt::print(stderr,
+                   "{}coarse [{}/{}] {}  cost {:.6g}  best {:.6g}  {:.1f} s elapsed, ~{:.0f} s left{}", start,
+                   e.searched, e.to_search, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds, remaining,
+                   end);
       }
     } else if (e.kind == PlannerEvent::Kind::kScreened) {
       const double held_out = e.validation_cost;
@@ -276,10 +290,24 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
     const SequenceOutcome& best = summary.best();
     fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1,
                summary.sequences.size(), sequenceText(best.sequence));
+    if (!summary.beam.empty()) {
+      std::string stages;
+      for (const BeamStage& stage : summary.beam) {
+        stages += fmt::format("{}{} of {} {}-step prefixes", stages.empty() ? "" : ", ", stage.kept.size(),
+                              stage.prefixes.size(), stage.length);
+      }
+      const auto searched = std::count_if(summary.sequences.begin(), summary.sequences.end(),
+                                          [](const SequenceOutcome& o) { return o.coarse; });
+      fmt::print(stderr, "dloplan: beam search kept {}; MPPI searched {} of the {} sequences\n", stages,
+                 searched, summary.sequences.size());
+    }
     const auto chosen = static_cast<std::size_t>(summary.chosen);
     const bool warm = chosen < planning.warm_starts.size() && planning.warm_starts[chosen].size() != 0;
+    // The beam search starts a sequence from its prefix's control.
     std::string stages = fmt::format("cost {:.6g} at {}", best.initial_cost,
-                                     warm ? "the plan's own controls" : "zero control");
+                                     warm                   ? "the plan's own controls"
+                                     : summary.beam.empty() ? "zero control"
+                                                            : "its prefix's control");
     if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost);
     if (best.refined) {
       stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})", best.refine.final_cost,

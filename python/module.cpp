@@ -84,7 +84,8 @@ py::list sequenceList(const GraspSequence& sequence) {
 }
 
 py::dict eventDict(const PlannerEvent& e, const PlanningTask& planning) {
-  static const char* const kKinds[] = {"coarse_done", "refine_iteration", "screened", "sequence_done"};
+  static const char* const kKinds[] = {"coarse_done", "refine_iteration", "screened", "sequence_done",
+                                       "prefix_done"};
   py::dict d;
   d["kind"] = kKinds[static_cast<int>(e.kind)];
   d["sequence"] = e.sequence;
@@ -101,6 +102,7 @@ py::dict eventDict(const PlannerEvent& e, const PlanningTask& planning) {
   } else {
     d["cost"] = e.sequence_cost;
   }
+  if (e.kind == PlannerEvent::Kind::kPrefixDone) d["prefix_length"] = e.prefix_length;
   if (e.kind == PlannerEvent::Kind::kScreened) {
     d["candidate"] = e.candidate;
     d["num_candidates"] = e.num_candidates;

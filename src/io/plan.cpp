@@ -131,6 +131,20 @@ json statsJson(const std::optional<PlanStats>& stats) {
   if (s.threads) out["threads"] = *s.threads;
   if (s.processes) out["processes"] = *s.processes;
   if (s.replan) out["replan"] = replanJson(*s.replan);
+  if (!s.beam.empty()) {
+    json stages = json::array();
+    for (const BeamStage& stage : s.beam) {
+      json prefixes = json::array();
+      for (const GraspSequence& prefix : stage.prefixes) prefixes.push_back(sequenceJson(prefix));
+      stages.push_back({{"length", stage.length},
+                        {"iterations", stage.iterations},
+                        {"prefixes", std::move(prefixes)},
+                        {"costs", stage.costs},
+                        {"kept", stage.kept},
+                        {"seconds", stage.seconds}});
+    }
+    out["beam"] = std::move(stages);
+  }
   if (!s.limit_excess.empty()) {
     json limits = json::object();
     for (const auto& [kind, excess] : s.limit_excess) limits[kind] = excess;
@@ -315,6 +329,23 @@ std::optional<PlanStats> readStats(const json& value) {
   if (const json* sequences = member(value, "sequences"); sequences != nullptr && sequences->is_array()) {
     for (const json& entry : *sequences) s.sequences.push_back(readSequenceStats(entry));
   }
+  if (const json* beam = member(value, "beam"); beam != nullptr && beam->is_array()) {
+    for (const json& entry : *beam) {
+      BeamStage& stage = s.beam.emplace_back();
+      stage.length = integerAt<int>(entry, "length");
+      stage.iterations = integerAt<int>(entry, "iterations");
+      if (const json* prefixes = member(entry, "prefixes"); prefixes != nullptr && prefixes->is_array()) {
+        for (const json& prefix : *prefixes) stage.prefixes.push_back(readSequence(&prefix));
+      }
+      stage.costs = numbersAt(entry, "costs");
+      if (const json* kept = member(entry, "kept"); kept != nullptr && kept->is_array()) {
+        for (const json& k : *kept) {
+          if (k.is_number_integer()) stage.kept.push_back(k.get<int>());
+        }
+      }
+      stage.seconds = numberAt(entry, "seconds");
+    }
+  }
   if (const json* memory = member(value, "memory")) {
     s.memory_estimate_bytes = optionalNumberAt(*memory, "estimate_bytes");
     if (const json* peak = member(*memory, "peak_bytes"); peak != nullptr && peak->is_number_integer())
@@ -346,6 +377,7 @@ void dropTimings(PlanStats& s) {
   s.processes.reset();
   s.memory_estimate_bytes.reset();
   s.memory_peak_bytes.reset();
+  for (BeamStage& stage : s.beam) stage.seconds = kNaN;
   for (SequenceStats& entry : s.sequences) {
     if (entry.mppi) entry.mppi->seconds = kNaN;
     if (entry.refine) {
@@ -397,6 +429,7 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   stats.refine_seconds = summary.refine_seconds;
   stats.total_seconds = summary.total_seconds;
   stats.rollout_mass_steps = summary.rollout_mass_steps;
+  stats.beam = summary.beam;
   stats.threads = resolveThreads(threads);
   stats.seed = task.ensemble.seed;
   stats.systems = task.ensemble.systems;

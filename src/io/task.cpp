@@ -147,6 +147,29 @@ void readGrasps(ObjectReader& top, Task& task) {
       }
     }
   }
+  const std::string search = grasps.string("search", "exhaustive");
+  if (search == "exhaustive") {
+    task.search.kind = SequenceSearch::Kind::kExhaustive;
+  } else if (search == "beam") {
+    task.search.kind = SequenceSearch::Kind::kBeam;
+  } else {
+    throw InputError("grasps.search", fmt::format("must be \"exhaustive\" or \"beam\", got \"{}\"", search));
+  }
+  task.search.beam_width =
+      grasps.integer("beam_width", task.search.beam_width, SequenceSearch::kBeamWidthRange);
+  task.search.prefix_iterations = grasps.integer("beam_iterations", task.search.prefix_iterations,
+                                                 SequenceSearch::kPrefixIterationsRange);
+  if (task.search.kind == SequenceSearch::Kind::kBeam) {
+    for (std::size_t s = 1; s < task.sequences.size(); ++s) {
+      if (task.sequences[s].size() != task.sequences.front().size()) {
+        throw InputError(
+            "grasps.search",
+            fmt::format("the beam search needs sequences of one length: grasps.sequences[{}] has "
+                        "{} steps, grasps.sequences[0] has {}",
+                        s, task.sequences[s].size(), task.sequences.front().size()));
+      }
+    }
+  }
   grasps.finish();
 }
 
@@ -473,6 +496,11 @@ Task parseTask(std::string_view json_text) {
   task.mppi.prune_rounds =
       mppi.integer("prune_rounds", task.mppi.prune_rounds, MppiOptions::kPruneRoundsRange);
   mppi.finish();
+  if (task.search.kind == SequenceSearch::Kind::kBeam && task.mppi.iterations == 0) {
+    throw InputError("grasps.search",
+                     "the beam search runs MPPI on the sequences' prefixes; with "
+                     "mppi.iterations 0 there is no coarse search (use \"exhaustive\")");
+  }
 
   const json* weights_value = top.find("weights");
   ObjectReader weights(weights_value != nullptr ? *weights_value : kEmpty, "weights");
@@ -557,6 +585,7 @@ PlannerOptions Task::plannerOptions(int threads) const {
   options.mppi = mppi;
   options.refine = refine;
   options.screening = screening;
+  options.search = search;
   options.threads = threads;
   return options;
 }

@@ -9,6 +9,7 @@
 #include "dloplan/common/error.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
 #include "mppi/rollout_kernel.hpp"
+#include "planner/beam_search.hpp"
 #include "refine/derivative_rows.hpp"
 
 namespace dloplan {
@@ -77,13 +78,20 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   const double systems = task.ensemble.systems;
   const double refine_systems = std::max(systems, static_cast<double>(task.refine_systems));
   const double sequences = static_cast<double>(task.sequences.size());
+  // Sequences MPPI runs on and records: every one, or those the beam search's final stage can
+  // reach (its prefixes' states are fewer and freed stage by stage).
+  const double searched =
+      options.search.kind == SequenceSearch::Kind::kBeam && options.mppi.iterations > 0
+          ? static_cast<double>(
+                detail::PrefixBeam(task.sequences, options.search.beam_width).largestFinalStage())
+          : sequences;
   const double threads = resolveThreads(options.threads);
   const bool coarse = options.mppi.iterations > 0;
   const double samples = coarse ? options.mppi.samples : 0.0;
   // Sequences Gauss-Newton runs on (their records); the screening keeps a second solver
   // (its Hessian) alive beside the best so far.
   const double screened =
-      coarse ? std::min(sequences, static_cast<double>(std::max(1, options.screening.candidates))) : 0.0;
+      coarse ? std::min(searched, static_cast<double>(std::max(1, options.screening.candidates))) : 0.0;
   const double refined = coarse ? 1.0 : sequences;
   const double gn_iterations = options.refine.max_iterations;
 
@@ -109,11 +117,11 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   // Every sequence's record: its control, MPPI's per-iteration costs and, where refined, the
   // refiner's iterations, in memory and as JSON.
   const double record_numbers =
-      sequences * (kRecordNumbersPerMppiIteration * options.mppi.iterations + kRecordNumbersPerSequence) +
+      searched * (kRecordNumbersPerMppiIteration * options.mppi.iterations + kRecordNumbersPerSequence) +
       refined * gn_iterations * kRecordNumbersPerRefineIteration +
       std::max(0.0, screened - 1.0) * options.screening.iterations * kRecordNumbersPerRefineIteration;
   e.parts.push_back({"record of every sequence searched", "grasps.sequence_length",
-                     sequences * params * kDouble + record_numbers * kJsonNumberBytes * 2.0});
+                     searched * params * kDouble + record_numbers * kJsonNumberBytes * 2.0});
   e.bytes = kProgramBytes;
   for (const auto& part : e.parts) e.bytes += part.bytes;
   return e;

@@ -12,6 +12,7 @@
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
 #include "dloplan/control/rollout.hpp"
+#include "planner/beam_search.hpp"
 #include "planner/distributed_search.hpp"
 
 namespace dloplan {
@@ -267,13 +268,84 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
       states[static_cast<std::size_t>(s)].mean = task.startingControl(s);
     }
-    const auto runMppi = [&](int s, int iterations, const std::function<bool()>& stop) {
-      SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
-      const BatchRollout rollout(task.problem(outcome.sequence));
-      continueMppi(rollout, states[static_cast<std::size_t>(s)], iterations, mppi, task.ensemble.seed,
-                   static_cast<std::uint32_t>(s), options.threads, outcome.mppi, stop);
+    // MPPI runs of one round: job j continues job_states[j] by `iterations` on the problem of
+    // steps(j) with noise stream stream(j), appending to summaryOf(j).
+    struct Jobs {
+      std::vector<MppiState>& states;
+      std::function<MppiSummary&(int)> summaryOf;
+      std::function<GraspSequence(int)> steps;
+      std::function<std::uint32_t(int)> stream;
+      // Job j done on this process (in a group: announced at once, booked after the exchange).
+      std::function<void(int)> finished;
+      // Job j's result booked, on every process in job order; `announce`: notify it now.
+      std::function<void(int, double, bool)> book;
     };
-    const auto record = [&](int s, double mass_steps_before, bool announce) {
+    int round_done = 0;
+    int round_size = 0;
+    double round_start = 0.0;
+    const auto runJob = [&](const Jobs& on, int j, int iterations, const std::function<bool()>& stop) {
+      const BatchRollout rollout(task.problem(on.steps(j)));
+      continueMppi(rollout, on.states[static_cast<std::size_t>(j)], iterations, mppi, task.ensemble.seed,
+                   on.stream(j), options.threads, on.summaryOf(j), stop);
+    };
+    const auto searchRound = [&](const std::vector<int>& jobs, int iterations, const Jobs& on) {
+      round_done = 0;
+      round_size = static_cast<int>(jobs.size());
+      round_start = total.seconds();
+      if (group == nullptr) {
+        for (const int j : jobs) {
+          if (interrupted()) break;
+          const double mass_steps_before = on.summaryOf(j).mass_steps;
+          runJob(on, j, iterations, interrupted);
+          on.book(j, mass_steps_before, true);
+        }
+        return;
+      }
+      // Each process runs its own jobs and tells the others when it has to stop; then every
+      // process gets every result and books them in job order, as one process would. Its own
+      // are announced as they finish (progress), the others' after.
+      std::vector<double> before(on.states.size());
+      for (const int j : jobs) before[static_cast<std::size_t>(j)] = on.summaryOf(j).mass_steps;
+      detail::StopNotices notices(*group);
+      const std::function<bool()> stop = [&] {
+        if (notices.peerStopped()) return true;
+        if (!stopHere()) return false;
+        notices.announce();
+        return true;
+      };
+      std::vector<detail::CoarseResult> mine;
+      for (const int j : detail::sequencesOf(jobs, group->rank(), group->size())) {
+        if (stop()) break;
+        runJob(on, j, iterations, stop);
+        on.finished(j);
+        mine.push_back({j, on.states[static_cast<std::size_t>(j)], on.summaryOf(j)});
+      }
+      (void)notices.finish();  // a stop is seen again by interrupted() below, on every process
+      std::vector<char> ran(on.states.size(), 0);
+      for (detail::CoarseResult& result : detail::exchangeCoarseResults(*group, mine)) {
+        const auto j = static_cast<std::size_t>(result.sequence);
+        ran[j] = 1;
+        on.states[j] = std::move(result.state);
+        on.summaryOf(result.sequence) = std::move(result.summary);
+      }
+      std::vector<char> local(on.states.size(), 0);
+      for (const detail::CoarseResult& result : mine) local[static_cast<std::size_t>(result.sequence)] = 1;
+      for (const int j : jobs) {
+        if (ran[static_cast<std::size_t>(j)] != 0)
+          on.book(j, before[static_cast<std::size_t>(j)], local[static_cast<std::size_t>(j)] == 0);
+      }
+    };
+    const auto announce = [&](PlannerEvent::Kind kind, int s, double cost, int prefix_length) {
+      if (!callback) return;
+      PlannerEvent e = event(kind, s, cost);
+      e.searched = ++round_done;
+      e.to_search = round_size;
+      e.round_seconds = e.elapsed_seconds - round_start;
+      e.prefix_length = prefix_length;
+      e.num_stages = prefix_length > 0 ? static_cast<int>(task.sequences.front().size()) : 0;
+      callback(e);
+    };
+    const auto record = [&](int s, double mass_steps_before, bool notify_now) {
       SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
       outcome.coarse = true;
       outcome.theta = states[static_cast<std::size_t>(s)].best;
@@ -281,56 +353,94 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       outcome.cost = outcome.mppi.final_cost;
       summary.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
       best = std::min(best, outcome.cost);
-      if (announce) notify(PlannerEvent::Kind::kCoarseDone, s, outcome.cost);
+      if (notify_now) announce(PlannerEvent::Kind::kCoarseDone, s, outcome.cost, 0);
     };
-    for (int r = 0; r < rounds && !interrupted(); ++r) {
-      const int iterations = round_iterations[static_cast<std::size_t>(r)];
-      if (group == nullptr) {
-        for (const int s : alive) {
-          if (interrupted()) break;
-          const double mass_steps_before = summary.sequences[static_cast<std::size_t>(s)].mppi.mass_steps;
-          runMppi(s, iterations, interrupted);
-          record(s, mass_steps_before, true);
-        }
-      } else {
-        // Each process runs its own sequences and tells the others when it has to stop; then
-        // every process gets every result and books them in sequence order, as one process
-        // would. Its own are announced as they finish (progress), the others' after.
-        std::vector<double> before(static_cast<std::size_t>(count));
-        for (const int s : alive)
-          before[static_cast<std::size_t>(s)] =
-              summary.sequences[static_cast<std::size_t>(s)].mppi.mass_steps;
-        detail::StopNotices notices(*group);
-        const std::function<bool()> stop = [&] {
-          if (notices.peerStopped()) return true;
-          if (!stopHere()) return false;
-          notices.announce();
-          return true;
+    const Jobs sequence_jobs{
+        states,
+        [&](int s) -> MppiSummary& { return summary.sequences[static_cast<std::size_t>(s)].mppi; },
+        [&](int s) { return task.sequences[static_cast<std::size_t>(s)]; },
+        [](int s) { return static_cast<std::uint32_t>(s); },
+        [&](int s) {
+          const double cost = summary.sequences[static_cast<std::size_t>(s)].mppi.final_cost;
+          best = std::min(best, cost);
+          announce(PlannerEvent::Kind::kCoarseDone, s, cost, 0);
+        },
+        record};
+    if (options.search.kind == SequenceSearch::Kind::kBeam) {
+      // The beam search's prefix stages (SequenceSearch); then the rounds below run on the full
+      // sequences extending the survivors, each warm-started from its prefix's best control.
+      detail::PrefixBeam beam(task.sequences, options.search.beam_width);
+      if (beam.prunes()) {
+        const auto widen = [&](const Eigen::VectorXd& head, const GraspSequence& steps) {
+          Eigen::VectorXd theta = Eigen::VectorXd::Zero(task.schedule(steps).parameterCount());
+          theta.head(head.size()) = head;
+          return theta;
         };
-        std::vector<detail::CoarseResult> mine;
-        for (const int s : detail::sequencesOf(alive, group->rank(), group->size())) {
-          if (stop()) break;
-          runMppi(s, iterations, stop);
-          const SequenceOutcome& outcome = summary.sequences[static_cast<std::size_t>(s)];
-          best = std::min(best, outcome.mppi.final_cost);
-          notify(PlannerEvent::Kind::kCoarseDone, s, outcome.mppi.final_cost);
-          mine.push_back({s, states[static_cast<std::size_t>(s)], outcome.mppi});
+        std::vector<MppiState> previous;
+        while (!beam.done() && !interrupted()) {
+          const Stopwatch stage_time;
+          const int stage = beam.stage();
+          const auto n = beam.prefixes().size();
+          BeamStage record_stage;
+          record_stage.length = stage;
+          record_stage.iterations = options.search.prefix_iterations;
+          std::vector<MppiState> prefix_states(n);
+          std::vector<MppiSummary> prefix_summaries(n);
+          std::vector<int> jobs(n);
+          for (std::size_t i = 0; i < n; ++i) {
+            jobs[i] = static_cast<int>(i);
+            const detail::PrefixBeam::Prefix& p = beam.prefixes()[i];
+            record_stage.prefixes.push_back(beam.steps(static_cast<int>(i)));
+            const GraspSequence& steps = record_stage.prefixes.back();
+            prefix_states[i].mean = p.parent >= 0
+                                        ? widen(previous[static_cast<std::size_t>(p.parent)].best, steps)
+                                        : Eigen::VectorXd(task.startingControl(p.first).head(
+                                              task.schedule(steps).parameterCount()));
+          }
+          const Jobs prefix_jobs{
+              prefix_states,
+              [&](int i) -> MppiSummary& { return prefix_summaries[static_cast<std::size_t>(i)]; },
+              [&](int i) { return record_stage.prefixes[static_cast<std::size_t>(i)]; },
+              // A stream of its own: stage k's prefixes after every sequence's (k ≥ 1).
+              [&](int i) {
+                return static_cast<std::uint32_t>(stage * count +
+                                                  beam.prefixes()[static_cast<std::size_t>(i)].first);
+              },
+              [&](int i) {
+                announce(PlannerEvent::Kind::kPrefixDone, beam.prefixes()[static_cast<std::size_t>(i)].first,
+                         prefix_summaries[static_cast<std::size_t>(i)].final_cost, stage);
+              },
+              [&](int i, double mass_steps_before, bool notify_now) {
+                const MppiSummary& m = prefix_summaries[static_cast<std::size_t>(i)];
+                summary.rollout_mass_steps += m.mass_steps - mass_steps_before;
+                if (notify_now)
+                  announce(PlannerEvent::Kind::kPrefixDone,
+                           beam.prefixes()[static_cast<std::size_t>(i)].first, m.final_cost, stage);
+              }};
+          searchRound(jobs, options.search.prefix_iterations, prefix_jobs);
+          if (interrupted()) break;
+          for (const MppiSummary& m : prefix_summaries) record_stage.costs.push_back(m.final_cost);
+          record_stage.kept = beam.keep(record_stage.costs);
+          record_stage.seconds = stage_time.seconds();
+          summary.beam.push_back(std::move(record_stage));
+          previous = std::move(prefix_states);
         }
-        (void)notices.finish();  // a stop is seen again by interrupted() below, on every process
-        std::vector<char> ran(static_cast<std::size_t>(count), 0);
-        for (detail::CoarseResult& result : detail::exchangeCoarseResults(*group, mine)) {
-          const auto s = static_cast<std::size_t>(result.sequence);
-          ran[s] = 1;
-          states[s] = std::move(result.state);
-          summary.sequences[s].mppi = std::move(result.summary);
-        }
-        std::vector<char> local(static_cast<std::size_t>(count), 0);
-        for (const detail::CoarseResult& result : mine) local[static_cast<std::size_t>(result.sequence)] = 1;
-        for (const int s : alive) {
-          if (ran[static_cast<std::size_t>(s)] != 0)
-            record(s, before[static_cast<std::size_t>(s)], local[static_cast<std::size_t>(s)] == 0);
+        if (beam.done()) {
+          alive = beam.sequences();
+          for (const int s : alive) {
+            const auto i = static_cast<std::size_t>(s);
+            const bool warm = i < task.warm_starts.size() && task.warm_starts[i].size() != 0;
+            if (!warm)
+              states[i].mean =
+                  widen(previous[static_cast<std::size_t>(beam.prefixOf(s))].best, task.sequences[i]);
+          }
+        } else {
+          alive.clear();  // interrupted among the prefixes: no full sequence was searched
         }
       }
+    }
+    for (int r = 0; r < rounds && !interrupted(); ++r) {
+      searchRound(alive, round_iterations[static_cast<std::size_t>(r)], sequence_jobs);
       if (r + 1 < rounds) {
         // Keep the best fraction; ties go to the earlier sequence, so the order is fixed.
         const auto keep = static_cast<std::size_t>(

@@ -1049,6 +1049,53 @@ TEST_F(Cli, APlanTooBigForTheMachineIsRefusedUpFront) {
   EXPECT_EQ(workFiles(), (std::set<std::string>{"big.json"}));
 }
 
+// Issue 16, bigger grasp spaces: 7 points over 4 steps (2401 sequences) on short grasps, searched
+// exhaustively (every sequence's record kept: the estimate's largest part) and by the beam
+// (28 sequences recorded). Each estimate is near its measured peak and never far below it; the
+// progress and the summary say what the beam search did.
+TEST_F(Cli, TheLargeGraspSpacesMemoryEstimateMatchesTheMeasuredPeak) {
+  json task = {{"initial", {{-0.19, 0.0}, {0.19, 0.0}}},
+               {"target", {{-0.19, 0.004}, {0.19, 0.004}}},
+               {"grasps", {{"points", {0, 3, 6, 9, 12, 15, 18}}, {"sequence_length", 4}, {"duration", 0.02}}},
+               {"robust", {{"systems", 2}, {"validation_systems", 0}}},
+               {"mppi", {{"samples", 8}, {"iterations", 3}}},
+               {"refine", {{"max_iterations", 2}, {"candidates", 2}, {"screen_iterations", 1}}}};
+  std::vector<double> estimates;
+  for (const bool beam : {false, true}) {
+    if (beam) task["grasps"]["search"] = "beam";
+    writeText(work_ / "large.json", task.dump());
+    const Result r = run("plan large.json -o plan.json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json plan = json::parse(readText(work_ / "plan.json"));
+    const json& memory = plan["stats"]["memory"];
+    const double estimate = memory["estimate_bytes"].get<double>();
+    const double peak = memory["peak_bytes"].get<double>();
+    estimates.push_back(estimate);
+    EXPECT_EQ(plan["stats"]["sequences"].size(), beam ? 28U : 2401U);
+#if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer's shadow memory and redzones are not in the estimate
+    EXPECT_GT(estimate, 0.9 * peak) << (beam ? "beam" : "exhaustive");
+    EXPECT_LT(estimate, 2.0 * peak) << (beam ? "beam" : "exhaustive");
+#endif
+    EXPECT_NE(r.err.find("chose "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(" of 2401 sequences: "), std::string::npos) << r.err;
+    if (beam) {
+      ASSERT_EQ(plan["stats"]["beam"].size(), 3U);
+      EXPECT_EQ(plan["stats"]["beam"][1]["prefixes"].size(), 28U);
+      EXPECT_EQ(plan["stats"]["beam"][1]["kept"].size(), 4U);
+      EXPECT_NE(r.err.find("beam stage 3/4 [28/28] "), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("coarse [28/28] "), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("beam search kept 4 of 7 1-step prefixes, 4 of 28 2-step prefixes, 4 of 28 "
+                           "3-step prefixes; MPPI searched 28 of the 2401 sequences"),
+                std::string::npos)
+          << r.err;
+    } else {
+      EXPECT_FALSE(plan["stats"].contains("beam"));
+      EXPECT_NE(r.err.find("coarse [2401/2401] "), std::string::npos) << r.err;
+    }
+  }
+  EXPECT_LT(estimates[1], estimates[0]);
+}
+
 TEST_F(Cli, APlanRecordsItsEstimatedAndPeakMemory) {
   writeText(work_ / "task.json", kSmallTask);
   ASSERT_EQ(run("plan task.json -o plan.json -q").code, 0);

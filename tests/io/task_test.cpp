@@ -94,6 +94,31 @@ TEST(TaskDefaults, SixtyFourSequencesInOdometerOrderLastStepFastest) {
   }
 }
 
+// Issue 16, bigger grasp spaces: the search is exhaustive unless the task asks for the beam
+// search, whose width and prefix iterations it may set; 7 points over 4 steps are 2401 sequences.
+TEST(TaskDefaults, SearchIsExhaustiveUnlessTheBeamIsAskedFor) {
+  const Task plain = parseTask(minimalTask().dump());
+  EXPECT_EQ(plain.search.kind, SequenceSearch::Kind::kExhaustive);
+  EXPECT_EQ(plain.plannerOptions().search.kind, SequenceSearch::Kind::kExhaustive);
+  json t = minimalTask();
+  t["grasps"] = {{"points", {0, 3, 6, 9, 12, 15, 18}},
+                 {"sequence_length", 4},
+                 {"search", "beam"},
+                 {"beam_width", 6},
+                 {"beam_iterations", 12}};
+  const Task beam = parseTask(t.dump());
+  EXPECT_EQ(beam.sequences.size(), 2401U);
+  const PlannerOptions options = beam.plannerOptions();
+  EXPECT_EQ(options.search.kind, SequenceSearch::Kind::kBeam);
+  EXPECT_EQ(options.search.beam_width, 6);
+  EXPECT_EQ(options.search.prefix_iterations, 12);
+  t["grasps"].erase("beam_width");
+  t["grasps"].erase("beam_iterations");
+  const Task defaults = parseTask(t.dump());
+  EXPECT_EQ(defaults.search.beam_width, 4);
+  EXPECT_EQ(defaults.search.prefix_iterations, 10);
+}
+
 TEST(TaskDefaults, GraspPointsAreFourEvenlySpacedPairsIncludingTheEnds) {
   EXPECT_EQ(defaultGraspPoints(20), (std::vector<int>{0, 6, 12, 18}));
   EXPECT_EQ(defaultGraspPoints(3), (std::vector<int>{0, 1}));
@@ -476,6 +501,42 @@ const std::vector<Case> kCases = {
        t["dt"] = 0.3;
      },
      "grasps.duration", "not a whole number of time steps"},
+    {"UnknownSearch",
+     [](json& t) {
+       t["grasps"] = {{"search", "greedy"}};
+     },
+     "grasps.search", "must be \"exhaustive\" or \"beam\", got \"greedy\""},
+    {"SearchNotAString",
+     [](json& t) {
+       t["grasps"] = {{"search", 2}};
+     },
+     "grasps.search", "must be a string"},
+    {"BeamWidthZero",
+     [](json& t) {
+       t["grasps"] = {{"search", "beam"}, {"beam_width", 0}};
+     },
+     "grasps.beam_width", "between 1 and 100000"},
+    {"BeamIterationsZero",
+     [](json& t) {
+       t["grasps"] = {{"search", "beam"}, {"beam_iterations", 0}};
+     },
+     "grasps.beam_iterations", "between 1 and"},
+    {"BeamNeedsSequencesOfOneLength",
+     [](json& t) {
+       t["grasps"] = {{"search", "beam"}, {"sequences", json::parse("[[[0], [6]], [[0, 6]]]")}};
+     },
+     "grasps.search", "grasps.sequences[1] has 1 steps, grasps.sequences[0] has 2"},
+    {"BeamNeedsMppi",
+     [](json& t) {
+       t["grasps"] = {{"search", "beam"}};
+       t["mppi"] = {{"iterations", 0}};
+     },
+     "grasps.search", "with mppi.iterations 0 there is no coarse search"},
+    {"BeamWidthMisspelt",
+     [](json& t) {
+       t["grasps"] = {{"search", "beam"}, {"beam_widht", 2}};
+     },
+     "grasps.beam_widht", "did you mean \"beam_width\""},
     {"TooManyDefaultSequences",
      [](json& t) {
        t["grasps"] = {{"sequence_length", 9}};

@@ -39,4 +39,17 @@ start=$SECONDS
 elapsed=$((SECONDS - start))
 [ "$(field limited.json '["complete"]')" = false ] || fail "the time-limited plan is not marked incomplete"
 [ "$elapsed" -lt 20 ] || fail "the time-limited plan took $elapsed s"
-echo "mpi test: 1, 2 and 3 processes agree; time limit stopped both processes after $elapsed s"
+
+# The beam search (issue 16): its prefix stages split over the processes like the sequences.
+python3 - "$task" beam.json <<'PY'
+import json, sys
+task = json.load(open(sys.argv[1]))
+task["grasps"].update({"search": "beam", "beam_width": 2, "beam_iterations": 2})
+json.dump(task, open(sys.argv[2], "w"))
+PY
+"$cli" plan beam.json -o beam_one.json --reproducible --threads 2 -q
+"${launch[@]}" -n 2 "$cli" plan beam.json -o beam_two.json --reproducible --threads 1 -q
+cmp beam_one.json beam_two.json || fail "2 processes planned another beam-search plan than 1"
+"${launch[@]}" -n 3 "$cli" plan beam.json -o beam_three.json --reproducible --threads 1 -q
+cmp beam_one.json beam_three.json || fail "3 processes planned another beam-search plan than 1"
+echo "mpi test: 1, 2 and 3 processes agree (exhaustive and beam); time limit stopped both processes after $elapsed s"

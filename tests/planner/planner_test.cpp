@@ -267,15 +267,102 @@ TEST(Planner, SuccessiveHalvingPrunesAndSavesWork) {
             all.sequences[static_cast<std::size_t>(chosen)].mppi.best_cost);
 }
 
-TEST(Planner, SameResultOnOneAndTwoThreads) {
-  PlannerOptions one = smallOptions();
-  PlannerOptions two = smallOptions();
-  one.threads = 1;
-  two.threads = 2;
-  const PlannerSummary a = plan(smallTask(), one);
-  const PlannerSummary b = plan(smallTask(), two);
+// Three points over two steps on the small rope: 9 sequences of one length.
+PlanningTask gridTask() {
+  PlanningTask task = smallTask();
+  task.sequences.clear();
+  for (const int a : {0, 3, 6}) {
+    for (const int b : {0, 3, 6}) task.sequences.push_back({GraspStep{{a}}, GraspStep{{b}}});
+  }
+  return task;
+}
+
+PlannerOptions beamOptions(int width) {
+  PlannerOptions options = smallOptions();
+  options.search.kind = SequenceSearch::Kind::kBeam;
+  options.search.beam_width = width;
+  options.search.prefix_iterations = 3;
+  return options;
+}
+
+// Issue 16, bigger grasp spaces: a beam as wide as the prefixes are many prunes nothing, and
+// the planner then runs the exhaustive search itself (no prefix stage, the same summary).
+TEST(Planner, ABeamThatPrunesNothingIsTheExhaustiveSearch) {
+  const PlannerSummary a = plan(gridTask(), smallOptions());
+  const PlannerSummary b = plan(gridTask(), beamOptions(3));
+  EXPECT_TRUE(b.beam.empty());
   EXPECT_EQ(a.chosen, b.chosen);
-  EXPECT_EQ(a.best().theta, b.best().theta);
+  ASSERT_EQ(a.sequences.size(), b.sequences.size());
+  for (std::size_t s = 0; s < a.sequences.size(); ++s) {
+    EXPECT_EQ(a.sequences[s].mppi.best_cost, b.sequences[s].mppi.best_cost) << s;
+    EXPECT_EQ(a.sequences[s].theta, b.sequences[s].theta) << s;
+    EXPECT_EQ(a.sequences[s].cost, b.sequences[s].cost) << s;
+  }
+  EXPECT_EQ(a.rollout_mass_steps, b.rollout_mass_steps);
+}
+
+// A beam of 2 over the 3 one-step prefixes: each prefix gets the prefix iterations, the 2 of
+// lowest cost survive, and only their 6 extensions are searched, each from its prefix's control
+// (so not from zero, as in the exhaustive search) for the full MPPI iterations.
+TEST(Planner, BeamSearchRunsThePrefixesThenOnlyTheSurvivorsExtensions) {
+  std::vector<PlannerEvent> prefix_events;
+  const PlannerSummary summary = plan(gridTask(), beamOptions(2), [&](const PlannerEvent& e) {
+    if (e.kind == PlannerEvent::Kind::kPrefixDone) prefix_events.push_back(e);
+  });
+  const PlannerSummary all = plan(gridTask(), smallOptions());
+  ASSERT_EQ(summary.beam.size(), 1U);
+  const BeamStage& stage = summary.beam.front();
+  EXPECT_EQ(stage.length, 1);
+  EXPECT_EQ(stage.iterations, 3);
+  EXPECT_EQ(stage.prefixes,
+            (std::vector<GraspSequence>{{GraspStep{{0}}}, {GraspStep{{3}}}, {GraspStep{{6}}}}));
+  ASSERT_EQ(stage.costs.size(), 3U);
+  ASSERT_EQ(stage.kept.size(), 2U);
+  int dropped = 3 - stage.kept[0] - stage.kept[1];
+  for (const int k : stage.kept)
+    EXPECT_LE(stage.costs[static_cast<std::size_t>(k)], stage.costs[static_cast<std::size_t>(dropped)]);
+  int searched = 0;
+  for (int s = 0; s < 9; ++s) {
+    const SequenceOutcome& o = summary.sequences[static_cast<std::size_t>(s)];
+    const bool extends_a_survivor = s / 3 != dropped;
+    EXPECT_EQ(o.coarse, extends_a_survivor) << s;
+    if (!o.coarse) continue;
+    ++searched;
+    EXPECT_EQ(o.mppi.best_cost.size(), 7U);
+    EXPECT_NE(o.mppi.initial_cost, all.sequences[static_cast<std::size_t>(s)].mppi.initial_cost) << s;
+  }
+  EXPECT_EQ(searched, 6);
+  EXPECT_NE(summary.chosen / 3, dropped);
+  EXPECT_TRUE(summary.best().refined);
+  ASSERT_EQ(prefix_events.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(prefix_events[i].sequence, static_cast<int>(3 * i));
+    EXPECT_EQ(prefix_events[i].prefix_length, 1);
+    EXPECT_EQ(prefix_events[i].num_stages, 2);
+    EXPECT_EQ(prefix_events[i].searched, static_cast<int>(i + 1));
+    EXPECT_EQ(prefix_events[i].to_search, 3);
+    EXPECT_EQ(prefix_events[i].sequence_cost, stage.costs[i]);
+  }
+  // 3 one-step prefixes × 3 iterations and 6 two-step sequences × 7 against 9 × 7.
+  EXPECT_LT(summary.rollout_mass_steps, 0.8 * all.rollout_mass_steps);
+  EXPECT_GT(summary.rollout_mass_steps, 0.6 * all.rollout_mass_steps);
+}
+
+// The exhaustive search, and the beam search (issue 16) with its prefix stage.
+TEST(Planner, SameResultOnOneAndTwoThreads) {
+  for (const bool beam : {false, true}) {
+    PlannerOptions one = beam ? beamOptions(2) : smallOptions();
+    PlannerOptions two = one;
+    one.threads = 1;
+    two.threads = 2;
+    const PlanningTask task = beam ? gridTask() : smallTask();
+    const PlannerSummary a = plan(task, one);
+    const PlannerSummary b = plan(task, two);
+    EXPECT_EQ(a.chosen, b.chosen);
+    EXPECT_EQ(a.best().theta, b.best().theta);
+    ASSERT_EQ(a.beam.size(), beam ? 1U : 0U);
+    if (beam) EXPECT_EQ(a.beam.front().costs, b.beam.front().costs);
+  }
 }
 
 TEST(Planner, DivergedSamplesAreDiscardedCountedAndReported) {

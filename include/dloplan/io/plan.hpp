@@ -63,6 +63,7 @@ struct PlanStats {
   std::string version;
   std::vector<std::string> warnings;
   std::vector<SequenceStats> sequences;            // the sequences searched, in task order
+  std::vector<BeamStage> beam;                     // the beam search's prefix stages (docs/mppi.md)
   std::optional<double> memory_estimate_bytes;     // null with --reproducible
   std::optional<std::uint64_t> memory_peak_bytes;  // null with --reproducible or unmeasured
   std::optional<ReplanStats> replan;

@@ -41,6 +41,7 @@ struct Task : PlanningTask {
   MppiOptions mppi;
   GaussNewtonOptions refine;          // gradient_tolerance and max_iterations from the file
   CandidateScreening screening;       // refine.candidates and refine.screen_iterations
+  SequenceSearch search;              // grasps.search, beam_width and beam_iterations
   StabilityEstimate stability;        // of the nominal rope at rest
   std::vector<std::string> warnings;  // things worth telling the user; not errors
 

@@ -86,10 +86,29 @@ struct CandidateScreening {
   static constexpr Range<int> kIterationsRange{0, 1000000};
 };
 
+// How the coarse search walks the grasp sequences (beyond the paper; docs/mppi.md). Exhaustive:
+// MPPI on every sequence. Beam: stage k = 1 … L − 1 runs `prefix_iterations` MPPI iterations
+// on every k-step prefix that extends a survivor of stage k − 1 (scored by its robust cost
+// after its k steps, on the coarse search's systems) and keeps the `beam_width` lowest; the
+// final stage is the exhaustive search (successive halving, screening and refinement included)
+// over the full sequences that extend the survivors, each warm-started from its prefix's
+// control. All sequences must have one length L. When no stage would prune, the beam search
+// is the exhaustive one.
+struct SequenceSearch {
+  enum class Kind { kExhaustive, kBeam } kind = Kind::kExhaustive;
+  int beam_width = 4;
+  int prefix_iterations = 10;
+
+  // Valid ranges (the task file's grasps.beam_width and grasps.beam_iterations).
+  static constexpr Range<int> kBeamWidthRange{1, 100000};
+  static constexpr Range<int> kPrefixIterationsRange{1, 1000000};
+};
+
 struct PlannerOptions {
   MppiOptions mppi;
   GaussNewtonOptions refine;
   CandidateScreening screening;
+  SequenceSearch search;
   int threads = 0;
   // Stop conditions (OMPL-style): a flag another thread or a signal handler sets, and a time
   // budget for the whole plan. Either way the best result so far is returned, with
@@ -105,16 +124,29 @@ struct PlannerOptions {
 
 // Progress of a plan, for a terminal.
 struct PlannerEvent {
-  enum class Kind { kCoarseDone, kRefineIteration, kScreened, kSequenceDone } kind = Kind::kRefineIteration;
-  int sequence = 0;  // index into PlanningTask::sequences
+  // kPrefixDone: MPPI on a prefix of the beam search is done.
+  enum class Kind {
+    kCoarseDone,
+    kRefineIteration,
+    kScreened,
+    kSequenceDone,
+    kPrefixDone
+  } kind = Kind::kRefineIteration;
+  int sequence = 0;  // index into PlanningTask::sequences (kPrefixDone: the first with that prefix)
   int num_sequences = 0;
+  // kCoarseDone and kPrefixDone: how many MPPI runs of this round (or stage) are done, of how many.
+  int searched = 0;
+  int to_search = 0;
+  int prefix_length = 0;  // kPrefixDone: steps of the prefix, a beam stage of `num_stages`
+  int num_stages = 0;
   int candidate = 0;  // for kScreened: rank of the sequence's MPPI cost among the candidates
   int num_candidates = 0;
   GaussNewtonIteration iteration;  // for kRefineIteration; for kScreened its iteration count
-  double sequence_cost = 0.0;      // for kCoarseDone (MPPI cost) and kSequenceDone
+  double sequence_cost = 0.0;      // for kCoarseDone and kPrefixDone (MPPI cost) and kSequenceDone
   double validation_cost = std::numeric_limits<double>::quiet_NaN();  // kScreened: on held-out systems
   double best_cost = 0.0;
   double elapsed_seconds = 0.0;
+  double round_seconds = 0.0;  // kCoarseDone and kPrefixDone: since this round (stage) began
 };
 using PlannerCallback = std::function<void(const PlannerEvent&)>;
 
@@ -135,9 +167,22 @@ struct SequenceOutcome {
   int kept_iteration = 0;
 };
 
+// One stage of the beam search: the prefixes searched and the ones kept.
+struct BeamStage {
+  int length = 0;  // steps of its prefixes
+  int iterations = 0;
+  std::vector<GraspSequence> prefixes;  // in the order of their first sequence
+  std::vector<double> costs;            // MPPI's, per prefix
+  std::vector<int> kept;                // indices into `prefixes`, ascending
+  double seconds = 0.0;
+};
+
 struct PlannerSummary {
   std::vector<SequenceOutcome> sequences;  // every sequence refined, in task order
   int chosen = -1;                         // index of the best
+  // The beam search's prefix stages (empty for the exhaustive search); the final stage's
+  // sequences are those in `sequences` with `coarse` set.
+  std::vector<BeamStage> beam;
   double coarse_seconds = 0.0;
   double refine_seconds = 0.0;
   double total_seconds = 0.0;
