@@ -171,6 +171,34 @@ TEST(PlanFile, StatsRoundTripExactly) {
   EXPECT_EQ(s.replan->perturbation_std, 0.05);
 }
 
+// Issue 16: the beam search's stages under stats.beam, read back as written; a plan of the
+// exhaustive search has none.
+TEST(PlanFile, BeamStagesRoundTrip) {
+  Plan plan = parsePlan(basePlan().dump());
+  plan.stats = fullStats();
+  EXPECT_FALSE(json::parse(planToJson(plan))["stats"].contains("beam"));
+  BeamStage stage;
+  stage.length = 2;
+  stage.iterations = 10;
+  stage.prefixes = {{GraspStep{{0}}, GraspStep{{6}}}, {GraspStep{{0, 12}}, GraspStep{{6}}}};
+  stage.costs = {1.5, 0.25};
+  stage.kept = {1};
+  stage.seconds = 0.5;
+  plan.stats->beam = {stage};
+  const std::string text = planToJson(plan);
+  const Plan back = parsePlan(text);
+  EXPECT_EQ(planToJson(back), text);
+  ASSERT_EQ(back.stats->beam.size(), 1U);
+  const BeamStage& b = back.stats->beam.front();
+  EXPECT_EQ(b.length, 2);
+  EXPECT_EQ(b.iterations, 10);
+  EXPECT_EQ(b.prefixes, stage.prefixes);
+  EXPECT_EQ(b.costs, stage.costs);
+  EXPECT_EQ(b.kept, stage.kept);
+  EXPECT_EQ(b.seconds, 0.5);
+  EXPECT_EQ(json::parse(text)["stats"]["beam"][0]["prefixes"][1], json::parse("[[0, 12], [6]]"));
+}
+
 TEST(PlanFile, StatsAreWrittenUnderTheDocumentedKeys) {
   Plan plan = parsePlan(basePlan().dump());
   plan.stats = fullStats();
