@@ -361,7 +361,9 @@ TEST(Planner, SameResultOnOneAndTwoThreads) {
     EXPECT_EQ(a.chosen, b.chosen);
     EXPECT_EQ(a.best().theta, b.best().theta);
     ASSERT_EQ(a.beam.size(), beam ? 1U : 0U);
-    if (beam) EXPECT_EQ(a.beam.front().costs, b.beam.front().costs);
+    if (beam) {
+      EXPECT_EQ(a.beam.front().costs, b.beam.front().costs);
+    }
   }
 }
 
