@@ -334,12 +334,19 @@ void BatchRollout::evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& cost
     runBlock(thetas, blk * L, std::min(L, lanes - blk * L),
              lane_costs.data() + static_cast<std::ptrdiff_t>(blk) * L, nullptr);
   }
+  // The rate terms depend on θ alone: one per sample, each on its own, in parallel.
+  std::vector<double> rate_costs(limits_.hasRateTerms() ? static_cast<std::size_t>(samples) : 0U);
+  if (!rate_costs.empty()) {
+#pragma omp parallel for schedule(static) num_threads(resolveThreads(threads))
+    for (int k = 0; k < samples; ++k)
+      rate_costs[static_cast<std::size_t>(k)] = limits_.rateCost(thetas.col(k).data());
+  }
   costs.resize(samples);
   for (int k = 0; k < samples; ++k) {  // fixed order: independent of threads
     double sum = 0.0;
     for (int i = 0; i < systems_; ++i) sum += lane_costs[static_cast<std::size_t>(k * systems_ + i)];
     costs(k) = sum / systems_;
-    if (limits_.hasRateTerms()) costs(k) += limits_.rateCost(thetas.col(k).data());
+    if (!rate_costs.empty()) costs(k) += rate_costs[static_cast<std::size_t>(k)];
   }
 }
 
