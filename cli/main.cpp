@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
   rd->add_option("--height", render.height, "Height in pixels (default 800)");
   rd->add_option("--layers", render.layers,
                  "Comma-separated layers to draw: initial, target, final, ensemble, grippers, ghosts, "
-                 "scale, legend (default: all)");
+                 "scale, legend, limits (default: all)");
   rd->add_option("--fps", render.fps,
                  "Animation frames per second of simulated time, .html only (default 50)");
   rd->add_option("--observed", render.observed,

@@ -191,8 +191,9 @@ std::size_t violationRedPixels(const Decoded& d) {
 }
 
 TEST_F(Render, LimitsLayerDrawsTheWorkspaceTheArmsAndWhereThePlanBreaksThem) {
-  const Task robot = loadTask(kSource / "examples/yumi_s_shape.json");
+  Task robot = loadTask(kSource / "examples/yumi_s_shape.json");
   ASSERT_EQ(robot.limits.arms.size(), 2U);
+  robot.limits.max_speed = 0.05;  // slower than the hand-made plan moves
   RenderOptions all;
   all.width = 600;
   all.height = 400;
@@ -206,7 +207,7 @@ TEST_F(Render, LimitsLayerDrawsTheWorkspaceTheArmsAndWhereThePlanBreaksThem) {
   for (std::size_t i = 0; i < plain.pixels.size(); i += 4)
     differ += std::memcmp(&plain.pixels[i], &with_limits.pixels[i], 4) != 0 ? 1 : 0;
   EXPECT_GT(differ, 600U * 400U / 4) << "the reach and the workspace's outside are tinted";
-  // The hand-made plan is faster than the robot's 0.25 m/s: rings where it breaks the limits.
+  // Rings where the plan breaks the limits.
   EXPECT_EQ(violationRedPixels(plain), 0U);
   EXPECT_GT(violationRedPixels(with_limits), 50U);
 
