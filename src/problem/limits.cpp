@@ -371,7 +371,7 @@ void LimitTerms::visitRates(int g, const Eigen::Vector3d& u, const Eigen::Vector
       visit(res);
     }
     // The release: from this twist to rest.
-    const double speed = std::sqrt(speed2);
+    const double speed = last ? std::sqrt(speed2) : 0.0;  // only the release needs it
     if (last && speed > 0.0) {
       if (const double e = speed / dt_ - bound; e > 0.0) {
         res.r = s * e;
