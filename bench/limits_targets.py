@@ -11,17 +11,26 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import time
 
 
+def cpu_seconds():
+    """User + system CPU seconds of the finished child processes so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def run(cmd):
-    start = time.monotonic()
+    """Runs cmd; returns (wall seconds, CPU seconds, stderr). The CPU time is steadier than the
+    wall time on a machine that other work shares."""
+    start, cpu = time.monotonic(), cpu_seconds()
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({done.returncode}): {done.stderr.strip()}")
-    return time.monotonic() - start, done.stderr
+    return time.monotonic() - start, cpu_seconds() - cpu, done.stderr
 
 
 def samples_of(export_path):
@@ -65,10 +74,11 @@ def main():
     import numpy as np  # noqa: E402
 
     name = os.path.splitext(os.path.basename(args.task))[0]
+    load = os.getloadavg()
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores;"
           f" task {args.task}; dloplan {args.dloplan}")
     free_plan = os.path.join(args.out, f"{name}_free.json")
-    t_free, _ = run([args.dloplan, "plan", args.task, "-o", free_plan, "--quiet"])
+    t_free, cpu_free, _ = run([args.dloplan, "plan", args.task, "-o", free_plan, "--quiet"])
     free_export = os.path.join(args.out, f"{name}_free_grippers.json")
     run([args.dloplan, "export", args.task, "--plan", free_plan, "--rate", "1000", "-o", free_export, "--quiet"])
     dt, paths = samples_of(free_export)
@@ -98,9 +108,9 @@ def main():
           f"workspace {box} (cut on the {side} {'xy'[axis]} side)")
 
     limited_plan = os.path.join(args.out, f"{name}_limited.json")
-    t_lim, _ = run([args.dloplan, "plan", limited_task, "-o", limited_plan, "--quiet"])
+    t_lim, cpu_lim, _ = run([args.dloplan, "plan", limited_task, "-o", limited_plan, "--quiet"])
     lim_export = os.path.join(args.out, f"{name}_limited_grippers.json")
-    _, warnings = run([args.dloplan, "export", limited_task, "--plan", limited_plan, "--rate", "1000", "-o",
+    _, _, warnings = run([args.dloplan, "export", limited_task, "--plan", limited_plan, "--rate", "1000", "-o",
                        lim_export])
     _, lpaths = samples_of(lim_export)
     lpeak = peak_speed(dt, lpaths)
@@ -126,7 +136,13 @@ def main():
     print(f"held-out (32 ropes, seed 7): unconstrained {s_free[0] * 100:.0f} % within 1 cm, mean cost "
           f"{s_free[1]:.4f}; constrained {s_lim[0] * 100:.0f} %, {s_lim[1]:.4f}")
     print(f"plan time: unconstrained {t_free:.1f} s, constrained {t_lim:.1f} s, ratio {t_lim / t_free:.2f} "
-          f"(target <= 1.15)")
+          f"(target <= 1.15); CPU time {cpu_free:.1f} s, {cpu_lim:.1f} s, ratio {cpu_lim / cpu_free:.2f}; "
+          f"load average before {load[0]:.2f}")
+    for label, path in (("unconstrained", free_plan), ("constrained", limited_plan)):
+        st = json.load(open(path))["stats"]
+        print(f"{label}: sequence {json.load(open(path))['sequence']}, robust cost {st['cost']:.4f}, coarse "
+              f"{st['coarse_seconds']:.1f} s, refine {st['refine_seconds']:.1f} s, Gauss-Newton iterations "
+              f"{len(st['sequences'][st['chosen']]['refine']['iterations'])} (chosen sequence)")
 
 
 if __name__ == "__main__":

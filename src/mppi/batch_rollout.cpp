@@ -152,14 +152,16 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
   limits_ = problem.limits();
 }
 
-void BatchRollout::frameDisplacements(const Eigen::MatrixXf& thetas, int sample,
-                                      std::vector<Eigen::Vector2d>& out) const {
-  out.clear();
+void BatchRollout::frameDisplacements(const Eigen::MatrixXf& thetas, int sample, FramePaths& out) const {
+  out.displacements.clear();
+  out.boxes.assign(static_cast<std::size_t>(schedule_.numSteps()) * kernel::kMaxStepGrippers,
+                   Eigen::AlignedBox2d());
   const double h = schedule_.dt();
   for (int k = 0; k < schedule_.numSteps(); ++k) {
     const int grippers = schedule_.numGrippers(k);
     std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> moved;
     moved.fill(Eigen::Vector2d::Zero());
+    Eigen::AlignedBox2d* boxes = out.boxes.data() + static_cast<std::ptrdiff_t>(k) * kernel::kMaxStepGrippers;
     const int t0 = k * schedule_.stepsPerGrasp();
     for (int t = t0; t < t0 + schedule_.stepsPerGrasp(); ++t) {
       const kernel::StepInfo& info = steps_[static_cast<std::size_t>(t)];
@@ -173,13 +175,15 @@ void BatchRollout::frameDisplacements(const Eigen::MatrixXf& thetas, int sample,
           moved[static_cast<std::size_t>(g)](c) += h * u;
         }
       }
-      if (limits_.positionsAt(t)) out.insert(out.end(), moved.begin(), moved.end());
+      if (limits_.positionsAt(t)) {
+        out.displacements.insert(out.displacements.end(), moved.begin(), moved.end());
+        for (int g = 0; g < grippers; ++g) boxes[g].extend(moved[static_cast<std::size_t>(g)]);
+      }
     }
   }
 }
 
-double BatchRollout::positionCost(const std::vector<Eigen::Vector2d>& displacements, int system,
-                                  const float* starts, int l) const {
+double BatchRollout::positionCost(const FramePaths& paths, int system, const float* starts, int l) const {
   const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>(system)];
   const int per_step = schedule_.stepsPerGrasp() / limits_.positionStride();
   double sum = 0.0;
@@ -188,6 +192,7 @@ double BatchRollout::positionCost(const std::vector<Eigen::Vector2d>& displaceme
   std::size_t next = 0;
   for (int k = 0; k < schedule_.numSteps(); ++k) {
     const int grippers = schedule_.numGrippers(k);
+    bool clear = !limits_.pairTermsAt(k);
     for (int g = 0; g < grippers; ++g) {
       const int p = schedule_.sequence()[static_cast<std::size_t>(k)].points[static_cast<std::size_t>(g)];
       const float* d = starts + (k * kernel::kMaxStepGrippers + g) * 4 * L;
@@ -195,15 +200,26 @@ double BatchRollout::positionCost(const std::vector<Eigen::Vector2d>& displaceme
           graspFramePosition(x0, p) +
           0.5 * Eigen::Vector2d(static_cast<double>(d[l]) + static_cast<double>(d[2 * L + l]),
                                 static_cast<double>(d[L + l]) + static_cast<double>(d[3 * L + l]));
+      if (clear) {
+        const Eigen::AlignedBox2d& box =
+            paths.boxes[static_cast<std::size_t>(k * kernel::kMaxStepGrippers + g)];
+        clear = limits_.clearThroughout(k, g,
+                                        Eigen::AlignedBox2d(box.min() + start[static_cast<std::size_t>(g)],
+                                                            box.max() + start[static_cast<std::size_t>(g)]));
+      }
+    }
+    if (clear) {  // every evaluation of this step would add zero
+      next += static_cast<std::size_t>(per_step) * kernel::kMaxStepGrippers;
+      continue;
     }
     for (int e = 0; e < per_step; ++e, next += kernel::kMaxStepGrippers) {
       for (int g = 0; g < grippers; ++g)
-        at[static_cast<std::size_t>(g)] = start[static_cast<std::size_t>(g)] + displacements[next + g];
+        at[static_cast<std::size_t>(g)] = start[static_cast<std::size_t>(g)] + paths.displacements[next + g];
       sum += limits_.positionCost(
           k, std::span<const Eigen::Vector2d>(at.data(), static_cast<std::size_t>(grippers)));
     }
   }
-  DLOPLAN_ASSERT(next == displacements.size(), "a displacement per evaluation of the position terms");
+  DLOPLAN_ASSERT(next == paths.displacements.size(), "a displacement per evaluation of the position terms");
   return sum;
 }
 
@@ -309,16 +325,16 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     }
   }  // Apart from the loop above, which stays as it was without limits.
   if (!b.grasp_starts.empty()) {
-    std::vector<Eigen::Vector2d> displacements;
-    int displaced = -1;  // whose sample's displacements those are
+    FramePaths paths;
+    int displaced = -1;  // whose sample's paths those are
     for (int l = 0; l < lanes; ++l) {
       if (!std::isfinite(lane_costs[l])) continue;
       const int lane = first_lane + l;
       if (lane / systems_ != displaced) {
         displaced = lane / systems_;
-        frameDisplacements(thetas, displaced, displacements);
+        frameDisplacements(thetas, displaced, paths);
       }
-      lane_costs[l] += positionCost(displacements, lane % systems_, b.grasp_starts.data(), l);
+      lane_costs[l] += positionCost(paths, lane % systems_, b.grasp_starts.data(), l);
     }
   }
 }

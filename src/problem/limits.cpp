@@ -202,6 +202,7 @@ LimitTerms::LimitTerms(const RobotLimits& limits, const ControlSchedule& schedul
   const int per_step = schedule.stepsPerGrasp();
   for (int i = 0; i < per_step; ++i) {
     const ControlSchedule::Instant phase = schedule.at(i);
+    DLOPLAN_ASSERT(phase.s >= 0.0 && phase.s <= 1.0, "a piece's phase lies in [0, 1]");
     phases_.emplace_back(phase.piece, ControlSchedule::powers(phase.s));
   }
   const int most = std::max(1, static_cast<int>(std::floor(kPositionInterval / dt_ + 1e-9)));
@@ -310,6 +311,51 @@ double LimitTerms::positionCost(int step, std::span<const Eigen::Vector2d> posit
   return sum;
 }
 
+bool LimitTerms::pairTermsAt(int step) const {
+  return schedule_ && schedule_->numGrippers(step) > 1 &&
+         (limits_.min_gripper_distance || limits_.max_gripper_distance);
+}
+
+bool LimitTerms::clearThroughout(int step, int gripper, const Eigen::AlignedBox2d& box) const {
+  if (!positions_) return true;
+  if (box.isEmpty()) return false;
+  // Each residual is clear at a point when its excess + margin is <= 0. A box clears it with
+  // room far above the residuals' rounding and far below any margin.
+  const double inside = limits_.distance_margin + 1e-9;
+  const std::array<Eigen::Vector2d, 4> corners{
+      box.corner(Eigen::AlignedBox2d::BottomLeft), box.corner(Eigen::AlignedBox2d::BottomRight),
+      box.corner(Eigen::AlignedBox2d::TopLeft), box.corner(Eigen::AlignedBox2d::TopRight)};
+  // A half-plane's excess is linear: its largest over the box is at a corner.
+  for (const Eigen::Vector3d& e : workspace_edges_) {
+    for (const Eigen::Vector2d& c : corners) {
+      if (e.x() * c.x() + e.y() * c.y() - e.z() + inside > 0.0) return false;
+    }
+  }
+  if (assignment_.empty()) return true;
+  const int a = assignment_.arms[static_cast<std::size_t>(step)][static_cast<std::size_t>(gripper)];
+  if (a < 0) return true;
+  const Arm& arm = limits_.arms[static_cast<std::size_t>(a)];
+  // The box's farthest point from the base is a corner; its nearest is the base clamped to it.
+  double farthest = 0.0;
+  for (const Eigen::Vector2d& c : corners) farthest = std::max(farthest, (c - arm.base).norm());
+  const double nearest = std::sqrt(box.squaredExteriorDistance(arm.base));
+  if (farthest + inside > arm.max_reach || nearest < arm.min_reach + inside) return false;
+  if (!arm.sector) return true;
+  // Seen from a base outside it (nearest > 0), the box spans less than half a turn of
+  // directions, from one corner's to another's: when the corners' offsets from the sector's
+  // middle spread less than π, every point's offset lies between theirs.
+  const SectorShape shape = sectorShape(*arm.sector);
+  double low = std::numeric_limits<double>::infinity();
+  double high = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector2d& c : corners) {
+    const Eigen::Vector2d r = c - arm.base;
+    const double off = std::remainder(std::atan2(r.y(), r.x()) - shape.middle, 2.0 * M_PI);
+    low = std::min(low, off);
+    high = std::max(high, off);
+  }
+  return high - low < M_PI && arm.max_reach * (std::max(-low, high) - shape.half) + inside <= 0.0;
+}
+
 template <class Theta>
 Eigen::Vector3d LimitTerms::twistAt(int k, int g, int piece, const std::array<double, 4>& powers,
                                     const Theta& theta) const {
@@ -412,6 +458,25 @@ void LimitTerms::rateResiduals(int t, const Eigen::VectorXd& theta, std::vector<
 }
 
 template <class Theta>
+bool LimitTerms::pieceIsClear(int k, int g, int piece, const Theta& theta) const {
+  // Without an acceleration limit each time step's terms depend on its twist alone, and on a
+  // piece (s in [0, 1]) each channel's cubic is at most the sum of its coefficients' sizes.
+  if (limits_.max_acceleration) return false;
+  std::array<double, ControlSchedule::kChannels> bound{};
+  for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+    const int a0 = schedule_->offset(k, g, c, piece);
+    for (int j = 0; j < ControlSchedule::kCoefficients; ++j)
+      bound[static_cast<std::size_t>(c)] += std::abs(static_cast<double>(theta[a0 + j]));
+  }
+  // Room far above the rounding of the twist's evaluation.
+  constexpr double kRoom = 1.0 - 1e-9;
+  const double keep = kRoom * (1.0 - limits_.rate_margin);
+  if (limits_.max_speed && bound[0] * bound[0] + bound[1] * bound[1] > std::pow(keep * *limits_.max_speed, 2))
+    return false;
+  return !limits_.max_angular_speed || bound[2] <= keep * *limits_.max_angular_speed;
+}
+
+template <class Theta>
 double LimitTerms::rateCostOf(const Theta& theta) const {
   double sum = 0.0;
   if (!rates_) return sum;
@@ -425,6 +490,14 @@ double LimitTerms::rateCostOf(const Theta& theta) const {
     const int grippers = schedule_->numGrippers(k);
     for (int i = 0; i < per_step; ++i) {
       const auto& [piece, powers] = phases_[static_cast<std::size_t>(i)];
+      if (i == 0 || piece != phases_[static_cast<std::size_t>(i - 1)].first) {
+        bool clear = true;
+        for (int g = 0; g < grippers && clear; ++g) clear = pieceIsClear(k, g, piece, theta);
+        if (clear) {  // no time step of this piece adds anything: on to the next piece
+          while (i + 1 < per_step && phases_[static_cast<std::size_t>(i + 1)].first == piece) ++i;
+          continue;
+        }
+      }
       for (int g = 0; g < grippers; ++g) {
         const Eigen::Vector3d u = twistAt(k, g, piece, powers, theta);
         visitRates(g, u, i == 0 ? nullptr : &previous[static_cast<std::size_t>(g)], i + 1 == per_step, add);

@@ -144,6 +144,63 @@ TEST(LimitTerms, PositionsAreEvaluatedEveryFiveMillisecondsOnTheGraspStepsGrid) 
   for (int t = 0; t < even.numTimeSteps(); ++t) EXPECT_FALSE(speed_only.positionsAt(t));
 }
 
+// The coarse search skips a grasp step's position terms when the box around its frame's
+// path is clear; a box may be called clear only when no point in it has a residual, and boxes
+// well inside every limit must be found clear (or the skip would never happen).
+TEST(LimitTerms, ABoxIsClearOnlyWhereNoPointInItHasAResidual) {
+  RobotLimits limits = positionLimits();
+  limits.min_gripper_distance.reset();
+  limits.max_gripper_distance.reset();
+  const ControlSchedule schedule({GraspStep{{0, 8}}}, 0.01, 1, kDt);
+  ArmAssignment assignment;
+  assignment.arms = {{0, 1}};  // gripper 0: the left arm (with a sector), 1: the right
+  const LimitTerms terms(limits, schedule, assignment);
+  EXPECT_FALSE(terms.pairTermsAt(0));
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> where(-0.45, 0.45);
+  std::uniform_real_distribution<double> size(0.0, 0.08);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int clear_boxes = 0;
+  int boxes_with_a_residual = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const int g = trial % 2;
+    const Eigen::Vector2d low(where(random), where(random));
+    const Eigen::Vector2d high = low + Eigen::Vector2d(size(random), size(random));
+    const Eigen::AlignedBox2d box(low, high);
+    bool residual = false;
+    for (int i = 0; i <= 10 && !residual; ++i) {  // a grid over the box, its edges included
+      for (int j = 0; j <= 10 && !residual; ++j) {
+        std::array<Eigen::Vector2d, 2> at{Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.0, 0.0)};
+        at[static_cast<std::size_t>(g)] = low + Eigen::Vector2d(0.1 * i, 0.1 * j).cwiseProduct(high - low);
+        at[static_cast<std::size_t>(1 - g)] = Eigen::Vector2d(0.0, 0.0);  // inside everything
+        residual = terms.positionCost(0, at) > 0.0;
+      }
+    }
+    for (int i = 0; i < 20 && !residual; ++i) {  // and random points inside it
+      std::array<Eigen::Vector2d, 2> at{Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.0, 0.0)};
+      at[static_cast<std::size_t>(g)] =
+          low + Eigen::Vector2d(unit(random), unit(random)).cwiseProduct(high - low);
+      residual = terms.positionCost(0, at) > 0.0;
+    }
+    const bool clear = terms.clearThroughout(0, g, box);
+    if (clear) {
+      EXPECT_FALSE(residual) << "gripper " << g << ", box " << low.transpose() << " to " << high.transpose();
+      ++clear_boxes;
+    }
+    boxes_with_a_residual += residual ? 1 : 0;
+  }
+  // The left arm's sector and both arms' reach leave a good part of the square clear.
+  EXPECT_GT(clear_boxes, 400);
+  EXPECT_GT(boxes_with_a_residual, 400);
+  // A point box deep inside is clear; the same box slid across the workspace's edge is not.
+  EXPECT_TRUE(terms.clearThroughout(0, 1, Eigen::AlignedBox2d(Eigen::Vector2d(0.15, 0.0))));
+  EXPECT_FALSE(terms.clearThroughout(
+      0, 1, Eigen::AlignedBox2d(Eigen::Vector2d(0.15, 0.0), Eigen::Vector2d(0.4, 0.01))));
+  // An empty box is never called clear, and with gripper distances the pair is not a gripper's own.
+  EXPECT_FALSE(terms.clearThroughout(0, 1, Eigen::AlignedBox2d()));
+  EXPECT_TRUE(LimitTerms(positionLimits(), schedule, assignment).pairTermsAt(0));
+}
+
 TEST(LimitTerms, RateDerivativesMatchFiniteDifferences) {
   RobotLimits limits;
   limits.max_speed = 0.05;
@@ -175,6 +232,41 @@ TEST(LimitTerms, RateDerivativesMatchFiniteDifferences) {
   // Inactive below the limits: slow controls cost nothing.
   const Eigen::VectorXd slow = 1e-4 * theta;
   EXPECT_EQ(terms.rateCost(slow), 0.0);
+}
+
+// Without an acceleration limit, rateCost skips the pieces whose coefficients bound the twist
+// inside the limits; it must still equal the sum over every time step's residuals.
+TEST(LimitTerms, RateCostSkipsOnlyPiecesThatCannotBreakALimit) {
+  RobotLimits limits;
+  limits.max_speed = 0.05;
+  limits.max_angular_speed = 0.3;
+  const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{3, 9}}}, 0.03, 3, kDt);
+  const LimitTerms terms(limits, schedule, {});
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> scale(0.0, 0.06);
+  int with_residuals = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    // Pieces of every size: far inside the limits, near them and beyond.
+    Eigen::VectorXd theta(schedule.parameterCount());
+    for (Eigen::Index i = 0; i < theta.size(); i += ControlSchedule::kCoefficients) {
+      const double size = (trial % 2 == 0 ? 0.25 : 1.0) * scale(rng);
+      for (int j = 0; j < ControlSchedule::kCoefficients; ++j) theta(i + j) = size * normal(rng);
+    }
+    double every_step = 0.0;
+    std::vector<LimitTerms::RateResidual> residuals;
+    for (int t = 0; t < schedule.numTimeSteps(); ++t) {
+      terms.rateResiduals(t, theta, residuals);
+      for (const auto& r : residuals) every_step += r.r * r.r;
+    }
+    with_residuals += every_step > 0.0 ? 1 : 0;
+    EXPECT_NEAR(terms.rateCost(theta), every_step, 1e-14 * every_step) << trial;
+    const Eigen::VectorXf theta_f = theta.cast<float>();
+    EXPECT_NEAR(terms.rateCost(theta_f.data()), terms.rateCost(theta_f.cast<double>().eval()),
+                1e-14 * every_step);
+  }
+  EXPECT_GT(with_residuals, 50);
+  EXPECT_LT(with_residuals, 200);
 }
 
 // A short problem of the bundled S task with every limit kind active.

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <vector>
 
@@ -55,12 +56,18 @@ class BatchRollout {
                 std::vector<Eigen::Matrix2Xd>* positions) const;
   // The grasp frames' displacements since their grasp, Σ h·u of sample `sample`'s twists,
   // after every time step at which the position terms are evaluated (the same for all the
-  // sample's systems): [evaluation][gripper], kMaxStepGrippers per evaluation.
-  void frameDisplacements(const Eigen::MatrixXf& thetas, int sample, std::vector<Eigen::Vector2d>& out) const;
+  // sample's systems): [evaluation][gripper], kMaxStepGrippers per evaluation. `boxes` gets
+  // the bounding box of each gripper's evaluated displacements per grasp step:
+  // [step][gripper], kMaxStepGrippers per step.
+  struct FramePaths {
+    std::vector<Eigen::Vector2d> displacements;
+    std::vector<Eigen::AlignedBox2d> boxes;
+  };
+  void frameDisplacements(const Eigen::MatrixXf& thetas, int sample, FramePaths& out) const;
   // Σ of the position terms of lane l of a block, whose grasped pairs started at `starts` and
-  // then moved by `displacements` (its sample's).
-  [[nodiscard]] double positionCost(const std::vector<Eigen::Vector2d>& displacements, int system,
-                                    const float* starts, int l) const;
+  // then moved along `paths` (its sample's). A step whose paths keep clear of every position
+  // residual (LimitTerms::clearThroughout) adds nothing and is not evaluated.
+  [[nodiscard]] double positionCost(const FramePaths& paths, int system, const float* starts, int l) const;
 
   bool avx512_ = false;
   // Shared by all lanes.

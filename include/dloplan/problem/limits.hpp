@@ -6,6 +6,7 @@
 // limits themselves (checkLimits).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <optional>
 #include <span>
@@ -148,6 +149,13 @@ class LimitTerms {
                          std::vector<PositionResidual>& out) const;
   // Σ r² of the same, without derivatives.
   [[nodiscard]] double positionCost(int step, std::span<const Eigen::Vector2d> positions) const;
+  // Whether gripper `gripper` of grasp step `step` has no residual of its own (workspace,
+  // its arm's reach) anywhere in `box`. Conservative: false when in doubt, so that a caller
+  // may skip evaluating positions inside a clear box. The gripper distances are not its own
+  // (pairTermsAt).
+  [[nodiscard]] bool clearThroughout(int step, int gripper, const Eigen::AlignedBox2d& box) const;
+  // Whether step `step` has gripper-distance terms (two grippers and a distance limit).
+  [[nodiscard]] bool pairTermsAt(int step) const;
 
   // A residual of one gripper's rates at time step t: r and ∂r/∂u_t, ∂r/∂u_{t−1} (the twists
   // (vx, vy, ω) of that gripper; u_{t−1} is the previous time step's inside the same grasp
@@ -174,6 +182,10 @@ class LimitTerms {
  private:
   template <class Theta>
   double rateCostOf(const Theta& theta) const;
+  // Whether no time step of piece `piece` of gripper g in grasp step k can have a rate
+  // residual under θ (conservative: false when unsure).
+  template <class Theta>
+  [[nodiscard]] bool pieceIsClear(int k, int g, int piece, const Theta& theta) const;
   template <class Theta, class Visit>
   void forEachRate(int t, const Theta& theta, Visit&& visit) const;
   // The rate residuals of gripper g from its twist u and the previous time step's (nullptr at
