@@ -633,7 +633,7 @@ void checkAnimationOptions(const AnimationOptions& options) {
 Animation buildAnimation(const Task& task, const Plan& plan, const AnimationOptions& options) {
   checkAnimationOptions(options);
   const ControlSchedule schedule = plan.schedule(task);
-  const SymplecticEuler integrator(task.dt);
+  const Dynamics integrator = task.dynamics();  // the task's model, full or abstracted
   const std::vector<RodSystem> ensemble =
       makeEnsemble(task.material, task.rope(), task.ensemble, EnsemblePurpose::kOptimization);
 

@@ -13,6 +13,8 @@
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/plan.hpp"
 #include "dloplan/io/task.hpp"
+#include "dloplan/io/trajectory.hpp"
+#include "dloplan/problem/ensemble.hpp"
 #include "support/png.hpp"
 
 namespace dloplan {
@@ -81,6 +83,24 @@ TEST_F(AnimationTest, FramesAtTheRequestedRateWithTheFinalState) {
   const std::string html = animationHtml(b);
   EXPECT_NE(html.find("\"frame_steps\":[0,33,66,"), std::string::npos);
   EXPECT_NE(html.find(",2970,3000]"), std::string::npos);
+}
+
+// The frames are the task's own model rolled out: the abstracted model's, not the full one's.
+TEST_F(AnimationTest, RollsOutTheTasksModel) {
+  Task task = task_;
+  task.model.kind = ModelKind::kAbstracted;
+  task.ensemble.systems = 1;  // the nominal rope alone
+  const Animation a = buildAnimation(task, plan_);
+  ASSERT_FALSE(a.diverged[0]);
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const ControlSchedule schedule = plan_.schedule(task);
+  const Trajectory expected =
+      recordTrajectory(task.dynamics(), nominal.rod, nominal.initial, schedule, plan_.theta, 1);
+  const Trajectory full =
+      recordTrajectory(task_.dynamics(), nominal.rod, nominal.initial, schedule, plan_.theta, 1);
+  ASSERT_FALSE(expected.diverged);
+  EXPECT_TRUE(a.systems[0].back().isApprox(expected.frames.back().positions, 1e-12));
+  EXPECT_FALSE(a.systems[0].back().isApprox(full.frames.back().positions, 1e-6));
 }
 
 TEST_F(AnimationTest, RefusesAnFpsOutOfRange) {
