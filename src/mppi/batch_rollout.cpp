@@ -279,8 +279,7 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     }
   }
 
-  const double h = schedule_.dt();
-  const ObjectiveWeights& w = weights_;
+  const RunningWeights r = runningWeights(weights_, schedule_.dt());
   for (int l = 0; l < lanes; ++l) {
     const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>((first_lane + l) % systems_)];
     double goal = 0.0;
@@ -294,10 +293,10 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
       finite = finite && std::isfinite(b.x[at]) && std::isfinite(b.y[at]) && std::isfinite(b.vx[at]) &&
                std::isfinite(b.vy[at]);
     }
-    const double total = w.goal * goal + h * w.velocity * b.sums[static_cast<std::size_t>(l)] +
-                         (w.acceleration / h) * b.sums[static_cast<std::size_t>(L + l)] +
-                         h * w.control * b.sums[static_cast<std::size_t>(2 * L + l)] +
-                         h * w.fold * b.sums[static_cast<std::size_t>(3 * L + l)];
+    const double total = weights_.goal * goal + r.velocity * b.sums[static_cast<std::size_t>(l)] +
+                         r.acceleration * b.sums[static_cast<std::size_t>(L + l)] +
+                         r.control * b.sums[static_cast<std::size_t>(2 * L + l)] +
+                         r.fold * b.sums[static_cast<std::size_t>(3 * L + l)];
     lane_costs[l] = (finite && std::isfinite(total)) ? total : std::numeric_limits<double>::infinity();
     if (positions != nullptr) {
       Eigen::Matrix2Xd x(2, n);

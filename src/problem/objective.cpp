@@ -26,16 +26,16 @@ Eigen::Matrix<double, 6, 1> foldCosineGradient(const Eigen::Vector2d& a, const E
 
 void Objective::addRunning(const RodState& before, const RodState& after,
                            std::span<const GripperCommand> commands, CostTerms& terms) const {
-  const ObjectiveWeights& w = weights_;
-  terms.velocity += dt_ * w.velocity * after.v.squaredNorm();
-  terms.acceleration += (w.acceleration / dt_) * (after.v - before.v).squaredNorm();
+  const RunningWeights r = runningWeights(weights_, dt_);
+  terms.velocity += r.velocity * after.v.squaredNorm();
+  terms.acceleration += r.acceleration * (after.v - before.v).squaredNorm();
   double control = 0.0;
   for (const GripperCommand& c : commands) control += c.twist.squaredNorm();
-  terms.control += dt_ * w.control * control;
-  if (w.fold > 0.0) {
+  terms.control += r.control * control;
+  if (weights_.fold > 0.0) {
     double fold = 0.0;
     forEachFold(after.x, [&](int, double rho, double, double, const auto&) { fold += rho; });
-    terms.fold += dt_ * w.fold * fold;
+    terms.fold += r.fold * fold;
   }
 }
 
@@ -52,28 +52,28 @@ void Objective::runningDerivatives(const RodState& before, const RodState& after
   // z = (x^t [0, m), v^t [m, 2m), v^{t−1} [2m, 3m), u [3m, 3m + nu)).
   gradient = Eigen::VectorXd::Zero(3 * m + nu);
   hessian = Eigen::MatrixXd::Zero(3 * m + nu, 3 * m + nu);
-  const ObjectiveWeights& w = weights_;
+  const RunningWeights r = runningWeights(weights_, dt_);
   const Eigen::Map<const Eigen::VectorXd> v(after.v.data(), m);
   const Eigen::Map<const Eigen::VectorXd> v_prev(before.v.data(), m);
-  const double cv = 2.0 * dt_ * w.velocity;
-  const double ca = 2.0 * w.acceleration / dt_;
+  const double cv = 2.0 * r.velocity;
+  const double ca = 2.0 * r.acceleration;
   gradient.segment(m, m) += cv * v + ca * (v - v_prev);
   gradient.segment(2 * m, m) -= ca * (v - v_prev);
   hessian.block(m, m, m, m).diagonal().array() += cv + ca;
   hessian.block(2 * m, 2 * m, m, m).diagonal().array() += ca;
   hessian.block(m, 2 * m, m, m).diagonal().array() -= ca;
   hessian.block(2 * m, m, m, m).diagonal().array() -= ca;
-  const double cu = 2.0 * dt_ * w.control;
+  const double cu = 2.0 * r.control;
   for (std::size_t k = 0; k < commands.size(); ++k) {
     const auto offset = static_cast<Eigen::Index>(3 * m + 3 * k);
     gradient.segment<3>(offset) += cu * commands[k].twist;
     hessian.block<3, 3>(offset, offset).diagonal().array() += cu;
   }
-  if (w.fold <= 0.0) return;
+  if (weights_.fold <= 0.0) return;
   // Exact: ρ'' ∇c ∇cᵀ + ρ' ∇²c, with ∇²c of c = â·b̂ in (a, b):
   //   ∂²c/∂a² = −(â g_aᵀ + g_a âᵀ)/|a| − c P_a/|a|²,   ∂²c/∂a∂b = P_a P_b / (|a||b|),
   // g_a = ∂c/∂a, P the projector orthogonal to the edge.
-  const double wf = dt_ * w.fold;
+  const double wf = r.fold;
   forEachFold(
       after.x, [&](int s, double, double d_rho, double d2_rho, const Eigen::Matrix<double, 6, 1>& dc) {
         gradient.segment<6>(2 * s) += wf * d_rho * dc;

@@ -105,10 +105,11 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   const double h = problem.integrator().dt();
 
   // Coefficients of the quadratic terms' gradients (c · r) and Hessians (c · ∂rᵀ∂r).
-  const double c_vel = 2.0 * h * w.velocity;
-  const double c_acc = 2.0 * w.acceleration / h;
-  const double c_u = 2.0 * h * w.control;
-  const double w_fold = h * w.fold;
+  const RunningWeights r = runningWeights(w, h);
+  const double c_vel = 2.0 * r.velocity;
+  const double c_acc = 2.0 * r.acceleration;
+  const double c_u = 2.0 * r.control;
+  const double w_fold = r.fold;
 
   SystemDerivatives out;
   out.gradient = Eigen::VectorXd::Zero(params);
@@ -269,10 +270,8 @@ RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::
                                      int threads) {
   DLOPLAN_ASSERT(theta.size() == problem.parameterCount(), "θ does not fit the problem");
   std::vector<SystemDerivatives> parts(static_cast<std::size_t>(problem.numSystems()));
-  const ObjectiveWeights& w = problem.objective().weights();
-  const double h = problem.integrator().dt();
-  const RunningFactor factor(problem.schedule().numTimeSteps(), 2.0 * h * w.velocity,
-                             2.0 * w.acceleration / h);
+  const RunningWeights r = runningWeights(problem.objective().weights(), problem.integrator().dt());
+  const RunningFactor factor(problem.schedule().numTimeSteps(), 2.0 * r.velocity, 2.0 * r.acceleration);
   // Under several processes each computes its share of the systems and gets the others'
   // (common/distributed.hpp); the sum below stays in system order, so the result is the same.
   const detail::Share share = detail::localShare(problem.numSystems());

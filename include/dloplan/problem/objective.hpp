@@ -16,6 +16,20 @@ struct ObjectiveWeights {
   double fold = 100.0;
 };
 
+// The running terms' weights per time step of length dt: the integral below as a sum over
+// steps gives Δt w_v, w_a/Δt (the acceleration is a difference quotient), Δt w_u and
+// Δt w_fold. The one place this scaling is written: the double-precision objective, the batch
+// kernel's cost and the refinement's derivatives all take it from here.
+struct RunningWeights {
+  double velocity = 0.0;
+  double acceleration = 0.0;
+  double control = 0.0;
+  double fold = 0.0;
+};
+[[nodiscard]] inline RunningWeights runningWeights(const ObjectiveWeights& w, double dt) {
+  return {dt * w.velocity, w.acceleration / dt, dt * w.control, dt * w.fold};
+}
+
 // The objective's terms for one trajectory (or their mean over an ensemble).
 struct CostTerms {
   double goal = 0.0;
