@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
     options.mppi.prune_keep = keep;
     options.refine = task.refine;
     options.refine.max_iterations = 0;  // the coarse search alone
-    options.threads = threads;
+    options.execution.threads = threads;
     const dloplan::PlannerSummary summary = dloplan::plan(planning, options);
     const auto& best = summary.best();
     std::string seq;

@@ -130,9 +130,9 @@ int main(int argc, char** argv) {
   dloplan::GaussNewtonOptions options = task.refine;
   options.max_iterations = max_iterations;
   options.function_tolerance = 0.0;
-  options.threads = threads;
   Eigen::VectorXd zero = Eigen::VectorXd::Zero(problem.parameterCount());
-  const dloplan::GaussNewtonSummary summary = dloplan::solveGaussNewton(problem, zero, options);
+  const dloplan::GaussNewtonSummary summary =
+      dloplan::solveGaussNewton(problem, zero, options, {}, {.threads = threads, .stop = {}});
   const double per_iteration = summary.total_seconds / std::max<std::size_t>(1, summary.iterations.size());
   fmt::print("refinement from zero, function tolerance off: {}\n", summary.briefReport());
   std::vector<double> costs{summary.initial_cost};

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -140,6 +141,7 @@ std::string sequenceText(const GraspSequence& sequence) {
 // Set by SIGINT and SIGTERM during `plan`; the planner stops at its next check and the best
 // plan so far is written. (A lock-free atomic store is async-signal-safe.)
 std::atomic<bool> g_interrupted{false};
+constexpr double kNoLimit = std::numeric_limits<double>::infinity();
 extern "C" void onInterrupt(int /*signal*/) {
   g_interrupted.store(true);
 }
@@ -177,14 +179,10 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
   const bool leader = args.processes == nullptr || args.processes->leader();
   const bool quiet = args.quiet || !leader;
   PlannerOptions options = task.plannerOptions(args.threads);
-  options.interrupt = &g_interrupted;
   options.processes = args.processes;
-  if (args.time_limit) {
-    if (!(*args.time_limit > 0.0)) {
-      throw InputError("--time-limit",
-                       fmt::format("must be a positive number of seconds, got {}", *args.time_limit));
-    }
-    options.time_limit_seconds = *args.time_limit;
+  if (args.time_limit && !(*args.time_limit > 0.0)) {
+    throw InputError("--time-limit",
+                     fmt::format("must be a positive number of seconds, got {}", *args.time_limit));
   }
   // Refused up front, not killed hours later.
   const MemoryEstimate memory = estimatePlanMemory(planning, options);
@@ -249,15 +247,19 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                  e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
     }
   };
+  // Ctrl-C or the time limit, whichever comes first; the clock starts with the plan.
+  options.execution.stop = TerminationCondition::interrupt(&g_interrupted) ||
+                           TerminationCondition::timeLimit(args.time_limit.value_or(kNoLimit));
   const PlannerSummary summary = solve(planning, options, progress);
-  const int stopped_exit = g_interrupted.load() ? 130 : 0;
+  // 130 after a signal (as a shell reports SIGINT); a time limit is a normal end.
+  const bool interrupted = summary.status == PlannerStatus::kInterrupted;
+  const int stopped_exit = interrupted ? 130 : 0;
   if (!leader) {  // the same plan as the leader's, which writes it
-    return summary.hasResult() && std::isfinite(summary.best().cost) ? stopped_exit
-                                                                     : (g_interrupted.load() ? 130 : 3);
+    return summary.hasResult() && std::isfinite(summary.best().cost) ? stopped_exit : (interrupted ? 130 : 3);
   }
   if (!summary.hasResult()) {
     fmt::print(stderr, "dloplan: error: stopped before any grasp sequence was searched; no plan written\n");
-    return g_interrupted.load() ? 130 : 3;
+    return interrupted ? 130 : 3;
   }
   if (!std::isfinite(summary.best().cost)) {
     // Every rollout diverged: there is no plan worth writing (and JSON has no infinity).
@@ -346,9 +348,9 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
           "dloplan: {} processes: {} collective calls, {:.3g} MB received by rank 0, {:.2f} s in them\n",
           args.processes->size(), traffic.collectives, 1e-6 * traffic.bytes_received, traffic.seconds);
     }
-    if (!summary.complete) {
+    if (!summary.complete()) {
       fmt::print(stderr, "dloplan: {}: the plan is the best found so far and is marked \"complete\": false\n",
-                 g_interrupted.load() ? "interrupted" : "time limit reached");
+                 summary.message);
     }
   }
   return stopped_exit;

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -122,11 +123,8 @@ PyPlan runPlanner(const std::shared_ptr<const PyTask>& task, const PlanningTask&
   checkThreads(threads);
   PlannerOptions options = task->task.plannerOptions(threads.value_or(0));
   std::atomic<bool> stop{false};
-  options.interrupt = &stop;
-  if (time_limit) {
-    if (!(*time_limit > 0.0)) throw InputError("time_limit", "must be a positive number of seconds");
-    options.time_limit_seconds = *time_limit;
-  }
+  if (time_limit && !(*time_limit > 0.0))
+    throw InputError("time_limit", "must be a positive number of seconds");
   const MemoryEstimate memory = estimatePlanMemory(planning, options);
   if (const auto available = availableMemoryBytes();
       available && memory.bytes > static_cast<double>(*available)) {
@@ -164,6 +162,10 @@ PyPlan runPlanner(const std::shared_ptr<const PyTask>& task, const PlanningTask&
       stop.store(true);
     }
   };
+  // Ctrl-C (or a progress callable that raised) or the time limit; the clock starts with the plan.
+  options.execution.stop =
+      TerminationCondition::interrupt(&stop) ||
+      TerminationCondition::timeLimit(time_limit.value_or(std::numeric_limits<double>::infinity()));
   PlannerSummary summary;
   {
     const py::gil_scoped_release release;
@@ -171,7 +173,7 @@ PyPlan runPlanner(const std::shared_ptr<const PyTask>& task, const PlanningTask&
   }
   if (raised) throw std::move(*raised);
   if (!summary.hasResult()) {
-    if (interrupted) {
+    if (summary.status == PlannerStatus::kInterrupted) {
       PyErr_SetNone(PyExc_KeyboardInterrupt);
       throw py::error_already_set();
     }
@@ -188,9 +190,8 @@ PyPlan runPlanner(const std::shared_ptr<const PyTask>& task, const PlanningTask&
   const py::object warn = py::module_::import("warnings").attr("warn");
   for (const std::string& line : summary.warnings)
     warn("plan: " + line, py::module_::import("builtins").attr("RuntimeWarning"));
-  if (!summary.complete) {
-    warn(std::string(interrupted ? "interrupted" : "time limit reached") +
-             ": the plan is the best found so far and is marked incomplete",
+  if (!summary.complete()) {
+    warn(summary.message + ": the plan is the best found so far and is marked incomplete",
          py::module_::import("builtins").attr("RuntimeWarning"));
   }
   return out;

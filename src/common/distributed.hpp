@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -40,6 +41,11 @@ class ByteWriter {
     put(static_cast<long long>(v.size()));
     put(v.data(), v.size());
   }
+  void put(const std::string& text) {
+    put(static_cast<long long>(text.size()));
+    const auto* p = reinterpret_cast<const std::byte*>(text.data());
+    bytes_.insert(bytes_.end(), p, p + text.size());
+  }
   [[nodiscard]] const std::vector<std::byte>& bytes() const { return bytes_; }
 
  private:
@@ -62,6 +68,10 @@ class ByteReader {
   void get(std::vector<double>& v) {
     v.resize(length());
     get(v.data(), v.size());
+  }
+  void get(std::string& text) {
+    text.resize(length());
+    take(text.data(), text.size());
   }
   [[nodiscard]] bool done() const { return used_ == bytes_.size(); }
 

@@ -253,7 +253,8 @@ GaussNewtonTermination readTermination(const std::string& text) {
        {GaussNewtonTermination::kGradientTolerance, GaussNewtonTermination::kFunctionTolerance,
         GaussNewtonTermination::kMaxIterations, GaussNewtonTermination::kNoProgress,
         GaussNewtonTermination::kTimeLimit, GaussNewtonTermination::kInterrupted,
-        GaussNewtonTermination::kDiverged, GaussNewtonTermination::kPaused}) {
+        GaussNewtonTermination::kIterationLimit, GaussNewtonTermination::kDiverged,
+        GaussNewtonTermination::kPaused}) {
     if (text == toString(t)) return t;
   }
   return GaussNewtonSummary{}.termination;
@@ -399,7 +400,7 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   plan.pieces = task.pieces;
   plan.settle = task.settle;
   plan.theta = best.theta;
-  plan.complete = summary.complete;
+  plan.complete = summary.complete();
   for (const auto& step : summary.arms.arms) {
     std::vector<std::string> names;
     for (std::size_t g = 0; g < best.sequence[plan.arms.size()].points.size(); ++g)

@@ -586,7 +586,7 @@ PlannerOptions Task::plannerOptions(int threads) const {
   options.refine = refine;
   options.screening = screening;
   options.search = search;
-  options.threads = threads;
+  options.execution.threads = threads;
   return options;
 }
 

@@ -1,7 +1,10 @@
 #include "dloplan/mppi/mppi.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/random.hpp"
@@ -11,26 +14,62 @@ namespace dloplan {
 
 namespace {
 constexpr std::uint32_t kMppiPurpose = 3;  // disjoint from the ensembles' streams
+
+// The stops have StopReason's values (mppi.hpp).
+MppiTermination terminationOf(StopReason reason) {
+  return static_cast<MppiTermination>(reason);
+}
+}  // namespace
+
+const char* toString(MppiTermination termination) {
+  return termination == MppiTermination::kIterations ? "iterations"
+                                                     : toString(static_cast<StopReason>(termination));
 }
 
-void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations, const MppiOptions& options,
-                  std::uint64_t seed, std::uint32_t sequence, int threads, MppiSummary& summary,
-                  const std::function<bool()>& stop) {
-  DLOPLAN_ASSERT(state.mean.size() == rollout.parameterCount(), "θ does not fit the problem");
-  DLOPLAN_ASSERT(options.samples >= 1 && options.lambda > 0.0 && options.sigma >= 0.0,
-                 "invalid MPPI options");
+std::string MppiSummary::briefReport() const {
+  return fmt::format(
+      "MPPI: {} after {} iterations, cost {:.6g} -> {:.6g}, {} of {} samples diverged, {:.2f} s ({})",
+      toString(termination), best_cost.size(), initial_cost, final_cost, diverged, samples, seconds, message);
+}
+
+MppiSolver::MppiSolver(const BatchRollout& rollout, const Eigen::VectorXd& theta, const MppiOptions& options,
+                       std::uint64_t seed, std::uint32_t stream, const Execution& execution)
+    : MppiSolver(rollout, MppiState{theta, theta}, MppiSummary{}, options, seed, stream, execution) {}
+
+MppiSolver::MppiSolver(const BatchRollout& rollout, MppiState state, MppiSummary summary,
+                       const MppiOptions& options, std::uint64_t seed, std::uint32_t stream,
+                       const Execution& execution)
+    : rollout_(rollout),
+      options_(options),
+      seed_(seed),
+      stream_(stream),
+      execution_(execution),
+      state_(std::move(state)),
+      summary_(std::move(summary)) {
+  std::string error;
+  DLOPLAN_ASSERT(options_.isValid(&error), "invalid MPPI options");
+  DLOPLAN_ASSERT(state_.mean.size() == rollout.parameterCount(), "θ does not fit the problem");
+  if (state_.iterations_done == 0) state_.best = state_.mean;
+}
+
+void MppiSolver::run(int iterations) {
   const Stopwatch clock;
+  const BatchRollout& rollout = rollout_;
+  const MppiOptions& options = options_;
+  MppiState& state = state_;
+  MppiSummary& summary = summary_;
   const int params = rollout.parameterCount();
   const int samples = options.samples;
-  if (state.iterations_done == 0) state.best = state.mean;
   Eigen::MatrixXd noise(params, samples);
   Eigen::MatrixXf candidates(params, samples);
   Eigen::VectorXd costs;
   Eigen::VectorXd weights(samples);
-  for (int step = 0; step < iterations; ++step) {
-    if (step > 0 && stop && stop()) break;  // after one iteration, so that the cost is known
+  StopReason stop = StopReason::kNone;
+  for (int step = 0; state.iterations_done < iterations; ++step) {
+    // After one iteration, so that the cost is known.
+    if (step > 0 && (stop = execution_.stop.check()) != StopReason::kNone) break;
     const int iteration = state.iterations_done++;
-    const NormalStream stream(seed, kMppiPurpose, sequence, static_cast<std::uint32_t>(iteration));
+    const NormalStream stream(seed_, kMppiPurpose, stream_, static_cast<std::uint32_t>(iteration));
     noise.col(0).setZero();  // the current mean is always among the samples
     for (int k = 1; k < samples; ++k) {
       for (int p = 0; p < params; ++p) {
@@ -40,7 +79,7 @@ void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations,
       }
     }
     candidates = (noise.colwise() + state.mean).cast<float>();
-    rollout.evaluate(candidates, costs, threads);
+    rollout.evaluate(candidates, costs, execution_.threads);
     summary.mass_steps += rollout.massStepsPerSample() * samples;
     summary.samples += samples;
     for (int k = 0; k < samples; ++k) summary.diverged += std::isfinite(costs(k)) ? 0 : 1;
@@ -67,17 +106,19 @@ void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations,
     summary.best_cost.push_back(state.best_cost);
   }
   summary.final_cost = summary.best_cost.empty() ? summary.initial_cost : summary.best_cost.back();
+  summary.termination = terminationOf(stop);
+  summary.message = stop == StopReason::kNone
+                        ? fmt::format("{} iterations", state.iterations_done)
+                        : fmt::format("{} after {} iterations", toString(stop), state.iterations_done);
   summary.seconds += clock.seconds();
 }
 
 MppiSummary runMppi(const BatchRollout& rollout, Eigen::VectorXd& theta, const MppiOptions& options,
-                    std::uint64_t seed, std::uint32_t sequence, int threads) {
-  MppiState state;
-  state.mean = theta;
-  MppiSummary summary;
-  continueMppi(rollout, state, options.iterations, options, seed, sequence, threads, summary);
-  if (options.iterations > 0) theta = state.best;
-  return summary;
+                    std::uint64_t seed, std::uint32_t stream, const Execution& execution) {
+  MppiSolver solver(rollout, theta, options, seed, stream, execution);
+  solver.run(options.iterations);
+  if (options.iterations > 0) theta = solver.best();
+  return solver.summary();
 }
 
 }  // namespace dloplan

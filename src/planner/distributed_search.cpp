@@ -17,6 +17,8 @@ struct StateFields {
   int iterations_done;
 };
 struct SummaryFields {
+  MppiTermination termination;
+  std::string message;
   std::vector<double> best_cost, mean_cost, effective_samples;
   double initial_cost, final_cost, seconds, mass_steps;
   long long samples, diverged;
@@ -33,6 +35,8 @@ void pack(ByteWriter& out, const CoarseResult& r) {
   out.put(r.state.best_cost);
   out.put(r.state.iterations_done);
   const MppiSummary& s = r.summary;
+  out.put(s.termination);
+  out.put(s.message);
   out.put(s.best_cost);
   out.put(s.mean_cost);
   out.put(s.effective_samples);
@@ -51,6 +55,8 @@ void unpack(ByteReader& in, CoarseResult& r) {
   in.get(r.state.best_cost);
   in.get(r.state.iterations_done);
   MppiSummary& s = r.summary;
+  in.get(s.termination);
+  in.get(s.message);
   in.get(s.best_cost);
   in.get(s.mean_cost);
   in.get(s.effective_samples);

@@ -85,7 +85,7 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
           ? static_cast<double>(
                 detail::PrefixBeam(task.sequences, options.search.beam_width).largestFinalStage())
           : sequences;
-  const double threads = resolveThreads(options.threads);
+  const double threads = resolveThreads(options.execution.threads);
   const bool coarse = options.mppi.iterations > 0;
   const double samples = coarse ? options.mppi.samples : 0.0;
   // Sequences Gauss-Newton runs on (their records); the screening keeps a second solver

@@ -17,7 +17,26 @@
 
 namespace dloplan {
 
+const char* toString(PlannerStatus status) {
+  return status == PlannerStatus::kComplete ? "complete" : toString(static_cast<StopReason>(status));
+}
+
 namespace {
+
+// PlannerSummary::message of a plan that did not run to the end.
+std::string message(PlannerStatus status) {
+  switch (status) {
+    case PlannerStatus::kIterationLimit:
+      return "iteration limit reached";
+    case PlannerStatus::kTimeLimit:
+      return "time limit reached";
+    case PlannerStatus::kInterrupted:
+      return "interrupted";
+    case PlannerStatus::kComplete:
+      break;
+  }
+  return "complete";
+}
 
 // What the optimizers stepped around (diverged samples and trials) and whether the chosen
 // control itself leaves the model's range on the nominal rope.
@@ -108,13 +127,6 @@ RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence) con
 
 namespace {
 
-GaussNewtonOptions refineOptions(const PlannerOptions& options) {
-  GaussNewtonOptions refine = options.refine;
-  refine.threads = options.threads;
-  refine.interrupt = options.interrupt;
-  return refine;
-}
-
 // Gauss–Newton on one sequence from `outcome.theta`, as a solver that can pause. Its time
 // counts into PlannerSummary::refine_seconds as the solver's own (constructor and runs). With
 // validation systems it also knows each iterate's held-out cost; with early stopping it keeps
@@ -126,7 +138,7 @@ class Refinement {
       : index_(index),
         outcome_(outcome),
         problem_(task.refineProblem(outcome.sequence)),
-        solver_(problem_, outcome.theta, refineOptions(options)),
+        solver_(problem_, outcome.theta, options.refine, options.execution),
         early_stopping_(task.early_stopping && task.validation_systems > 0) {
     summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
     if (task.validation_systems > 0) {
@@ -134,7 +146,7 @@ class Refinement {
       validation_.emplace(task.validationProblem(outcome.sequence));
       best_theta_ = solver_.theta();
       best_cost_ = solver_.summary().initial_cost;
-      best_validation_ = validation_->cost(best_theta_, nullptr, options.threads);
+      best_validation_ = validation_->cost(best_theta_, nullptr, options.execution.threads);
       outcome_.validation_costs.assign(1, best_validation_);
       summary.refine_seconds += watch.seconds();
     }
@@ -145,34 +157,31 @@ class Refinement {
   Refinement& operator=(Refinement&&) = delete;
   ~Refinement() = default;
 
-  // Up to `iterations` iterations in all, within what is left of the plan's time budget.
+  // Up to `iterations` iterations in all, until the plan's termination condition stops it.
   void run(int iterations, const PlannerOptions& options, int count, double best, const Stopwatch& total,
            const PlannerCallback& callback, PlannerSummary& summary) {
     const double before = solver_.summary().total_seconds;
-    solver_.run(
-        iterations,
-        [&](const GaussNewtonIteration& it) {
-          if (early_stopping_) {
-            // Inside the solver's run, so its time counts as the refinement's.
-            const double held_out = validation_->cost(solver_.theta(), nullptr, options.threads);
-            outcome_.validation_costs.push_back(held_out);
-            if (held_out < best_validation_) {
-              best_validation_ = held_out;
-              best_theta_ = solver_.theta();
-              best_cost_ = it.cost;
-              best_iteration_ = it.iteration;
-            }
-          }
-          if (!callback) return;
-          PlannerEvent event;
-          event.sequence = index_;
-          event.num_sequences = count;
-          event.iteration = it;
-          event.best_cost = std::min(best, it.cost);
-          event.elapsed_seconds = total.seconds();
-          callback(event);
-        },
-        std::max(1e-9, options.time_limit_seconds - total.seconds()));
+    solver_.run(iterations, [&](const GaussNewtonIteration& it) {
+      if (early_stopping_) {
+        // Inside the solver's run, so its time counts as the refinement's.
+        const double held_out = validation_->cost(solver_.theta(), nullptr, options.execution.threads);
+        outcome_.validation_costs.push_back(held_out);
+        if (held_out < best_validation_) {
+          best_validation_ = held_out;
+          best_theta_ = solver_.theta();
+          best_cost_ = it.cost;
+          best_iteration_ = it.iteration;
+        }
+      }
+      if (!callback) return;
+      PlannerEvent event;
+      event.sequence = index_;
+      event.num_sequences = count;
+      event.iteration = it;
+      event.best_cost = std::min(best, it.cost);
+      event.elapsed_seconds = total.seconds();
+      callback(event);
+    });
     summary.refine_seconds += solver_.summary().total_seconds - before;
     outcome_.refined = true;
     outcome_.refine = solver_.summary();
@@ -186,7 +195,8 @@ class Refinement {
     outcome_.theta = solver_.theta();
     outcome_.cost = outcome_.refine.final_cost;
     outcome_.kept_iteration = static_cast<int>(outcome_.refine.iterations.size());
-    if (validation_) outcome_.validation_cost = validation_->cost(outcome_.theta, nullptr, options.threads);
+    if (validation_)
+      outcome_.validation_cost = validation_->cost(outcome_.theta, nullptr, options.execution.threads);
   }
   [[nodiscard]] int index() const { return index_; }
   [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
@@ -220,13 +230,13 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   PlannerSummary summary;
   double best = std::numeric_limits<double>::infinity();
   const int count = static_cast<int>(task.sequences.size());
-  const auto stopHere = [&] {
-    return (options.interrupt != nullptr && options.interrupt->load()) ||
-           total.seconds() > options.time_limit_seconds;
+  // Why any process has to stop (the largest reason), and whether: every process takes the
+  // same branch.
+  const auto stopReason = [&] {
+    return static_cast<StopReason>(detail::agree(static_cast<int>(options.execution.stop.check())));
   };
-  // Whether any process has to stop: every process takes the same branch.
   const auto interrupted = [&] {
-    return detail::agree(stopHere() ? 1 : 0) != 0;
+    return stopReason() != StopReason::kNone;
   };
   const auto event = [&](PlannerEvent::Kind kind, int s, double cost) {
     PlannerEvent e;
@@ -283,11 +293,17 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
     int round_done = 0;
     int round_size = 0;
     double round_start = 0.0;
-    const auto runJob = [&](const Jobs& on, int j, int iterations, const std::function<bool()>& stop) {
+    const auto runJob = [&](const Jobs& on, int j, int iterations, const TerminationCondition& stop) {
       const BatchRollout rollout(task.problem(on.steps(j)));
-      continueMppi(rollout, on.states[static_cast<std::size_t>(j)], iterations, mppi, task.ensemble.seed,
-                   on.stream(j), options.threads, on.summaryOf(j), stop);
+      MppiState& state = on.states[static_cast<std::size_t>(j)];
+      MppiSummary& record = on.summaryOf(j);
+      MppiSolver solver(rollout, std::move(state), std::move(record), mppi, task.ensemble.seed, on.stream(j),
+                        {options.execution.threads, stop});
+      solver.run(solver.iterationsDone() + iterations);
+      state = solver.state();
+      record = solver.summary();
     };
+    const TerminationCondition stop_alone([&] { return stopReason(); });
     const auto searchRound = [&](const std::vector<int>& jobs, int iterations, const Jobs& on) {
       round_done = 0;
       round_size = static_cast<int>(jobs.size());
@@ -296,7 +312,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
         for (const int j : jobs) {
           if (interrupted()) break;
           const double mass_steps_before = on.summaryOf(j).mass_steps;
-          runJob(on, j, iterations, interrupted);
+          runJob(on, j, iterations, stop_alone);
           on.book(j, mass_steps_before, true);
         }
         return;
@@ -307,12 +323,13 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       std::vector<double> before(on.states.size());
       for (const int j : jobs) before[static_cast<std::size_t>(j)] = on.summaryOf(j).mass_steps;
       detail::StopNotices notices(*group);
-      const std::function<bool()> stop = [&] {
-        if (notices.peerStopped()) return true;
-        if (!stopHere()) return false;
-        notices.announce();
-        return true;
-      };
+      // Another process's reason is not sent: it stops this one as an interrupt would.
+      const TerminationCondition stop([&] {
+        if (notices.peerStopped()) return StopReason::kInterrupted;
+        const StopReason here = options.execution.stop.check();
+        if (here != StopReason::kNone) notices.announce();
+        return here;
+      });
       std::vector<detail::CoarseResult> mine;
       for (const int j : detail::sequencesOf(jobs, group->rank(), group->size())) {
         if (stop()) break;
@@ -527,10 +544,8 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
       if (interrupted()) break;
     }
   }
-  if (interrupted()) {
-    summary.complete = false;
-    summary.message = "interrupted";
-  }
+  summary.status = static_cast<PlannerStatus>(stopReason());  // the same values
+  if (!summary.complete()) summary.message = message(summary.status);
   collectWarnings(task, summary);
   summary.total_seconds = total.seconds();
   return summary;

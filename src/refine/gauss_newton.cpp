@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/distributed.hpp"
+#include "common/option_check.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
 #include "dloplan/refine/sensitivity.hpp"
@@ -16,12 +17,9 @@
 namespace dloplan {
 
 bool GaussNewtonOptions::isValid(std::string* error) const {
+  using detail::outside;
   const auto fail = [&](const char* field, const std::string& what) {
-    if (error != nullptr) *error = fmt::format("{}: {}", field, what);
-    return false;
-  };
-  const auto outside = [](const auto& range) {
-    return fmt::format("must be between {} and {}", range.min, range.max);
+    return detail::invalidOption(error, field, what);
   };
   if (!(gradient_tolerance > 0.0)) return fail("gradient_tolerance", "must be positive");
   if (!kMaxIterationsRange.contains(max_iterations))
@@ -35,7 +33,6 @@ bool GaussNewtonOptions::isValid(std::string* error) const {
     return fail("initial_damping", "must be positive and below max_damping");
   }
   if (!(min_relative_decrease >= 0.0)) return fail("min_relative_decrease", "must be zero or more");
-  if (!(time_limit_seconds > 0.0)) return fail("time_limit_seconds", "must be positive");
   return true;
 }
 
@@ -53,6 +50,8 @@ const char* toString(GaussNewtonTermination termination) {
       return "time_limit";
     case GaussNewtonTermination::kInterrupted:
       return "interrupted";
+    case GaussNewtonTermination::kIterationLimit:
+      return "iteration_limit";
     case GaussNewtonTermination::kDiverged:
       return "diverged";
     case GaussNewtonTermination::kPaused:
@@ -75,8 +74,12 @@ bool costStoppedMoving(std::span<const double> costs, double tolerance, int wind
 }
 
 GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::VectorXd theta,
-                                     const GaussNewtonOptions& options)
-    : problem_(problem), options_(options), theta_(std::move(theta)), damping_(options.initial_damping) {
+                                     const GaussNewtonOptions& options, const Execution& execution)
+    : problem_(problem),
+      options_(options),
+      execution_(execution),
+      theta_(std::move(theta)),
+      damping_(options.initial_damping) {
   std::string error;
   DLOPLAN_ASSERT(options_.isValid(&error), "invalid Gauss-Newton options");
   const Stopwatch watch;
@@ -95,7 +98,7 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
 
 RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
   const Stopwatch watch;
-  RobustDerivatives d = computeDerivatives(problem_, theta, options_.threads);
+  RobustDerivatives d = computeDerivatives(problem_, theta, execution_.threads);
   summary_.derivative_seconds += watch.seconds();
   return d;
 }
@@ -105,7 +108,7 @@ void GaussNewtonSolver::finish(GaussNewtonTermination termination, std::string m
   summary_.message = std::move(message);
 }
 
-void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback, double time_limit_seconds) {
+void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback) {
   if (finished()) return;
   const Stopwatch watch;
   const double elapsed_before = summary_.total_seconds;
@@ -132,27 +135,19 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback,
       break;
     }
     // The stops that depend on a clock or a signal; under several processes (the planner's,
-    // common/distributed.hpp) they agree on the first, so that every process stops together.
-    int stop = 0;
-    if (seconds() > options_.time_limit_seconds) {
-      stop = 1;
-    } else if (watch.seconds() > time_limit_seconds) {
-      stop = 2;
-    } else if (options_.interrupt != nullptr && options_.interrupt->load()) {
-      stop = 3;
-    }
-    stop = detail::agree(stop);
-    if (stop == 1) {
-      finish(GaussNewtonTermination::kTimeLimit, fmt::format("{:g} s", options_.time_limit_seconds));
+    // common/distributed.hpp) they agree on the largest reason, so that every process stops
+    // together.
+    const auto stop = static_cast<StopReason>(detail::agree(static_cast<int>(execution_.stop.check())));
+    if (stop == StopReason::kTimeLimit) {
+      finish(GaussNewtonTermination::kTimeLimit, "time limit");
       break;
     }
-    if (stop == 2) {
-      finish(GaussNewtonTermination::kTimeLimit,
-             fmt::format("{:g} s left in the caller's budget", time_limit_seconds));
-      break;
-    }
-    if (stop == 3) {
+    if (stop == StopReason::kInterrupted) {
       finish(GaussNewtonTermination::kInterrupted, "interrupted");
+      break;
+    }
+    if (stop == StopReason::kIterationLimit) {
+      finish(GaussNewtonTermination::kIterationLimit, "the termination condition's iteration count");
       break;
     }
 
@@ -181,7 +176,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback,
       const double predicted = -(current_.gradient.dot(step) + 0.5 * step.dot(current_.hessian * step));
       const Eigen::VectorXd candidate = theta_ + step;
       const Stopwatch t_trial;
-      const double cost = problem_.cost(candidate, nullptr, options_.threads);
+      const double cost = problem_.cost(candidate, nullptr, execution_.threads);
       summary_.trial_seconds += t_trial.seconds();
       ++summary_.trials;
       if (!std::isfinite(cost)) ++summary_.diverged_trials;
@@ -238,8 +233,9 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback,
 }
 
 GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,
-                                    const GaussNewtonOptions& options, const GaussNewtonCallback& callback) {
-  GaussNewtonSolver solver(problem, theta, options);
+                                    const GaussNewtonOptions& options, const GaussNewtonCallback& callback,
+                                    const Execution& execution) {
+  GaussNewtonSolver solver(problem, theta, options, execution);
   solver.run(options.max_iterations, callback);
   theta = solver.theta();
   return solver.summary();

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <string>
 
 #include "support/problems.hpp"
 
@@ -64,10 +66,10 @@ TEST(Mppi, SameResultOnOneAndTwoThreadsAndTheSeedAndSequenceIndexChangeTheNoise)
   Eigen::VectorXd two = one;
   Eigen::VectorXd other_sequence = one;
   Eigen::VectorXd other_seed = one;
-  const MppiSummary a = runMppi(rollout, one, smallOptions(), 7, 0, 1);
-  const MppiSummary b = runMppi(rollout, two, smallOptions(), 7, 0, 2);
-  (void)runMppi(rollout, other_sequence, smallOptions(), 7, 1, 2);
-  (void)runMppi(rollout, other_seed, smallOptions(), 8, 0, 2);
+  const MppiSummary a = runMppi(rollout, one, smallOptions(), 7, 0, {.threads = 1, .stop = {}});
+  const MppiSummary b = runMppi(rollout, two, smallOptions(), 7, 0, {.threads = 2, .stop = {}});
+  (void)runMppi(rollout, other_sequence, smallOptions(), 7, 1, {.threads = 2, .stop = {}});
+  (void)runMppi(rollout, other_seed, smallOptions(), 8, 0, {.threads = 2, .stop = {}});
   EXPECT_EQ(one, two);
   EXPECT_EQ(a.best_cost, b.best_cost);
   EXPECT_NE(one, other_sequence);
@@ -100,14 +102,69 @@ TEST(Mppi, ContinuingInPiecesEqualsOneRun) {
   const BatchRollout rollout(problem);
   Eigen::VectorXd once = Eigen::VectorXd::Zero(problem.parameterCount());
   const MppiSummary whole = runMppi(rollout, once, smallOptions(), 3, 2);
-  MppiState state;
-  state.mean = Eigen::VectorXd::Zero(problem.parameterCount());
-  MppiSummary pieces;
-  continueMppi(rollout, state, 5, smallOptions(), 3, 2, 0, pieces);
-  continueMppi(rollout, state, 7, smallOptions(), 3, 2, 0, pieces);
-  EXPECT_EQ(state.best, once);
-  EXPECT_EQ(pieces.best_cost, whole.best_cost);
-  EXPECT_EQ(state.iterations_done, 12);
+  EXPECT_EQ(whole.termination, MppiTermination::kIterations);
+  MppiSolver solver(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2);
+  solver.run(5);
+  EXPECT_EQ(solver.iterationsDone(), 5);
+  // Exported after the pause and imported into a solver on another rollout of the problem, as
+  // the planner's rounds and processes do.
+  const BatchRollout other(problem);
+  MppiSolver resumed(other, solver.state(), solver.summary(), smallOptions(), 3, 2);
+  resumed.run(12);
+  EXPECT_EQ(resumed.best(), once);
+  EXPECT_EQ(resumed.summary().best_cost, whole.best_cost);
+  EXPECT_EQ(resumed.summary().mean_cost, whole.mean_cost);
+  EXPECT_EQ(resumed.summary().initial_cost, whole.initial_cost);
+  EXPECT_EQ(resumed.iterationsDone(), 12);
+  solver.run(12);  // the same from the first solver
+  EXPECT_EQ(solver.best(), once);
+  EXPECT_EQ(solver.theta(), resumed.theta());
+}
+
+TEST(Mppi, TheTerminationConditionStopsBeforeAnIterationButTheFirst) {
+  const RobustProblem problem = makeProblem();
+  const BatchRollout rollout(problem);
+  std::atomic<bool> stop{true};
+  MppiSolver solver(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2,
+                    {0, TerminationCondition::interrupt(&stop)});
+  solver.run(12);
+  EXPECT_EQ(solver.iterationsDone(), 1);  // one iteration, so that the cost is known
+  EXPECT_EQ(solver.summary().termination, MppiTermination::kInterrupted);
+  stop = false;
+  solver.run(12);  // going on after a stop
+  EXPECT_EQ(solver.iterationsDone(), 12);
+  EXPECT_EQ(solver.summary().termination, MppiTermination::kIterations);
+
+  MppiSolver counted(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2,
+                     {0, TerminationCondition::iterations(2) || TerminationCondition::timeLimit(1e9)});
+  counted.run(12);
+  EXPECT_EQ(counted.iterationsDone(), 3);  // the first, then two checks that go on
+  EXPECT_EQ(counted.summary().termination, MppiTermination::kIterationLimit);
+
+  MppiSolver timed(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2,
+                   {0, TerminationCondition::interrupt(nullptr) || TerminationCondition::timeLimit(1e-9)});
+  timed.run(12);
+  EXPECT_EQ(timed.iterationsDone(), 1);
+  EXPECT_EQ(timed.summary().termination, MppiTermination::kTimeLimit);
+}
+
+TEST(Mppi, OptionsAreValidated) {
+  std::string error;
+  MppiOptions options;
+  EXPECT_TRUE(options.isValid(&error));
+  const auto fails = [&](auto change, const char* field) {
+    MppiOptions o;
+    change(o);
+    error.clear();
+    EXPECT_FALSE(o.isValid(&error)) << field;
+    EXPECT_EQ(error.rfind(std::string(field) + ": ", 0), 0U) << error;
+  };
+  fails([](MppiOptions& o) { o.samples = 0; }, "samples");
+  fails([](MppiOptions& o) { o.iterations = -1; }, "iterations");
+  fails([](MppiOptions& o) { o.sigma = -1.0; }, "sigma");
+  fails([](MppiOptions& o) { o.lambda = 0.0; }, "lambda");
+  fails([](MppiOptions& o) { o.prune_keep = 0.0; }, "prune_keep");
+  fails([](MppiOptions& o) { o.prune_rounds = 0; }, "prune_rounds");
 }
 
 }  // namespace

@@ -226,7 +226,7 @@ TEST(Planner, InterruptedScreeningKeepsTheBestScreenedSoFar) {
   PlannerOptions options = smallOptions();
   options.screening = {4, 2};
   std::atomic<bool> stop{false};
-  options.interrupt = &stop;
+  options.execution.stop = TerminationCondition::interrupt(&stop);
   std::vector<int> screened;
   const PlannerSummary summary = plan(task, options, [&](const PlannerEvent& e) {
     if (e.kind != PlannerEvent::Kind::kScreened) return;
@@ -234,7 +234,9 @@ TEST(Planner, InterruptedScreeningKeepsTheBestScreenedSoFar) {
     if (e.candidate == 1) stop = true;
   });
   ASSERT_EQ(screened.size(), 2U);
-  EXPECT_FALSE(summary.complete);
+  EXPECT_FALSE(summary.complete());
+  EXPECT_EQ(summary.status, PlannerStatus::kInterrupted);
+  EXPECT_EQ(summary.message, "interrupted");
   const auto& a = summary.sequences[static_cast<std::size_t>(screened[0])];
   const auto& b = summary.sequences[static_cast<std::size_t>(screened[1])];
   EXPECT_EQ(summary.chosen, b.cost < a.cost ? screened[1] : screened[0]);
@@ -353,8 +355,8 @@ TEST(Planner, SameResultOnOneAndTwoThreads) {
   for (const bool beam : {false, true}) {
     PlannerOptions one = beam ? beamOptions(2) : smallOptions();
     PlannerOptions two = one;
-    one.threads = 1;
-    two.threads = 2;
+    one.execution.threads = 1;
+    two.execution.threads = 2;
     const PlanningTask task = beam ? gridTask() : smallTask();
     const PlannerSummary a = plan(task, one);
     const PlannerSummary b = plan(task, two);

@@ -151,17 +151,23 @@ TEST(GaussNewton, InterruptAndTimeLimitStopAtTheNextIteration) {
   std::atomic<bool> stop{false};
   GaussNewtonOptions options;
   options.gradient_tolerance = 1e-14;
-  options.interrupt = &stop;
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   const GaussNewtonSummary summary = solveGaussNewton(
-      problem, theta, options, [&](const GaussNewtonIteration& it) { stop = it.iteration >= 2; });
+      problem, theta, options, [&](const GaussNewtonIteration& it) { stop = it.iteration >= 2; },
+      {0, TerminationCondition::interrupt(&stop)});
   EXPECT_EQ(summary.termination, GaussNewtonTermination::kInterrupted);
   EXPECT_EQ(summary.iterations.size(), 2U);
 
-  options.interrupt = nullptr;
-  options.time_limit_seconds = 1e-9;
   theta.setZero();
-  EXPECT_EQ(solveGaussNewton(problem, theta, options).termination, GaussNewtonTermination::kTimeLimit);
+  EXPECT_EQ(
+      solveGaussNewton(problem, theta, options, {}, {0, TerminationCondition::timeLimit(1e-9)}).termination,
+      GaussNewtonTermination::kTimeLimit);
+  // The condition's iteration count: three checks go on, the fourth stops.
+  theta.setZero();
+  const GaussNewtonSummary counted =
+      solveGaussNewton(problem, theta, options, {}, {0, TerminationCondition::iterations(3)});
+  EXPECT_EQ(counted.termination, GaussNewtonTermination::kIterationLimit);
+  EXPECT_EQ(counted.iterations.size(), 3U);
 }
 
 TEST(GaussNewton, SameResultOnOneAndTwoThreads) {
@@ -170,10 +176,8 @@ TEST(GaussNewton, SameResultOnOneAndTwoThreads) {
   options.max_iterations = 5;
   Eigen::VectorXd one = Eigen::VectorXd::Zero(problem.parameterCount());
   Eigen::VectorXd two = one;
-  options.threads = 1;
-  (void)solveGaussNewton(problem, one, options);
-  options.threads = 2;
-  (void)solveGaussNewton(problem, two, options);
+  (void)solveGaussNewton(problem, one, options, {}, {.threads = 1, .stop = {}});
+  (void)solveGaussNewton(problem, two, options, {}, {.threads = 2, .stop = {}});
   EXPECT_EQ(one, two);
 }
 

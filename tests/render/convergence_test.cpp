@@ -48,7 +48,7 @@ Plan smallPlan(int mppi_iterations) {
   PlannerOptions options;
   options.mppi = task.mppi;
   options.refine = task.refine;
-  options.threads = 1;
+  options.execution.threads = 1;
   const PlanningTask planning = task.planningTask();
   // Through the file format, as the command line sees it.
   return parsePlan(planToJson(makePlan(plan(planning, options), planning, 1)));

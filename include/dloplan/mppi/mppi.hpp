@@ -2,17 +2,31 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <functional>
 #include <limits>
+#include <string>
 #include <vector>
 
+#include "dloplan/common/termination.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
 #include "dloplan/mppi/options.hpp"
 
 namespace dloplan {
 
+// Why MppiSolver::run returned. MPPI has no convergence test: it runs the iterations it is
+// asked for unless its termination condition stops it first; run() again goes on either way.
+// The stops have the values of their StopReason.
+enum class MppiTermination {
+  kIterations = static_cast<int>(StopReason::kNone),                // ran the iterations asked for
+  kIterationLimit = static_cast<int>(StopReason::kIterationLimit),  // the condition's iteration count
+  kTimeLimit = static_cast<int>(StopReason::kTimeLimit),
+  kInterrupted = static_cast<int>(StopReason::kInterrupted),
+};
+const char* toString(MppiTermination termination);  // "iterations", "iteration_limit", …
+
 // What one MPPI run did (one grasp sequence).
 struct MppiSummary {
+  MppiTermination termination = MppiTermination::kIterations;
+  std::string message = "Solve was not called.";
   std::vector<double> best_cost;          // after each iteration: lowest cost evaluated so far
   std::vector<double> mean_cost;          // cost of the noiseless sample (the current mean) per iteration
   std::vector<double> effective_samples;  // (Σw)² / Σw² per iteration, between 1 and `samples`
@@ -22,9 +36,13 @@ struct MppiSummary {
   double mass_steps = 0.0;  // mass points × steps × rollouts simulated
   long long samples = 0;    // robust rollouts evaluated (samples × iterations)
   long long diverged = 0;   // of those, how many became non-finite (+inf cost, zero weight)
+
+  [[nodiscard]] std::string briefReport() const;
 };
 
-// Where an MPPI run stands, so that it can be continued (successive halving).
+// Where an MPPI run stands: what an MppiSolver exports and a new one on another BatchRollout of
+// the same problem (or in another process) imports to go on (successive halving, the beam
+// search, the coarse search under MPI).
 struct MppiState {
   Eigen::VectorXd mean;  // the control distribution's mean
   Eigen::VectorXd best;  // the best control evaluated so far
@@ -32,21 +50,51 @@ struct MppiState {
   int iterations_done = 0;
 };
 
-// Continues `state` by `iterations` iterations, appending to `summary`. Continuing in pieces
-// gives exactly the same result as one run, since the noise of iteration i is fixed by i.
-// `stop`, checked before every iteration but the first, ends the run early (an interrupt or a
-// time budget); the summary then has fewer iterations.
-void continueMppi(const BatchRollout& rollout, MppiState& state, int iterations, const MppiOptions& options,
-                  std::uint64_t seed, std::uint32_t sequence, int threads, MppiSummary& summary,
-                  const std::function<bool()>& stop = {});
+// MPPI on the spline coefficients (paper Sec. IV-D), robust cost inside, no gradients, as a
+// solver object: each iteration draws `samples` perturbations ε_k ~ N(0, σ²) of θ (sample 0 is
+// noiseless), evaluates them on the whole ensemble with the float32 batch kernel, and moves θ
+// by Σ w_k ε_k / Σ w_k with w_k = exp(−(R_k − R_min)/λ); diverged samples weigh nothing. The
+// noise is counter-based from (seed, stream, iteration, sample), so the result depends neither
+// on the thread count nor on how the iterations are split over run() calls: running in pieces,
+// or exporting the state and importing it into a new solver, gives exactly one uninterrupted
+// run. `rollout` must outlive the solver.
+class MppiSolver {
+ public:
+  // A run starting with its mean at `theta` (the options must be valid: MppiOptions::isValid).
+  MppiSolver(const BatchRollout& rollout, const Eigen::VectorXd& theta, const MppiOptions& options,
+             std::uint64_t seed, std::uint32_t stream, const Execution& execution = {});
+  // Goes on from `state` and `summary`, as exported by another solver of the same problem.
+  MppiSolver(const BatchRollout& rollout, MppiState state, MppiSummary summary, const MppiOptions& options,
+             std::uint64_t seed, std::uint32_t stream, const Execution& execution = {});
+  MppiSolver(BatchRollout&& rollout, const Eigen::VectorXd& theta, const MppiOptions& options,
+             std::uint64_t seed, std::uint32_t stream, const Execution& execution = {}) = delete;
 
-// MPPI on the spline coefficients (paper Sec. IV-D), robust cost inside, no gradients:
-// each iteration draws `samples` perturbations ε_k ~ N(0, σ²) of θ (sample 0 is noiseless),
-// evaluates them on the whole ensemble with the float32 batch kernel, and moves θ by
-// Σ w_k ε_k / Σ w_k with w_k = exp(−(R_k − R_min)/λ); diverged samples weigh nothing. The
-// noise is counter-based from (seed, sequence, iteration, sample), so the result does not
-// depend on threads. `theta` returns the best control evaluated (its cost never rises).
+  // Iterates until `iterations` iterations in all, or until the execution's termination
+  // condition says stop; it is asked before every iteration but the first of each call (so
+  // that a call that iterates at all leaves a cost), and its reason ends up in the summary.
+  void run(int iterations);
+
+  // The best control evaluated so far (its cost never rises), and the distribution's mean.
+  [[nodiscard]] const Eigen::VectorXd& best() const { return state_.best; }
+  [[nodiscard]] const Eigen::VectorXd& theta() const { return state_.mean; }
+  [[nodiscard]] int iterationsDone() const { return state_.iterations_done; }
+  [[nodiscard]] const MppiState& state() const { return state_; }
+  // So far; `seconds` counts the time spent in run().
+  [[nodiscard]] const MppiSummary& summary() const { return summary_; }
+
+ private:
+  const BatchRollout& rollout_;
+  MppiOptions options_;
+  std::uint64_t seed_;
+  std::uint32_t stream_;
+  Execution execution_;
+  MppiState state_;
+  MppiSummary summary_;
+};
+
+// One MPPI run of `options.iterations` iterations from `theta`, which it overwrites with the
+// best control evaluated (untouched with no iterations).
 MppiSummary runMppi(const BatchRollout& rollout, Eigen::VectorXd& theta, const MppiOptions& options,
-                    std::uint64_t seed, std::uint32_t sequence, int threads = 0);
+                    std::uint64_t seed, std::uint32_t stream, const Execution& execution = {});
 
 }  // namespace dloplan

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <string>
+
 #include "dloplan/common/range.hpp"
 
 namespace dloplan {
@@ -22,6 +24,9 @@ struct MppiOptions {
   static constexpr Range<double> kSigmaRange = atLeast(0.0);
   static constexpr Range<double> kPruneKeepRange{1e-6, 1.0};
   static constexpr Range<int> kPruneRoundsRange{1, 20};
+
+  // Returns false and sets `error` (naming the field) when an option is out of range.
+  bool isValid(std::string* error) const;
 };
 
 }  // namespace dloplan

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <atomic>
 #include <functional>
 #include <limits>
 #include <string>
@@ -9,6 +8,7 @@
 
 #include "dloplan/common/process_group.hpp"
 #include "dloplan/common/range.hpp"
+#include "dloplan/common/termination.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/model/rod.hpp"
@@ -109,12 +109,11 @@ struct PlannerOptions {
   GaussNewtonOptions refine;
   CandidateScreening screening;
   SequenceSearch search;
-  int threads = 0;
-  // Stop conditions (OMPL-style): a flag another thread or a signal handler sets, and a time
-  // budget for the whole plan. Either way the best result so far is returned, with
-  // PlannerSummary::complete = false.
-  const std::atomic<bool>* interrupt = nullptr;
-  double time_limit_seconds = std::numeric_limits<double>::infinity();
+  // The threads and the termination condition (OMPL-style: a time limit, a flag that another
+  // thread or a signal handler sets, combined with ||) of the whole plan, the one place they
+  // are set: every solver the planner runs gets them. When the condition stops the plan, the
+  // best result so far is returned and PlannerSummary::status says why.
+  Execution execution;
   // The processes that plan together (mpirun, docs/scaling.md), each calling plan() with the
   // same task and options: the coarse search splits the sequences over them, the refinement
   // its systems, and every process returns the same summary (wall-clock times aside). Null,
@@ -177,6 +176,17 @@ struct BeamStage {
   double seconds = 0.0;
 };
 
+// How a plan ended (OMPL's PlannerStatus): searched and refined to the end, or stopped by the
+// termination condition, and by which of its parts.
+// The stops have the values of their StopReason.
+enum class PlannerStatus {
+  kComplete = static_cast<int>(StopReason::kNone),
+  kIterationLimit = static_cast<int>(StopReason::kIterationLimit),  // TerminationCondition::iterations
+  kTimeLimit = static_cast<int>(StopReason::kTimeLimit),
+  kInterrupted = static_cast<int>(StopReason::kInterrupted),
+};
+const char* toString(PlannerStatus status);  // "complete", "iteration_limit", "time_limit", "interrupted"
+
 struct PlannerSummary {
   std::vector<SequenceOutcome> sequences;  // every sequence refined, in task order
   int chosen = -1;                         // index of the best
@@ -187,8 +197,8 @@ struct PlannerSummary {
   double refine_seconds = 0.0;
   double total_seconds = 0.0;
   double rollout_mass_steps = 0.0;  // mass points × steps × rollouts in the coarse search
-  bool complete = true;             // false when interrupted
-  std::string message;
+  PlannerStatus status = PlannerStatus::kComplete;
+  std::string message;  // how it ended, in words: "interrupted", "time limit reached", …
   // Numerical faults met on the way (diverged samples or trial steps) and found in the
   // chosen plan's nominal rollout (torn, folded, collapsed, too fast), one line each.
   std::vector<std::string> warnings;
@@ -198,6 +208,8 @@ struct PlannerSummary {
   ArmAssignment arms;
   std::vector<LimitViolation> limit_violations;
   std::array<double, kLimitKinds> limit_excess{};
+  // Whether the plan ran to the end (the plan file's "complete").
+  [[nodiscard]] bool complete() const { return status == PlannerStatus::kComplete; }
   [[nodiscard]] bool hasResult() const { return chosen >= 0; }
   [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
 };

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <atomic>
 #include <functional>
 #include <limits>
 #include <span>
@@ -9,6 +8,7 @@
 #include <vector>
 
 #include "dloplan/common/range.hpp"
+#include "dloplan/common/termination.hpp"
 #include "dloplan/problem/robust_problem.hpp"
 #include "dloplan/refine/sensitivity.hpp"
 
@@ -27,9 +27,8 @@ struct GaussNewtonOptions {
   double initial_damping = 1e-4;         // λ relative to diag(H) (Marquardt scaling)
   double max_damping = 1e12;             // λ above which no descent step exists: no progress
   double min_relative_decrease = 1e-12;  // accepted steps that gain less stop the solve
-  double time_limit_seconds = std::numeric_limits<double>::infinity();
-  int threads = 0;                               // 0: OpenMP's default
-  const std::atomic<bool>* interrupt = nullptr;  // set to stop at the next check
+  // On how many threads and until when the solver runs is not an option of the solve but the
+  // caller's Execution (common/termination.hpp), given to the solver.
 
   // The ranges isValid checks (and the task file's refine.* fields); gradient_tolerance is
   // positive.
@@ -45,11 +44,12 @@ enum class GaussNewtonTermination {
   kGradientTolerance,  // converged
   kFunctionTolerance,  // converged: the cost stopped moving
   kMaxIterations,
-  kNoProgress,  // no cost-lowering step could be found, or steps gain nothing
-  kTimeLimit,
-  kInterrupted,
-  kDiverged,  // the initial control's rollout diverged
-  kPaused,    // GaussNewtonSolver::run stopped at its own iteration count; run() again goes on
+  kNoProgress,      // no cost-lowering step could be found, or steps gain nothing
+  kTimeLimit,       // the termination condition's time limit
+  kInterrupted,     // the termination condition's interrupt flag
+  kIterationLimit,  // the termination condition's iteration count
+  kDiverged,        // the initial control's rollout diverged
+  kPaused,          // GaussNewtonSolver::run stopped at its own iteration count; run() again goes on
 };
 const char* toString(GaussNewtonTermination termination);
 
@@ -97,15 +97,15 @@ using GaussNewtonCallback = std::function<void(const GaussNewtonIteration&)>;
 // sequences for a few iterations and continues the best. `problem` must outlive the solver.
 class GaussNewtonSolver {
  public:
-  // Evaluates the derivatives at `theta`; a diverged rollout there finishes the solve.
-  GaussNewtonSolver(const RobustProblem& problem, Eigen::VectorXd theta, const GaussNewtonOptions& options);
-  GaussNewtonSolver(RobustProblem&& problem, Eigen::VectorXd theta,
-                    const GaussNewtonOptions& options) = delete;
+  // Evaluates the derivatives at `theta`; a diverged rollout there finishes the solve. The
+  // execution's termination condition is asked before every iteration; its reason finishes
+  // the solve (kTimeLimit, kInterrupted, kIterationLimit).
+  GaussNewtonSolver(const RobustProblem& problem, Eigen::VectorXd theta, const GaussNewtonOptions& options,
+                    const Execution& execution = {});
+  GaussNewtonSolver(RobustProblem&& problem, Eigen::VectorXd theta, const GaussNewtonOptions& options,
+                    const Execution& execution = {}) = delete;
   // Iterates until a stop or until `iterations` iterations in all (at most max_iterations).
-  // `time_limit_seconds` also stops the solve (kTimeLimit) once this call has run so long,
-  // for a caller whose budget spans several solves.
-  void run(int iterations, const GaussNewtonCallback& callback = {},
-           double time_limit_seconds = std::numeric_limits<double>::infinity());
+  void run(int iterations, const GaussNewtonCallback& callback = {});
   // A stop was reached (not only a pause); run() then does nothing.
   [[nodiscard]] bool finished() const { return summary_.termination != GaussNewtonTermination::kPaused; }
   [[nodiscard]] const Eigen::VectorXd& theta() const { return theta_; }
@@ -118,6 +118,7 @@ class GaussNewtonSolver {
 
   const RobustProblem& problem_;
   GaussNewtonOptions options_;
+  Execution execution_;
   Eigen::VectorXd theta_;
   RobustDerivatives current_;
   std::vector<double> costs_;  // before the first iteration and after each, for the function tolerance
@@ -129,6 +130,7 @@ class GaussNewtonSolver {
 // Minimizes the robust cost over θ, starting from and overwriting `theta`.
 GaussNewtonSummary solveGaussNewton(const RobustProblem& problem, Eigen::VectorXd& theta,
                                     const GaussNewtonOptions& options,
-                                    const GaussNewtonCallback& callback = {});
+                                    const GaussNewtonCallback& callback = {},
+                                    const Execution& execution = {});
 
 }  // namespace dloplan

@@ -1,0 +1,54 @@
+#pragma once
+
+#include <atomic>
+#include <functional>
+
+namespace dloplan {
+
+// Why a termination condition says stop; kNone: it does not. Ordered: processes planning
+// together (docs/scaling.md) that see different reasons agree on the largest.
+enum class StopReason {
+  kNone = 0,
+  kIterationLimit = 1,  // TerminationCondition::iterations
+  kTimeLimit = 2,
+  kInterrupted = 3,
+};
+const char* toString(StopReason reason);  // "none", "iteration_limit", "time_limit", "interrupted"
+
+// When a search or a solve has to stop before it is done (OMPL's PlannerTerminationCondition):
+// a callable that the solvers ask between iterations, answering with a StopReason. Built from
+// a time limit (its clock starts when it is built), an interrupt flag that another thread or a
+// signal handler sets, or an iteration count, and combined with ||: the first that says stop
+// gives the reason. The default never stops. Copies share their state (clock, count), so one
+// condition passed down to several solvers is one budget.
+class TerminationCondition {
+ public:
+  TerminationCondition() = default;
+  explicit TerminationCondition(std::function<StopReason()> check) : check_(std::move(check)) {}
+
+  // Stops once `seconds` have passed since this call (infinity: never).
+  static TerminationCondition timeLimit(double seconds);
+  // Stops once `*flag` is set (null: never).
+  static TerminationCondition interrupt(const std::atomic<bool>* flag);
+  // Lets `count` checks go on and stops every check after them.
+  static TerminationCondition iterations(int count);
+
+  [[nodiscard]] StopReason check() const { return check_ ? check_() : StopReason::kNone; }
+  // Whether to stop.
+  bool operator()() const { return check() != StopReason::kNone; }
+
+  friend TerminationCondition operator||(TerminationCondition a, TerminationCondition b);
+
+ private:
+  std::function<StopReason()> check_;  // empty: never
+};
+
+// How a solver runs, as opposed to what it computes (its Options): on how many threads and
+// until when. The planner passes its own to every solver it runs; results never depend on
+// `threads`.
+struct Execution {
+  int threads = 0;            // 0: OpenMP's default
+  TerminationCondition stop;  // never, by default
+};
+
+}  // namespace dloplan

@@ -1,0 +1,51 @@
+// The termination condition: its parts, || and the reason it gives.
+
+#include "dloplan/common/termination.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <limits>
+
+namespace dloplan {
+namespace {
+
+TEST(TerminationCondition, TheDefaultNeverStops) {
+  const TerminationCondition never;
+  EXPECT_EQ(never.check(), StopReason::kNone);
+  EXPECT_FALSE(never());
+  EXPECT_FALSE(TerminationCondition::interrupt(nullptr)());
+  EXPECT_FALSE(TerminationCondition::timeLimit(std::numeric_limits<double>::infinity())());
+}
+
+TEST(TerminationCondition, EachPartGivesItsReason) {
+  std::atomic<bool> flag{false};
+  const TerminationCondition interrupt = TerminationCondition::interrupt(&flag);
+  EXPECT_EQ(interrupt.check(), StopReason::kNone);
+  flag = true;
+  EXPECT_EQ(interrupt.check(), StopReason::kInterrupted);
+
+  EXPECT_EQ(TerminationCondition::timeLimit(1e9).check(), StopReason::kNone);
+  EXPECT_EQ(TerminationCondition::timeLimit(0.0).check(), StopReason::kTimeLimit);
+
+  const TerminationCondition twice = TerminationCondition::iterations(2);
+  EXPECT_EQ(twice.check(), StopReason::kNone);
+  const TerminationCondition copy = twice;  // shares the count
+  EXPECT_EQ(copy.check(), StopReason::kNone);
+  EXPECT_EQ(twice.check(), StopReason::kIterationLimit);
+  EXPECT_EQ(copy.check(), StopReason::kIterationLimit);
+}
+
+TEST(TerminationCondition, OrGivesTheFirstReasonThatStops) {
+  std::atomic<bool> flag{false};
+  const TerminationCondition either =
+      TerminationCondition::interrupt(&flag) || TerminationCondition::timeLimit(0.0);
+  EXPECT_EQ(either.check(), StopReason::kTimeLimit);
+  flag = true;
+  EXPECT_EQ(either.check(), StopReason::kInterrupted);
+  EXPECT_EQ((TerminationCondition() || TerminationCondition::timeLimit(1e9)).check(), StopReason::kNone);
+  EXPECT_STREQ(toString(StopReason::kTimeLimit), "time_limit");
+}
+
+}  // namespace
+}  // namespace dloplan
