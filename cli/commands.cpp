@@ -169,42 +169,12 @@ struct PlannerRun {
 using Solve =
     std::function<PlannerSummary(const PlanningTask&, const PlannerOptions&, const PlannerCallback&)>;
 
-// Runs `solve` on `planning` with the task's solver settings, Ctrl-C and the time limit,
-// prints progress and the outcome, writes the plan (with `replan_stats` under "stats") and its
-// picture. `render_task` is the task the picture is drawn for.
-int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask& planning,
-                  const PlannerRun& args, const Solve& solve,
-                  const std::optional<ReplanStats>& replan_stats = std::nullopt,
-                  const std::function<void()>& after_writing = {}) {
-  const bool leader = args.processes == nullptr || args.processes->leader();
-  const bool quiet = args.quiet || !leader;
-  PlannerOptions options = task.plannerOptions(args.threads);
-  options.processes = args.processes;
-  if (args.time_limit && !(*args.time_limit > 0.0)) {
-    throw InputError("--time-limit",
-                     fmt::format("must be a positive number of seconds, got {}", *args.time_limit));
-  }
-  // Refused up front, not killed hours later.
-  const MemoryEstimate memory = estimatePlanMemory(planning, options);
-  if (const auto available = availableMemoryBytes();
-      available && memory.bytes > static_cast<double>(*available)) {
-    loadNamed(args.task_path, [&](const std::string&) -> int {
-      throw InputError(memory.largest().field,
-                       fmt::format("the plan needs about {} of memory ({}), more than the {} available "
-                                   "here; lower {}",
-                                   formatBytes(memory.bytes), memory.describe(),
-                                   formatBytes(static_cast<double>(*available)), memory.largest().field));
-    });
-  }
-  g_interrupted.store(false);
-  struct sigaction action {};
-  action.sa_handler = onInterrupt;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-
+// The progress lines on stderr: every coarse-search run and beam stage (on a terminal as one
+// line that updates itself, otherwise the last of each round), every refinement iteration on
+// a terminal, the screened candidates and the sequences done.
+PlannerCallback progressPrinter(const PlanningTask& planning, bool quiet) {
   const bool terminal = !quiet && ::isatty(STDERR_FILENO) != 0;
-  const auto progress = [&](const PlannerEvent& e) {
+  return [&planning, quiet, terminal](const PlannerEvent& e) {
     if (quiet) return;
     const std::string& seq = sequenceText(planning.sequences[static_cast<std::size_t>(e.sequence)]);
     if (e.kind == PlannerEvent::Kind::kRefineIteration) {
@@ -247,10 +217,122 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
                  e.sequence + 1, e.num_sequences, seq, e.sequence_cost, e.best_cost, e.elapsed_seconds);
     }
   };
+}
+
+// Refused up front, not killed hours later: the estimate, when it fits in the memory here.
+MemoryEstimate checkPlanMemory(const PlanningTask& planning, const PlannerOptions& options,
+                               const std::string& task_path) {
+  const MemoryEstimate memory = estimatePlanMemory(planning, options);
+  if (const auto available = availableMemoryBytes();
+      available && memory.bytes > static_cast<double>(*available)) {
+    loadNamed(task_path, [&](const std::string&) -> int {
+      throw InputError(memory.largest().field,
+                       fmt::format("the plan needs about {} of memory ({}), more than the {} available "
+                                   "here; lower {}",
+                                   formatBytes(memory.bytes), memory.describe(),
+                                   formatBytes(static_cast<double>(*available)), memory.largest().field));
+    });
+  }
+  return memory;
+}
+
+// SIGINT and SIGTERM set g_interrupted from now on (cleared here).
+void catchInterrupts() {
+  g_interrupted.store(false);
+  struct sigaction action {};
+  action.sa_handler = onInterrupt;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+// What the plan chose and how it got there, on stderr.
+void printReport(const PlannerSummary& summary, const PlanningTask& planning, const PlannerRun& args) {
+  const SequenceOutcome& best = summary.best();
+  fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1, summary.sequences.size(),
+             sequenceText(best.sequence));
+  if (!summary.beam.empty()) {
+    std::string stages;
+    for (const BeamStage& stage : summary.beam) {
+      stages += fmt::format("{}{} of {} {}-step prefixes", stages.empty() ? "" : ", ", stage.kept.size(),
+                            stage.prefixes.size(), stage.length);
+    }
+    const auto searched = std::count_if(summary.sequences.begin(), summary.sequences.end(),
+                                        [](const SequenceOutcome& o) { return o.coarse; });
+    fmt::print(stderr, "dloplan: beam search kept {}; MPPI searched {} of the {} sequences\n", stages,
+               searched, summary.sequences.size());
+  }
+  const auto chosen = static_cast<std::size_t>(summary.chosen);
+  const bool warm = chosen < planning.warm_starts.size() && planning.warm_starts[chosen].size() != 0;
+  // The beam search starts a sequence from its prefix's control.
+  std::string stages = fmt::format("cost {:.6g} at {}", best.initial_cost,
+                                   warm                   ? "the plan's own controls"
+                                   : summary.beam.empty() ? "zero control"
+                                                          : "its prefix's control");
+  if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost);
+  if (best.refined) {
+    stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})", best.refine.final_cost,
+                          best.refine.final_terms.goal, toString(best.refine.termination));
+  }
+  fmt::print(stderr, "dloplan: {}\n", stages);
+  if (best.coarse) {
+    // The screened candidates, best MPPI cost first.
+    std::vector<const SequenceOutcome*> screened;
+    for (const SequenceOutcome& o : summary.sequences) {
+      if (o.refined && &o != &best) screened.push_back(&o);
+    }
+    std::sort(screened.begin(), screened.end(), [](const SequenceOutcome* a, const SequenceOutcome* b) {
+      return a->mppi.final_cost < b->mppi.final_cost;
+    });
+    std::string others;
+    for (const SequenceOutcome* o : screened) {
+      others +=
+          fmt::format("{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
+                      o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size(),
+                      std::isfinite(o->validation_cost) ? fmt::format(", held-out {:.6g}", o->validation_cost)
+                                                        : std::string());
+    }
+    if (!screened.empty()) {
+      fmt::print(stderr, "dloplan: also screened (MPPI → Gauss–Newton): {}\n", others);
+    }
+  }
+  fmt::print(stderr,
+             "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
+             summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,
+             summary.total_seconds, args.output);
+  if (args.processes != nullptr && args.processes->distributed()) {
+    const ProcessGroup::Traffic& traffic = args.processes->traffic();
+    fmt::print(stderr,
+               "dloplan: {} processes: {} collective calls, {:.3g} MB received by rank 0, {:.2f} s in them\n",
+               args.processes->size(), traffic.collectives, 1e-6 * traffic.bytes_received, traffic.seconds);
+  }
+  if (!summary.complete()) {
+    fmt::print(stderr, "dloplan: {}: the plan is the best found so far and is marked \"complete\": false\n",
+               summary.message);
+  }
+}
+
+// Runs `solve` on `planning` with the task's solver settings, Ctrl-C and the time limit,
+// prints progress and the outcome, writes the plan (with `replan_stats` under "stats") and its
+// picture. `render_task` is the task the picture is drawn for.
+int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask& planning,
+                  const PlannerRun& args, const Solve& solve,
+                  const std::optional<ReplanStats>& replan_stats = std::nullopt,
+                  const std::function<void()>& after_writing = {}) {
+  const bool leader = args.processes == nullptr || args.processes->leader();
+  const bool quiet = args.quiet || !leader;
+  PlannerOptions options = task.plannerOptions(args.threads);
+  options.processes = args.processes;
+  if (args.time_limit && !(*args.time_limit > 0.0)) {
+    throw InputError("--time-limit",
+                     fmt::format("must be a positive number of seconds, got {}", *args.time_limit));
+  }
+  const MemoryEstimate memory = checkPlanMemory(planning, options, args.task_path);
+  catchInterrupts();
   // Ctrl-C or the time limit, whichever comes first; the clock starts with the plan.
   options.execution.stop = TerminationCondition::interrupt(&g_interrupted) ||
                            TerminationCondition::timeLimit(args.time_limit.value_or(kNoLimit));
-  const PlannerSummary summary = solve(planning, options, progress);
+  const PlannerSummary summary = solve(planning, options, progressPrinter(planning, quiet));
   // 130 after a signal (as a shell reports SIGINT); a time limit is a normal end.
   const bool interrupted = summary.status == PlannerStatus::kInterrupted;
   const int stopped_exit = interrupted ? 130 : 0;
@@ -288,71 +370,7 @@ int solveAndWrite(const Task& task, const Task& render_task, const PlanningTask&
     }
     if (!args.quiet) fmt::print(stderr, "dloplan: wrote {}\n", args.render);
   }
-  if (!args.quiet) {
-    const SequenceOutcome& best = summary.best();
-    fmt::print(stderr, "dloplan: chose {} of {} sequences: {}\n", summary.chosen + 1,
-               summary.sequences.size(), sequenceText(best.sequence));
-    if (!summary.beam.empty()) {
-      std::string stages;
-      for (const BeamStage& stage : summary.beam) {
-        stages += fmt::format("{}{} of {} {}-step prefixes", stages.empty() ? "" : ", ", stage.kept.size(),
-                              stage.prefixes.size(), stage.length);
-      }
-      const auto searched = std::count_if(summary.sequences.begin(), summary.sequences.end(),
-                                          [](const SequenceOutcome& o) { return o.coarse; });
-      fmt::print(stderr, "dloplan: beam search kept {}; MPPI searched {} of the {} sequences\n", stages,
-                 searched, summary.sequences.size());
-    }
-    const auto chosen = static_cast<std::size_t>(summary.chosen);
-    const bool warm = chosen < planning.warm_starts.size() && planning.warm_starts[chosen].size() != 0;
-    // The beam search starts a sequence from its prefix's control.
-    std::string stages = fmt::format("cost {:.6g} at {}", best.initial_cost,
-                                     warm                   ? "the plan's own controls"
-                                     : summary.beam.empty() ? "zero control"
-                                                            : "its prefix's control");
-    if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost);
-    if (best.refined) {
-      stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})", best.refine.final_cost,
-                            best.refine.final_terms.goal, toString(best.refine.termination));
-    }
-    fmt::print(stderr, "dloplan: {}\n", stages);
-    if (best.coarse) {
-      // The screened candidates, best MPPI cost first.
-      std::vector<const SequenceOutcome*> screened;
-      for (const SequenceOutcome& o : summary.sequences) {
-        if (o.refined && &o != &best) screened.push_back(&o);
-      }
-      std::sort(screened.begin(), screened.end(), [](const SequenceOutcome* a, const SequenceOutcome* b) {
-        return a->mppi.final_cost < b->mppi.final_cost;
-      });
-      std::string others;
-      for (const SequenceOutcome* o : screened) {
-        others += fmt::format(
-            "{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
-            o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size(),
-            std::isfinite(o->validation_cost) ? fmt::format(", held-out {:.6g}", o->validation_cost)
-                                              : std::string());
-      }
-      if (!screened.empty()) {
-        fmt::print(stderr, "dloplan: also screened (MPPI → Gauss–Newton): {}\n", others);
-      }
-    }
-    fmt::print(stderr,
-               "dloplan: coarse {:.2f} s ({:.3g} mass-steps), refine {:.2f} s, total {:.2f} s; wrote {}\n",
-               summary.coarse_seconds, summary.rollout_mass_steps, summary.refine_seconds,
-               summary.total_seconds, args.output);
-    if (args.processes != nullptr && args.processes->distributed()) {
-      const ProcessGroup::Traffic& traffic = args.processes->traffic();
-      fmt::print(
-          stderr,
-          "dloplan: {} processes: {} collective calls, {:.3g} MB received by rank 0, {:.2f} s in them\n",
-          args.processes->size(), traffic.collectives, 1e-6 * traffic.bytes_received, traffic.seconds);
-    }
-    if (!summary.complete()) {
-      fmt::print(stderr, "dloplan: {}: the plan is the best found so far and is marked \"complete\": false\n",
-                 summary.message);
-    }
-  }
+  if (!args.quiet) printReport(summary, planning, args);
   return stopped_exit;
 }
 

@@ -1,0 +1,301 @@
+#include "planner/coarse_search.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <utility>
+
+#include "dloplan/mppi/mppi.hpp"
+#include "planner/beam_search.hpp"
+#include "planner/distributed_search.hpp"
+
+namespace dloplan::detail {
+
+std::vector<int> roundIterations(const MppiOptions& mppi, int sequences) {
+  const bool prune = mppi.prune_keep < 1.0 && mppi.prune_rounds > 1 && sequences > 1;
+  const int rounds = prune ? std::min(mppi.prune_rounds, mppi.iterations) : 1;
+  // Round r gets a share 2^r of the iterations: cheap early rounds, long final ones.
+  std::vector<int> round_iterations(static_cast<std::size_t>(rounds));
+  int assigned = 0;
+  for (int r = 0; r < rounds; ++r) {
+    const double share = std::ldexp(1.0, r) / (std::ldexp(1.0, rounds) - 1.0);
+    const int its = r + 1 == rounds ? mppi.iterations - assigned
+                                    : std::max(1, static_cast<int>(std::lround(share * mppi.iterations)));
+    round_iterations[static_cast<std::size_t>(r)] = its;
+    assigned += its;
+  }
+  return round_iterations;
+}
+
+namespace {
+
+// MPPI runs of one round: job j continues states[j] by `iterations` on the problem of
+// steps(j) with noise stream stream(j), appending to summaryOf(j).
+struct Jobs {
+  std::vector<MppiState>& states;
+  std::function<MppiSummary&(int)> summaryOf;
+  std::function<GraspSequence(int)> steps;
+  std::function<std::uint32_t(int)> stream;
+  // Job j done on this process (in a group: announced at once, booked after the exchange).
+  std::function<void(int)> finished;
+  // Job j's result booked, on every process in job order; `announce`: notify it now.
+  std::function<void(int, double, bool)> book;
+};
+
+class CoarseSearch {
+ public:
+  explicit CoarseSearch(PlanRun& run) : run_(run), task_(run.task), summary_(run.summary) {
+    const int count = run_.count;
+    summary_.sequences.resize(static_cast<std::size_t>(count));
+    states_.resize(static_cast<std::size_t>(count));
+    alive_.resize(static_cast<std::size_t>(count));
+    for (int s = 0; s < count; ++s) {
+      alive_[static_cast<std::size_t>(s)] = s;
+      SequenceOutcome& outcome = summary_.sequences[static_cast<std::size_t>(s)];
+      outcome.sequence = task_.sequences[static_cast<std::size_t>(s)];
+      states_[static_cast<std::size_t>(s)].mean = task_.startingControl(s);
+    }
+  }
+
+  std::vector<int> search() {
+    const Stopwatch coarse_time;
+    if (run_.options.search.kind == SequenceSearch::Kind::kBeam) beamStages();
+    halvingRounds();
+    std::vector<int> ranked = rank();
+    if (!ranked.empty()) summary_.chosen = ranked.front();
+    summary_.coarse_seconds = coarse_time.seconds();
+    return ranked;
+  }
+
+ private:
+  void runJob(const Jobs& on, int j, int iterations, const TerminationCondition& stop) const {
+    const BatchRollout rollout(task_.problem(on.steps(j)));
+    MppiState& state = on.states[static_cast<std::size_t>(j)];
+    MppiSummary& record = on.summaryOf(j);
+    MppiSolver solver(rollout, std::move(state), std::move(record), run_.options.mppi, task_.ensemble.seed,
+                      on.stream(j), {run_.options.execution.threads, stop});
+    solver.run(solver.iterationsDone() + iterations);
+    state = solver.state();
+    record = solver.summary();
+  }
+
+  // One round of MPPI runs, on this process alone or split over the processes.
+  void searchRound(const std::vector<int>& jobs, int iterations, const Jobs& on) {
+    round_done_ = 0;
+    round_size_ = static_cast<int>(jobs.size());
+    round_start_ = run_.total.seconds();
+    const ProcessGroup* group = run_.group;
+    if (group == nullptr) {
+      const TerminationCondition stop([&] { return run_.stopReason(); });
+      for (const int j : jobs) {
+        if (run_.interrupted()) break;
+        const double mass_steps_before = on.summaryOf(j).mass_steps;
+        runJob(on, j, iterations, stop);
+        on.book(j, mass_steps_before, true);
+      }
+      return;
+    }
+    // Each process runs its own jobs and tells the others when it has to stop; then every
+    // process gets every result and books them in job order, as one process would. Its own
+    // are announced as they finish (progress), the others' after.
+    std::vector<double> before(on.states.size());
+    for (const int j : jobs) before[static_cast<std::size_t>(j)] = on.summaryOf(j).mass_steps;
+    StopNotices notices(*group);
+    // Another process's reason is not sent: it stops this one as an interrupt would.
+    const TerminationCondition stop([&] {
+      if (notices.peerStopped()) return StopReason::kInterrupted;
+      const StopReason here = run_.options.execution.stop.check();
+      if (here != StopReason::kNone) notices.announce();
+      return here;
+    });
+    std::vector<CoarseResult> mine;
+    for (const int j : sequencesOf(jobs, group->rank(), group->size())) {
+      if (stop()) break;
+      runJob(on, j, iterations, stop);
+      on.finished(j);
+      mine.push_back({j, on.states[static_cast<std::size_t>(j)], on.summaryOf(j)});
+    }
+    (void)notices.finish();  // a stop is seen again by interrupted() below, on every process
+    std::vector<char> ran(on.states.size(), 0);
+    for (CoarseResult& result : exchangeCoarseResults(*group, mine)) {
+      const auto j = static_cast<std::size_t>(result.sequence);
+      ran[j] = 1;
+      on.states[j] = std::move(result.state);
+      on.summaryOf(result.sequence) = std::move(result.summary);
+    }
+    std::vector<char> local(on.states.size(), 0);
+    for (const CoarseResult& result : mine) local[static_cast<std::size_t>(result.sequence)] = 1;
+    for (const int j : jobs) {
+      if (ran[static_cast<std::size_t>(j)] != 0)
+        on.book(j, before[static_cast<std::size_t>(j)], local[static_cast<std::size_t>(j)] == 0);
+    }
+  }
+
+  void announce(PlannerEvent::Kind kind, int s, double cost, int prefix_length) {
+    if (!run_.callback) return;
+    PlannerEvent e = run_.event(kind, s, cost);
+    e.searched = ++round_done_;
+    e.to_search = round_size_;
+    e.round_seconds = e.elapsed_seconds - round_start_;
+    e.prefix_length = prefix_length;
+    e.num_stages = prefix_length > 0 ? static_cast<int>(task_.sequences.front().size()) : 0;
+    run_.callback(e);
+  }
+
+  // A full sequence's MPPI result, booked into its outcome.
+  void record(int s, double mass_steps_before, bool notify_now) {
+    SequenceOutcome& outcome = summary_.sequences[static_cast<std::size_t>(s)];
+    outcome.coarse = true;
+    outcome.theta = states_[static_cast<std::size_t>(s)].best;
+    outcome.initial_cost = outcome.mppi.initial_cost;
+    outcome.cost = outcome.mppi.final_cost;
+    summary_.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
+    run_.best = std::min(run_.best, outcome.cost);
+    if (notify_now) announce(PlannerEvent::Kind::kCoarseDone, s, outcome.cost, 0);
+  }
+
+  [[nodiscard]] Eigen::VectorXd widen(const Eigen::VectorXd& head, const GraspSequence& steps) const {
+    Eigen::VectorXd theta = Eigen::VectorXd::Zero(task_.schedule(steps).parameterCount());
+    theta.head(head.size()) = head;
+    return theta;
+  }
+
+  // The beam search's prefix stages (SequenceSearch); then the rounds run on the full sequences
+  // extending the survivors, each warm-started from its prefix's best control.
+  void beamStages() {
+    const PlanningTask& task = task_;
+    const PlannerOptions& options = run_.options;
+    const int count = run_.count;
+    PrefixBeam beam(task.sequences, options.search.beam_width);
+    if (!beam.prunes()) return;
+    std::vector<MppiState> previous;
+    while (!beam.done() && !run_.interrupted()) {
+      const Stopwatch stage_time;
+      const int stage = beam.stage();
+      const auto n = beam.prefixes().size();
+      BeamStage record_stage;
+      record_stage.length = stage;
+      record_stage.iterations = options.search.prefix_iterations;
+      std::vector<MppiState> prefix_states(n);
+      std::vector<MppiSummary> prefix_summaries(n);
+      std::vector<int> jobs(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        jobs[i] = static_cast<int>(i);
+        const PrefixBeam::Prefix& p = beam.prefixes()[i];
+        record_stage.prefixes.push_back(beam.steps(static_cast<int>(i)));
+        const GraspSequence& steps = record_stage.prefixes.back();
+        prefix_states[i].mean =
+            p.parent >= 0
+                ? widen(previous[static_cast<std::size_t>(p.parent)].best, steps)
+                : Eigen::VectorXd(task.startingControl(p.first).head(task.schedule(steps).parameterCount()));
+      }
+      const Jobs prefix_jobs{
+          prefix_states, [&](int i) -> MppiSummary& { return prefix_summaries[static_cast<std::size_t>(i)]; },
+          [&](int i) { return record_stage.prefixes[static_cast<std::size_t>(i)]; },
+          // A stream of its own: stage k's prefixes after every sequence's (k ≥ 1).
+          [&](int i) {
+            return static_cast<std::uint32_t>(stage * count +
+                                              beam.prefixes()[static_cast<std::size_t>(i)].first);
+          },
+          [&](int i) {
+            announce(PlannerEvent::Kind::kPrefixDone, beam.prefixes()[static_cast<std::size_t>(i)].first,
+                     prefix_summaries[static_cast<std::size_t>(i)].final_cost, stage);
+          },
+          [&](int i, double mass_steps_before, bool notify_now) {
+            const MppiSummary& m = prefix_summaries[static_cast<std::size_t>(i)];
+            summary_.rollout_mass_steps += m.mass_steps - mass_steps_before;
+            if (notify_now)
+              announce(PlannerEvent::Kind::kPrefixDone, beam.prefixes()[static_cast<std::size_t>(i)].first,
+                       m.final_cost, stage);
+          }};
+      searchRound(jobs, options.search.prefix_iterations, prefix_jobs);
+      if (run_.interrupted()) break;
+      for (const MppiSummary& m : prefix_summaries) record_stage.costs.push_back(m.final_cost);
+      record_stage.kept = beam.keep(record_stage.costs);
+      record_stage.seconds = stage_time.seconds();
+      summary_.beam.push_back(std::move(record_stage));
+      previous = std::move(prefix_states);
+    }
+    if (beam.done()) {
+      alive_ = beam.sequences();
+      for (const int s : alive_) {
+        const auto i = static_cast<std::size_t>(s);
+        const bool warm = i < task.warm_starts.size() && task.warm_starts[i].size() != 0;
+        if (!warm)
+          states_[i].mean =
+              widen(previous[static_cast<std::size_t>(beam.prefixOf(s))].best, task.sequences[i]);
+      }
+    } else {
+      alive_.clear();  // interrupted among the prefixes: no full sequence was searched
+    }
+  }
+
+  // MPPI on the surviving full sequences, in rounds; after each but the last only the best
+  // prune_keep fraction goes on (successive halving).
+  void halvingRounds() {
+    const Jobs sequence_jobs{
+        states_,
+        [&](int s) -> MppiSummary& { return summary_.sequences[static_cast<std::size_t>(s)].mppi; },
+        [&](int s) { return task_.sequences[static_cast<std::size_t>(s)]; },
+        [](int s) { return static_cast<std::uint32_t>(s); },
+        [&](int s) {
+          const double cost = summary_.sequences[static_cast<std::size_t>(s)].mppi.final_cost;
+          run_.best = std::min(run_.best, cost);
+          announce(PlannerEvent::Kind::kCoarseDone, s, cost, 0);
+        },
+        [&](int s, double mass_steps_before, bool notify_now) {
+          record(s, mass_steps_before, notify_now);
+        }};
+    const MppiOptions& mppi = run_.options.mppi;
+    const std::vector<int> round_iterations = roundIterations(mppi, run_.count);
+    const int rounds = static_cast<int>(round_iterations.size());
+    std::vector<int>& alive = alive_;
+    for (int r = 0; r < rounds && !run_.interrupted(); ++r) {
+      searchRound(alive, round_iterations[static_cast<std::size_t>(r)], sequence_jobs);
+      if (r + 1 < rounds) {
+        // Keep the best fraction; ties go to the earlier sequence, so the order is fixed.
+        const auto keep = static_cast<std::size_t>(
+            std::max(1.0, std::ceil(mppi.prune_keep * static_cast<double>(alive.size()))));
+        std::stable_sort(alive.begin(), alive.end(), [&](int a, int b) {
+          return summary_.sequences[static_cast<std::size_t>(a)].cost <
+                 summary_.sequences[static_cast<std::size_t>(b)].cost;
+        });
+        alive.resize(std::min(keep, alive.size()));
+        std::sort(alive.begin(), alive.end());
+      }
+    }
+  }
+
+  // Algorithm 1 over the survivors: the lowest MPPI cost, ties to the later sequence (the
+  // paper's c <= c_min); after an interruption, over those that ran.
+  [[nodiscard]] std::vector<int> rank() const {
+    std::vector<int> ranked;
+    for (const int s : alive_) {
+      if (summary_.sequences[static_cast<std::size_t>(s)].coarse) ranked.push_back(s);
+    }
+    std::stable_sort(ranked.begin(), ranked.end(), [&](int a, int b) {
+      const double ca = summary_.sequences[static_cast<std::size_t>(a)].cost;
+      const double cb = summary_.sequences[static_cast<std::size_t>(b)].cost;
+      return ca < cb || (ca == cb && a > b);
+    });
+    return ranked;
+  }
+
+  PlanRun& run_;
+  const PlanningTask& task_;
+  PlannerSummary& summary_;
+  std::vector<MppiState> states_;  // per sequence
+  std::vector<int> alive_;         // the sequences still searched, ascending
+  // The round (or beam stage) under way, for the progress events.
+  int round_done_ = 0;
+  int round_size_ = 0;
+  double round_start_ = 0.0;
+};
+
+}  // namespace
+
+std::vector<int> coarseSearch(PlanRun& run) {
+  return CoarseSearch(run).search();
+}
+
+}  // namespace dloplan::detail

@@ -1,0 +1,176 @@
+#include "planner/refinement.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <utility>
+
+#include "dloplan/refine/gauss_newton.hpp"
+
+namespace dloplan::detail {
+
+namespace {
+
+// Gauss–Newton on one sequence from `outcome.theta`, as a solver that can pause. Its time
+// counts into PlannerSummary::refine_seconds as the solver's own (constructor and runs). With
+// validation systems it also knows each iterate's held-out cost; with early stopping it keeps
+// the iterate (the starting one included) whose held-out cost is lowest.
+class Refinement {
+ public:
+  Refinement(const PlanningTask& task, const PlannerOptions& options, int index, SequenceOutcome& outcome,
+             PlannerSummary& summary)
+      : index_(index),
+        outcome_(outcome),
+        problem_(task.refineProblem(outcome.sequence)),
+        solver_(problem_, outcome.theta, options.refine, options.execution),
+        early_stopping_(task.early_stopping && task.validation_systems > 0) {
+    summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
+    if (task.validation_systems > 0) {
+      const Stopwatch watch;
+      validation_.emplace(task.validationProblem(outcome.sequence));
+      best_theta_ = solver_.theta();
+      best_cost_ = solver_.summary().initial_cost;
+      best_validation_ = validation_->cost(best_theta_, nullptr, options.execution.threads);
+      outcome_.validation_costs.assign(1, best_validation_);
+      summary.refine_seconds += watch.seconds();
+    }
+  }
+  Refinement(const Refinement&) = delete;
+  Refinement& operator=(const Refinement&) = delete;
+  Refinement(Refinement&&) = delete;
+  Refinement& operator=(Refinement&&) = delete;
+  ~Refinement() = default;
+
+  // Up to `iterations` iterations in all, until the plan's termination condition stops it.
+  void run(int iterations, const PlanRun& plan) {
+    const PlannerOptions& options = plan.options;
+    PlannerSummary& summary = plan.summary;
+    const double before = solver_.summary().total_seconds;
+    solver_.run(iterations, [&](const GaussNewtonIteration& it) {
+      if (early_stopping_) {
+        // Inside the solver's run, so its time counts as the refinement's.
+        const double held_out = validation_->cost(solver_.theta(), nullptr, options.execution.threads);
+        outcome_.validation_costs.push_back(held_out);
+        if (held_out < best_validation_) {
+          best_validation_ = held_out;
+          best_theta_ = solver_.theta();
+          best_cost_ = it.cost;
+          best_iteration_ = it.iteration;
+        }
+      }
+      if (!plan.callback) return;
+      PlannerEvent event;
+      event.sequence = index_;
+      event.num_sequences = plan.count;
+      event.iteration = it;
+      event.best_cost = std::min(plan.best, it.cost);
+      event.elapsed_seconds = plan.total.seconds();
+      plan.callback(event);
+    });
+    summary.refine_seconds += solver_.summary().total_seconds - before;
+    outcome_.refined = true;
+    outcome_.refine = solver_.summary();
+    if (early_stopping_) {
+      outcome_.theta = best_theta_;
+      outcome_.cost = best_cost_;
+      outcome_.validation_cost = best_validation_;
+      outcome_.kept_iteration = best_iteration_;
+      return;
+    }
+    outcome_.theta = solver_.theta();
+    outcome_.cost = outcome_.refine.final_cost;
+    outcome_.kept_iteration = static_cast<int>(outcome_.refine.iterations.size());
+    if (validation_)
+      outcome_.validation_cost = validation_->cost(outcome_.theta, nullptr, options.execution.threads);
+  }
+  [[nodiscard]] int index() const { return index_; }
+  [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
+
+ private:
+  int index_;
+  SequenceOutcome& outcome_;
+  RobustProblem problem_;
+  GaussNewtonSolver solver_;  // refers to problem_ (declared before it), so Refinement never moves
+  std::optional<RobustProblem> validation_;
+  bool early_stopping_ = false;
+  Eigen::VectorXd best_theta_;  // with early stopping: the iterate of the lowest held-out cost
+  double best_cost_ = 0.0;
+  double best_validation_ = std::numeric_limits<double>::infinity();
+  int best_iteration_ = 0;
+};
+
+}  // namespace
+
+void screenAndRefine(PlanRun& run, const std::vector<int>& ranked) {
+  const PlanningTask& task = run.task;
+  const PlannerOptions& options = run.options;
+  PlannerSummary& summary = run.summary;
+  // Screening (CandidateScreening): the best few by MPPI cost get a few Gauss–Newton
+  // iterations each; the lowest cost then (ties: the better MPPI rank) is refined to the end.
+  // A candidate that loses is dropped at once (its outcome keeps its screened result), so at
+  // most two solvers are alive. An interruption keeps the best screened so far. Without
+  // Gauss–Newton iterations there is nothing to screen with.
+  const std::size_t candidates =
+      options.refine.max_iterations == 0
+          ? std::min<std::size_t>(ranked.size(), 1)
+          : std::min(ranked.size(), static_cast<std::size_t>(std::max(1, options.screening.candidates)));
+  std::unique_ptr<Refinement> winner;
+  // The screened candidates are compared on held-out systems when the task has them: the
+  // optimized systems flatter the candidate that fits them best (docs/robustness.md).
+  const auto rankingCost = [&](const Refinement& r) {
+    const SequenceOutcome& o = r.outcome();
+    return task.validation_systems > 0 ? o.validation_cost : o.cost;
+  };
+  for (std::size_t c = 0; c < candidates && !run.interrupted(); ++c) {
+    const int s = ranked[c];
+    auto r = std::make_unique<Refinement>(task, options, s, summary.sequences[static_cast<std::size_t>(s)],
+                                          summary);
+    if (candidates == 1) {
+      winner = std::move(r);
+      break;
+    }
+    r->run(options.screening.iterations, run);
+    run.best = std::min(run.best, r->outcome().cost);
+    if (run.callback) {
+      PlannerEvent screened = run.event(PlannerEvent::Kind::kScreened, s, r->outcome().cost);
+      screened.candidate = static_cast<int>(c);
+      screened.num_candidates = static_cast<int>(candidates);
+      screened.iteration.iteration = static_cast<int>(r->outcome().refine.iterations.size());
+      screened.validation_cost = r->outcome().validation_cost;
+      run.callback(screened);
+    }
+    if (!winner || rankingCost(*r) < rankingCost(*winner)) winner = std::move(r);
+  }
+  if (winner) {
+    summary.chosen = winner->index();
+    if (!run.interrupted()) {
+      winner->run(options.refine.max_iterations, run);
+      run.best = std::min(run.best, winner->outcome().cost);
+      run.notify(PlannerEvent::Kind::kSequenceDone, winner->index(), winner->outcome().cost);
+    }
+  }
+}
+
+void refineEverySequence(PlanRun& run) {
+  const PlanningTask& task = run.task;
+  const PlannerOptions& options = run.options;
+  PlannerSummary& summary = run.summary;
+  const int count = run.count;
+  for (int s = 0; s < count; ++s) {
+    SequenceOutcome outcome;
+    outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
+    outcome.theta = task.startingControl(s);
+    Refinement(task, options, s, outcome, summary).run(options.refine.max_iterations, run);
+    outcome.initial_cost = outcome.refine.initial_cost;
+    if (outcome.cost < run.best || summary.chosen < 0) {
+      run.best = std::min(run.best, outcome.cost);
+      summary.chosen = s;
+    }
+    summary.sequences.push_back(std::move(outcome));
+    run.notify(PlannerEvent::Kind::kSequenceDone, s, summary.sequences.back().cost);
+    if (run.interrupted()) break;
+  }
+}
+
+}  // namespace dloplan::detail
