@@ -322,9 +322,8 @@ def ex_u_shape():
 def ex_yumi_s_shape():
     # The S task as a dual-arm robot like the paper's ABB YuMi (IRB 14000) would run it.
     # Public numbers (ABB's product specification): 0.559 m reach per arm, 1.5 m/s TCP speed,
-    # 11 m/s^2 TCP acceleration (left out: the twist's jumps at the grasps and between pieces
-    # would count as accelerations, docs/limits.md), 400 deg/s on the wrist's last axis; shoulders 0.145 m apart,
-    # 0.415 m above the table. At the table's height, with a gripper 0.14 m long pointing down,
+    # 11 m/s^2 TCP acceleration (so every grasp step runs from rest to rest, docs/limits.md),
+    # 400 deg/s on the wrist's last axis; shoulders 0.145 m apart, 0.415 m above the table. At the table's height, with a gripper 0.14 m long pointing down,
     # that leaves sqrt(0.559^2 - 0.275^2) = 0.48 m of horizontal reach. Next to a person the
     # cell runs at ISO 10218-1's reduced speed, 0.25 m/s, which is the speed that binds. The
     # robot stands 0.17 m left of the rope's middle, 0.30 m behind it, facing it (-y): the
@@ -335,12 +334,14 @@ def ex_yumi_s_shape():
     deg = math.pi / 180.0
     task["description"] = ("The S task on a dual-arm robot like the paper's ABB YuMi (public "
                            "specifications): each arm's reach on the table, the table as the "
-                           "workspace, ISO 10218-1's reduced speed of 0.25 m/s; the rope's right "
+                           "workspace, ISO 10218-1's reduced speed of 0.25 m/s, the TCP's "
+                           "11 m/s^2 (every grasp step from rest to rest); the rope's right "
                            "end lies out of the right arm's reach (docs/limits.md).")
     task["limits"] = {
         "workspace": [[-0.45, -0.25], [0.35, 0.30]],
         "max_speed": 0.25,
         "max_angular_speed": round(400 * deg, 4),
+        "max_acceleration": 11.0,
         "arms": [
             {"name": "left", "base": [rnd(cx + half), rnd(cy - forward)], "min_reach": 0.15,
              "max_reach": 0.48, "sector": [round(-140 * deg, 4), round(10 * deg, 4)]},

@@ -21,8 +21,13 @@ int wholeTimeSteps(double seconds, double dt, const char* field) {
 }
 
 ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt,
-                                 double settle)
-    : sequence_(std::move(sequence)), duration_(duration), pieces_(pieces), dt_(dt), settle_(settle) {
+                                 double settle, bool from_rest)
+    : sequence_(std::move(sequence)),
+      duration_(duration),
+      pieces_(pieces),
+      dt_(dt),
+      settle_(settle),
+      from_rest_(from_rest) {
   if (!(dt > 0.0) || !std::isfinite(dt)) throw InputError("dt", "must be a positive number");
   if (!(duration > 0.0)) throw InputError("duration", "must be positive");
   if (pieces < 1) throw InputError("pieces", "must be at least 1");
@@ -47,6 +52,48 @@ ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pi
     step_offsets_.push_back(parameter_count_);
     parameter_count_ += per_gripper * static_cast<int>(step.points.size());
   }
+  if (from_rest_) buildBasis();
+}
+
+void ControlSchedule::buildBasis() {
+  // One cubic after another per (step, gripper, channel), [piece][a0..a3]: each free
+  // coefficient counts once where it is, once in the a0 of every later piece (the twist at a
+  // piece's end is the sum of its coefficients), and −1 in the last piece's a3 (the step's end
+  // is the sum of all free coefficients of the block, and must be 0).
+  const int blocks = parameter_count_ / (kCoefficients * pieces_);
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int b = 0; b < blocks; ++b) {
+    const int base = b * kCoefficients * pieces_;
+    const int last_a3 = base + kCoefficients * (pieces_ - 1) + 3;
+    for (int j = 0; j < pieces_; ++j) {
+      for (int k = 1; k < kCoefficients; ++k) {
+        const int index = base + kCoefficients * j + k;
+        if (index == last_a3) continue;
+        const int column = static_cast<int>(free_index_.size());
+        free_index_.push_back(index);
+        entries.emplace_back(index, column, 1.0);
+        for (int later = j + 1; later < pieces_; ++later)
+          entries.emplace_back(base + kCoefficients * later, column, 1.0);
+        entries.emplace_back(last_a3, column, -1.0);
+      }
+    }
+  }
+  free_count_ = static_cast<int>(free_index_.size());
+  basis_.resize(parameter_count_, free_count_);
+  basis_.setFromTriplets(entries.begin(), entries.end());
+}
+
+Eigen::VectorXd ControlSchedule::freeParameters(const Eigen::VectorXd& theta) const {
+  DLOPLAN_ASSERT(theta.size() == parameter_count_, "θ does not fit the schedule");
+  if (!from_rest_) return theta;
+  Eigen::VectorXd phi(free_count_);
+  for (int i = 0; i < free_count_; ++i) phi(i) = theta(free_index_[static_cast<std::size_t>(i)]);
+  return phi;
+}
+
+Eigen::VectorXd ControlSchedule::fromRestPart(const Eigen::VectorXd& theta) const {
+  if (!from_rest_) return theta;
+  return basis_ * freeParameters(theta);
 }
 
 int ControlSchedule::offset(int step, int gripper, int channel, int piece) const {

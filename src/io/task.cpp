@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/atomic_file.hpp"
@@ -84,7 +85,9 @@ Eigen::Matrix2Xd toMassCount(const Eigen::Matrix2Xd& polyline, int n, const std:
   return polyline;
 }
 
-void readGrasps(ObjectReader& top, Task& task) {
+// Returns grasps.from_rest when the task gives it (its default follows limits.max_acceleration,
+// read later).
+std::optional<bool> readGrasps(ObjectReader& top, Task& task) {
   GraspSettings& g = task.grasps;
   g.points = defaultGraspPoints(task.num_masses);
   const json* value = top.find("grasps");
@@ -109,6 +112,8 @@ void readGrasps(ObjectReader& top, Task& task) {
   task.duration = grasps.positiveNumber("duration", task.duration);
   task.pieces = grasps.integer("pieces", task.pieces, 1, 64);
   task.settle = grasps.number("settle", task.settle, 0.0, kInf);
+  std::optional<bool> from_rest;
+  if (grasps.find("from_rest") != nullptr) from_rest = grasps.boolean("from_rest", false);
   if (const json* sequences = grasps.find("sequences")) {
     if (!sequences->is_array() || sequences->empty()) {
       throw InputError("grasps.sequences",
@@ -171,6 +176,7 @@ void readGrasps(ObjectReader& top, Task& task) {
     }
   }
   grasps.finish();
+  return from_rest;
 }
 
 Eigen::Vector2d readPoint(const json& value, const std::string& name) {
@@ -444,7 +450,7 @@ Task parseTask(std::string_view json_text) {
   warnLength("initial", initial_length);
   warnLength("target", arcLength(target_points));
 
-  readGrasps(top, task);
+  const std::optional<bool> from_rest = readGrasps(top, task);
   readModel(top, task);
   const bool abstracted = task.model.kind == ModelKind::kAbstracted;
   // The prior work ran its implicit integrator at Δt = 0.05 s (paper Sec. V-A).
@@ -530,6 +536,8 @@ Task parseTask(std::string_view json_text) {
   refine.finish();
   readLimits(top, task);
   top.finish();
+  // An acceleration limit needs grippers that start at rest and a twist without jumps.
+  task.from_rest = from_rest.value_or(task.limits.max_acceleration.has_value());
   keepExecutableSequences(task);
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.

@@ -49,7 +49,10 @@ MppiSolver::MppiSolver(const BatchRollout& rollout, MppiState state, MppiSummary
   std::string error;
   DLOPLAN_ASSERT(options_.isValid(&error), "invalid MPPI options");
   DLOPLAN_ASSERT(state_.mean.size() == rollout.parameterCount(), "θ does not fit the problem");
-  if (state_.iterations_done == 0) state_.best = state_.mean;
+  if (state_.iterations_done == 0) {
+    state_.mean = rollout.schedule().fromRestPart(state_.mean);
+    state_.best = state_.mean;
+  }
 }
 
 void MppiSolver::run(int iterations) {
@@ -60,7 +63,13 @@ void MppiSolver::run(int iterations) {
   MppiSummary& summary = summary_;
   const int params = rollout.parameterCount();
   const int samples = options.samples;
+  // From rest, the noise is B ε: ε over the free coefficients, so that every sample (and so
+  // the mean, their weighted average) stays in the subspace.
+  const ControlSchedule& schedule = rollout.schedule();
+  const int drawn = schedule.freeParameterCount();
   Eigen::MatrixXd noise(params, samples);
+  Eigen::MatrixXd free_noise(schedule.fromRest() ? drawn : 0, samples);
+  Eigen::MatrixXd& draws = schedule.fromRest() ? free_noise : noise;
   Eigen::MatrixXf candidates(params, samples);
   Eigen::VectorXd costs;
   Eigen::VectorXd weights(samples);
@@ -70,14 +79,15 @@ void MppiSolver::run(int iterations) {
     if (step > 0 && (stop = execution_.stop.check()) != StopReason::kNone) break;
     const int iteration = state.iterations_done++;
     const NormalStream stream(seed_, kMppiPurpose, stream_, static_cast<std::uint32_t>(iteration));
-    noise.col(0).setZero();  // the current mean is always among the samples
+    draws.col(0).setZero();  // the current mean is always among the samples
     for (int k = 1; k < samples; ++k) {
-      for (int p = 0; p < params; ++p) {
-        noise(p, k) =
-            options.sigma * stream.normal(static_cast<std::uint32_t>(k) * static_cast<std::uint32_t>(params) +
+      for (int p = 0; p < drawn; ++p) {
+        draws(p, k) =
+            options.sigma * stream.normal(static_cast<std::uint32_t>(k) * static_cast<std::uint32_t>(drawn) +
                                           static_cast<std::uint32_t>(p));
       }
     }
+    if (schedule.fromRest()) noise = schedule.basis() * free_noise;
     candidates = (noise.colwise() + state.mean).cast<float>();
     rollout.evaluate(candidates, costs, execution_.threads);
     summary.mass_steps += rollout.massStepsPerSample() * samples;

@@ -83,6 +83,7 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
   std::string error;
   DLOPLAN_ASSERT(options_.isValid(&error), "invalid Gauss-Newton options");
   const Stopwatch watch;
+  theta_ = problem_.schedule().fromRestPart(theta_);
   current_ = derivativesAt(theta_);
   summary_.initial_cost = summary_.final_cost = current_.cost;
   summary_.final_terms = current_.terms;
@@ -99,6 +100,14 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
 RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
   const Stopwatch watch;
   RobustDerivatives d = computeDerivatives(problem_, theta, execution_.threads);
+  // From rest, the solver works on φ (θ = B φ): the gradient Bᵀ g and the Hessian Bᵀ H B.
+  const ControlSchedule& schedule = problem_.schedule();
+  if (schedule.fromRest()) {
+    const Eigen::SparseMatrix<double>& basis = schedule.basis();
+    d.gradient = (basis.transpose() * d.gradient).eval();
+    const Eigen::MatrixXd hb = d.hessian * basis;
+    d.hessian = (basis.transpose() * hb).eval();
+  }
   summary_.derivative_seconds += watch.seconds();
   return d;
 }
@@ -174,7 +183,9 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
         continue;
       }
       const double predicted = -(current_.gradient.dot(step) + 0.5 * step.dot(current_.hessian * step));
-      const Eigen::VectorXd candidate = theta_ + step;
+      const Eigen::VectorXd candidate = problem_.schedule().fromRest()
+                                            ? Eigen::VectorXd(theta_ + problem_.schedule().basis() * step)
+                                            : Eigen::VectorXd(theta_ + step);
       const Stopwatch t_trial;
       const double cost = problem_.cost(candidate, nullptr, execution_.threads);
       summary_.trial_seconds += t_trial.seconds();

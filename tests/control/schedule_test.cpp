@@ -42,6 +42,64 @@ TEST(Schedule, OffsetsFollowThePlanFilesOrder) {
   EXPECT_EQ(schedule.parameterCount(), 72);
 }
 
+// The twist of gripper g, channel c in step k at local piece coordinate s of piece j, straight
+// from the coefficients (s = 1: the piece's end).
+double cubicAt(const ControlSchedule& schedule, const Eigen::VectorXd& theta, int k, int g, int c, int j,
+               double s) {
+  const double* a = theta.data() + schedule.offset(k, g, c, j);
+  return a[0] + s * (a[1] + s * (a[2] + s * a[3]));
+}
+
+TEST(Schedule, FromRestControlsStartAndEndEveryStepAtRestWithoutJumps) {
+  const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 12}}};
+  for (const int pieces : {1, 2, 3}) {
+    const ControlSchedule schedule(sequence, 0.3, pieces, 1e-3, 0.0, true);
+    ASSERT_TRUE(schedule.fromRest());
+    // 3 grippers × 3 channels, each 3H − 1 free coefficients.
+    ASSERT_EQ(schedule.freeParameterCount(), 9 * (3 * pieces - 1));
+    ASSERT_EQ(schedule.basis().rows(), schedule.parameterCount());
+    ASSERT_EQ(schedule.basis().cols(), schedule.freeParameterCount());
+    const Eigen::VectorXd phi = Eigen::VectorXd::Random(schedule.freeParameterCount());
+    const Eigen::VectorXd theta = schedule.basis() * phi;
+    for (int k = 0; k < 2; ++k) {
+      for (int g = 0; g < schedule.numGrippers(k); ++g) {
+        for (int c = 0; c < ControlSchedule::kChannels; ++c) {
+          EXPECT_EQ(cubicAt(schedule, theta, k, g, c, 0, 0.0), 0.0) << "at the grasp, pieces " << pieces;
+          EXPECT_NEAR(cubicAt(schedule, theta, k, g, c, pieces - 1, 1.0), 0.0, 1e-14) << "at the release";
+          for (int j = 1; j < pieces; ++j) {
+            EXPECT_NEAR(cubicAt(schedule, theta, k, g, c, j, 0.0),
+                        cubicAt(schedule, theta, k, g, c, j - 1, 1.0), 1e-14)
+                << "between pieces " << j - 1 << " and " << j;
+          }
+        }
+      }
+    }
+    // The commands agree: zero at each step's first time step.
+    std::array<GripperCommand, kMaxGrippers> out{};
+    ASSERT_EQ(schedule.commands(schedule.stepsPerGrasp(), theta, out), 2);
+    EXPECT_EQ(out[0].twist.norm(), 0.0);
+    EXPECT_EQ(out[1].twist.norm(), 0.0);
+    // φ is θ's free part, and the subspace is left alone by the projection.
+    EXPECT_EQ(schedule.freeParameters(theta), phi);
+    EXPECT_LT((schedule.fromRestPart(theta) - theta).norm(), 1e-14);
+    // Any θ projects into it, and projecting twice changes nothing.
+    const Eigen::VectorXd any = Eigen::VectorXd::Random(schedule.parameterCount());
+    const Eigen::VectorXd projected = schedule.fromRestPart(any);
+    EXPECT_EQ(schedule.fromRestPart(projected), projected);
+    EXPECT_EQ(cubicAt(schedule, projected, 1, 1, 2, 0, 0.0), 0.0);
+    EXPECT_EQ(schedule.freeParameters(projected), schedule.freeParameters(any));
+  }
+}
+
+TEST(Schedule, WithoutFromRestEveryCoefficientIsFree) {
+  const ControlSchedule schedule({GraspStep{{0}}}, 0.1, 2, 1e-3);
+  EXPECT_FALSE(schedule.fromRest());
+  EXPECT_EQ(schedule.freeParameterCount(), schedule.parameterCount());
+  EXPECT_EQ(schedule.basis().size(), 0);
+  const Eigen::VectorXd theta = Eigen::VectorXd::Random(schedule.parameterCount());
+  EXPECT_EQ(schedule.fromRestPart(theta), theta);
+}
+
 TEST(Schedule, EvaluatesTheCubicOfTheActivePiece) {
   const GraspSequence sequence = {GraspStep{{3, 9}}};
   const ControlSchedule schedule(sequence, 0.1, 2, 1e-3);

@@ -860,6 +860,23 @@ TEST(TaskLimits, NewFieldsAreValidatedAndNamed) {
   expectInputError(withLimits({{"rate_margin", 0.9}}), "limits.rate_margin", "");
 }
 
+// grasps.from_rest follows limits.max_acceleration unless the task says otherwise.
+TEST(TaskLimits, AnAccelerationLimitMakesEveryStepStartAndEndAtRest) {
+  json task = minimalTask();
+  EXPECT_FALSE(parseTask(task.dump()).from_rest);
+  task["limits"] = {{"max_acceleration", 3.0}};
+  const Task limited = parseTask(task.dump());
+  EXPECT_TRUE(limited.from_rest);
+  EXPECT_TRUE(limited.schedule(limited.sequences.front()).fromRest());
+  task["grasps"] = {{"from_rest", false}};
+  EXPECT_FALSE(parseTask(task.dump()).from_rest);
+  task["limits"] = json::object();
+  task["grasps"] = {{"from_rest", true}};
+  EXPECT_TRUE(parseTask(task.dump()).from_rest);
+  task["grasps"] = {{"from_rest", 1}};
+  expectInputError(task.dump(), "grasps.from_rest", "must be true or false");
+}
+
 TEST(TaskLimits, SequencesNoArmCanExecuteAreSkippedAndNoneLeftIsRefused) {
   json task = minimalTask();  // the rope lies along x from −0.19 to 0.19 m
   // One arm that reaches only the rope's left half: every sequence with a right-half point goes.

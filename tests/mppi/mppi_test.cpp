@@ -59,6 +59,23 @@ TEST(Mppi, MakesProgressAndReturnsTheBestControlItEvaluated) {
   EXPECT_EQ(summary.mass_steps, 12.0 * 32 * rollout.massStepsPerSample());
 }
 
+// From rest, the noise is B ε: the mean (a weighted average of samples) stays in the
+// subspace exactly, the best sample to the kernel's float precision.
+TEST(Mppi, FromRestTheSamplesAndTheMeanStayInTheSubspace) {
+  const RobustProblem problem = test::dragProblem({.systems = 3, .duration = 0.1, .from_rest = true});
+  const BatchRollout rollout(problem);
+  MppiSolver solver(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 7, 0);
+  solver.run(12);
+  const ControlSchedule& schedule = problem.schedule();
+  const Eigen::VectorXd& mean = solver.state().mean;
+  ASSERT_GT(mean.norm(), 0.0);
+  EXPECT_LT((schedule.fromRestPart(mean) - mean).norm(), 1e-12 * mean.norm());
+  const Eigen::VectorXd& best = solver.best();
+  ASSERT_GT(best.norm(), 0.0);
+  EXPECT_LT((schedule.fromRestPart(best) - best).norm(), 1e-6 * best.norm());
+  EXPECT_LT(solver.summary().final_cost, 0.9 * solver.summary().initial_cost);
+}
+
 TEST(Mppi, SameResultOnOneAndTwoThreadsAndTheSeedAndSequenceIndexChangeTheNoise) {
   const RobustProblem problem = makeProblem();
   const BatchRollout rollout(problem);

@@ -390,6 +390,31 @@ TEST(Planner, DivergedSamplesAreDiscardedCountedAndReported) {
       << summary.warnings.front();
 }
 
+// An acceleration limit needs grippers that start and end each step at rest with a continuous
+// twist. From rest (the default with max_acceleration) the plan meets the limit at every
+// simulation step and reaches the target; with jumps allowed, every move starts with a jump
+// that the limit's term penalizes, and the plan that keeps the limit barely moves.
+TEST(Planner, FromRestMeetsAnAccelerationLimitAndStillMoves) {
+  PlanningTask task = smallTask();
+  task.duration = 0.2;
+  task.limits.max_acceleration = 5.0;
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 30;
+  const auto acceleration = static_cast<std::size_t>(LimitKind::kAcceleration);
+  task.from_rest = true;
+  const PlannerSummary smooth = plan(task, options);
+  ASSERT_TRUE(smooth.hasResult());
+  EXPECT_EQ(smooth.limit_excess[acceleration], 0.0);
+  EXPECT_TRUE(smooth.limit_violations.empty());
+  const Eigen::VectorXd& theta = smooth.best().theta;
+  const ControlSchedule schedule = task.schedule(smooth.best().sequence);
+  EXPECT_LT((schedule.fromRestPart(theta) - theta).norm(), 1e-9 * theta.norm());
+  task.from_rest = false;
+  const PlannerSummary jumps = plan(task, options);
+  ASSERT_TRUE(jumps.hasResult());
+  EXPECT_LT(smooth.best().cost, 0.5 * jumps.best().cost);
+}
+
 TEST(Planner, ACleanPlanHasNoWarnings) {
   const PlannerSummary summary = plan(smallTask(), smallOptions());
   EXPECT_TRUE(summary.warnings.empty()) << testing::PrintToString(summary.warnings);

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <vector>
 
+#include "support/numdiff.hpp"
 #include "support/problems.hpp"
 
 namespace dloplan {
@@ -179,6 +181,39 @@ TEST(GaussNewton, SameResultOnOneAndTwoThreads) {
   (void)solveGaussNewton(problem, one, options, {}, {.threads = 1, .stop = {}});
   (void)solveGaussNewton(problem, two, options, {}, {.threads = 2, .stop = {}});
   EXPECT_EQ(one, two);
+}
+
+// From rest, Gauss–Newton works on φ (θ = B φ): Bᵀ g is the derivative of φ ↦ cost(B φ), and
+// every iterate stays in the subspace, also from a start outside it (which it projects).
+TEST(GaussNewton, FromRestMovesOnlyInsideTheSubspace) {
+  const RobustProblem problem =
+      test::dragProblem({.systems = 3, .perturbation_std = 0.1, .shift = 0.004, .from_rest = true});
+  const ControlSchedule& schedule = problem.schedule();
+  const Eigen::SparseMatrix<double>& basis = schedule.basis();
+  Eigen::VectorXd phi(schedule.freeParameterCount());
+  for (int i = 0; i < phi.size(); ++i) phi(i) = 0.03 * std::sin(1.7 * i + 0.3);
+  const RobustDerivatives d = computeDerivatives(problem, basis * phi);
+  ASSERT_FALSE(d.diverged);
+  const Eigen::MatrixXd numeric = test::centralJacobian(
+      [&](const Eigen::VectorXd& p) { return Eigen::VectorXd::Constant(1, problem.cost(basis * p)); }, phi,
+      1e-6);
+  EXPECT_LT(test::relativeError((basis.transpose() * d.gradient).transpose(), numeric), 1e-6);
+
+  Eigen::VectorXd theta(problem.parameterCount());
+  for (int i = 0; i < theta.size(); ++i) theta(i) = 0.02 * std::cos(0.9 * i);
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-6;
+  options.function_tolerance = 0.0;
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+  EXPECT_TRUE(summary.converged()) << summary.briefReport();
+  EXPECT_LT((schedule.fromRestPart(theta) - theta).norm(), 1e-12 * theta.norm());
+  EXPECT_NEAR(summary.final_cost, problem.cost(theta), 1e-12 * summary.final_cost);
+  EXPECT_LT(summary.final_cost, 0.5 * summary.initial_cost);
+  // The subspace is smaller: the free problem's optimum is no worse.
+  const RobustProblem free = test::dragProblem({.systems = 3, .perturbation_std = 0.1, .shift = 0.004});
+  Eigen::VectorXd theta_free = Eigen::VectorXd::Zero(free.parameterCount());
+  const GaussNewtonSummary free_summary = solveGaussNewton(free, theta_free, options);
+  EXPECT_LE(free_summary.final_cost, summary.final_cost * (1.0 + 1e-6));
 }
 
 TEST(GaussNewton, OptionsAreValidated) {

@@ -13,6 +13,7 @@ struct DragProblem {
   double perturbation_std = 0.2;
   double duration = 0.05;  // s per grasp step
   double shift = 0.01;     // m, sideways offset of the target
+  bool from_rest = false;  // each step from rest to rest (ControlSchedule)
 };
 
 inline RobustProblem dragProblem(const DragProblem& p) {
@@ -24,7 +25,7 @@ inline RobustProblem dragProblem(const DragProblem& p) {
   target.row(1).array() += p.shift;
   const auto ensemble = makeEnsemble(material, initial, EnsembleOptions{p.systems, p.perturbation_std, 2},
                                      EnsemblePurpose::kOptimization);
-  ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, p.duration, 2, 1e-3);
+  ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, p.duration, 2, 1e-3, 0.0, p.from_rest);
   return {ensemble, schedule, Objective(ObjectiveWeights{}, target, 1e-3), SymplecticEuler(1e-3)};
 }
 

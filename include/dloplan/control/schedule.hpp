@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 #include <array>
 #include <vector>
 
@@ -23,6 +24,13 @@ using GraspSequence = std::vector<GraspStep>;
 //
 // The schedule also maps time steps to grasp steps: step k runs for `duration`, the next
 // starts at once, and an optional settle time with no grasp ends the trajectory.
+//
+// From rest (`from_rest`): every gripper starts and ends each grasp step at rest, and its twist
+// is continuous from piece to piece, so that the grippers' accelerations are finite
+// (docs/limits.md). Such controls are a subspace, θ = B φ: φ holds each cubic's a1..a3 but the
+// last piece's a3 (3H − 1 numbers per gripper and channel), and B sets every a0 to the previous
+// piece's end (0 for the first) and the last a3 so that the step ends at 0. The solvers move θ
+// only inside it: MPPI draws its noise as B ε, Gauss–Newton solves for φ.
 class ControlSchedule {
  public:
   static constexpr int kChannels = 3;
@@ -30,7 +38,8 @@ class ControlSchedule {
 
   // Throws InputError when duration or settle is not a whole number of time steps, or
   // pieces < 1.
-  ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt, double settle = 0.0);
+  ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt, double settle = 0.0,
+                  bool from_rest = false);
 
   [[nodiscard]] const GraspSequence& sequence() const { return sequence_; }
   [[nodiscard]] int numSteps() const { return static_cast<int>(sequence_.size()); }
@@ -41,6 +50,7 @@ class ControlSchedule {
   [[nodiscard]] double duration() const { return duration_; }
   [[nodiscard]] double settle() const { return settle_; }
   [[nodiscard]] double dt() const { return dt_; }
+  [[nodiscard]] bool fromRest() const { return from_rest_; }
   [[nodiscard]] int stepsPerGrasp() const { return steps_per_grasp_; }
   [[nodiscard]] int numTimeSteps() const { return numSteps() * steps_per_grasp_ + settle_steps_; }
   [[nodiscard]] double finalTime() const { return numTimeSteps() * dt_; }
@@ -48,6 +58,16 @@ class ControlSchedule {
   // Size of θ and the index of a0 of one cubic.
   [[nodiscard]] int parameterCount() const { return parameter_count_; }
   [[nodiscard]] int offset(int step, int gripper, int channel, int piece) const;
+
+  // From rest: the size of φ and B (parameterCount() × freeParameterCount()). Without it, φ is θ
+  // and B is empty.
+  [[nodiscard]] int freeParameterCount() const { return from_rest_ ? free_count_ : parameter_count_; }
+  [[nodiscard]] const Eigen::SparseMatrix<double>& basis() const { return basis_; }
+  // θ moved into the subspace: its free coefficients kept, the others set from them (θ itself
+  // when not from rest, or when it is in the subspace already).
+  [[nodiscard]] Eigen::VectorXd fromRestPart(const Eigen::VectorXd& theta) const;
+  // φ of a θ of the subspace (its free coefficients).
+  [[nodiscard]] Eigen::VectorXd freeParameters(const Eigen::VectorXd& theta) const;
 
   // Where time step t (0 <= t < numTimeSteps()) falls: grasp step (−1 while settling),
   // piece, and s ∈ [0, 1) inside the piece.
@@ -71,6 +91,8 @@ class ControlSchedule {
   }
 
  private:
+  void buildBasis();
+
   GraspSequence sequence_;
   std::vector<int> step_offsets_;  // θ offset of each step's first gripper
   double duration_;
@@ -80,6 +102,10 @@ class ControlSchedule {
   int steps_per_grasp_ = 0;
   int settle_steps_ = 0;
   int parameter_count_ = 0;
+  bool from_rest_ = false;
+  int free_count_ = 0;
+  std::vector<int> free_index_;  // from rest: θ index of φ_i
+  Eigen::SparseMatrix<double> basis_;
 };
 
 // Longest trajectory, in time steps (about 28 hours at Δt = 1 ms).

@@ -34,6 +34,7 @@ class BatchRollout {
 
   [[nodiscard]] int parameterCount() const { return parameters_; }
   [[nodiscard]] int numSystems() const { return systems_; }
+  [[nodiscard]] const ControlSchedule& schedule() const { return schedule_; }
 
   // costs(k) = mean over the systems of the robust cost of control thetas.col(k), +inf when
   // any of its rollouts diverges. Independent of `threads`.

@@ -36,6 +36,8 @@ struct PlanningTask {
   double duration = 1.0;
   int pieces = 2;
   double settle = 0.0;
+  // Every grasp step from rest to rest with a continuous twist (ControlSchedule, docs/limits.md).
+  bool from_rest = false;
   double dt = 1e-3;
   EnsembleOptions ensemble;  // the coarse search's systems
   // Systems of the refinement: the coarse search's first, then more of the same draws
@@ -54,7 +56,7 @@ struct PlanningTask {
   RobotLimits limits;
 
   [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
-    return {sequence, duration, pieces, dt, settle};
+    return {sequence, duration, pieces, dt, settle, from_rest};
   }
   [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
   [[nodiscard]] NominalRope rope() const { return {nominal, rest, velocity}; }
