@@ -459,21 +459,48 @@ void LimitTerms::rateResiduals(int t, const Eigen::VectorXd& theta, std::vector<
 
 template <class Theta>
 bool LimitTerms::pieceIsClear(int k, int g, int piece, const Theta& theta) const {
-  // Without an acceleration limit each time step's terms depend on its twist alone, and on a
-  // piece (s in [0, 1]) each channel's cubic is at most the sum of its coefficients' sizes.
-  if (limits_.max_acceleration) return false;
+  // On a piece (s in [0, 1]) each channel's cubic is at most the sum of its coefficients' sizes,
+  // and its derivative at most |a1| + 2|a2| + 3|a3|.
+  const auto coefficient = [&](int c, int j, int power) {
+    return static_cast<double>(theta[schedule_->offset(k, g, c, j) + power]);
+  };
   std::array<double, ControlSchedule::kChannels> bound{};
   for (int c = 0; c < ControlSchedule::kChannels; ++c) {
-    const int a0 = schedule_->offset(k, g, c, piece);
     for (int j = 0; j < ControlSchedule::kCoefficients; ++j)
-      bound[static_cast<std::size_t>(c)] += std::abs(static_cast<double>(theta[a0 + j]));
+      bound[static_cast<std::size_t>(c)] += std::abs(coefficient(c, piece, j));
   }
   // Room far above the rounding of the twist's evaluation.
   constexpr double kRoom = 1.0 - 1e-9;
   const double keep = kRoom * (1.0 - limits_.rate_margin);
   if (limits_.max_speed && bound[0] * bound[0] + bound[1] * bound[1] > std::pow(keep * *limits_.max_speed, 2))
     return false;
-  return !limits_.max_angular_speed || bound[2] <= keep * *limits_.max_angular_speed;
+  if (limits_.max_angular_speed && bound[2] > keep * *limits_.max_angular_speed) return false;
+  if (!limits_.max_acceleration) return true;
+  // The acceleration between two time steps of the piece is at most the largest |du/ds| times
+  // H / duration; its first time step also compares with the previous piece's last (or with rest
+  // at the grasp: the jump between them, 0 from rest), its last, for the release, with rest.
+  const int pieces = schedule_->pieces();
+  const double per_s = pieces / schedule_->duration();
+  const auto slope = [&](int c, int j) {
+    return std::abs(coefficient(c, j, 1)) + 2.0 * std::abs(coefficient(c, j, 2)) +
+           3.0 * std::abs(coefficient(c, j, 3));
+  };
+  const auto end = [&](int c, int j) {
+    double sum = 0.0;
+    for (int p = 0; p < ControlSchedule::kCoefficients; ++p) sum += coefficient(c, j, p);
+    return sum;
+  };
+  double acceleration2 = 0.0;
+  for (int c = 0; c < 2; ++c) {
+    double steepest = slope(c, piece);
+    double jumps =
+        piece == 0 ? std::abs(coefficient(c, 0, 0)) : std::abs(coefficient(c, piece, 0) - end(c, piece - 1));
+    if (piece > 0) steepest = std::max(steepest, slope(c, piece - 1));
+    if (piece + 1 == pieces) jumps += std::abs(end(c, piece));
+    const double a = steepest * per_s + jumps / dt_;
+    acceleration2 += a * a;
+  }
+  return acceleration2 <= std::pow(keep * *limits_.max_acceleration, 2);
 }
 
 template <class Theta>
@@ -495,6 +522,11 @@ double LimitTerms::rateCostOf(const Theta& theta) const {
         for (int g = 0; g < grippers && clear; ++g) clear = pieceIsClear(k, g, piece, theta);
         if (clear) {  // no time step of this piece adds anything: on to the next piece
           while (i + 1 < per_step && phases_[static_cast<std::size_t>(i + 1)].first == piece) ++i;
+          if (limits_.max_acceleration) {  // the next piece's first acceleration starts here
+            for (int g = 0; g < grippers; ++g)
+              previous[static_cast<std::size_t>(g)] =
+                  twistAt(k, g, piece, phases_[static_cast<std::size_t>(i)].second, theta);
+          }
           continue;
         }
       }

@@ -234,39 +234,45 @@ TEST(LimitTerms, RateDerivativesMatchFiniteDifferences) {
   EXPECT_EQ(terms.rateCost(slow), 0.0);
 }
 
-// Without an acceleration limit, rateCost skips the pieces whose coefficients bound the twist
-// inside the limits; it must still equal the sum over every time step's residuals.
+// rateCost skips the pieces whose coefficients bound the twist (and, with an acceleration
+// limit, its rate of change, the jumps into the piece and the release) inside the limits; it
+// must still equal the sum over every time step's residuals. With an acceleration limit the
+// controls are drawn from rest (where most pieces are clear) and with jumps.
 TEST(LimitTerms, RateCostSkipsOnlyPiecesThatCannotBreakALimit) {
-  RobotLimits limits;
-  limits.max_speed = 0.05;
-  limits.max_angular_speed = 0.3;
-  const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{3, 9}}}, 0.03, 3, kDt);
-  const LimitTerms terms(limits, schedule, {});
-  std::mt19937 rng(11);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  std::uniform_real_distribution<double> scale(0.0, 0.06);
-  int with_residuals = 0;
-  for (int trial = 0; trial < 200; ++trial) {
-    // Pieces of every size: far inside the limits, near them and beyond.
-    Eigen::VectorXd theta(schedule.parameterCount());
-    for (Eigen::Index i = 0; i < theta.size(); i += ControlSchedule::kCoefficients) {
-      const double size = (trial % 2 == 0 ? 0.25 : 1.0) * scale(rng);
-      for (int j = 0; j < ControlSchedule::kCoefficients; ++j) theta(i + j) = size * normal(rng);
+  for (const bool acceleration : {false, true}) {
+    RobotLimits limits;
+    limits.max_speed = 0.05;
+    limits.max_angular_speed = 0.3;
+    if (acceleration) limits.max_acceleration = 12.0;
+    const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{3, 9}}}, 0.03, 3, kDt, 0.0, acceleration);
+    const LimitTerms terms(limits, schedule, {});
+    std::mt19937 rng(11);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    std::uniform_real_distribution<double> scale(0.0, 0.06);
+    int with_residuals = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+      // Pieces of every size: far inside the limits, near them and beyond.
+      Eigen::VectorXd theta(schedule.parameterCount());
+      for (Eigen::Index i = 0; i < theta.size(); i += ControlSchedule::kCoefficients) {
+        const double size = (trial % 2 == 0 ? 0.25 : 1.0) * scale(rng);
+        for (int j = 0; j < ControlSchedule::kCoefficients; ++j) theta(i + j) = size * normal(rng);
+      }
+      if (acceleration && trial % 4 < 2) theta = schedule.fromRestPart(theta);
+      double every_step = 0.0;
+      std::vector<LimitTerms::RateResidual> residuals;
+      for (int t = 0; t < schedule.numTimeSteps(); ++t) {
+        terms.rateResiduals(t, theta, residuals);
+        for (const auto& r : residuals) every_step += r.r * r.r;
+      }
+      with_residuals += every_step > 0.0 ? 1 : 0;
+      EXPECT_NEAR(terms.rateCost(theta), every_step, 1e-14 * every_step) << trial;
+      const Eigen::VectorXf theta_f = theta.cast<float>();
+      EXPECT_NEAR(terms.rateCost(theta_f.data()), terms.rateCost(theta_f.cast<double>().eval()),
+                  1e-14 * every_step);
     }
-    double every_step = 0.0;
-    std::vector<LimitTerms::RateResidual> residuals;
-    for (int t = 0; t < schedule.numTimeSteps(); ++t) {
-      terms.rateResiduals(t, theta, residuals);
-      for (const auto& r : residuals) every_step += r.r * r.r;
-    }
-    with_residuals += every_step > 0.0 ? 1 : 0;
-    EXPECT_NEAR(terms.rateCost(theta), every_step, 1e-14 * every_step) << trial;
-    const Eigen::VectorXf theta_f = theta.cast<float>();
-    EXPECT_NEAR(terms.rateCost(theta_f.data()), terms.rateCost(theta_f.cast<double>().eval()),
-                1e-14 * every_step);
+    EXPECT_GT(with_residuals, 50) << "acceleration " << acceleration;
+    EXPECT_LT(with_residuals, 200) << "acceleration " << acceleration;
   }
-  EXPECT_GT(with_residuals, 50);
-  EXPECT_LT(with_residuals, 200);
 }
 
 // A short problem of the bundled S task with every limit kind active.

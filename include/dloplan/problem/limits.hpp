@@ -183,7 +183,8 @@ class LimitTerms {
   template <class Theta>
   double rateCostOf(const Theta& theta) const;
   // Whether no time step of piece `piece` of gripper g in grasp step k can have a rate
-  // residual under θ (conservative: false when unsure).
+  // residual under θ (conservative: false when unsure), from bounds of the piece's cubics, their
+  // slopes and the jumps into and out of the piece.
   template <class Theta>
   [[nodiscard]] bool pieceIsClear(int k, int g, int piece, const Theta& theta) const;
   template <class Theta, class Visit>
