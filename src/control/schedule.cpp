@@ -1,6 +1,8 @@
 #include "dloplan/control/schedule.hpp"
 
 #include <fmt/format.h>
+
+#include <Eigen/SparseCholesky>
 #include <cmath>
 
 #include "dloplan/common/error.hpp"
@@ -93,7 +95,27 @@ Eigen::VectorXd ControlSchedule::freeParameters(const Eigen::VectorXd& theta) co
 
 Eigen::VectorXd ControlSchedule::fromRestPart(const Eigen::VectorXd& theta) const {
   if (!from_rest_) return theta;
-  return basis_ * freeParameters(theta);
+  // In the subspace to float precision (MPPI's best sample): its free coefficients define it.
+  Eigen::VectorXd kept = basis_ * freeParameters(theta);
+  if ((kept - theta).norm() <= 1e-6 * theta.norm()) return kept;
+  // Otherwise (a warm start with jumps) the twist nearest in L2 over every piece, so that a
+  // motion is not lost with its a0: φ = (Bᵀ G B)⁻¹ Bᵀ G θ, G the Gram matrix of 1, s, s², s³
+  // on [0, 1], one block per piece.
+  std::vector<Eigen::Triplet<double>> gram;
+  gram.reserve(static_cast<std::size_t>(parameter_count_) * kCoefficients);
+  for (int piece = 0; piece < parameter_count_ / kCoefficients; ++piece) {
+    for (int i = 0; i < kCoefficients; ++i) {
+      for (int j = 0; j < kCoefficients; ++j)
+        gram.emplace_back(piece * kCoefficients + i, piece * kCoefficients + j, 1.0 / (i + j + 1));
+    }
+  }
+  Eigen::SparseMatrix<double> g(parameter_count_, parameter_count_);
+  g.setFromTriplets(gram.begin(), gram.end());
+  const Eigen::SparseMatrix<double> normal = basis_.transpose() * g * basis_;
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  DLOPLAN_ASSERT(solver.info() == Eigen::Success, "the subspace's normal equations are singular");
+  const Eigen::VectorXd rhs = basis_.transpose() * (g * theta);
+  return basis_ * solver.solve(rhs);
 }
 
 int ControlSchedule::offset(int step, int gripper, int channel, int piece) const {

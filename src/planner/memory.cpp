@@ -99,7 +99,10 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   if (coarse) {
     // The noise (double) and the candidates (float) of one iteration; the batched rollout's
     // systems and, per thread, its block of lanes (batch_buffers.hpp).
-    e.parts.push_back({"MPPI samples", "mppi.samples", params * samples * kSampleBytes});
+    // From rest, also the noise over the free coefficients, (3H − 1) of every 4H.
+    const double free_share = task.from_rest ? (3.0 * task.pieces - 1.0) / (4.0 * task.pieces) : 0.0;
+    e.parts.push_back(
+        {"MPPI samples", "mppi.samples", params * samples * (kSampleBytes + free_share * sizeof(double))});
     const detail::BlockLayout block(masses, static_cast<int>(params), task.limits.any() ? grasp_steps : 0);
     e.parts.push_back(
         {"batched rollouts", "robust.systems",

@@ -85,9 +85,45 @@ TEST(Schedule, FromRestControlsStartAndEndEveryStepAtRestWithoutJumps) {
     // Any θ projects into it, and projecting twice changes nothing.
     const Eigen::VectorXd any = Eigen::VectorXd::Random(schedule.parameterCount());
     const Eigen::VectorXd projected = schedule.fromRestPart(any);
-    EXPECT_EQ(schedule.fromRestPart(projected), projected);
+    EXPECT_LT((schedule.fromRestPart(projected) - projected).norm(), 1e-12 * projected.norm());
     EXPECT_EQ(cubicAt(schedule, projected, 1, 1, 2, 0, 0.0), 0.0);
-    EXPECT_EQ(schedule.freeParameters(projected), schedule.freeParameters(any));
+    EXPECT_NEAR(cubicAt(schedule, projected, 1, 1, 2, pieces - 1, 1.0), 0.0, 1e-12);
+  }
+}
+
+// ∫ over every piece of the squared twist of θ (the L2 norm the projection minimizes).
+double twistSquaredIntegral(const Eigen::VectorXd& theta) {
+  double sum = 0.0;
+  for (Eigen::Index p = 0; p < theta.size(); p += ControlSchedule::kCoefficients) {
+    for (int i = 0; i < ControlSchedule::kCoefficients; ++i) {
+      for (int j = 0; j < ControlSchedule::kCoefficients; ++j)
+        sum += theta(p + i) * theta(p + j) / (i + j + 1);
+    }
+  }
+  return sum;
+}
+
+// A warm start with jumps (a plan made without from rest) becomes the subspace's twist nearest
+// to it: a constant twist keeps most of its motion, and no other control of the subspace is
+// nearer.
+TEST(Schedule, FromRestProjectionIsTheNearestTwist) {
+  const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, 0.3, 2, 1e-3, 0.0, true);
+  Eigen::VectorXd constant = Eigen::VectorXd::Zero(schedule.parameterCount());
+  for (Eigen::Index p = 0; p < constant.size(); p += ControlSchedule::kCoefficients) constant(p) = 0.1;
+  const Eigen::VectorXd projected = schedule.fromRestPart(constant);
+  const double distance = twistSquaredIntegral(projected - constant);
+  EXPECT_LT(distance, 0.5 * twistSquaredIntegral(constant)) << "more than half of the motion kept";
+  // The step's mean twist survives: ∫ u ds over the step is close to the constant's.
+  double mean = 0.0;
+  for (int j = 0; j < 2; ++j) {
+    const double* a = projected.data() + schedule.offset(0, 0, 0, j);
+    mean += 0.5 * (a[0] + a[1] / 2 + a[2] / 3 + a[3] / 4);
+  }
+  EXPECT_GT(mean, 0.07);
+  const Eigen::VectorXd phi = schedule.freeParameters(projected);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::VectorXd other = schedule.basis() * (phi + 0.01 * Eigen::VectorXd::Random(phi.size()));
+    EXPECT_GE(twistSquaredIntegral(other - constant), distance) << trial;
   }
 }
 

@@ -63,8 +63,9 @@ class ControlSchedule {
   // and B is empty.
   [[nodiscard]] int freeParameterCount() const { return from_rest_ ? free_count_ : parameter_count_; }
   [[nodiscard]] const Eigen::SparseMatrix<double>& basis() const { return basis_; }
-  // θ moved into the subspace: its free coefficients kept, the others set from them (θ itself
-  // when not from rest, or when it is in the subspace already).
+  // θ moved into the subspace (θ itself when not from rest): a θ in it to float precision
+  // keeps its free coefficients, any other becomes the subspace's twist nearest to its own in
+  // L2 over every piece.
   [[nodiscard]] Eigen::VectorXd fromRestPart(const Eigen::VectorXd& theta) const;
   // φ of a θ of the subspace (its free coefficients).
   [[nodiscard]] Eigen::VectorXd freeParameters(const Eigen::VectorXd& theta) const;
