@@ -80,16 +80,15 @@ void ControlSchedule::buildBasis() {
       }
     }
   }
-  free_count_ = static_cast<int>(free_index_.size());
-  basis_.resize(parameter_count_, free_count_);
+  basis_.resize(parameter_count_, freeParameterCount());
   basis_.setFromTriplets(entries.begin(), entries.end());
 }
 
 Eigen::VectorXd ControlSchedule::freeParameters(const Eigen::VectorXd& theta) const {
   DLOPLAN_ASSERT(theta.size() == parameter_count_, "θ does not fit the schedule");
   if (!from_rest_) return theta;
-  Eigen::VectorXd phi(free_count_);
-  for (int i = 0; i < free_count_; ++i) phi(i) = theta(free_index_[static_cast<std::size_t>(i)]);
+  Eigen::VectorXd phi(freeParameterCount());
+  for (Eigen::Index i = 0; i < phi.size(); ++i) phi(i) = theta(free_index_[static_cast<std::size_t>(i)]);
   return phi;
 }
 

@@ -61,7 +61,9 @@ class ControlSchedule {
 
   // From rest: the size of φ and B (parameterCount() × freeParameterCount()). Without it, φ is θ
   // and B is empty.
-  [[nodiscard]] int freeParameterCount() const { return from_rest_ ? free_count_ : parameter_count_; }
+  [[nodiscard]] int freeParameterCount() const {
+    return from_rest_ ? static_cast<int>(free_index_.size()) : parameter_count_;
+  }
   [[nodiscard]] const Eigen::SparseMatrix<double>& basis() const { return basis_; }
   // θ moved into the subspace (θ itself when not from rest): a θ in it to float precision
   // keeps its free coefficients, any other becomes the subspace's twist nearest to its own in
@@ -104,7 +106,6 @@ class ControlSchedule {
   int settle_steps_ = 0;
   int parameter_count_ = 0;
   bool from_rest_ = false;
-  int free_count_ = 0;
   std::vector<int> free_index_;  // from rest: θ index of φ_i
   Eigen::SparseMatrix<double> basis_;
 };
