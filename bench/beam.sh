@@ -9,6 +9,9 @@
 #   defaults: "1", "s_shape pretzel", 4, 10, "exhaustive beam"
 #   MODES may also hold beam43: the beam search over the default 4 × 3 space (a control that
 #   separates the larger space from the pruning).
+# The numbers in docs/ were measured before MPPI's early iterations on fewer systems became the
+# default: the tasks here set mppi.early_fraction to EARLY_FRACTION (default 0, every iteration
+# on every system, as then; EARLY_FRACTION=0.9 runs today's default).
 # KEEP=DIR keeps every task, plan and evaluation there (the exhaustive plans are written with
 # --reproducible, so they can be compared byte for byte with another build's).
 set -euo pipefail
@@ -20,6 +23,7 @@ tasks="${2:-s_shape pretzel}"
 width="${3:-4}"
 prefix_iterations="${4:-10}"
 modes="${5:-exhaustive beam}"
+early="${EARLY_FRACTION:-0}"
 work="${KEEP:-$(mktemp -d)}"
 mkdir -p "$work"
 [[ -n "${KEEP:-}" ]] || trap 'rm -rf "$work"' EXIT
@@ -38,7 +42,7 @@ for task in $tasks; do
     for mode in $modes; do
       name="$task.$seed.$mode"
       case "$mode" in
-        exhaustive) cp "$root/examples/$task.json" "$work/$name.task.json" ;;
+        exhaustive) jq '.' "$root/examples/$task.json" >"$work/$name.task.json" ;;
         beam) jq --argjson w "$width" --argjson i "$prefix_iterations" \
           '.grasps.points = [0, 3, 6, 9, 12, 15, 18] | .grasps.sequence_length = 4 |
            .grasps.search = "beam" | .grasps.beam_width = $w | .grasps.beam_iterations = $i' \
@@ -48,6 +52,8 @@ for task in $tasks; do
           "$root/examples/$task.json" >"$work/$name.task.json" ;;
         *) echo "unknown mode $mode" >&2; exit 2 ;;
       esac
+      jq --argjson e "$early" '.mppi.early_fraction = $e' "$work/$name.task.json" >"$work/$name.tmp" &&
+        mv "$work/$name.tmp" "$work/$name.task.json"
       /usr/bin/time -f "%e %U %S" -o "$work/$name.time" \
         "$dloplan" plan "$work/$name.task.json" --seed "$seed" --quiet --reproducible -o "$work/$name.plan.json"
       "$dloplan" evaluate "$work/$name.task.json" --plan "$work/$name.plan.json" --quiet -o "$work/$name.eval.json"

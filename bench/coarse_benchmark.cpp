@@ -1,8 +1,9 @@
 // The coarse search at the paper's settings (64 sequences × 30 iterations × 128 samples × 8
 // systems × 3000 steps × 20 masses): mass-steps per second of the float32 rollout kernel on
 // 1 and 2 threads, the fraction of this machine's float32 FMA peak (measured in the same run),
-// the speed-up over the double-precision reference step, and the whole coarse search,
-// exhaustive and with successive halving.
+// the speed-up over the double-precision reference step; then the whole coarse search
+// (exhaustive on every system, with the task's settings, and with successive halving), and the
+// whole plan with the task's settings against the exhaustive workload's time at that peak.
 // Usage: dloplan_bench_coarse [TASK.json] [--quick] [--threads N]
 
 #include <fmt/format.h>
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "bench_support.hpp"
 #include "common/threads.hpp"
@@ -152,23 +154,50 @@ int main(int argc, char** argv) {
   }
   if (quick) return 0;
 
-  for (const double keep : {1.0, 0.5, 0.25}) {
+  // The coarse search alone: exhaustive on the whole ensemble every iteration (the paper's),
+  // the task's own settings (by default with fewer systems in the early iterations), and
+  // successive halving.
+  struct Variant {
+    std::string name;
+    double early_fraction;
+    double keep;
+  };
+  const std::vector<Variant> variants{
+      {"exhaustive, every iteration on all systems", 0.0, 1.0},
+      {fmt::format("the task's (early_fraction {:g} on {} systems, keep {:g})", task.mppi.early_fraction,
+                   task.mppi.early_systems, task.mppi.prune_keep),
+       task.mppi.early_fraction, task.mppi.prune_keep},
+      {"successive halving (keep 0.25 per round)", 0.0, 0.25}};
+  double exhaustive_mass_steps = 0.0;
+  for (const Variant& v : variants) {
     dloplan::PlannerOptions options;
     options.mppi = task.mppi;
-    options.mppi.prune_keep = keep;
+    options.mppi.early_fraction = v.early_fraction;
+    options.mppi.prune_keep = v.keep;
     options.refine = task.refine;
     options.refine.max_iterations = 0;  // the coarse search alone
     options.execution.threads = threads;
     const dloplan::PlannerSummary summary = dloplan::plan(planning, options);
+    if (exhaustive_mass_steps == 0.0) exhaustive_mass_steps = summary.rollout_mass_steps;
     const auto& best = summary.best();
     std::string seq;
     for (const auto& step : best.sequence) seq += fmt::format("[{}]", fmt::join(step.points, ", "));
     fmt::print("coarse search, {}: {:.1f} s, {:.3g} mass-steps ({:.3g}/s); chose {} with MPPI cost {:.5g}\n",
-               keep < 1.0 ? fmt::format("successive halving (keep {:g} per round, {} rounds)", keep,
-                                        options.mppi.prune_rounds)
-                          : std::string("exhaustive"),
-               summary.coarse_seconds, summary.rollout_mass_steps,
+               v.name, summary.coarse_seconds, summary.rollout_mass_steps,
                summary.rollout_mass_steps / summary.coarse_seconds, seq, best.mppi.final_cost);
   }
+
+  // The whole plan with the task's settings (coarse search, screening, refinement), against
+  // the time the exhaustive search's rollouts would take at the peak measured above.
+  const dloplan::PlannerSummary summary = dloplan::plan(planning, task.plannerOptions(threads));
+  const double at_peak = exhaustive_mass_steps * flops / (peak2 * 1e9);
+  std::string seq;
+  for (const auto& step : summary.best().sequence) seq += fmt::format("[{}]", fmt::join(step.points, ", "));
+  fmt::print(
+      "whole plan, the task's settings: {:.1f} s (coarse {:.1f} s, refine {:.1f} s), cost {:.4g}, chose {}; "
+      "the exhaustive workload ({:.3g} mass-steps x {:.0f} flops) at the {:.0f} GFLOP/s peak takes {:.1f} s: "
+      "{:.2f}x that\n",
+      summary.total_seconds, summary.coarse_seconds, summary.refine_seconds, summary.best().cost, seq,
+      exhaustive_mass_steps, flops, peak2, at_peak, summary.total_seconds / at_peak);
   return 0;
 }

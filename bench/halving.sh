@@ -4,6 +4,9 @@
 # exhaustive search (mppi.prune_keep 1) and with halving (prune_keep KEEP, 3 rounds), and each
 # plan applied to 32 new perturbed systems. What matters is the refined plan, not MPPI's cost.
 # Usage: bench/halving.sh [KEEP] [SEEDS] [TASKS]   (defaults: 0.25, "1 2", "line curve s_shape pretzel")
+# The numbers in docs/ were measured before MPPI's early iterations on fewer systems became the
+# default: the tasks here set mppi.early_fraction to EARLY_FRACTION (default 0, every iteration
+# on every system, as then; EARLY_FRACTION=0.9 runs today's default).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if [[ -z "${DLOPLAN:-}" ]]; then "$root/scripts/build.sh" >/dev/null; fi
@@ -11,6 +14,7 @@ dloplan="${DLOPLAN:-$root/build/dloplan}"  # DLOPLAN=path runs another build
 keep="${1:-0.25}"
 seeds="${2:-1 2}"
 tasks="${3:-line curve s_shape pretzel}"
+early="${EARLY_FRACTION:-0}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
@@ -22,7 +26,8 @@ for task in $tasks; do
     for mode in exhaustive halving; do
       prune=1
       [[ $mode == halving ]] && prune="$keep"
-      jq --argjson k "$prune" '.mppi.prune_keep = $k' "$root/examples/$task.json" >"$work/task.json"
+      jq --argjson k "$prune" --argjson e "$early" '.mppi.prune_keep = $k | .mppi.early_fraction = $e' \
+        "$root/examples/$task.json" >"$work/task.json"
       "$dloplan" plan "$work/task.json" --seed "$seed" --quiet -o "$work/plan.json"
       "$dloplan" evaluate "$work/task.json" --plan "$work/plan.json" --quiet -o "$work/eval.json"
       jq -r --arg task "$task" --arg seed "$seed" --arg mode "$mode" --slurpfile e "$work/eval.json" \

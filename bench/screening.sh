@@ -4,12 +4,16 @@
 # on the lowest MPPI cost) and with the default screening, and each plan applied to 32 new
 # perturbed systems. The coarse search is the same in both; only the choice differs.
 # Usage: bench/screening.sh [SEEDS] [TASKS]   (defaults: "1 2 3", "s_shape pretzel")
+# The numbers in docs/ were measured before MPPI's early iterations on fewer systems became the
+# default: the tasks here set mppi.early_fraction to EARLY_FRACTION (default 0, every iteration
+# on every system, as then; EARLY_FRACTION=0.9 runs today's default).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if [[ -z "${DLOPLAN:-}" ]]; then "$root/scripts/build.sh" >/dev/null; fi
 dloplan="${DLOPLAN:-$root/build/dloplan}"  # DLOPLAN=path runs another build
 seeds="${1:-1 2 3}"
 tasks="${2:-s_shape pretzel}"
+early="${EARLY_FRACTION:-0}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
@@ -20,9 +24,10 @@ for task in $tasks; do
   for seed in $seeds; do
     for mode in lowest_mppi screened; do
       if [[ $mode == lowest_mppi ]]; then
-        jq '.refine.candidates = 1' "$root/examples/$task.json" >"$work/task.json"
+        jq --argjson e "$early" '.refine.candidates = 1 | .mppi.early_fraction = $e' \
+          "$root/examples/$task.json" >"$work/task.json"
       else
-        cp "$root/examples/$task.json" "$work/task.json"
+        jq --argjson e "$early" '.mppi.early_fraction = $e' "$root/examples/$task.json" >"$work/task.json"
       fi
       "$dloplan" plan "$work/task.json" --seed "$seed" --quiet -o "$work/plan.json"
       "$dloplan" evaluate "$work/task.json" --plan "$work/plan.json" --quiet -o "$work/eval.json"

@@ -41,15 +41,20 @@ json sequenceJson(const GraspSequence& sequence) {
 }
 
 json mppiJson(const MppiSummary& s) {
-  return {{"initial_cost", s.initial_cost},
-          {"final_cost", s.final_cost},
-          {"seconds", s.seconds},
-          {"mass_steps", s.mass_steps},
-          {"best_cost", s.best_cost},
-          {"mean_cost", s.mean_cost},
-          {"effective_samples", s.effective_samples},
-          {"samples", s.samples},
-          {"diverged", s.diverged}};
+  json out = {{"initial_cost", s.initial_cost},
+              {"final_cost", s.final_cost},
+              {"seconds", s.seconds},
+              {"mass_steps", s.mass_steps},
+              {"best_cost", s.best_cost},
+              {"mean_cost", s.mean_cost},
+              {"effective_samples", s.effective_samples},
+              {"samples", s.samples},
+              {"diverged", s.diverged}};
+  if (s.early_iterations > 0) {
+    out["early_iterations"] = s.early_iterations;
+    out["early_systems"] = s.early_systems;
+  }
+  return out;
 }
 
 json refineJson(const GaussNewtonSummary& s) {
@@ -245,6 +250,8 @@ MppiSummary readMppi(const json& m) {
   s.effective_samples = numbersAt(m, "effective_samples");
   s.samples = integerAt<long long>(m, "samples");
   s.diverged = integerAt<long long>(m, "diverged");
+  s.early_iterations = integerAt<int>(m, "early_iterations");
+  s.early_systems = integerAt<int>(m, "early_systems");
   return s;
 }
 

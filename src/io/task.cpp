@@ -501,6 +501,10 @@ Task parseTask(std::string_view json_text) {
   task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, MppiOptions::kPruneKeepRange);
   task.mppi.prune_rounds =
       mppi.integer("prune_rounds", task.mppi.prune_rounds, MppiOptions::kPruneRoundsRange);
+  task.mppi.early_fraction =
+      mppi.number("early_fraction", task.mppi.early_fraction, MppiOptions::kEarlyFractionRange);
+  task.mppi.early_systems =
+      mppi.integer("early_systems", task.mppi.early_systems, MppiOptions::kEarlySystemsRange);
   mppi.finish();
   if (task.search.kind == SequenceSearch::Kind::kBeam && task.mppi.iterations == 0) {
     throw InputError("grasps.search",

@@ -223,20 +223,25 @@ double BatchRollout::positionCost(const FramePaths& paths, int system, const flo
   return sum;
 }
 
-double BatchRollout::massStepsPerSample() const {
-  return static_cast<double>(masses_) * schedule_.numTimeSteps() * systems_;
+int BatchRollout::usedSystems(int systems) const {
+  DLOPLAN_ASSERT(systems >= 0, "a negative number of systems");
+  return systems > 0 ? std::min(systems, systems_) : systems_;
 }
 
-void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
-                            std::vector<Eigen::Matrix2Xd>* positions) const {
+double BatchRollout::massStepsPerSample(int systems) const {
+  return static_cast<double>(masses_) * schedule_.numTimeSteps() * usedSystems(systems);
+}
+
+void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int systems, int first_lane, int lanes,
+                            double* lane_costs, std::vector<Eigen::Matrix2Xd>* positions) const {
   const int n = masses_;
   Block b(detail::BlockLayout(n, parameters_, limits_.hasPositionTerms() ? schedule_.numSteps() : 0));
   // Lane l holds (sample, system) = ((first_lane + l) / systems, (first_lane + l) % systems);
   // unused lanes of the last block repeat its last pair.
   for (int l = 0; l < L; ++l) {
     const int lane = first_lane + std::min(l, lanes - 1);
-    const int sample = lane / systems_;
-    const auto system = static_cast<std::size_t>(lane % systems_);
+    const int sample = lane / systems;
+    const auto system = static_cast<std::size_t>(lane % systems);
     for (int i = 0; i < n; ++i) {
       b.x[static_cast<std::size_t>(i * L + l)] = 0.0F;  // displacements
       b.y[static_cast<std::size_t>(i * L + l)] = 0.0F;
@@ -297,7 +302,7 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
 
   const RunningWeights r = runningWeights(weights_, schedule_.dt());
   for (int l = 0; l < lanes; ++l) {
-    const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>((first_lane + l) % systems_)];
+    const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>((first_lane + l) % systems)];
     double goal = 0.0;
     bool finite = true;
     for (int i = 0; i < n; ++i) {
@@ -329,24 +334,26 @@ void BatchRollout::runBlock(const Eigen::MatrixXf& thetas, int first_lane, int l
     for (int l = 0; l < lanes; ++l) {
       if (!std::isfinite(lane_costs[l])) continue;
       const int lane = first_lane + l;
-      if (lane / systems_ != displaced) {
-        displaced = lane / systems_;
+      if (lane / systems != displaced) {
+        displaced = lane / systems;
         frameDisplacements(thetas, displaced, paths);
       }
-      lane_costs[l] += positionCost(paths, lane % systems_, b.grasp_starts.data(), l);
+      lane_costs[l] += positionCost(paths, lane % systems, b.grasp_starts.data(), l);
     }
   }
 }
 
-void BatchRollout::evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& costs, int threads) const {
+void BatchRollout::evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& costs, int threads,
+                            int systems) const {
   DLOPLAN_ASSERT(thetas.rows() == parameters_, "θ samples do not fit the problem");
+  const int used = usedSystems(systems);
   const int samples = static_cast<int>(thetas.cols());
-  const int lanes = samples * systems_;
+  const int lanes = samples * used;
   const int blocks = (lanes + L - 1) / L;
   std::vector<double> lane_costs(static_cast<std::size_t>(blocks) * L);
 #pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
   for (int blk = 0; blk < blocks; ++blk) {
-    runBlock(thetas, blk * L, std::min(L, lanes - blk * L),
+    runBlock(thetas, used, blk * L, std::min(L, lanes - blk * L),
              lane_costs.data() + static_cast<std::ptrdiff_t>(blk) * L, nullptr);
   }
   // The rate terms depend on θ alone: one per sample, each on its own, in parallel.
@@ -359,8 +366,8 @@ void BatchRollout::evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& cost
   costs.resize(samples);
   for (int k = 0; k < samples; ++k) {  // fixed order: independent of threads
     double sum = 0.0;
-    for (int i = 0; i < systems_; ++i) sum += lane_costs[static_cast<std::size_t>(k * systems_ + i)];
-    costs(k) = sum / systems_;
+    for (int i = 0; i < used; ++i) sum += lane_costs[static_cast<std::size_t>(k * used + i)];
+    costs(k) = sum / used;
     if (!rate_costs.empty()) costs(k) += rate_costs[static_cast<std::size_t>(k)];
   }
 }
@@ -371,7 +378,7 @@ void BatchRollout::finalPositions(const Eigen::MatrixXf& thetas,
   positions.assign(static_cast<std::size_t>(lanes), Eigen::Matrix2Xd());
   std::vector<double> lane_costs(L);
   for (int first = 0; first < lanes; first += L) {
-    runBlock(thetas, first, std::min(L, lanes - first), lane_costs.data(), &positions);
+    runBlock(thetas, systems_, first, std::min(L, lanes - first), lane_costs.data(), &positions);
   }
 }
 

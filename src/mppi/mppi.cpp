@@ -73,11 +73,30 @@ void MppiSolver::run(int iterations) {
   Eigen::MatrixXf candidates(params, samples);
   Eigen::VectorXd costs;
   Eigen::VectorXd weights(samples);
+  // The early iterations rank the samples on the first systems alone; their costs are not
+  // comparable with the whole ensemble's, so the best starts again at the first full one.
+  const int early = rollout.numSystems() > options.early_systems ? options.earlyIterations() : 0;
+  Eigen::VectorXd early_best;  // at the switch: the early iterations' best
+  const auto wholeEnsembleCost = [&](const Eigen::VectorXd& theta) {
+    Eigen::VectorXd cost;
+    rollout.evaluate(theta.cast<float>(), cost, execution_.threads);
+    summary.mass_steps += rollout.massStepsPerSample();  // not counted in `samples`
+    return cost(0);
+  };
   StopReason stop = StopReason::kNone;
   for (int step = 0; state.iterations_done < iterations; ++step) {
     // After one iteration, so that the cost is known.
     if (step > 0 && (stop = execution_.stop.check()) != StopReason::kNone) break;
     const int iteration = state.iterations_done++;
+    const int systems = iteration < early ? options.early_systems : rollout.numSystems();
+    if (iteration < early) {
+      ++summary.early_iterations;
+      summary.early_systems = systems;
+    } else if (early > 0 && iteration == early) {
+      early_best = state.best;
+      state.best_cost = std::numeric_limits<double>::infinity();
+      state.best = state.mean;
+    }
     const NormalStream stream(seed_, kMppiPurpose, stream_, static_cast<std::uint32_t>(iteration));
     draws.col(0).setZero();  // the current mean is always among the samples
     for (int k = 1; k < samples; ++k) {
@@ -89,14 +108,25 @@ void MppiSolver::run(int iterations) {
     }
     if (schedule.fromRest()) noise = schedule.basis() * free_noise;
     candidates = (noise.colwise() + state.mean).cast<float>();
-    rollout.evaluate(candidates, costs, execution_.threads);
-    summary.mass_steps += rollout.massStepsPerSample() * samples;
+    rollout.evaluate(candidates, costs, execution_.threads, systems);
+    summary.mass_steps += rollout.massStepsPerSample(systems) * samples;
     summary.samples += samples;
     for (int k = 0; k < samples; ++k) summary.diverged += std::isfinite(costs(k)) ? 0 : 1;
-    if (iteration == 0) summary.initial_cost = costs(0);
+    if (iteration == 0) {
+      // The starting control's cost is the whole ensemble's, as without early iterations.
+      summary.initial_cost = systems < rollout.numSystems() ? wholeEnsembleCost(state.mean) : costs(0);
+    }
 
     Eigen::Index argmin = 0;
     const double min_cost = costs.minCoeff(&argmin);  // +inf entries never win; NaN cannot occur
+    if (early_best.size() != 0 && iteration == early && !std::isfinite(min_cost)) {
+      // Every sample diverged on the whole ensemble: go on from the early best if it does not.
+      const double cost = wholeEnsembleCost(early_best);
+      if (std::isfinite(cost)) {
+        state.best_cost = cost;
+        state.best = state.mean = early_best;
+      }
+    }
     if (min_cost < state.best_cost) {
       state.best_cost = min_cost;
       state.best = candidates.col(argmin).cast<double>();
@@ -116,6 +146,11 @@ void MppiSolver::run(int iterations) {
     summary.best_cost.push_back(state.best_cost);
   }
   summary.final_cost = summary.best_cost.empty() ? summary.initial_cost : summary.best_cost.back();
+  if (state.iterations_done > 0 && state.iterations_done <= early) {
+    // Stopped inside the early iterations (a halving round, an interruption): the run's result
+    // is still ranked by its whole-ensemble cost.
+    summary.final_cost = wholeEnsembleCost(state.best);
+  }
   summary.termination = terminationOf(stop);
   summary.message = stop == StopReason::kNone
                         ? fmt::format("{} iterations", state.iterations_done)

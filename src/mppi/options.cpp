@@ -1,5 +1,8 @@
 #include "dloplan/mppi/options.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "common/option_check.hpp"
 
 namespace dloplan {
@@ -15,7 +18,15 @@ bool MppiOptions::isValid(std::string* error) const {
   if (!(lambda > 0.0)) return fail("lambda", "must be positive");
   if (!kPruneKeepRange.contains(prune_keep)) return fail("prune_keep", outside(kPruneKeepRange));
   if (!kPruneRoundsRange.contains(prune_rounds)) return fail("prune_rounds", outside(kPruneRoundsRange));
+  if (!kEarlyFractionRange.contains(early_fraction))
+    return fail("early_fraction", outside(kEarlyFractionRange));
+  if (!kEarlySystemsRange.contains(early_systems)) return fail("early_systems", outside(kEarlySystemsRange));
   return true;
+}
+
+int MppiOptions::earlyIterations() const {
+  if (iterations <= 1) return 0;
+  return std::clamp(static_cast<int>(std::lround(early_fraction * iterations)), 0, iterations - 1);
 }
 
 }  // namespace dloplan

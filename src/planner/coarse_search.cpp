@@ -32,6 +32,8 @@ namespace {
 // MPPI runs of one round: job j continues states[j] by `iterations` on the problem of
 // steps(j) with noise stream stream(j), appending to summaryOf(j).
 struct Jobs {
+  // Its `iterations` are a whole run's, which its early iterations are a share of.
+  const MppiOptions& mppi;
   std::vector<MppiState>& states;
   std::function<MppiSummary&(int)> summaryOf;
   std::function<GraspSequence(int)> steps;
@@ -72,7 +74,7 @@ class CoarseSearch {
     const BatchRollout rollout(task_.problem(on.steps(j)));
     MppiState& state = on.states[static_cast<std::size_t>(j)];
     MppiSummary& record = on.summaryOf(j);
-    MppiSolver solver(rollout, std::move(state), std::move(record), run_.options.mppi, task_.ensemble.seed,
+    MppiSolver solver(rollout, std::move(state), std::move(record), on.mppi, task_.ensemble.seed,
                       on.stream(j), {run_.options.execution.threads, stop});
     solver.run(solver.iterationsDone() + iterations);
     state = solver.state();
@@ -168,6 +170,8 @@ class CoarseSearch {
     const int count = run_.count;
     PrefixBeam beam(task.sequences, options.search.beam_width);
     if (!beam.prunes()) return;
+    MppiOptions prefix_mppi = options.mppi;  // each stage is a run of its own
+    prefix_mppi.iterations = options.search.prefix_iterations;
     std::vector<MppiState> previous;
     while (!beam.done() && !run_.interrupted()) {
       const Stopwatch stage_time;
@@ -190,7 +194,8 @@ class CoarseSearch {
                 : Eigen::VectorXd(task.startingControl(p.first).head(task.schedule(steps).parameterCount()));
       }
       const Jobs prefix_jobs{
-          prefix_states, [&](int i) -> MppiSummary& { return prefix_summaries[static_cast<std::size_t>(i)]; },
+          prefix_mppi, prefix_states,
+          [&](int i) -> MppiSummary& { return prefix_summaries[static_cast<std::size_t>(i)]; },
           [&](int i) { return record_stage.prefixes[static_cast<std::size_t>(i)]; },
           // A stream of its own: stage k's prefixes after every sequence's (k ≥ 1).
           [&](int i) {
@@ -234,6 +239,7 @@ class CoarseSearch {
   // prune_keep fraction goes on (successive halving).
   void halvingRounds() {
     const Jobs sequence_jobs{
+        run_.options.mppi,
         states_,
         [&](int s) -> MppiSummary& { return summary_.sequences[static_cast<std::size_t>(s)].mppi; },
         [&](int s) { return task_.sequences[static_cast<std::size_t>(s)]; },

@@ -22,6 +22,7 @@ struct SummaryFields {
   std::vector<double> best_cost, mean_cost, effective_samples;
   double initial_cost, final_cost, seconds, mass_steps;
   long long samples, diverged;
+  int early_iterations, early_systems;
 };
 static_assert(sizeof(MppiState) == sizeof(StateFields),
               "MppiState changed: update the coarse search's message");
@@ -46,6 +47,8 @@ void pack(ByteWriter& out, const CoarseResult& r) {
   out.put(s.mass_steps);
   out.put(s.samples);
   out.put(s.diverged);
+  out.put(s.early_iterations);
+  out.put(s.early_systems);
 }
 
 void unpack(ByteReader& in, CoarseResult& r) {
@@ -66,6 +69,8 @@ void unpack(ByteReader& in, CoarseResult& r) {
   in.get(s.mass_steps);
   in.get(s.samples);
   in.get(s.diverged);
+  in.get(s.early_iterations);
+  in.get(s.early_systems);
 }
 
 }  // namespace

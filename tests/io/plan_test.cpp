@@ -103,6 +103,8 @@ PlanStats fullStats() {
   coarse.mppi->mass_steps = 1e9;
   coarse.mppi->samples = 384;
   coarse.mppi->diverged = 2;
+  coarse.mppi->early_iterations = 2;
+  coarse.mppi->early_systems = 3;
   s.sequences.push_back(coarse);
   SequenceStats refined = coarse;
   refined.index = 1;
@@ -155,6 +157,8 @@ TEST(PlanFile, StatsRoundTripExactly) {
   EXPECT_FALSE(s.sequences[0].validation_cost.has_value());
   ASSERT_TRUE(s.sequences[0].mppi.has_value());
   EXPECT_EQ(s.sequences[0].mppi->samples, 384);
+  EXPECT_EQ(s.sequences[0].mppi->early_iterations, 2);
+  EXPECT_EQ(s.sequences[0].mppi->early_systems, 3);
   EXPECT_TRUE(std::isnan(s.sequences[0].mppi->mean_cost[1]));
   ASSERT_TRUE(s.sequences[1].refine.has_value());
   const GaussNewtonSummary& r = *s.sequences[1].refine;
@@ -217,7 +221,12 @@ TEST(PlanFile, StatsAreWrittenUnderTheDocumentedKeys) {
   EXPECT_EQ(stats["sequences"][1]["refine"]["seconds"], 2.0);
   EXPECT_EQ(stats["sequences"][1]["validation"]["kept_iteration"], 2);
   EXPECT_EQ(stats["sequences"][0]["mppi"]["mean_cost"][1], json());
+  EXPECT_EQ(stats["sequences"][0]["mppi"]["early_iterations"], 2);
+  EXPECT_EQ(stats["sequences"][0]["mppi"]["early_systems"], 3);
   EXPECT_FALSE(stats["sequences"][0].contains("validation"));
+  // Without early iterations the keys are left out, as before they existed.
+  plan.stats->sequences[0].mppi->early_iterations = 0;
+  EXPECT_FALSE(json::parse(planToJson(plan))["stats"]["sequences"][0]["mppi"].contains("early_iterations"));
 }
 
 // Stats are informational: what another writer left out or typed otherwise reads as absent.

@@ -60,6 +60,8 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   EXPECT_EQ(task.mppi.samples, 128);
   EXPECT_EQ(task.mppi.iterations, 30);
   EXPECT_EQ(task.mppi.lambda, 0.1);
+  EXPECT_EQ(task.mppi.early_fraction, 0.9);
+  EXPECT_EQ(task.mppi.early_systems, 2);
   EXPECT_EQ(task.weights.goal, 100.0);
   EXPECT_EQ(task.weights.control, 1.0);
   EXPECT_EQ(task.weights.velocity, 0.1);
@@ -144,6 +146,17 @@ TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
   EXPECT_EQ(planning.ensemble.bending_std, 0.2);
   task_json["robust"] = {{"placement", "rigid_fit"}};
   EXPECT_EQ(parseTask(task_json.dump()).ensemble.placement, Placement::kRigidFit);
+}
+
+TEST(TaskMppi, EarlyFractionAndSystemsAreReadAndReachThePlannersOptions) {
+  json task_json = minimalTask();
+  task_json["mppi"] = {{"early_fraction", 0.5}, {"early_systems", 3}};
+  const Task task = parseTask(task_json.dump());
+  EXPECT_EQ(task.mppi.early_fraction, 0.5);
+  EXPECT_EQ(task.mppi.early_systems, 3);
+  EXPECT_EQ(task.plannerOptions().mppi.earlyIterations(), 15);
+  task_json["mppi"] = {{"early_fraction", 0}};
+  EXPECT_EQ(parseTask(task_json.dump()).plannerOptions().mppi.earlyIterations(), 0);
 }
 
 TEST(TaskDefaults, WholeNumbersWrittenWithAFractionAreIntegers) {
@@ -341,6 +354,16 @@ const std::vector<Case> kCases = {
        t["robust"] = {{"validation_systems", -1}};
      },
      "robust.validation_systems", "between 0 and"},
+    {"EarlyFractionAboveOne",
+     [](json& t) {
+       t["mppi"] = {{"early_fraction", 1.5}};
+     },
+     "mppi.early_fraction", "between 0 and 1"},
+    {"NoEarlySystems",
+     [](json& t) {
+       t["mppi"] = {{"early_systems", 0}};
+     },
+     "mppi.early_systems", "between 1 and"},
     {"SectionNotAnObject", [](json& t) { t["mppi"] = 3; }, "mppi", "must be an object"},
     {"DescriptionNotAString", [](json& t) { t["description"] = 3; }, "description", "must be a string"},
     {"UnknownKeySuggestsTheNearest",

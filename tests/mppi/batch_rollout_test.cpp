@@ -142,6 +142,34 @@ TEST(BatchRollout, SameCostsOnOneAndTwoThreadsAndForAnyBatchSplit) {
   EXPECT_EQ(single(0), one(3));
 }
 
+// MPPI's early iterations: on the first k systems, each sample's cost is the mean over exactly
+// those systems, with the bits that a rollout of a problem made of them alone gives.
+TEST(BatchRollout, OnTheFirstSystemsCostsEqualAProblemOfThoseSystemsAlone) {
+  const RobustProblem problem = paperProblem(0.05, {.material_perturbations = true});
+  const BatchRollout batch(problem);
+  const Eigen::MatrixXf thetas = randomControls(problem.schedule(), 7, 3);
+  Eigen::VectorXd all;
+  batch.evaluate(thetas, all, 2);
+  Eigen::VectorXd by_default;
+  batch.evaluate(thetas, by_default, 2, 0);
+  EXPECT_EQ(all, by_default);
+  Eigen::VectorXd capped;
+  batch.evaluate(thetas, capped, 2, problem.numSystems() + 5);  // more than there are: all
+  EXPECT_EQ(all, capped);
+  for (const int k : {1, 2, 5}) {
+    const std::vector<RodSystem> first(problem.systems().begin(), problem.systems().begin() + k);
+    const RobustProblem few(first, problem.schedule(), problem.objective(), problem.integrator(),
+                            problem.limits());
+    Eigen::VectorXd alone;
+    BatchRollout(few).evaluate(thetas, alone, 1);
+    Eigen::VectorXd subset;
+    batch.evaluate(thetas, subset, 2, k);
+    EXPECT_EQ(subset, alone) << k << " systems";
+    EXPECT_NE(subset, all) << k << " systems";  // the perturbed copies do count
+    EXPECT_EQ(batch.massStepsPerSample(k), batch.massStepsPerSample() * k / problem.numSystems());
+  }
+}
+
 TEST(BatchRollout, PortableAndAvx512BuildsAgree) {
   if (!BatchRollout::cpuHasAvx512()) GTEST_SKIP() << "this CPU has no AVX-512";
   const RobustProblem problem = paperProblem();

@@ -21,6 +21,7 @@ MppiOptions smallOptions() {
   options.samples = 32;
   options.iterations = 12;
   options.sigma = 0.02;
+  options.early_fraction = 0.0;  // every iteration on the whole ensemble, unless a test says so
   return options;
 }
 
@@ -165,6 +166,89 @@ TEST(Mppi, TheTerminationConditionStopsBeforeAnIterationButTheFirst) {
   EXPECT_EQ(timed.summary().termination, MppiTermination::kTimeLimit);
 }
 
+// Fewer systems in the early iterations: those iterations are an MPPI run on the first systems
+// alone (the same noise, so the same means), and from the first full iteration on the best is
+// over the whole ensemble, so the returned control's cost is the whole ensemble's.
+TEST(Mppi, EarlyIterationsRunOnTheFirstSystemsAndTheBestIsOverTheWholeEnsemble) {
+  const RobustProblem problem = test::dragProblem({.systems = 4, .duration = 0.1});
+  const BatchRollout rollout(problem);
+  MppiOptions options = smallOptions();
+  options.early_fraction = 0.5;
+  options.early_systems = 2;
+  ASSERT_EQ(options.earlyIterations(), 6);
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const MppiSummary summary = runMppi(rollout, theta, options, 7, 0);
+  EXPECT_EQ(summary.early_iterations, 6);
+  EXPECT_EQ(summary.early_systems, 2);
+  // The starting control's cost is the whole ensemble's (one more rollout per system).
+  Eigen::VectorXd zero_cost;
+  rollout.evaluate(Eigen::MatrixXf::Zero(problem.parameterCount(), 1), zero_cost);
+  EXPECT_EQ(summary.initial_cost, zero_cost(0));
+  EXPECT_EQ(summary.mass_steps,
+            32 * (6.0 * rollout.massStepsPerSample(2) + 6.0 * rollout.massStepsPerSample()) +
+                rollout.massStepsPerSample());
+
+  // The early part is a run on a problem of the first two systems.
+  const std::vector<RodSystem> first(problem.systems().begin(), problem.systems().begin() + 2);
+  const RobustProblem pair(first, problem.schedule(), problem.objective(), problem.integrator());
+  const BatchRollout pair_rollout(pair);
+  const MppiOptions plain = smallOptions();
+  MppiSolver early(pair_rollout, Eigen::VectorXd::Zero(problem.parameterCount()), plain, 7, 0);
+  early.run(6);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(summary.best_cost[static_cast<std::size_t>(i)],
+              early.summary().best_cost[static_cast<std::size_t>(i)]);
+    EXPECT_EQ(summary.mean_cost[static_cast<std::size_t>(i)],
+              early.summary().mean_cost[static_cast<std::size_t>(i)]);
+  }
+  // Then the whole ensemble, from that mean: the first full iteration's noiseless sample is it.
+  Eigen::VectorXd mean_cost;
+  rollout.evaluate(early.theta().cast<float>(), mean_cost);
+  EXPECT_EQ(summary.mean_cost[6], mean_cost(0));
+  EXPECT_LE(summary.best_cost[6], mean_cost(0));
+  Eigen::VectorXd best_cost;
+  rollout.evaluate(theta.cast<float>(), best_cost);
+  EXPECT_EQ(best_cost(0), summary.final_cost);
+  Eigen::VectorXd reference = Eigen::VectorXd::Zero(problem.parameterCount());
+  const MppiSummary on_all = runMppi(rollout, reference, plain, 7, 0);
+  EXPECT_NE(summary.final_cost, on_all.final_cost);
+
+  // Paused across the switch and resumed elsewhere, as the planner's rounds and processes do.
+  MppiSolver paused(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), options, 7, 0);
+  paused.run(4);
+  const BatchRollout other(problem);
+  MppiSolver resumed(other, paused.state(), paused.summary(), options, 7, 0, {.threads = 1, .stop = {}});
+  resumed.run(8);
+  resumed.run(12);
+  EXPECT_EQ(resumed.best(), theta);
+  EXPECT_EQ(resumed.summary().best_cost, summary.best_cost);
+  EXPECT_EQ(resumed.summary().early_iterations, 6);
+  // Paused exactly at the switch: the run is still ranked by its best's whole-ensemble cost,
+  // and the reset happens as the first step of the next call.
+  MppiSolver at_switch(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), options, 7, 0);
+  at_switch.run(6);
+  Eigen::VectorXd early_best_cost;
+  rollout.evaluate(at_switch.best().cast<float>(), early_best_cost);
+  EXPECT_EQ(at_switch.summary().final_cost, early_best_cost(0));
+  EXPECT_NE(at_switch.summary().final_cost, at_switch.summary().best_cost.back());  // 2 systems' cost
+  MppiSolver from_switch(other, at_switch.state(), at_switch.summary(), options, 7, 0);
+  from_switch.run(12);
+  EXPECT_EQ(from_switch.best(), theta);
+  EXPECT_EQ(from_switch.summary().best_cost, summary.best_cost);
+  EXPECT_EQ(from_switch.summary().final_cost, summary.final_cost);
+
+  // No early iterations when the early systems are the whole ensemble, or with one iteration.
+  options.early_systems = 4;
+  Eigen::VectorXd whole = Eigen::VectorXd::Zero(problem.parameterCount());
+  EXPECT_EQ(runMppi(rollout, whole, options, 7, 0).early_iterations, 0);
+  EXPECT_EQ(whole, reference);
+  options.early_fraction = 1.0;
+  options.iterations = 1;
+  EXPECT_EQ(options.earlyIterations(), 0);
+  options.iterations = 12;
+  EXPECT_EQ(options.earlyIterations(), 11);  // the last iteration is always on the whole ensemble
+}
+
 TEST(Mppi, OptionsAreValidated) {
   std::string error;
   MppiOptions options;
@@ -182,6 +266,9 @@ TEST(Mppi, OptionsAreValidated) {
   fails([](MppiOptions& o) { o.lambda = 0.0; }, "lambda");
   fails([](MppiOptions& o) { o.prune_keep = 0.0; }, "prune_keep");
   fails([](MppiOptions& o) { o.prune_rounds = 0; }, "prune_rounds");
+  fails([](MppiOptions& o) { o.early_fraction = -0.1; }, "early_fraction");
+  fails([](MppiOptions& o) { o.early_fraction = 1.5; }, "early_fraction");
+  fails([](MppiOptions& o) { o.early_systems = 0; }, "early_systems");
 }
 
 }  // namespace

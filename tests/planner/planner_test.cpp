@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dloplan/model/polyline.hpp"
+#include "dloplan/mppi/batch_rollout.hpp"
 
 namespace dloplan {
 namespace {
@@ -267,6 +268,33 @@ TEST(Planner, SuccessiveHalvingPrunesAndSavesWork) {
   const int chosen = pruned.chosen;
   EXPECT_EQ(pruned.sequences[static_cast<std::size_t>(chosen)].mppi.best_cost,
             all.sequences[static_cast<std::size_t>(chosen)].mppi.best_cost);
+}
+
+// Fewer systems in MPPI's early iterations, with halving: a round that ends inside the early
+// iterations still ranks every sequence by its control's whole-ensemble cost, and the survivor,
+// resumed across the rounds and the switch, gets the run it gets in the exhaustive search.
+TEST(Planner, EarlyIterationsWithHalvingRankOnTheWholeEnsembleAndKeepTheSurvivorsRun) {
+  PlanningTask task = smallTask();
+  task.ensemble.systems = 4;
+  PlannerOptions exhaustive = smallOptions();
+  exhaustive.mppi.early_fraction = 0.9;  // 6 of 7 iterations on 2 of the 4 systems
+  exhaustive.mppi.early_systems = 2;
+  PlannerOptions halving = exhaustive;
+  halving.mppi.prune_keep = 0.5;
+  halving.mppi.prune_rounds = 3;  // rounds of 1, 2 and 4 iterations
+  const PlannerSummary all = plan(task, exhaustive);
+  const PlannerSummary pruned = plan(task, halving);
+  for (const SequenceOutcome& o : pruned.sequences) {
+    EXPECT_EQ(o.mppi.early_iterations, std::min<int>(6, static_cast<int>(o.mppi.best_cost.size())));
+    if (o.refined) continue;  // its cost is the refinement's
+    Eigen::VectorXd whole;
+    BatchRollout(task.problem(o.sequence)).evaluate(o.theta.cast<float>(), whole);
+    EXPECT_EQ(o.cost, whole(0));
+  }
+  const auto chosen = static_cast<std::size_t>(pruned.chosen);
+  EXPECT_EQ(pruned.sequences[chosen].mppi.best_cost, all.sequences[chosen].mppi.best_cost);
+  EXPECT_EQ(pruned.sequences[chosen].mppi.final_cost, all.sequences[chosen].mppi.final_cost);
+  EXPECT_LT(pruned.rollout_mass_steps, 0.6 * all.rollout_mass_steps);
 }
 
 // Three points over two steps on the small rope: 9 sequences of one length.

@@ -37,8 +37,11 @@ class BatchRollout {
   [[nodiscard]] const ControlSchedule& schedule() const { return schedule_; }
 
   // costs(k) = mean over the systems of the robust cost of control thetas.col(k), +inf when
-  // any of its rollouts diverges. Independent of `threads`.
-  void evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& costs, int threads = 0) const;
+  // any of its rollouts diverges. Independent of `threads`. `systems` > 0 evaluates on the
+  // first `systems` systems only (MPPI's early iterations); each of their lanes gets the same
+  // bits as in a full evaluation.
+  void evaluate(const Eigen::MatrixXf& thetas, Eigen::VectorXd& costs, int threads = 0,
+                int systems = 0) const;
 
   // Final positions of every (sample, system) pair, for tests: positions[k * systems + i].
   void finalPositions(const Eigen::MatrixXf& thetas, std::vector<Eigen::Matrix2Xd>& positions) const;
@@ -48,13 +51,17 @@ class BatchRollout {
   // Whether this CPU can run the AVX-512 build.
   static bool cpuHasAvx512();
 
-  // Mass points × steps simulated per control sample (for mass-steps/s).
-  [[nodiscard]] double massStepsPerSample() const;
+  // Mass points × steps simulated per control sample (for mass-steps/s), on `systems` systems
+  // (0: all).
+  [[nodiscard]] double massStepsPerSample(int systems = 0) const;
 
  private:
   struct Block;
-  void runBlock(const Eigen::MatrixXf& thetas, int first_lane, int lanes, double* lane_costs,
+  // Lanes [first_lane, first_lane + lanes) of the (sample × system) pairs over the first
+  // `systems` systems.
+  void runBlock(const Eigen::MatrixXf& thetas, int systems, int first_lane, int lanes, double* lane_costs,
                 std::vector<Eigen::Matrix2Xd>* positions) const;
+  [[nodiscard]] int usedSystems(int systems) const;
   // The grasp frames' displacements since their grasp, Σ h·u of sample `sample`'s twists,
   // after every time step at which the position terms are evaluated (the same for all the
   // sample's systems): [evaluation][gripper], kMaxStepGrippers per evaluation. `boxes` gets

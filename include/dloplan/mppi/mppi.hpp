@@ -27,15 +27,22 @@ const char* toString(MppiTermination termination);  // "iterations", "iteration_
 struct MppiSummary {
   MppiTermination termination = MppiTermination::kIterations;
   std::string message = "Solve was not called.";
-  std::vector<double> best_cost;          // after each iteration: lowest cost evaluated so far
+  // After each iteration: lowest cost evaluated so far; from the first iteration on the whole
+  // ensemble on, over those iterations only (MppiOptions::early_fraction).
+  std::vector<double> best_cost;
   std::vector<double> mean_cost;          // cost of the noiseless sample (the current mean) per iteration
   std::vector<double> effective_samples;  // (Σw)² / Σw² per iteration, between 1 and `samples`
   double initial_cost = 0.0;
-  double final_cost = 0.0;  // = best_cost.back()
+  // = best_cost.back(); after a stop inside the early iterations, best()'s cost on the whole
+  // ensemble (as initial_cost always is).
+  double final_cost = 0.0;
   double seconds = 0.0;
   double mass_steps = 0.0;  // mass points × steps × rollouts simulated
   long long samples = 0;    // robust rollouts evaluated (samples × iterations)
   long long diverged = 0;   // of those, how many became non-finite (+inf cost, zero weight)
+  // Of the iterations, how many evaluated on the first `early_systems` systems only.
+  int early_iterations = 0;
+  int early_systems = 0;
 
   [[nodiscard]] std::string briefReport() const;
 };
@@ -52,7 +59,8 @@ struct MppiState {
 
 // MPPI on the spline coefficients (paper Sec. IV-D), robust cost inside, no gradients, as a
 // solver object: each iteration draws `samples` perturbations ε_k ~ N(0, σ²) of θ (sample 0 is
-// noiseless), evaluates them on the whole ensemble with the float32 batch kernel, and moves θ
+// noiseless), evaluates them on the whole ensemble (the early iterations on its first systems:
+// MppiOptions::early_fraction) with the float32 batch kernel, and moves θ
 // by Σ w_k ε_k / Σ w_k with w_k = exp(−(R_k − R_min)/λ); diverged samples weigh nothing. The
 // noise is counter-based from (seed, stream, iteration, sample), so the result depends neither
 // on the thread count nor on how the iterations are split over run() calls: running in pieces,
@@ -72,9 +80,12 @@ class MppiSolver {
   // Iterates until `iterations` iterations in all, or until the execution's termination
   // condition says stop; it is asked before every iteration but the first of each call (so
   // that a call that iterates at all leaves a cost), and its reason ends up in the summary.
+  // Which iterations are early ones depends on options.iterations (the whole run's), not on
+  // this call's `iterations`.
   void run(int iterations);
 
-  // The best control evaluated so far (its cost never rises), and the distribution's mean.
+  // The best control evaluated so far (its cost never rises, but for the restart at the first
+  // iteration on the whole ensemble after early ones), and the distribution's mean.
   [[nodiscard]] const Eigen::VectorXd& best() const { return state_.best; }
   [[nodiscard]] const Eigen::VectorXd& theta() const { return state_.mean; }
   [[nodiscard]] int iterationsDone() const { return state_.iterations_done; }

@@ -17,6 +17,17 @@ struct MppiOptions {
   // `prune_keep` fraction of the sequences goes on. prune_keep = 1 searches exhaustively.
   double prune_keep = 1.0;
   int prune_rounds = 3;
+  // Fewer systems in the early iterations (beyond the paper; docs/mppi.md): the first
+  // earlyIterations() iterations of a run evaluate each sample on the first `early_systems`
+  // systems of the ensemble only (the nominal one first), the rest on all of them. Early
+  // iterations move the mean by gross shape errors that every copy shares; the robust ranking
+  // comes from the later ones. early_fraction = 0 evaluates every iteration on the whole ensemble.
+  double early_fraction = 0.9;
+  int early_systems = 2;
+
+  // How many of `iterations` iterations are early ones: round(early_fraction · iterations),
+  // always leaving the last on the whole ensemble.
+  [[nodiscard]] int earlyIterations() const;
 
   // Valid ranges (the task file's mppi.*); lambda is positive.
   static constexpr Range<int> kSamplesRange{1, 1 << 16};
@@ -24,6 +35,8 @@ struct MppiOptions {
   static constexpr Range<double> kSigmaRange = atLeast(0.0);
   static constexpr Range<double> kPruneKeepRange{1e-6, 1.0};
   static constexpr Range<int> kPruneRoundsRange{1, 20};
+  static constexpr Range<double> kEarlyFractionRange{0.0, 1.0};
+  static constexpr Range<int> kEarlySystemsRange{1, 1 << 16};
 
   // Returns false and sets `error` (naming the field) when an option is out of range.
   bool isValid(std::string* error) const;
