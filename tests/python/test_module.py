@@ -143,8 +143,11 @@ def test_progress_events_and_a_callback_that_raises(small_task):
         dloplan.plan(small_task, progress=stop)
 
 
-def test_ctrl_c_returns_the_best_plan_so_far_marked_incomplete(small_task):
-    # SIGINT while the planner computes (the GIL released), as a user's Ctrl-C.
+def test_ctrl_c_returns_the_best_plan_so_far_marked_incomplete():
+    # SIGINT while the planner computes (the GIL released), as a user's Ctrl-C. Each sequence
+    # gets 40 MPPI iterations (about 0.2 s or more), so that the signal, 50 ms after the first
+    # sequence, lands inside the search on any machine.
+    task = dloplan.Task.from_dict(small_task_dict(mppi={"iterations": 40}))
     seen = []
 
     def interrupt_after_the_first_sequence(event):
@@ -154,7 +157,7 @@ def test_ctrl_c_returns_the_best_plan_so_far_marked_incomplete(small_task):
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        plan = dloplan.plan(small_task, progress=interrupt_after_the_first_sequence)
+        plan = dloplan.plan(task, progress=interrupt_after_the_first_sequence)
     assert not plan.complete
     assert any("interrupted" in str(w.message) for w in caught)
     assert seen.count("coarse_done") < 4, "the search stopped early"
