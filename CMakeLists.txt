@@ -16,6 +16,8 @@ option(DLOPLAN_PYTHON "Build the Python module into build/python (pybind11, nump
 # plan under mpirun splits its search over the processes (docs/scaling.md). AUTO: when OpenMPI
 # (or another MPI) is found; without it everything builds and runs in one process as before.
 set(DLOPLAN_MPI AUTO CACHE STRING "Build with MPI for mpirun -n K dloplan plan: AUTO (when found), ON, OFF")
+# The camera pipeline (dloplan::perception, `dloplan observe`) needs OpenCV 4 with contrib's ximgproc.
+option(DLOPLAN_PERCEPTION "Build dloplan::perception and dloplan observe (OpenCV with ximgproc)" ON)
 option(DLOPLAN_FUZZ "Build the libFuzzer targets in fuzz/, everything instrumented (clang only)" OFF)
 if(DLOPLAN_FUZZ)
   include(${PROJECT_SOURCE_DIR}/cmake/fuzz.cmake)
@@ -58,7 +60,7 @@ target_compile_options(dloplan_warnings INTERFACE
 # link it. Pictures and animations (render/, cairo) are a library of their own on top of it, so
 # that a program using the planner does not need cairo.
 file(GLOB_RECURSE DLOPLAN_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-list(FILTER DLOPLAN_SOURCES EXCLUDE REGEX "/src/render/")
+list(FILTER DLOPLAN_SOURCES EXCLUDE REGEX "/src/(render|perception)/")
 add_library(dloplan STATIC ${DLOPLAN_SOURCES})
 add_library(dloplan::dloplan ALIAS dloplan)
 target_include_directories(dloplan PUBLIC
@@ -118,18 +120,61 @@ if(DLOPLAN_PYTHON)
   set_target_properties(dloplan_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
 
+# The camera: a frame to the rope's polyline (src/perception, OpenCV). A library of its own on top
+# of dloplan, so that a program that only plans does not need OpenCV; no OpenCV type is public.
+if(DLOPLAN_PERCEPTION)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d ximgproc)
+  file(GLOB DLOPLAN_PERCEPTION_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/perception/*.cpp)
+  add_library(dloplan_perception STATIC ${DLOPLAN_PERCEPTION_SOURCES})
+  add_library(dloplan::perception ALIAS dloplan_perception)
+  set_target_properties(dloplan_perception PROPERTIES EXPORT_NAME perception)
+  # src/: the strict JSON reader of the io layer.
+  target_include_directories(dloplan_perception PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(dloplan_perception SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(dloplan_perception
+    PUBLIC dloplan
+    PRIVATE nlohmann_json::nlohmann_json fmt::fmt ${OpenCV_LIBS} $<BUILD_INTERFACE:dloplan_warnings>)
+  target_compile_definitions(dloplan_perception PUBLIC DLOPLAN_WITH_PERCEPTION=1)
+  if(DLOPLAN_PYTHON)
+    set_target_properties(dloplan_perception PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
+  # Synthetic camera frames with known centrelines, for the tests and benchmarks only.
+  if(DLOPLAN_BUILD_TESTS OR DLOPLAN_BUILD_BENCHMARKS OR DLOPLAN_FUZZ)
+    add_library(dloplan_scene STATIC ${PROJECT_SOURCE_DIR}/tests/support/scene.cpp)
+    target_include_directories(dloplan_scene PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+    target_include_directories(dloplan_scene SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+    target_link_libraries(dloplan_scene PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+      PRIVATE dloplan_warnings)
+  endif()
+endif()
+
 add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)
 set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
 target_link_libraries(dloplan_cli PRIVATE dloplan dloplan_render CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   dloplan_warnings)
+# `dloplan observe` is an executable of its own, run by dloplan: the planner's process does not
+# load OpenCV (its libraries would add about 150 shared objects and their memory to every command).
+if(DLOPLAN_PERCEPTION)
+  add_executable(dloplan_observe_cli cli/observe_main.cpp)
+  set_target_properties(dloplan_observe_cli PROPERTIES OUTPUT_NAME dloplan-observe)
+  target_link_libraries(dloplan_observe_cli PRIVATE dloplan dloplan_perception CLI11::CLI11 fmt::fmt dloplan_warnings)
+  add_dependencies(dloplan_cli dloplan_observe_cli)
+endif()
 
 # cmake --install: the CLI, both libraries, the headers and a CMake package, so that a program
 # finds them with find_package(dloplan) and links dloplan::dloplan (and dloplan::render).
 include(CMakePackageConfigHelpers)
 set(DLOPLAN_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dloplan)
-install(TARGETS dloplan dloplan_render EXPORT dloplanTargets
+set(DLOPLAN_INSTALLED_LIBRARIES dloplan dloplan_render)
+if(DLOPLAN_PERCEPTION)
+  list(APPEND DLOPLAN_INSTALLED_LIBRARIES dloplan_perception)
+endif()
+install(TARGETS ${DLOPLAN_INSTALLED_LIBRARIES} EXPORT dloplanTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS dloplan_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(DLOPLAN_PERCEPTION)
+  install(TARGETS dloplan_observe_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/dloplan DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT dloplanTargets NAMESPACE dloplan:: DESTINATION ${DLOPLAN_CMAKE_DIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/dloplanConfig.cmake.in
@@ -149,6 +194,9 @@ if(DLOPLAN_BUILD_TESTS)
   add_subdirectory(tests)
   # The render tests decode the pictures with cairo.
   target_link_libraries(dloplan_tests PRIVATE dloplan_render PkgConfig::CAIRO)
+  if(DLOPLAN_PERCEPTION)
+    target_link_libraries(dloplan_tests PRIVATE dloplan_perception dloplan_scene)
+  endif()
 endif()
 if(DLOPLAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -3,7 +3,14 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <string_view>
+#include <vector>
 #include <cstdio>
 #include <exception>
 #include <memory>
@@ -35,7 +42,26 @@ const CLI::Validator kSeed(
     "SEED");
 }  // namespace
 
+// `dloplan observe ...` runs `dloplan-observe ...` from this executable's folder.
+int execObserve(int argc, char** argv) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::filesystem::path observe = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "dloplan-observe";
+  std::vector<char*> args;
+  std::string program = observe.string();
+  args.push_back(program.data());
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  args.push_back(nullptr);
+  ::execv(program.c_str(), args.data());
+  fmt::print(stderr,
+             "dloplan: error: observe: {} cannot be run ({}); it is built with the perception library (OpenCV, "
+             "-DDLOPLAN_PERCEPTION=ON)\n",
+             program, std::strerror(errno));
+  return kInputErrorExit;
+}
+
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string_view(argv[1]) == "observe") return execObserve(argc, argv);
   CLI::App app{
       "dloplan: plans how a robot grasps and drags a rope, cable or band into a goal "
       "shape, robustly to how the real rope starts."};
@@ -93,6 +119,14 @@ int main(int argc, char** argv) {
   rp->add_option("--render", replan.render, "Also draw the new plan into OUT.png|OUT.svg|OUT.pdf|OUT.html");
   rp->add_flag("--reproducible", replan.reproducible, "No wall-clock times in the plan: byte-identical runs");
   rp->add_flag("-q,--quiet", replan.quiet, "Print nothing but errors");
+
+  // `observe` is its own executable beside this one (cli/observe_main.cpp): OpenCV stays out of
+  // the planner's process. Listed here for --help; run by exec before parsing.
+  app.add_subcommand("observe",
+                     "Find the rope in a top-down camera frame and write its polyline on the table: an observation "
+                     "file for replan --observed and calibration trials (dloplan observe --help; docs/perception.md).")
+      ->prefix_command()
+      ->allow_extras();
 
   dloplan::cli::CalibrateArgs calibrate;
   CLI::App* ca = app.add_subcommand(

@@ -10,6 +10,7 @@ packages=(
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libgtest-dev googletest libbenchmark-dev
   libcairo2-dev fonts-dejavu-core
+  libopencv-dev libopencv-contrib-dev  # dloplan::perception, dloplan observe (ximgproc's thinning)
   libopenmpi-dev openmpi-bin  # mpirun -n K dloplan plan (docs/scaling.md); the build works without
   chromium
 )

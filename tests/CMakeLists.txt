@@ -2,6 +2,9 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB_RECURSE DLOPLAN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(NOT DLOPLAN_PERCEPTION)
+  list(FILTER DLOPLAN_TEST_SOURCES EXCLUDE REGEX "/perception/")
+endif()
 add_executable(dloplan_tests ${DLOPLAN_TEST_SOURCES} support/numdiff.cpp support/reference_hessian.cpp)
 target_include_directories(dloplan_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(dloplan_tests PRIVATE dloplan nlohmann_json::nlohmann_json fmt::fmt

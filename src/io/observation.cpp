@@ -27,6 +27,12 @@ Eigen::Matrix2Xd readObservedPoints(detail::ObjectReader& reader, const char* ke
   return points;
 }
 
+// What `dloplan observe` writes beside the positions (docs/files.md): read as it is, informational.
+void acceptCameraFields(detail::ObjectReader& reader) {
+  for (const char* key : {"pixels", "length", "occluded", "crossings", "end", "end_margin", "width_px"})
+    (void)reader.find(key);
+}
+
 }  // namespace
 
 void checkObservedPoints(const Eigen::Matrix2Xd& points, double rope_length, const std::string& field) {
@@ -80,6 +86,7 @@ RopeObservation parseObservation(std::string_view json_text, double rope_length)
     }
     earlier.finish();
   }
+  acceptCameraFields(top);
   top.finish();
   return observation;
 }
@@ -138,6 +145,7 @@ TrialFile parseTrial(std::string_view json_text, const Task& task) {
     if (step <= last_step) throw InputError(name + ".time", "frames must come in increasing time");
     last_step = step;
     Eigen::Matrix2Xd positions = asPoints(readObservedPoints(frame, "positions", name + ".", rope_length), n);
+    acceptCameraFields(frame);
     frame.finish();
     const Eigen::Matrix2Xd reversed = positions.rowwise().reverse();
     if ((reversed - previous).squaredNorm() < (positions - previous).squaredNorm()) {
