@@ -40,6 +40,11 @@ target_compile_definitions(dloplan_bench_robustness PRIVATE DLOPLAN_SOURCE_DIR="
 add_executable(dloplan_bench_closed_loop closed_loop.cpp)
 target_link_libraries(dloplan_bench_closed_loop PRIVATE dloplan dloplan_render fmt::fmt dloplan_warnings)
 target_compile_definitions(dloplan_bench_closed_loop PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The "_images" modes: the real rope rendered (tests/support/scene.hpp) and observed by the camera
+# pipeline (dloplan_perception defines DLOPLAN_WITH_PERCEPTION).
+if(DLOPLAN_PERCEPTION)
+  target_link_libraries(dloplan_bench_closed_loop PRIVATE dloplan_perception dloplan_scene)
+endif()
 
 add_executable(dloplan_bench_calibration calibration.cpp)
 target_link_libraries(dloplan_bench_calibration PRIVATE dloplan fmt::fmt dloplan_warnings)
@@ -47,3 +52,10 @@ target_link_libraries(dloplan_bench_calibration PRIVATE dloplan fmt::fmt dloplan
 add_executable(dloplan_bench_floor rest_floor.cpp)
 target_link_libraries(dloplan_bench_floor PRIVATE dloplan fmt::fmt dloplan_warnings)
 target_compile_definitions(dloplan_bench_floor PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The camera pipeline on rendered scenes with known centrelines (docs/perception.md).
+if(DLOPLAN_PERCEPTION)
+  add_executable(dloplan_bench_perception perception.cpp)
+  target_link_libraries(dloplan_bench_perception PRIVATE dloplan dloplan_perception dloplan_scene fmt::fmt
+    dloplan_warnings)
+endif()
