@@ -139,7 +139,7 @@ if(DLOPLAN_PERCEPTION)
     set_target_properties(dloplan_perception PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()
   # Synthetic camera frames with known centrelines, for the tests and benchmarks only.
-  if(DLOPLAN_BUILD_TESTS OR DLOPLAN_BUILD_BENCHMARKS OR DLOPLAN_FUZZ)
+  if(DLOPLAN_BUILD_TESTS OR DLOPLAN_BUILD_BENCHMARKS)
     add_library(dloplan_scene STATIC ${PROJECT_SOURCE_DIR}/tests/support/scene.cpp)
     target_include_directories(dloplan_scene PUBLIC ${PROJECT_SOURCE_DIR}/tests)
     target_include_directories(dloplan_scene SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

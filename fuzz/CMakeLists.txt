@@ -1,7 +1,15 @@
 # libFuzzer targets (DLOPLAN_FUZZ=ON, clang): scripts/run_fuzz.sh builds and runs them.
-foreach(name task plan simulate observation)
+set(targets task plan simulate observation)
+# The camera pipeline (dloplan_perception; OpenCV itself is not instrumented).
+if(TARGET dloplan_perception)
+  list(APPEND targets observe)
+endif()
+foreach(name IN LISTS targets)
   add_executable(dloplan_fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(dloplan_fuzz_${name} PRIVATE dloplan dloplan_warnings)
   target_compile_options(dloplan_fuzz_${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(dloplan_fuzz_${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
+if(TARGET dloplan_perception)
+  target_link_libraries(dloplan_fuzz_observe PRIVATE dloplan_perception)
+endif()

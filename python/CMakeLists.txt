@@ -21,6 +21,11 @@ set(package_dir ${PROJECT_BINARY_DIR}/python/dloplan)
 pybind11_add_module(dloplan_python MODULE NO_EXTRAS module.cpp)
 set_target_properties(dloplan_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_link_libraries(dloplan_python PRIVATE dloplan dloplan_render dloplan_warnings)
+# dloplan.observe, when the camera pipeline is built (DLOPLAN_PERCEPTION, OpenCV); without it the
+# function is there and raises InputError.
+if(TARGET dloplan_perception)
+  target_link_libraries(dloplan_python PRIVATE dloplan_perception)
+endif()
 # The package's pure-Python part next to the extension.
 add_custom_command(TARGET dloplan_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/dloplan/__init__.py

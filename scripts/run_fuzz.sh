@@ -4,7 +4,8 @@
 # Fails on any finding: a crash, a sanitizer report, a leak, an unexpected exception, a timeout
 # or running out of memory. Findings are saved as build-fuzz/artifacts/<target>/crash-*; rerun
 # one with: build-fuzz/fuzz/dloplan_fuzz_<target> FILE.
-#   scripts/run_fuzz.sh [--seconds N] [--jobs J] [TARGET...]   (targets: task plan simulate observation)
+#   scripts/run_fuzz.sh [--seconds N] [--jobs J] [TARGET...]
+# targets: task plan simulate observation observe (the camera pipeline, which needs OpenCV).
 # --jobs runs that many targets at the same time (default 1).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,12 +17,12 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
-    task|plan|simulate|observation) targets+=("$1"); shift ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    task|plan|simulate|observation|observe) targets+=("$1"); shift ;;
     *) echo "run_fuzz: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-[ ${#targets[@]} -gt 0 ] || targets=(task plan simulate observation)
+[ ${#targets[@]} -gt 0 ] || targets=(task plan simulate observation observe)
 
 "$root/scripts/setup.sh"
 start=$SECONDS

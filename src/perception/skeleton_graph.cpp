@@ -103,6 +103,8 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
   std::vector<float> near_mode;
   for (float r : radii)
     if (std::abs(static_cast<double>(r) - mode / 2.0) < 0.35 * mode / 2.0 + 1.0) near_mode.push_back(r);
+  // A mask with no edge in view (it fills the frame) has no width: it is not a rope.
+  if (near_mode.empty()) return graph;
   std::nth_element(near_mode.begin(), near_mode.begin() + static_cast<std::ptrdiff_t>(near_mode.size() / 2), near_mode.end());
   const double radius = std::max(1.0, static_cast<double>(near_mode[near_mode.size() / 2]));
   graph.width = 2.0 * radius;

@@ -231,3 +231,171 @@ def test_replan_and_calibrate():
     assert fit["rod"]["friction"] > 0
     with pytest.raises(dloplan.InputError, match='^fit: unknown rod parameter "stiffness"'):
         dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"], fit=["stiffness"])
+
+
+# The camera (dloplan.observe): a synthetic top-down frame at 1 mm/px, 480 × 320 px, the table's
+# origin at the image's centre and y up; a red rope (0.38 m, the line task's) as a sine on beige.
+FRAME_SIZE = (480, 320)
+BEIGE = (225, 205, 170)
+RED = (200, 30, 30)
+
+
+def frame_to_table(u, v):
+    return 0.001 * u - 0.24, 0.16 - 0.001 * v
+
+
+def camera_dict():
+    w, h = FRAME_SIZE
+    corners = [(0, 0), (w - 1, 0), (w - 1, h - 1), (0, h - 1), (w // 2, h // 3)]
+    return {"image_size": [w, h],
+            "table_points": [{"pixel": [u, v], "table": list(frame_to_table(u, v))} for u, v in corners]}
+
+
+def sine_rope_pixels(length=0.38, amplitude=0.04, wavelength=0.25, step_px=0.25):
+    """Pixel points every `step_px` along y = A sin(2πx/λ) (table, m), `length` long, centred."""
+    def curve(span, n):
+        x = np.linspace(-span / 2, span / 2, n)
+        return x, amplitude * np.sin(2 * np.pi * x / wavelength)
+
+    def arc(span):
+        x, y = curve(span, 20001)
+        return np.hypot(np.diff(x), np.diff(y)).sum()
+
+    low, high = 0.0, length
+    for _ in range(60):  # the span whose arc is `length`
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if arc(mid) < length else (low, mid)
+    x, y = curve(low, int(length * 1000 / step_px) + 1)
+    return np.stack([(x + 0.24) * 1000, (0.16 - y) * 1000], axis=1)
+
+
+def draw_rope(pixels, width_px=8):
+    """An (H, W, 3) uint8 RGB frame: every pixel centre within width/2 of the polyline is RED."""
+    w, h = FRAME_SIZE
+    image = np.empty((h, w, 3), np.uint8)
+    image[:] = BEIGE
+    r = width_px / 2
+    d = np.arange(-int(r) - 1, int(r) + 2)
+    offsets = np.stack(np.meshgrid(d, d), axis=-1).reshape(-1, 2)
+    centres = np.rint(pixels).astype(int)[:, None, :] + offsets[None, :, :]
+    inside = np.linalg.norm(centres - pixels[:, None, :], axis=2) <= r
+    u, v = centres[inside].T
+    keep = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    image[v[keep], u[keep]] = RED
+    return image
+
+
+def write_png(path, rgb):
+    """8-bit RGB PNG without PIL: rows with filter 0, one zlib stream."""
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    h, w, _ = rgb.shape
+    raw = b"".join(b"\x00" + rgb[row].tobytes() for row in range(h))
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                     + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+@pytest.fixture(scope="module")
+def rope_frame():
+    return draw_rope(sine_rope_pixels())
+
+
+def cli_observe(tmp_path, image, camera, *extra):
+    frame, camera_file, out = tmp_path / "frame.png", tmp_path / "camera.json", tmp_path / "observation.json"
+    write_png(frame, image)
+    camera_file.write_text(json.dumps(camera))
+    subprocess.run([CLI, "observe", frame, "--camera", camera_file, "-o", out, "-q", *extra], check=True)
+    return camera_file, json.loads(out.read_text())
+
+
+def test_observe_matches_the_cli(tmp_path, rope_frame):
+    line = SOURCE / "examples" / "line.json"  # a rope of 0.38 m, as drawn
+    camera_file, expected = cli_observe(tmp_path, rope_frame, camera_dict(), "--task", line)
+    task = dloplan.Task.load(line)
+    for camera in (camera_file, str(camera_file), camera_dict()):
+        seen = dloplan.observe(rope_frame, camera, task=task)
+        assert set(seen) == set(expected)
+        for key in ("positions", "pixels"):
+            assert seen[key].dtype == np.float64
+            assert seen[key].shape == (len(expected[key]), 2)
+            np.testing.assert_allclose(seen[key], expected[key], rtol=0, atol=1e-9)
+        for key in ("length", "crossings", "end", "occluded", "end_margin", "width_px"):
+            assert seen[key] == expected[key], key
+    assert expected["end"] == "image" and expected["crossings"] == 0
+    assert abs(expected["length"] - 0.38) < 0.02
+    # The points lie on the drawn sine (table m; the rope is 8 mm wide).
+    drawn = np.array([frame_to_table(u, v) for u, v in sine_rope_pixels(step_px=1)])
+    gaps = np.linalg.norm(seen["positions"][:, None, :] - drawn[None, :, :], axis=2).min(axis=1)
+    assert gaps.max() < 0.002
+    # A view into a larger array (not C-contiguous) is copied and reads the same.
+    h, w, _ = rope_frame.shape
+    padded = np.zeros((h, w + 7, 3), np.uint8)
+    padded[:, 3:w + 3] = rope_frame
+    view = padded[:, 3:w + 3]
+    assert not view.flags["C_CONTIGUOUS"]
+    np.testing.assert_array_equal(dloplan.observe(view, camera_file)["positions"], seen["positions"])
+
+
+def test_observe_previous_orders_the_ends(rope_frame):
+    first = dloplan.observe(rope_frame, camera_dict())
+    assert first["end"] == "image"
+    previous = first["positions"][::-1]  # a reversed (negative-stride) view
+    flipped = dloplan.observe(rope_frame, camera_dict(), previous=previous)
+    assert flipped["end"] == "previous" and flipped["end_margin"] > 0.1
+    assert np.linalg.norm(flipped["positions"][0] - previous[0]) < 0.005
+    np.testing.assert_allclose(flipped["positions"], first["positions"][::-1], atol=2e-6)
+    # An observation dict reads as its "positions", as the CLI's --previous file does.
+    as_dict = dloplan.observe(rope_frame, camera_dict(), previous={**flipped, "positions": previous.tolist(),
+                                                                    "pixels": flipped["pixels"].tolist()})
+    np.testing.assert_array_equal(as_dict["positions"], flipped["positions"])
+
+
+def test_observe_input_errors(tmp_path, rope_frame):
+    with pytest.raises(dloplan.InputError,
+                       match=r"^image: is 100×80 pixels, the camera file's image_size 480×320$"):
+        dloplan.observe(np.zeros((80, 100, 3), np.uint8), camera_dict())
+    blank = np.empty_like(rope_frame)
+    blank[:] = BEIGE
+    with pytest.raises(dloplan.InputError, match="no rope found") as error:
+        dloplan.observe(blank, camera_dict())
+    assert error.value.field == "image"
+    assert "\n" not in str(error.value)
+    # The same one-line message as the CLI's (which names the image file instead of "image").
+    frame, camera_file = tmp_path / "blank.png", tmp_path / "camera.json"
+    write_png(frame, blank)
+    camera_file.write_text(json.dumps(camera_dict()))
+    cli = subprocess.run([CLI, "observe", frame, "--camera", camera_file, "-o", tmp_path / "o.json"],
+                         capture_output=True, text=True)
+    assert cli.returncode != 0 and str(error.value).removeprefix("image: ") in cli.stderr
+    with pytest.raises(dloplan.InputError, match=r"^image: must be an \(H, W, 3\) uint8 RGB array"):
+        dloplan.observe(rope_frame.astype(np.float32), camera_dict())
+    with pytest.raises(dloplan.InputError, match=r"^image: must be "):
+        dloplan.observe(rope_frame[:, :, :2], camera_dict())
+    with pytest.raises(dloplan.InputError, match=r"^depth: must be an \(H, W\) uint16 array"):
+        dloplan.observe(rope_frame, camera_dict(), depth=np.zeros((320, 480), np.int32))
+    with pytest.raises(dloplan.InputError, match=r"^depth: is 10×10 pixels"):
+        dloplan.observe(rope_frame, camera_dict(), depth=np.zeros((10, 10), np.uint16))
+    with pytest.raises(dloplan.InputError, match="^table_points: has 2 points"):
+        dloplan.observe(rope_frame, {**camera_dict(), "table_points": camera_dict()["table_points"][:2]})
+    missing = tmp_path / "missing.json"
+    with pytest.raises(dloplan.InputError, match=str(missing)):
+        dloplan.observe(rope_frame, missing)
+    with pytest.raises(dloplan.InputError, match="^camera: "):
+        dloplan.observe(rope_frame, 3)
+    with pytest.raises(dloplan.InputError, match="^previous: "):
+        dloplan.observe(rope_frame, camera_dict(), previous=np.zeros((4, 3)))
+    with pytest.raises(dloplan.InputError, match="^previous: has zero length"):
+        dloplan.observe(rope_frame, camera_dict(), previous=np.zeros((4, 2)))
+    with pytest.raises(dloplan.InputError, match="^previous: "):
+        dloplan.observe(rope_frame, camera_dict(), previous={"points": []})
+    with pytest.raises(dloplan.InputError, match="^spacing: "):
+        dloplan.observe(rope_frame, camera_dict(), spacing=0)
+    # The task of another rope (0.14 m): the length seen is more than 10 % off.
+    short = dloplan.Task.from_dict({"rod": {"num_masses": 8}, "initial": [[0, 0], [0.14, 0]],
+                                    "target": [[0, 0.01], [0.14, 0.01]], "grasps": {"points": [0, 6]}})
+    with pytest.raises(dloplan.InputError, match=r"^image: the rope seen is .* more than 10 % off"):
+        dloplan.observe(rope_frame, camera_dict(), task=short)
