@@ -74,7 +74,8 @@ scene::SceneOptions sceneFor(const std::string& kind, std::uint64_t seed) {
       const Eigen::Vector2d a(-0.28 + 0.56 * unit(random), -0.2 + 0.4 * unit(random));
       const double angle = 6.283 * unit(random);
       const Eigen::Vector2d b = a + 0.1 * Eigen::Vector2d(std::cos(angle), std::sin(angle));
-      if (!clear(a) || !clear(b) || !clear(0.5 * (a + b)) || std::abs(b.x()) > 0.3 || std::abs(b.y()) > 0.22) continue;
+      if (!clear(a) || !clear(b) || !clear(0.5 * (a + b)) || std::abs(b.x()) > 0.3 || std::abs(b.y()) > 0.22)
+        continue;
       scene::Distractor d;
       // The depth scene's tape is the rope's own width: only its height tells it apart.
       d.kind = o.distractors.empty() ? scene::Distractor::Kind::tape : scene::Distractor::Kind::box;
@@ -99,23 +100,28 @@ scene::SceneOptions sceneFor(const std::string& kind, std::uint64_t seed) {
 int main(int argc, char** argv) {
   int scenes = 40;
   std::uint64_t seed = 1;
-  std::vector<std::string> kinds = {"clean",     "degraded",  "hidden30",    "tip", "crossing1",
-                                    "crossing2", "distractors", "lens", "depth"};
+  std::vector<std::string> kinds = {"clean",     "degraded",    "hidden30", "tip",  "crossing1",
+                                    "crossing2", "distractors", "lens",     "depth"};
   std::string colour = "given";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag == "--scenes") scenes = std::stoi(argv[i + 1]);
-    else if (flag == "--seed") seed = std::stoull(argv[i + 1]);
-    else if (flag == "--kinds") kinds = bench::splitList(argv[i + 1]);
-    else if (flag == "--colour") colour = argv[i + 1];
+    if (flag == "--scenes")
+      scenes = std::stoi(argv[i + 1]);
+    else if (flag == "--seed")
+      seed = std::stoull(argv[i + 1]);
+    else if (flag == "--kinds")
+      kinds = bench::splitList(argv[i + 1]);
+    else if (flag == "--colour")
+      colour = argv[i + 1];
     else {
       fmt::print(stderr, "unknown option {}\n", flag);
       return 2;
     }
   }
   cv::setNumThreads(1);  // one core, as the target says
-  fmt::print("dloplan_bench_perception: {} scenes per kind, seed {}, rope colour {}, one thread (OpenCV {})\n",
-             scenes, seed, colour == "given" ? "given (rope.hsv_low/high)" : "found automatically", CV_VERSION);
+  fmt::print(
+      "dloplan_bench_perception: {} scenes per kind, seed {}, rope colour {}, one thread (OpenCV {})\n",
+      scenes, seed, colour == "given" ? "given (rope.hsv_low/high)" : "found automatically", CV_VERSION);
   fmt::print("machine: {}\n\n", bench::cpuModel());
   fmt::print("{:<12} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>9} {:>8}\n", "kind", "err med", "err p90",
              "end med", "len med", "order", "ends", "failed", "ms/frame", "fps");
@@ -127,28 +133,35 @@ int main(int argc, char** argv) {
       const scene::Scene frame = scene::renderScene(options);
       nlohmann::json camera_json = frame.camera;
       // A red rope: hue wraps around 0/180.
-      if (colour == "given") camera_json["rope"] = {{"hsv_low", {170, 120, 60}}, {"hsv_high", {10, 255, 255}}};
+      if (colour == "given")
+        camera_json["rope"] = {{"hsv_low", {170, 120, 60}}, {"hsv_high", {10, 255, 255}}};
       const perception::Camera camera = perception::parseCamera(camera_json.dump());
       perception::ObserveOptions observe;
       observe.rope_length = arcLength(options.centreline);
       // The previous frame: the truth shifted by up to 1 cm, listed from a random end.
       std::mt19937_64 random(scene_seed);
       std::uniform_real_distribution<double> unit(-1.0, 1.0);
-      Eigen::Matrix2Xd previous = options.centreline.colwise() + Eigen::Vector2d(0.007 * unit(random), 0.007 * unit(random));
+      Eigen::Matrix2Xd previous =
+          options.centreline.colwise() + Eigen::Vector2d(0.007 * unit(random), 0.007 * unit(random));
       const bool reversed = unit(random) < 0.0;
       if (reversed) previous = previous.rowwise().reverse().eval();
       observe.previous = previous;
       ++row.scenes;
       try {
-        perception::ImageView view{frame.bgr.data, frame.bgr.cols, frame.bgr.rows, static_cast<std::ptrdiff_t>(frame.bgr.step),
+        perception::ImageView view{frame.bgr.data, frame.bgr.cols, frame.bgr.rows,
+                                   static_cast<std::ptrdiff_t>(frame.bgr.step),
                                    perception::ImageView::Order::bgr};
         perception::DepthView depth{};
         if (!frame.depth.empty())
-          depth = {frame.depth.ptr<std::uint16_t>(), frame.depth.cols, frame.depth.rows, static_cast<std::ptrdiff_t>(frame.depth.step)};
+          depth = {frame.depth.ptr<std::uint16_t>(), frame.depth.cols, frame.depth.rows,
+                   static_cast<std::ptrdiff_t>(frame.depth.step)};
         const auto start = std::chrono::steady_clock::now();
-        const perception::Observation seen = perception::observe(camera, view, frame.depth.empty() ? nullptr : &depth, observe);
-        row.seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-        const scene::CentrelineError error = scene::compareCentrelines(seen.positions, frame.truth, options.rope_width);
+        const perception::Observation seen =
+            perception::observe(camera, view, frame.depth.empty() ? nullptr : &depth, observe);
+        row.seconds.push_back(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        const scene::CentrelineError error =
+            scene::compareCentrelines(seen.positions, frame.truth, options.rope_width);
         row.error.push_back(error.mean_mm);
         row.endpoint.push_back(error.endpoint_mm);
         row.ratio.push_back(error.length_ratio);
@@ -161,13 +174,15 @@ int main(int argc, char** argv) {
       }
     }
     const double ms = 1e3 * quantile(row.seconds, 0.5);
-    fmt::print("{:<12} {:>9.3f} {:>9.3f} {:>9.2f} {:>9.4f} {:>5}/{:<2} {:>5}/{:<2} {:>8} {:>9.2f} {:>8.0f}\n", kind,
-               quantile(row.error, 0.5), quantile(row.error, 0.9), quantile(row.endpoint, 0.5), quantile(row.ratio, 0.5),
-               row.order_right, row.scenes, row.ends_right, row.scenes, row.failures, ms, 1e3 / ms);
+    fmt::print("{:<12} {:>9.3f} {:>9.3f} {:>9.2f} {:>9.4f} {:>5}/{:<2} {:>5}/{:<2} {:>8} {:>9.2f} {:>8.0f}\n",
+               kind, quantile(row.error, 0.5), quantile(row.error, 0.9), quantile(row.endpoint, 0.5),
+               quantile(row.ratio, 0.5), row.order_right, row.scenes, row.ends_right, row.scenes,
+               row.failures, ms, 1e3 / ms);
     if (!row.first_failure.empty()) fmt::print("  first failure: {}\n", row.first_failure);
   }
-  fmt::print("\nerr: symmetric mean distance to the true centreline (mm); end: mean of both ends' errors (mm); len: "
-             "length ratio; order: estimated arc length monotone in the true one; ends: first end as --previous's; "
-             "failed: observe refused the frame (counted as wrong in order and ends)\n");
+  fmt::print(
+      "\nerr: symmetric mean distance to the true centreline (mm); end: mean of both ends' errors (mm); len: "
+      "length ratio; order: estimated arc length monotone in the true one; ends: first end as --previous's; "
+      "failed: observe refused the frame (counted as wrong in order and ends)\n");
   return 0;
 }

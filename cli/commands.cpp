@@ -1,4 +1,5 @@
 #include "commands.hpp"
+#include "file_arguments.hpp"
 
 #include <fmt/format.h>
 
@@ -37,29 +38,6 @@
 namespace dloplan::cli {
 
 namespace {
-
-// Errors in a file are reported as "<file>: <field>: <problem>".
-template <class Load>
-auto loadNamed(const std::string& path, Load&& load) {
-  try {
-    return load(path);
-  } catch (const InputError& e) {
-    if (e.field() == path) throw;
-    throw InputError(path, e.what());
-  }
-}
-
-// Outputs never replace an input.
-void refuseOverwritingInput(const std::string& output, std::initializer_list<std::string> inputs) {
-  std::error_code ec;
-  for (const std::string& input : inputs) {
-    if (input.empty()) continue;
-    if (std::filesystem::equivalent(output, input, ec)) {
-      throw InputError("-o",
-                       fmt::format("{} is an input of this command; choose another output file", output));
-    }
-  }
-}
 
 // renderFormatFor, with .html named among the choices: render and plan --render animate too.
 void pictureOrAnimation(const std::string& path, const std::string& field) {

@@ -14,6 +14,7 @@
 #include "dloplan/io/atomic_file.hpp"
 #include "dloplan/io/task.hpp"
 #include "dloplan/perception/observe.hpp"
+#include "file_arguments.hpp"
 
 namespace {
 
@@ -21,6 +22,8 @@ using dloplan::InputError;
 using dloplan::lowercaseExtension;
 using dloplan::writeFileAtomically;
 namespace perception = dloplan::perception;
+using dloplan::cli::loadNamed;
+using dloplan::cli::refuseOverwritingInput;
 
 constexpr int kInputErrorExit = 2;
 
@@ -28,37 +31,17 @@ struct ObserveArgs {
   std::string image;
   std::string camera;
   std::string output;
-  std::string depth;     // optional 16-bit depth PNG
-  std::string task;      // optional: the rope's length
-  std::string previous;  // optional: an earlier polyline of the rope (which end first, hidden parts)
-  std::string overlay;   // optional PNG for a person to check
+  std::string depth;       // optional 16-bit depth PNG
+  std::string task;        // optional: the rope's length
+  std::string previous;    // optional: an earlier polyline of the rope (which end first, hidden parts)
+  std::string overlay;     // optional PNG for a person to check
   double spacing = 0.004;  // m between the written points
   bool quiet = false;
 };
 
-// Errors in a file are reported as "<file>: <field>: <problem>".
-template <class Load>
-auto loadNamed(const std::string& path, Load&& load) {
-  try {
-    return load(path);
-  } catch (const InputError& e) {
-    if (e.field() == path) throw;
-    throw InputError(path, e.what());
-  }
-}
-
-// Outputs never replace an input.
-void refuseOverwritingInput(const std::string& output, std::initializer_list<std::string> inputs) {
-  std::error_code ec;
-  for (const std::string& input : inputs) {
-    if (input.empty()) continue;
-    if (std::filesystem::equivalent(output, input, ec))
-      throw InputError("-o", fmt::format("{} is an input of this command; choose another output file", output));
-  }
-}
-
 int runObserve(const ObserveArgs& args) {
-  refuseOverwritingInput(args.output, {args.image, args.camera, args.depth, args.task, args.previous, args.overlay});
+  refuseOverwritingInput(args.output,
+                         {args.image, args.camera, args.depth, args.task, args.previous, args.overlay});
   if (!args.overlay.empty()) {
     refuseOverwritingInput(args.overlay, {args.image, args.camera, args.depth, args.task, args.previous});
     if (lowercaseExtension(args.overlay) != ".png")
@@ -77,7 +60,8 @@ int runObserve(const ObserveArgs& args) {
   options.spacing = args.spacing;
   options.keep_debug = !args.overlay.empty();
   if (!args.task.empty()) {
-    const dloplan::Task task = loadNamed(args.task, [](const std::string& p) { return dloplan::loadTask(p); });
+    const dloplan::Task task =
+        loadNamed(args.task, [](const std::string& p) { return dloplan::loadTask(p); });
     options.rope_length = task.rest_length * (task.num_masses - 1);
   }
   if (!args.previous.empty()) options.previous = perception::loadRopePolyline(args.previous, args.previous);
@@ -87,14 +71,17 @@ int runObserve(const ObserveArgs& args) {
   });
   const std::string json = perception::observationToJson(observation);
   // The overlay first: when it cannot be written, no observation is either.
-  if (!args.overlay.empty()) writeFileAtomically(args.overlay, perception::overlayPng(image.view(), observation));
+  if (!args.overlay.empty())
+    writeFileAtomically(args.overlay, perception::overlayPng(image.view(), observation));
   writeFileAtomically(args.output, json);
   if (!args.quiet) {
-    fmt::print(stderr, "dloplan: wrote {}: {} points, {:.3f} m, {} crossing{}, {} hidden span{}, rope {:.1f} px wide, "
-               "{:.1f} ms\n",
-               args.output, observation.positions.cols(), observation.length, observation.crossings,
-               observation.crossings == 1 ? "" : "s", observation.occluded.size(),
-               observation.occluded.size() == 1 ? "" : "s", observation.width_px, 1e3 * observation.seconds.total);
+    fmt::print(
+        stderr,
+        "dloplan: wrote {}: {} points, {:.3f} m, {} crossing{}, {} hidden span{}, rope {:.1f} px wide, "
+        "{:.1f} ms\n",
+        args.output, observation.positions.cols(), observation.length, observation.crossings,
+        observation.crossings == 1 ? "" : "s", observation.occluded.size(),
+        observation.occluded.size() == 1 ? "" : "s", observation.width_px, 1e3 * observation.seconds.total);
   }
   return 0;
 }
@@ -102,8 +89,9 @@ int runObserve(const ObserveArgs& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"dloplan observe: find the rope in a top-down camera frame and write its polyline on the table: "
-               "an observation file for replan --observed and calibration trials (docs/perception.md)."};
+  CLI::App app{
+      "dloplan observe: find the rope in a top-down camera frame and write its polyline on the table: "
+      "an observation file for replan --observed and calibration trials (docs/perception.md)."};
   app.name("dloplan observe");
   ObserveArgs observe;
   app.add_option("image", observe.image, "Colour frame (PNG, JPEG, ...)")->required();
@@ -111,11 +99,13 @@ int main(int argc, char** argv) {
                  "Camera file (JSON): image_size, table_points or homography, optional lens and rope colour")
       ->required();
   app.add_option("-o,--output", observe.output, "Observation file to write (JSON)")->required();
-  app.add_option("--depth", observe.depth, "16-bit depth PNG of the same frame (units of the camera's depth_scale)");
+  app.add_option("--depth", observe.depth,
+                 "16-bit depth PNG of the same frame (units of the camera's depth_scale)");
   app.add_option("--task", observe.task, "Task file (JSON) of this rope: its length rejects other objects");
-  app.add_option("--previous", observe.previous,
-                 "An earlier polyline of the rope (observation, task or [[x, y], ...]): which end comes first, and "
-                 "a prior for what is hidden");
+  app.add_option(
+      "--previous", observe.previous,
+      "An earlier polyline of the rope (observation, task or [[x, y], ...]): which end comes first, and "
+      "a prior for what is hidden");
   app.add_option("--overlay", observe.overlay,
                  "Also draw the mask, skeleton, crossings and result over the frame into OUT.png");
   app.add_option("--spacing", observe.spacing, "Distance between the written points, m (default 0.004)");

@@ -27,13 +27,16 @@ Eigen::Vector2d readPair(const json& value, const std::string& field) {
 
 Eigen::Matrix3d readMatrix3(const json& value, const std::string& field) {
   if (!value.is_array() || value.size() != 3)
-    throw InputError(field, "must be a 3×3 matrix [[a, b, c], [d, e, f], [g, h, i]], got " + detail::describe(value));
+    throw InputError(
+        field, "must be a 3×3 matrix [[a, b, c], [d, e, f], [g, h, i]], got " + detail::describe(value));
   Eigen::Matrix3d m;
   for (int r = 0; r < 3; ++r) {
     const json& row = value[static_cast<std::size_t>(r)];
     const std::string name = fmt::format("{}[{}]", field, r);
-    if (!row.is_array() || row.size() != 3) throw InputError(name, "must be a row of 3 numbers, got " + detail::describe(row));
-    for (int c = 0; c < 3; ++c) m(r, c) = detail::toNumber(row[static_cast<std::size_t>(c)], fmt::format("{}[{}]", name, c));
+    if (!row.is_array() || row.size() != 3)
+      throw InputError(name, "must be a row of 3 numbers, got " + detail::describe(row));
+    for (int c = 0; c < 3; ++c)
+      m(r, c) = detail::toNumber(row[static_cast<std::size_t>(c)], fmt::format("{}[{}]", name, c));
   }
   return m;
 }
@@ -41,7 +44,8 @@ Eigen::Matrix3d readMatrix3(const json& value, const std::string& field) {
 std::array<int, 3> readHsv(const json* value, const std::string& field) {
   if (value == nullptr) throw InputError(field, "is required: [h, s, v] (OpenCV: h 0–179, s and v 0–255)");
   if (!value->is_array() || value->size() != 3)
-    throw InputError(field, "must be [h, s, v] (OpenCV: h 0–179, s and v 0–255), got " + detail::describe(*value));
+    throw InputError(field,
+                     "must be [h, s, v] (OpenCV: h 0–179, s and v 0–255), got " + detail::describe(*value));
   std::array<int, 3> out{};
   const int max[3] = {179, 255, 255};
   const char* name[3] = {"h", "s", "v"};
@@ -105,10 +109,12 @@ Camera parseCamera(std::string_view json_text) {
   if (const json* d = top.find("distortion")) {
     if (!camera.camera_matrix) throw InputError("distortion", "needs camera_matrix as well");
     if (!d->is_array() || d->size() != 5)
-      throw InputError("distortion", "must be OpenCV's 5 coefficients [k1, k2, p1, p2, k3], got " + detail::describe(*d));
+      throw InputError("distortion",
+                       "must be OpenCV's 5 coefficients [k1, k2, p1, p2, k3], got " + detail::describe(*d));
     for (std::size_t i = 0; i < 5; ++i) {
       const double c = detail::toNumber((*d)[i], fmt::format("distortion[{}]", i));
-      if (std::abs(c) > 100.0) throw InputError(fmt::format("distortion[{}]", i), fmt::format("{:g} is not a lens", c));
+      if (std::abs(c) > 100.0)
+        throw InputError(fmt::format("distortion[{}]", i), fmt::format("{:g} is not a lens", c));
       camera.distortion[i] = c;
     }
   }
@@ -118,16 +124,19 @@ Camera parseCamera(std::string_view json_text) {
   if (points != nullptr && homography != nullptr)
     throw InputError("homography", "give either table_points or homography, not both");
   if (points == nullptr && homography == nullptr)
-    throw InputError("table_points", "is required (or \"homography\"): at least 4 {\"pixel\": [u, v], \"table\": [x, y]}");
+    throw InputError("table_points",
+                     "is required (or \"homography\"): at least 4 {\"pixel\": [u, v], \"table\": [x, y]}");
   if (homography != nullptr) {
     camera.homography = readMatrix3(*homography, "homography");
     if (!(std::abs(camera.homography.determinant()) > 0.0))
       throw InputError("homography", "is singular: it maps the image onto a line");
   } else {
     if (!points->is_array())
-      throw InputError("table_points", "must be a list of {\"pixel\": [u, v], \"table\": [x, y]}, got " + detail::describe(*points));
+      throw InputError("table_points", "must be a list of {\"pixel\": [u, v], \"table\": [x, y]}, got " +
+                                           detail::describe(*points));
     if (points->size() < 4)
-      throw InputError("table_points", fmt::format("has {} points; a homography needs at least 4", points->size()));
+      throw InputError("table_points",
+                       fmt::format("has {} points; a homography needs at least 4", points->size()));
     std::vector<Eigen::Vector2d> pixel;
     std::vector<Eigen::Vector2d> table;
     for (std::size_t i = 0; i < points->size(); ++i) {
@@ -145,9 +154,11 @@ Camera parseCamera(std::string_view json_text) {
     double table_scale = 0.0;
     for (const auto& t : table) table_scale = std::max(table_scale, (t - table.front()).norm());
     if (spread(pixel) < 1e-3 || !generalPosition(pixel, image_scale))
-      throw InputError("table_points", "the pixels lie on one line: a homography needs 4 points with no 3 in a line");
+      throw InputError("table_points",
+                       "the pixels lie on one line: a homography needs 4 points with no 3 in a line");
     if (!(table_scale > 0.0) || spread(table) < 1e-3 || !generalPosition(table, table_scale))
-      throw InputError("table_points", "the table points lie on one line: a homography needs 4 points with no 3 in a line");
+      throw InputError("table_points",
+                       "the table points lie on one line: a homography needs 4 points with no 3 in a line");
     Camera lens = camera;  // undistort with the lens just read
     std::vector<cv::Point2d> from;
     std::vector<cv::Point2d> to;
@@ -169,16 +180,18 @@ Camera parseCamera(std::string_view json_text) {
     for (std::size_t i = 0; i < from.size(); ++i)
       worst = std::max(worst, (apply(camera.homography, {from[i].x, from[i].y}) - table[i]).norm());
     if (!(worst <= 0.05 * table_scale)) {
-      throw InputError("table_points", fmt::format("do not fit one plane: a point is {:.3g} m off the homography "
-                                                   "(a pixel or a table point is wrong)",
-                                                   worst));
+      throw InputError("table_points",
+                       fmt::format("do not fit one plane: a point is {:.3g} m off the homography "
+                                   "(a pixel or a table point is wrong)",
+                                   worst));
     }
   }
   if (!camera.homography.allFinite()) throw InputError("homography", "must hold finite numbers");
   // The image must lie on one side of the horizon, so that every pixel is a table point.
   double sign = 0.0;
-  for (const Eigen::Vector2d& corner : {Eigen::Vector2d(0, 0), Eigen::Vector2d(camera.width, 0),
-                                       Eigen::Vector2d(0, camera.height), Eigen::Vector2d(camera.width, camera.height)}) {
+  for (const Eigen::Vector2d& corner :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(camera.width, 0), Eigen::Vector2d(0, camera.height),
+        Eigen::Vector2d(camera.width, camera.height)}) {
     const double w = (camera.homography * corner.homogeneous())(2);
     if (!(std::abs(w) > 1e-12) || (sign != 0.0 && (w > 0.0) != (sign > 0.0)))
       throw InputError(homography != nullptr ? "homography" : "table_points",
@@ -221,14 +234,16 @@ Eigen::Matrix2Xd Camera::pixelsToTable(const Eigen::Matrix2Xd& pixels) const {
   Eigen::Matrix2Xd undistorted = pixels;
   if (hasLens() && pixels.cols() > 0) {
     std::vector<cv::Point2d> in(static_cast<std::size_t>(pixels.cols()));
-    for (Eigen::Index i = 0; i < pixels.cols(); ++i) in[static_cast<std::size_t>(i)] = {pixels(0, i), pixels(1, i)};
+    for (Eigen::Index i = 0; i < pixels.cols(); ++i)
+      in[static_cast<std::size_t>(i)] = {pixels(0, i), pixels(1, i)};
     cv::Matx33d k;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) k(r, c) = (*camera_matrix)(r, c);
     const cv::Matx<double, 1, 5> d(distortion[0], distortion[1], distortion[2], distortion[3], distortion[4]);
     std::vector<cv::Point2d> out;
     cv::undistortPoints(in, out, k, d, cv::noArray(), k);
-    for (Eigen::Index i = 0; i < pixels.cols(); ++i) undistorted.col(i) << out[static_cast<std::size_t>(i)].x, out[static_cast<std::size_t>(i)].y;
+    for (Eigen::Index i = 0; i < pixels.cols(); ++i)
+      undistorted.col(i) << out[static_cast<std::size_t>(i)].x, out[static_cast<std::size_t>(i)].y;
   }
   Eigen::Matrix2Xd table(2, pixels.cols());
   for (Eigen::Index i = 0; i < pixels.cols(); ++i) table.col(i) = apply(homography, undistorted.col(i));

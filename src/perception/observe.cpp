@@ -19,7 +19,9 @@ namespace dloplan::perception {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 constexpr double kSameRope = 0.1;  // as the observation file's check: lengths further apart are another rope
 
@@ -40,7 +42,8 @@ Eigen::Matrix2Xd smoothAlong(const std::vector<Eigen::Vector2d>& points, double 
   if (half < 1 || n < 3) return even;
   std::vector<double> kernel(static_cast<std::size_t>(2 * half + 1));
   double sum = 0.0;
-  for (int k = -half; k <= half; ++k) sum += kernel[static_cast<std::size_t>(k + half)] = std::exp(-0.5 * k * k / (sigma * sigma));
+  for (int k = -half; k <= half; ++k)
+    sum += kernel[static_cast<std::size_t>(k + half)] = std::exp(-0.5 * k * k / (sigma * sigma));
   for (double& k : kernel) k /= sum;
   const auto at = [&](int i) -> Eigen::Vector2d {
     if (i < 0) return 2.0 * even.col(0) - even.col(std::min(-i, n - 1));
@@ -57,7 +60,8 @@ Eigen::Matrix2Xd smoothAlong(const std::vector<Eigen::Vector2d>& points, double 
 }
 
 cv::Mat asBgr(const ImageView& image) {
-  const std::ptrdiff_t stride = image.stride != 0 ? image.stride : static_cast<std::ptrdiff_t>(image.width) * 3;
+  const std::ptrdiff_t stride =
+      image.stride != 0 ? image.stride : static_cast<std::ptrdiff_t>(image.width) * 3;
   // OpenCV does not write through this header: the data stays the caller's.
   const cv::Mat view(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.data),  // NOLINT
                      static_cast<std::size_t>(stride));
@@ -75,13 +79,15 @@ Image loadImage(const std::filesystem::path& path, const std::string& field) {
   const std::vector<std::uint8_t> buffer(bytes.begin(), bytes.end());
   const cv::Mat decoded = cv::imdecode(buffer, cv::IMREAD_COLOR);
   if (decoded.empty())
-    throw InputError(field, fmt::format("{} is not an image OpenCV can read (PNG, JPEG, ...)", path.string()));
+    throw InputError(field,
+                     fmt::format("{} is not an image OpenCV can read (PNG, JPEG, ...)", path.string()));
   Image image;
   image.width = decoded.cols;
   image.height = decoded.rows;
   image.bgr.resize(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3);
   for (int v = 0; v < decoded.rows; ++v)
-    std::copy_n(decoded.ptr<std::uint8_t>(v), image.width * 3, image.bgr.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(image.width) * 3);
+    std::copy_n(decoded.ptr<std::uint8_t>(v), image.width * 3,
+                image.bgr.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(image.width) * 3);
   return image;
 }
 
@@ -90,52 +96,63 @@ Image loadDepthImage(const std::filesystem::path& path, const std::string& field
   if (bytes.empty()) throw InputError(field, fmt::format("{} is empty", path.string()));
   const std::vector<std::uint8_t> buffer(bytes.begin(), bytes.end());
   const cv::Mat decoded = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
-  if (decoded.empty()) throw InputError(field, fmt::format("{} is not an image OpenCV can read", path.string()));
+  if (decoded.empty())
+    throw InputError(field, fmt::format("{} is not an image OpenCV can read", path.string()));
   if (decoded.type() != CV_16UC1)
-    throw InputError(field, fmt::format("{} must be a 16-bit single-channel PNG (depth in units of depth_scale)", path.string()));
+    throw InputError(
+        field,
+        fmt::format("{} must be a 16-bit single-channel PNG (depth in units of depth_scale)", path.string()));
   Image image;
   image.width = decoded.cols;
   image.height = decoded.rows;
   image.depth.resize(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height));
   for (int v = 0; v < decoded.rows; ++v)
-    std::copy_n(decoded.ptr<std::uint16_t>(v), image.width, image.depth.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(image.width));
+    std::copy_n(decoded.ptr<std::uint16_t>(v), image.width,
+                image.depth.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(image.width));
   return image;
 }
 
-Observation observe(const Camera& camera, const ImageView& image, const DepthView* depth, const ObserveOptions& options) {
+Observation observe(const Camera& camera, const ImageView& image, const DepthView* depth,
+                    const ObserveOptions& options) {
   const Clock::time_point start = Clock::now();
   if (image.data == nullptr || image.width <= 0 || image.height <= 0) throw InputError("image", "is empty");
   if (image.width != camera.width || image.height != camera.height) {
     throw InputError("image", fmt::format("is {}×{} pixels, the camera file's image_size {}×{}", image.width,
                                           image.height, camera.width, camera.height));
   }
-  if (options.rope_length && !(*options.rope_length > 0.0)) throw InputError("rope_length", "must be positive");
-  if (!(options.spacing > 0.0) || !(options.spacing <= 0.1)) throw InputError("spacing", "must be in (0, 0.1] m");
+  if (options.rope_length && !(*options.rope_length > 0.0))
+    throw InputError("rope_length", "must be positive");
+  if (!(options.spacing > 0.0) || !(options.spacing <= 0.1))
+    throw InputError("spacing", "must be in (0, 0.1] m");
   const cv::Mat bgr = asBgr(image);
   cv::Mat depth_mat;
   if (depth != nullptr) {
     if (depth->data == nullptr || depth->width != camera.width || depth->height != camera.height) {
-      throw InputError("depth", fmt::format("is {}×{} pixels, the camera file's image_size {}×{}", depth->width,
-                                            depth->height, camera.width, camera.height));
+      throw InputError("depth", fmt::format("is {}×{} pixels, the camera file's image_size {}×{}",
+                                            depth->width, depth->height, camera.width, camera.height));
     }
-    const std::ptrdiff_t stride = depth->stride != 0 ? depth->stride : static_cast<std::ptrdiff_t>(depth->width) * 2;
-    depth_mat = cv::Mat(depth->height, depth->width, CV_16UC1, const_cast<std::uint16_t*>(depth->data),  // NOLINT
-                        static_cast<std::size_t>(stride));
+    const std::ptrdiff_t stride =
+        depth->stride != 0 ? depth->stride : static_cast<std::ptrdiff_t>(depth->width) * 2;
+    depth_mat =
+        cv::Mat(depth->height, depth->width, CV_16UC1, const_cast<std::uint16_t*>(depth->data),  // NOLINT
+                static_cast<std::size_t>(stride));
   }
 
   Observation out;
   Clock::time_point stage = Clock::now();
-  const detail::Segmentation segmentation = detail::segmentRope(camera, bgr, depth != nullptr ? &depth_mat : nullptr);
+  const detail::Segmentation segmentation =
+      detail::segmentRope(camera, bgr, depth != nullptr ? &depth_mat : nullptr);
   out.matched_share = segmentation.matched_share;
   out.seconds.segment = since(stage);
   const int rope_pixels = cv::countNonZero(segmentation.mask);
   const auto no_rope = [&]() {
-    return InputError(camera.rope ? "rope.hsv_low/rope.hsv_high" : "image",
-                      fmt::format("no rope found: {:.2f} % of pixels matched {}", 100.0 * out.matched_share,
-                                  camera.rope ? fmt::format("the colour [{}, {}, {}]–[{}, {}, {}]", camera.rope->low[0],
-                                                            camera.rope->low[1], camera.rope->low[2], camera.rope->high[0],
-                                                            camera.rope->high[1], camera.rope->high[2])
-                                              : std::string("as differing from the table")));
+    return InputError(
+        camera.rope ? "rope.hsv_low/rope.hsv_high" : "image",
+        fmt::format("no rope found: {:.2f} % of pixels matched {}", 100.0 * out.matched_share,
+                    camera.rope ? fmt::format("the colour [{}, {}, {}]–[{}, {}, {}]", camera.rope->low[0],
+                                              camera.rope->low[1], camera.rope->low[2], camera.rope->high[0],
+                                              camera.rope->high[1], camera.rope->high[2])
+                                : std::string("as differing from the table")));
   };
   if (rope_pixels < 40) throw no_rope();
 
@@ -152,8 +169,8 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
     const Eigen::Matrix2Xd p = camera.tableToPixels(resampleByArcLength(*options.previous, 200));
     for (Eigen::Index i = 0; i < p.cols(); ++i) previous_pixels.emplace_back(p.col(i));
   }
-  detail::OrderedRope rope = detail::orderRope(graph, camera, options.rope_length,
-                                               options.previous ? &previous_pixels : nullptr);
+  detail::OrderedRope rope =
+      detail::orderRope(graph, camera, options.rope_length, options.previous ? &previous_pixels : nullptr);
   out.seconds.graph = since(stage);
 
   stage = Clock::now();
@@ -161,7 +178,9 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
   const Eigen::Matrix2Xd raw_table = camera.pixelsToTable(toMatrix(rope.pixels));
   std::vector<double> raw_s(rope.pixels.size(), 0.0);
   for (std::size_t i = 1; i < rope.pixels.size(); ++i)
-    raw_s[i] = raw_s[i - 1] + (raw_table.col(static_cast<Eigen::Index>(i)) - raw_table.col(static_cast<Eigen::Index>(i - 1))).norm();
+    raw_s[i] = raw_s[i - 1] +
+               (raw_table.col(static_cast<Eigen::Index>(i)) - raw_table.col(static_cast<Eigen::Index>(i - 1)))
+                   .norm();
   const Eigen::Matrix2Xd smooth_pixels = smoothAlong(rope.pixels, 0.4 * graph.width);
   const Eigen::Matrix2Xd smooth_table = camera.pixelsToTable(smooth_pixels);
   const double length = arcLength(smooth_table);
@@ -173,15 +192,25 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
   }
   std::sort(out.occluded.begin(), out.occluded.end());
 
+  // A rope is long and thin; a wide part that is long enough (a gripper or a hand over most of the
+  // rope, picked up with it against the table) is not one.
+  const double width_m = graph.width * camera.metresPerPixel(smooth_pixels.col(smooth_pixels.cols() / 2));
+  if (length < 12.0 * width_m) {
+    throw InputError("image",
+                     fmt::format("no rope found: the longest part seen is {:.3f} m long and {:.3f} m wide, "
+                                 "not a rope (a gripper or hand over most of it?)",
+                                 length, width_m));
+  }
   if (options.rope_length) {
     const double off = length / *options.rope_length - 1.0;
     if (std::abs(off) > kSameRope) {
       const char* why = off < 0.0 ? (rope.touches_border ? "partly outside the frame"
                                                          : "part of it hidden, or another object")
                                   : "another object joined to it";
-      throw InputError("image", fmt::format("the rope seen is {:.3f} m long, the task's rope {:.3f} m ({:+.0f} %, {}): "
-                                            "more than {:.0f} % off",
-                                            length, *options.rope_length, 100.0 * off, why, 100.0 * kSameRope));
+      throw InputError(
+          "image", fmt::format("the rope seen is {:.3f} m long, the task's rope {:.3f} m ({:+.0f} %, {}): "
+                               "more than {:.0f} % off",
+                               length, *options.rope_length, 100.0 * off, why, 100.0 * kSameRope));
     }
   }
 
@@ -191,8 +220,10 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
   bool flip = false;
   if (options.previous) {
     const Eigen::Matrix2Xd& p = *options.previous;
-    const double same = (positions.col(0) - p.col(0)).norm() + (positions.col(count - 1) - p.col(p.cols() - 1)).norm();
-    const double other = (positions.col(0) - p.col(p.cols() - 1)).norm() + (positions.col(count - 1) - p.col(0)).norm();
+    const double same =
+        (positions.col(0) - p.col(0)).norm() + (positions.col(count - 1) - p.col(p.cols() - 1)).norm();
+    const double other =
+        (positions.col(0) - p.col(p.cols() - 1)).norm() + (positions.col(count - 1) - p.col(0)).norm();
     flip = other < same;
     out.end = EndReference::previous;
     out.end_margin = 0.5 * std::abs(other - same);
@@ -247,8 +278,9 @@ Eigen::Matrix2Xd parseRopePolyline(std::string_view json_text, const std::string
       points = &root["initial"];
       name += ": initial";
     } else {
-      throw InputError(field, "must be an observation file (\"positions\"), a task file (\"initial\") or a list "
-                              "of points [[x, y], ...]");
+      throw InputError(field,
+                       "must be an observation file (\"positions\"), a task file (\"initial\") or a list "
+                       "of points [[x, y], ...]");
     }
   }
   Eigen::Matrix2Xd polyline = dloplan::detail::readPolyline(points, name);
@@ -262,11 +294,14 @@ Eigen::Matrix2Xd loadRopePolyline(const std::filesystem::path& path, const std::
 
 std::string observationToJson(const Observation& observation) {
   // Points one to a line; m to the µm, pixels to 1/1000.
-  const auto number = [](double value, double per_unit) { return fmt::format("{}", std::round(value * per_unit) / per_unit); };
+  const auto number = [](double value, double per_unit) {
+    return fmt::format("{}", std::round(value * per_unit) / per_unit);
+  };
   const auto points = [&](const Eigen::Matrix2Xd& m, double per_unit) {
     std::string out = "[";
     for (Eigen::Index i = 0; i < m.cols(); ++i)
-      out += fmt::format("{}\n  [{}, {}]", i > 0 ? "," : "", number(m(0, i), per_unit), number(m(1, i), per_unit));
+      out += fmt::format("{}\n  [{}, {}]", i > 0 ? "," : "", number(m(0, i), per_unit),
+                         number(m(1, i), per_unit));
     return out + "]";
   };
   std::string occluded = "[";
@@ -277,8 +312,8 @@ std::string observationToJson(const Observation& observation) {
   return fmt::format(
       "{{\n \"positions\": {},\n \"pixels\": {},\n \"length\": {},\n \"occluded\": {},\n \"crossings\": {},\n"
       " \"end\": \"{}\",\n \"end_margin\": {},\n \"width_px\": {}\n}}\n",
-      points(observation.positions, 1e6), points(observation.pixels, 1e3), number(observation.length, 1e6), occluded,
-      observation.crossings, observation.end == EndReference::previous ? "previous" : "image",
+      points(observation.positions, 1e6), points(observation.pixels, 1e3), number(observation.length, 1e6),
+      occluded, observation.crossings, observation.end == EndReference::previous ? "previous" : "image",
       number(observation.end_margin, 1e6), number(observation.width_px, 1e2));
 }
 
@@ -286,22 +321,30 @@ std::string overlayPng(const ImageView& image, const Observation& observation) {
   DLOPLAN_ASSERT(observation.debug.has_value(), "the overlay needs an observation made with keep_debug");
   const Observation::Debug& debug = *observation.debug;
   cv::Mat canvas = asBgr(image).clone();
-  const cv::Mat mask(debug.height, debug.width, CV_8U, const_cast<std::uint8_t*>(debug.mask.data()));  // NOLINT
-  const cv::Mat skeleton(debug.height, debug.width, CV_8U, const_cast<std::uint8_t*>(debug.skeleton.data()));  // NOLINT
+  const cv::Mat mask(debug.height, debug.width, CV_8U,
+                     const_cast<std::uint8_t*>(debug.mask.data()));  // NOLINT
+  const cv::Mat skeleton(debug.height, debug.width, CV_8U,
+                         const_cast<std::uint8_t*>(debug.skeleton.data()));  // NOLINT
   cv::Mat tint = canvas.clone();
   tint.setTo(cv::Scalar(255, 200, 0), mask);
   cv::addWeighted(canvas, 0.6, tint, 0.4, 0.0, canvas);
   canvas.setTo(cv::Scalar(255, 255, 255), skeleton);
-  const auto point = [](const Eigen::Vector2d& p) { return cv::Point(static_cast<int>(std::lround(p.x() * 16)), static_cast<int>(std::lround(p.y() * 16))); };
-  for (const auto& [a, b] : debug.bridges) cv::line(canvas, point(a), point(b), cv::Scalar(0, 200, 255), 1, cv::LINE_AA, 4);
+  const auto point = [](const Eigen::Vector2d& p) {
+    return cv::Point(static_cast<int>(std::lround(p.x() * 16)), static_cast<int>(std::lround(p.y() * 16)));
+  };
+  for (const auto& [a, b] : debug.bridges)
+    cv::line(canvas, point(a), point(b), cv::Scalar(0, 200, 255), 1, cv::LINE_AA, 4);
   std::vector<cv::Point> line;
-  for (Eigen::Index i = 0; i < observation.pixels.cols(); ++i) line.push_back(point(observation.pixels.col(i)));
+  for (Eigen::Index i = 0; i < observation.pixels.cols(); ++i)
+    line.push_back(point(observation.pixels.col(i)));
   cv::polylines(canvas, line, false, cv::Scalar(0, 220, 0), 2, cv::LINE_AA, 4);
   for (const auto& p : line) cv::circle(canvas, p, 2 * 16, cv::Scalar(0, 120, 0), cv::FILLED, cv::LINE_AA, 4);
-  for (const auto& c : debug.crossing_pixels) cv::circle(canvas, point(c), 9 * 16, cv::Scalar(255, 0, 255), 2, cv::LINE_AA, 4);
+  for (const auto& c : debug.crossing_pixels)
+    cv::circle(canvas, point(c), 9 * 16, cv::Scalar(255, 0, 255), 2, cv::LINE_AA, 4);
   if (!line.empty()) {
     cv::circle(canvas, line.front(), 6 * 16, cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA, 4);
-    cv::putText(canvas, "first", line.front() / 16 + cv::Point(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+    cv::putText(canvas, "first", line.front() / 16 + cv::Point(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
   }
   std::vector<std::uint8_t> png;
   cv::imencode(".png", canvas, png);

@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <limits>
 #include <vector>
 
 #include "dloplan/common/error.hpp"
@@ -16,22 +16,6 @@ namespace dloplan::perception::detail {
 namespace {
 
 constexpr double kRightAngle = 1.5707963267948966;
-
-struct Forest {
-  std::vector<int> parent;
-  explicit Forest(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int i) {
-    while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)];
-    return i;
-  }
-  bool unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return false;
-    parent[static_cast<std::size_t>(a)] = b;
-    return true;
-  }
-};
 
 double length(const std::vector<Eigen::Vector2d>& p) {
   double s = 0.0;
@@ -54,7 +38,8 @@ void appendBridge(std::vector<Eigen::Vector2d>& out, const Eigen::Vector2d& a, c
 }
 
 // Index of the point of `polyline` nearest to p and its arc length.
-std::pair<std::size_t, double> project(const std::vector<Eigen::Vector2d>& polyline, const Eigen::Vector2d& p) {
+std::pair<std::size_t, double> project(const std::vector<Eigen::Vector2d>& polyline,
+                                       const Eigen::Vector2d& p) {
   std::size_t best = 0;
   double best_d = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < polyline.size(); ++i) {
@@ -68,8 +53,9 @@ std::pair<std::size_t, double> project(const std::vector<Eigen::Vector2d>& polyl
 
 // The part of `previous` from index `from` towards its end (`forward`) or its start, moved
 // rigidly so that its first point sits on `anchor` leaving along `direction`.
-std::vector<Eigen::Vector2d> previousTail(const std::vector<Eigen::Vector2d>& previous, std::size_t from, bool forward,
-                                          const Eigen::Vector2d& anchor, const Eigen::Vector2d& direction) {
+std::vector<Eigen::Vector2d> previousTail(const std::vector<Eigen::Vector2d>& previous, std::size_t from,
+                                          bool forward, const Eigen::Vector2d& anchor,
+                                          const Eigen::Vector2d& direction) {
   std::vector<Eigen::Vector2d> tail;
   if (forward) {
     for (std::size_t i = from; i < previous.size(); ++i) tail.push_back(previous[i]);
@@ -95,9 +81,11 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
   const double w = graph.width;
   std::vector<int> link(ends, -1);
   std::vector<bool> gap_link(ends, false);
-  Forest chains(graph.paths.size());
+  DisjointSets chains(graph.paths.size());
   for (const auto& [a, b] : graph.crossing_links) {
-    if (!chains.unite(graph.ends[static_cast<std::size_t>(a)].path, graph.ends[static_cast<std::size_t>(b)].path)) continue;
+    if (!chains.unite(graph.ends[static_cast<std::size_t>(a)].path,
+                      graph.ends[static_cast<std::size_t>(b)].path))
+      continue;
     link[static_cast<std::size_t>(a)] = b;
     link[static_cast<std::size_t>(b)] = a;
   }
@@ -143,10 +131,13 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
       candidates.push_back({cost, static_cast<int>(a), static_cast<int>(b)});
     }
   }
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) { return x.cost < y.cost; });
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& x, const Candidate& y) { return x.cost < y.cost; });
   for (const Candidate& c : candidates) {
     if (link[static_cast<std::size_t>(c.a)] >= 0 || link[static_cast<std::size_t>(c.b)] >= 0) continue;
-    if (!chains.unite(graph.ends[static_cast<std::size_t>(c.a)].path, graph.ends[static_cast<std::size_t>(c.b)].path)) continue;
+    if (!chains.unite(graph.ends[static_cast<std::size_t>(c.a)].path,
+                      graph.ends[static_cast<std::size_t>(c.b)].path))
+      continue;
     link[static_cast<std::size_t>(c.a)] = c.b;
     link[static_cast<std::size_t>(c.b)] = c.a;
     gap_link[static_cast<std::size_t>(c.a)] = gap_link[static_cast<std::size_t>(c.b)] = true;
@@ -222,15 +213,17 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
     for (std::size_t i = 0; i < found.size(); ++i)
       if (std::abs(found[i].metres / *rope_length - 1.0) <= 0.1) fitting.push_back(i);
     if (fitting.size() >= 2) {
-      throw InputError("image", fmt::format("two candidates fit the rope ({:.3f} m and {:.3f} m long, the rope {:.3f} m): "
-                                            "give rope.hsv_low/hsv_high in the camera file, or --previous",
-                                            found[fitting[0]].metres, found[fitting[1]].metres, *rope_length));
+      throw InputError(
+          "image", fmt::format("two candidates fit the rope ({:.3f} m and {:.3f} m long, the rope {:.3f} m): "
+                               "give rope.hsv_low/hsv_high in the camera file, or --previous",
+                               found[fitting[0]].metres, found[fitting[1]].metres, *rope_length));
     }
     if (fitting.size() == 1) chosen = fitting[0];
   } else if (found.size() >= 2 && found[1].metres > 0.7 * found[0].metres) {
-    throw InputError("image", fmt::format("two candidates fit alike ({:.3f} m and {:.3f} m long): give --task (the "
-                                          "rope's length), rope.hsv_low/hsv_high in the camera file, or --previous",
-                                          found[0].metres, found[1].metres));
+    throw InputError("image",
+                     fmt::format("two candidates fit alike ({:.3f} m and {:.3f} m long): give --task (the "
+                                 "rope's length), rope.hsv_low/hsv_high in the camera file, or --previous",
+                                 found[0].metres, found[1].metres));
   }
   OrderedRope rope = std::move(found[chosen].rope);
 
@@ -244,7 +237,8 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
     const bool forward = head_s <= tail_s;
     const double head_missing = forward ? head_s : prev_length - head_s;
     const double tail_missing = forward ? prev_length - tail_s : tail_s;
-    const std::size_t k = std::min<std::size_t>(rope.pixels.size() - 1, static_cast<std::size_t>(1.5 * w) + 1);
+    const std::size_t k =
+        std::min<std::size_t>(rope.pixels.size() - 1, static_cast<std::size_t>(1.5 * w) + 1);
     if (head_missing > 2.0 * w) {
       const Eigen::Vector2d dir = (rope.pixels[0] - rope.pixels[k]).normalized();
       std::vector<Eigen::Vector2d> head = previousTail(prev, head_index, !forward, rope.pixels.front(), dir);

@@ -37,7 +37,8 @@ cv::Mat colourMask(const cv::Mat& bgr, const HsvRange& range) {
 // or a box of any size never pulls it (a local median would take on a gripper's colour).
 cv::Mat salientMask(const cv::Mat& bgr) {
   cv::Mat small;
-  cv::resize(bgr, small, cv::Size(std::max(1, bgr.cols / 8), std::max(1, bgr.rows / 8)), 0, 0, cv::INTER_AREA);
+  cv::resize(bgr, small, cv::Size(std::max(1, bgr.cols / 8), std::max(1, bgr.rows / 8)), 0, 0,
+             cv::INTER_AREA);
   const int n = small.rows * small.cols;
   const auto basis = [&](double u, double v) {
     const double x = 2.0 * u / small.cols - 1.0, y = 2.0 * v / small.rows - 1.0;
@@ -75,15 +76,17 @@ cv::Mat salientMask(const cv::Mat& bgr) {
     std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
     spread = 1.4826 * sorted[static_cast<std::size_t>(n / 2)];
     for (int i = 0; i < n; ++i)
-      inlier[static_cast<std::size_t>(i)] = residual[static_cast<std::size_t>(i)] <= std::max(4.0, 3.0 * spread);
+      inlier[static_cast<std::size_t>(i)] =
+          residual[static_cast<std::size_t>(i)] <= std::max(4.0, 3.0 * spread);
   }
   // The background at full size from the fit (evaluated on a coarse grid, then interpolated).
   cv::Mat coarse(small.size(), CV_8UC3);
   for (int v = 0; v < small.rows; ++v)
     for (int u = 0; u < small.cols; ++u) {
       const Eigen::RowVector3d c = basis(u + 0.5, v + 0.5).transpose() * fit;
-      coarse.at<cv::Vec3b>(v, u) = cv::Vec3b(cv::saturate_cast<std::uint8_t>(c(0)), cv::saturate_cast<std::uint8_t>(c(1)),
-                                             cv::saturate_cast<std::uint8_t>(c(2)));
+      coarse.at<cv::Vec3b>(v, u) =
+          cv::Vec3b(cv::saturate_cast<std::uint8_t>(c(0)), cv::saturate_cast<std::uint8_t>(c(1)),
+                    cv::saturate_cast<std::uint8_t>(c(2)));
     }
   cv::Mat background;
   cv::resize(coarse, background, bgr.size(), 0, 0, cv::INTER_LINEAR);
@@ -125,9 +128,11 @@ cv::Mat heightAboveTable(const cv::Mat& depth, const cv::Mat& mask, double scale
     plane = a.ldlt().solve(b);
     std::vector<double> residual(samples.size());
     for (std::size_t i = 0; i < samples.size(); ++i)
-      residual[i] = std::abs(samples[i].z() - plane.dot(Eigen::Vector3d(samples[i].x(), samples[i].y(), 1.0)));
+      residual[i] =
+          std::abs(samples[i].z() - plane.dot(Eigen::Vector3d(samples[i].x(), samples[i].y(), 1.0)));
     std::vector<double> sorted = residual;
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                     sorted.end());
     const double cut = std::max(1e-4, 4.0 * 1.4826 * sorted[sorted.size() / 2]);
     for (std::size_t i = 0; i < samples.size(); ++i) weight[i] = residual[i] <= cut ? 1.0 : 0.0;
   }

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numeric>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
 #include <vector>
@@ -17,29 +17,15 @@ namespace {
 constexpr std::array<int, 8> kDu = {1, 1, 0, -1, -1, -1, 0, 1};  // circular order around a pixel
 constexpr std::array<int, 8> kDv = {0, 1, 1, 1, 0, -1, -1, -1};
 
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int i) {
-    while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
-    return i;
-  }
-  bool unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return false;
-    parent[static_cast<std::size_t>(a)] = b;
-    return true;
-  }
-};
-
 // Zhang–Suen leaves 4-connected corners on diagonal runs; without them every skeleton pixel of a
 // line has exactly two neighbours, so degree tells ends, lines and junctions apart.
 void removeStaircases(cv::Mat& skel) {
   for (int v = 1; v + 1 < skel.rows; ++v) {
     for (int u = 1; u + 1 < skel.cols; ++u) {
       if (skel.at<std::uint8_t>(v, u) == 0) continue;
-      const auto at = [&](int du, int dv) { return skel.at<std::uint8_t>(v + dv, u + du) != 0; };
+      const auto at = [&](int du, int dv) {
+        return skel.at<std::uint8_t>(v + dv, u + du) != 0;
+      };
       const bool n = at(0, -1), s = at(0, 1), e = at(1, 0), w = at(-1, 0);
       if ((n && e && !s && !w && !at(-1, 1)) || (n && w && !s && !e && !at(1, 1)) ||
           (s && e && !n && !w && !at(-1, -1)) || (s && w && !n && !e && !at(1, -1))) {
@@ -99,13 +85,24 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
   if (radii.empty()) return graph;
   std::array<int, 256> histogram{};
   for (float r : radii) ++histogram[static_cast<std::size_t>(std::clamp(static_cast<int>(r * 2.0F), 0, 255))];
-  const auto mode = static_cast<double>(std::max_element(histogram.begin() + 2, histogram.end()) - histogram.begin());
+  // The thinnest common width, not the commonest: a gripper the colour picks up can have more
+  // skeleton than the rope it hides (its medial axis spreads over many widths, the rope's does not).
+  std::array<double, 256> smooth{};
+  for (std::size_t i = 1; i + 1 < histogram.size(); ++i)
+    smooth[i] = 0.25 * histogram[i - 1] + 0.5 * histogram[i] + 0.25 * histogram[i + 1];
+  const double highest = *std::max_element(smooth.begin() + 2, smooth.end());
+  std::size_t peak = 2;
+  while (peak + 1 < smooth.size() && !(smooth[peak] >= 0.2 * highest && smooth[peak] >= smooth[peak - 1] &&
+                                       smooth[peak] >= smooth[peak + 1]))
+    ++peak;
+  const auto mode = static_cast<double>(peak);
   std::vector<float> near_mode;
   for (float r : radii)
     if (std::abs(static_cast<double>(r) - mode / 2.0) < 0.35 * mode / 2.0 + 1.0) near_mode.push_back(r);
   // A mask with no edge in view (it fills the frame) has no width: it is not a rope.
   if (near_mode.empty()) return graph;
-  std::nth_element(near_mode.begin(), near_mode.begin() + static_cast<std::ptrdiff_t>(near_mode.size() / 2), near_mode.end());
+  std::nth_element(near_mode.begin(), near_mode.begin() + static_cast<std::ptrdiff_t>(near_mode.size() / 2),
+                   near_mode.end());
   const double radius = std::max(1.0, static_cast<double>(near_mode[near_mode.size() / 2]));
   graph.width = 2.0 * radius;
 
@@ -117,16 +114,20 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
     for (int v = 0; v < core.rows; ++v)
       for (int u = 0; u < core.cols; ++u)
         if (core.at<std::uint8_t>(v, u) != 0 && skel.at<std::uint8_t>(v, u) != 0)
-          cv::circle(blob, {u, v}, static_cast<int>(std::ceil(static_cast<double>(dt.at<float>(v, u)) + 2.0)), 255, cv::FILLED);
+          cv::circle(blob, {u, v}, static_cast<int>(std::ceil(static_cast<double>(dt.at<float>(v, u)) + 2.0)),
+                     255, cv::FILLED);
     skel.setTo(0, blob);
   }
 
   // Pixels → nodes (ends, junction clusters) → paths between them.
   const int rows = skel.rows, cols = skel.cols;
-  const auto on = [&](int u, int v) { return u >= 0 && v >= 0 && u < cols && v < rows && skel.at<std::uint8_t>(v, u) != 0; };
+  const auto on = [&](int u, int v) {
+    return u >= 0 && v >= 0 && u < cols && v < rows && skel.at<std::uint8_t>(v, u) != 0;
+  };
   const auto degree = [&](int u, int v) {
     int n = 0;
-    for (int k = 0; k < 8; ++k) n += on(u + kDu[static_cast<std::size_t>(k)], v + kDv[static_cast<std::size_t>(k)]) ? 1 : 0;
+    for (int k = 0; k < 8; ++k)
+      n += on(u + kDu[static_cast<std::size_t>(k)], v + kDv[static_cast<std::size_t>(k)]) ? 1 : 0;
     return n;
   };
   cv::Mat node_of(skel.size(), CV_32S, cv::Scalar(-1));
@@ -279,7 +280,7 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
     for (const cv::Point& q : node_pixels[static_cast<std::size_t>(node)]) c += cv::Point2d(q);
     return c / static_cast<double>(node_pixels[static_cast<std::size_t>(node)].size());
   };
-  UnionFind groups(node_pixels.size());
+  DisjointSets groups(node_pixels.size());
   const double internal = 2.5 * graph.width;
   for (std::size_t i = 0; i < junction_nodes.size(); ++i)
     for (std::size_t j = i + 1; j < junction_nodes.size(); ++j)
@@ -308,7 +309,9 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
   std::vector<int> node_group(node_pixels.size(), -1);
   for (int node : junction_nodes)
     node_group[static_cast<std::size_t>(node)] = group_index[static_cast<std::size_t>(groups.find(node))];
-  const auto group_of = [&](int node) { return node_group[static_cast<std::size_t>(node)]; };
+  const auto group_of = [&](int node) {
+    return node_group[static_cast<std::size_t>(node)];
+  };
   for (RawPath& p : paths) {
     if (p.alive && group_of(p.node[0]) >= 0 && group_of(p.node[0]) == group_of(p.node[1]) &&
         raw_length(p) < internal_length(p))
@@ -365,16 +368,19 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
       const Eigen::Vector2d out = end.position - inner;
       end.direction = out.norm() > 0.0 ? Eigen::Vector2d(out / out.norm()) : Eigen::Vector2d(1.0, 0.0);
       end.junction = group[e];
-      const cv::Point local_pixel(static_cast<int>(end.position.x()) - roi.x, static_cast<int>(end.position.y()) - roi.y);
+      const cv::Point local_pixel(static_cast<int>(end.position.x()) - roi.x,
+                                  static_cast<int>(end.position.y()) - roi.y);
       end.radius = static_cast<double>(dt.at<float>(local_pixel));
       // The skeleton of a rope cut by the frame's edge stops about a half width short of it.
       const double margin = end.radius + 3.0;
       end.at_border = end.position.x() < margin || end.position.y() < margin ||
-                      end.position.x() > mask.cols - 1.0 - margin || end.position.y() > mask.rows - 1.0 - margin;
+                      end.position.x() > mask.cols - 1.0 - margin ||
+                      end.position.y() > mask.rows - 1.0 - margin;
       for (int dv = -3; dv <= 3 && !end.at_blob; ++dv)
         for (int du = -3; du <= 3; ++du) {
           const cv::Point q = local_pixel + cv::Point(du, dv);
-          if (q.x >= 0 && q.y >= 0 && q.x < blob.cols && q.y < blob.rows && blob.at<std::uint8_t>(q) != 0) end.at_blob = true;
+          if (q.x >= 0 && q.y >= 0 && q.x < blob.cols && q.y < blob.rows && blob.at<std::uint8_t>(q) != 0)
+            end.at_blob = true;
         }
       graph.ends.push_back(end);
     }

@@ -14,12 +14,37 @@
 
 namespace dloplan::perception::detail {
 
+// Disjoint sets of 0..n-1 (union–find with path halving): paths joined into chains, junctions
+// into crossings.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) {
+    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<int>(i);
+  }
+  int find(int i) {
+    while (at(i) != i) i = at(i) = at(at(i));
+    return i;
+  }
+  // False when a and b were in one set already.
+  bool unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return false;
+    at(a) = b;
+    return true;
+  }
+
+ private:
+  int& at(int i) { return parent_[static_cast<std::size_t>(i)]; }
+  std::vector<int> parent_;
+};
+
 // Stage 1: the rope's pixels (255) in a BGR frame, by the camera's colour range or, without one,
 // against a background estimate of the table; with depth, only pixels above the table plane.
 struct Segmentation {
-  cv::Mat mask;             // CV_8U, 255 = rope
+  cv::Mat mask;                // CV_8U, 255 = rope
   double matched_share = 0.0;  // of the frame's pixels, before the clean-up
-  std::string source;       // the fields that decided it, for messages
+  std::string source;          // the fields that decided it, for messages
 };
 Segmentation segmentRope(const Camera& camera, const cv::Mat& bgr, const cv::Mat* depth);
 
@@ -42,7 +67,7 @@ struct PathEnd {
 };
 struct SkeletonGraph {
   std::vector<Path> paths;
-  std::vector<PathEnd> ends;  // 2 per path: ends[2p] front, ends[2p + 1] back
+  std::vector<PathEnd> ends;               // 2 per path: ends[2p] front, ends[2p + 1] back
   std::vector<Eigen::Vector2d> junctions;  // crossing group centres (px)
   // Pairs of ends joined through a crossing group (least bending).
   std::vector<std::pair<int, int>> crossing_links;

@@ -50,7 +50,8 @@ struct Seen {
   scene::CentrelineError error;
 };
 
-Seen observeScene(const scene::SceneOptions& options, bool give_colour, const std::optional<Eigen::Matrix2Xd>& previous = {}) {
+Seen observeScene(const scene::SceneOptions& options, bool give_colour,
+                  const std::optional<Eigen::Matrix2Xd>& previous = {}) {
   const scene::Scene frame = scene::renderScene(options);
   nlohmann::json camera_json = frame.camera;
   if (give_colour) camera_json["rope"] = kRedRope;
@@ -60,9 +61,11 @@ Seen observeScene(const scene::SceneOptions& options, bool give_colour, const st
   observe_options.previous = previous;
   DepthView depth{};
   if (!frame.depth.empty())
-    depth = {frame.depth.ptr<std::uint16_t>(), frame.depth.cols, frame.depth.rows, static_cast<std::ptrdiff_t>(frame.depth.step)};
+    depth = {frame.depth.ptr<std::uint16_t>(), frame.depth.cols, frame.depth.rows,
+             static_cast<std::ptrdiff_t>(frame.depth.step)};
   Seen seen;
-  seen.observation = observe(camera, viewOf(frame.bgr), frame.depth.empty() ? nullptr : &depth, observe_options);
+  seen.observation =
+      observe(camera, viewOf(frame.bgr), frame.depth.empty() ? nullptr : &depth, observe_options);
   seen.error = scene::compareCentrelines(seen.observation.positions, frame.truth, options.rope_width);
   return seen;
 }
@@ -183,8 +186,9 @@ TEST(Perception, TapeOfTheRopesColourAndABoxAreRejected) {
     for (double y = -0.2; y <= 0.14; y += 0.02) {
       bool clear = true;
       for (Eigen::Index i = 0; i < o.centreline.cols() && clear; ++i)
-        for (const Eigen::Vector2d& corner : {Eigen::Vector2d(x, y), Eigen::Vector2d(x + 0.08, y), Eigen::Vector2d(x, y + 0.06),
-                                             Eigen::Vector2d(x + 0.08, y + 0.06)})
+        for (const Eigen::Vector2d& corner :
+             {Eigen::Vector2d(x, y), Eigen::Vector2d(x + 0.08, y), Eigen::Vector2d(x, y + 0.06),
+              Eigen::Vector2d(x + 0.08, y + 0.06)})
           if ((o.centreline.col(i) - corner).norm() < 0.04) clear = false;
       if (clear) spots.emplace_back(x, y);
     }
@@ -251,19 +255,27 @@ TEST(PerceptionCamera, RefusesWhatCannotBeACamera) {
   const std::string four = R"([{"pixel": [0, 0], "table": [0, 0]}, {"pixel": [640, 0], "table": [0.64, 0]},
                                {"pixel": [0, 480], "table": [0, -0.48]}, {"pixel": [640, 480], "table": [0.64, -0.48]}])";
   EXPECT_NO_THROW(parseCamera("{" + size + R"(, "table_points": )" + four + "}"));
-  EXPECT_NE(errorOf([&] {
-              parseCamera("{" + size + R"(, "table_points": [{"pixel": [0, 0], "table": [0, 0]}, {"pixel": [1, 0], "table": [1, 0]},
+  EXPECT_NE(
+      errorOf([&] {
+        parseCamera(
+            "{" + size +
+            R"(, "table_points": [{"pixel": [0, 0], "table": [0, 0]}, {"pixel": [1, 0], "table": [1, 0]},
                                                              {"pixel": [0, 1], "table": [0, 1]}]})");
-            }).find("table_points: has 3 points; a homography needs at least 4"),
-            std::string::npos);
-  EXPECT_NE(errorOf([&] {
-              parseCamera("{" + size + R"(, "table_points": [{"pixel": [0, 0], "table": [0, 0]}, {"pixel": [10, 10], "table": [1, 0]},
+      }).find("table_points: has 3 points; a homography needs at least 4"),
+      std::string::npos);
+  EXPECT_NE(
+      errorOf([&] {
+        parseCamera(
+            "{" + size +
+            R"(, "table_points": [{"pixel": [0, 0], "table": [0, 0]}, {"pixel": [10, 10], "table": [1, 0]},
                 {"pixel": [20, 20], "table": [0, 1]}, {"pixel": [30, 30], "table": [1, 1]}]})");
-            }).find("table_points: the pixels lie on one line"),
+      }).find("table_points: the pixels lie on one line"),
+      std::string::npos);
+  EXPECT_NE(errorOf([&] { parseCamera("{" + size + "}"); }).find("table_points: is required"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { parseCamera("{" + size + "}"); }).find("table_points: is required"), std::string::npos);
-  EXPECT_NE(errorOf([&] { parseCamera(R"({"table_points": )" + four + "}"); }).find("image_size: is required"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf([&] { parseCamera(R"({"table_points": )" + four + "}"); }).find("image_size: is required"),
+      std::string::npos);
   EXPECT_NE(errorOf([&] {
               parseCamera("{" + size + R"(, "table_points": )" + four +
                           R"(, "rope": {"hsv_low": [200, 0, 0], "hsv_high": [10, 255, 255]}})");
@@ -274,13 +286,18 @@ TEST(PerceptionCamera, RefusesWhatCannotBeACamera) {
                           R"(, "rope": {"hsv_low": [0, 200, 0], "hsv_high": [10, 100, 255]}})");
             }).find("rope.hsv_low[1]: is above rope.hsv_high"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { parseCamera("{" + size + R"(, "table_points": )" + four + R"(, "distortion": [0, 0, 0, 0, 0]})"); })
-                .find("distortion: needs camera_matrix"),
+  EXPECT_NE(
+      errorOf([&] {
+        parseCamera("{" + size + R"(, "table_points": )" + four + R"(, "distortion": [0, 0, 0, 0, 0]})");
+      }).find("distortion: needs camera_matrix"),
+      std::string::npos);
+  EXPECT_NE(errorOf([&] {
+              parseCamera("{" + size + R"(, "homography": [[1, 0, 0], [0, 1, 0], [0, 0, 0]]})");
+            }).find("homography"),
             std::string::npos);
-  EXPECT_NE(errorOf([&] { parseCamera("{" + size + R"(, "homography": [[1, 0, 0], [0, 1, 0], [0, 0, 0]]})"); })
-                .find("homography"),
-            std::string::npos);
-  EXPECT_NE(errorOf([&] { parseCamera("{" + size + R"(, "table_points": )" + four + R"(, "colour": 1})"); }).find("colour"),
+  EXPECT_NE(errorOf([&] {
+              parseCamera("{" + size + R"(, "table_points": )" + four + R"(, "colour": 1})");
+            }).find("colour"),
             std::string::npos);
   // A hue range that wraps (a red rope) is a range, not an error.
   const Camera red = parseCamera("{" + size + R"(, "table_points": )" + four +
@@ -305,17 +322,21 @@ TEST(PerceptionBadInput, EachRefusalNamesItsCause) {
   // Another size than the camera's.
   cv::Mat small;
   cv::resize(frame.bgr, small, cv::Size(320, 240));
-  EXPECT_NE(errorOf([&] { (void)observe(camera, viewOf(small), nullptr, options); })
-                .find("image: is 320×240 pixels, the camera file's image_size 640×480"),
+  EXPECT_NE(errorOf([&] {
+              (void)observe(camera, viewOf(small), nullptr, options);
+            }).find("image: is 320×240 pixels, the camera file's image_size 640×480"),
             std::string::npos);
   // No rope: a blank table.
   const cv::Mat blank(480, 640, CV_8UC3, cv::Scalar(170, 185, 195));
   const std::string none = errorOf([&] { (void)observe(camera, viewOf(blank), nullptr, options); });
-  EXPECT_NE(none.find("rope.hsv_low/rope.hsv_high: no rope found: 0.00 % of pixels matched"), std::string::npos) << none;
+  EXPECT_NE(none.find("rope.hsv_low/rope.hsv_high: no rope found: 0.00 % of pixels matched"),
+            std::string::npos)
+      << none;
   // A rope of another length than the task's.
   options.rope_length = 0.6;
-  EXPECT_NE(errorOf([&] { (void)observe(camera, viewOf(frame.bgr), nullptr, options); }).find("more than 10 % off"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf([&] { (void)observe(camera, viewOf(frame.bgr), nullptr, options); }).find("more than 10 % off"),
+      std::string::npos);
   // Partly outside the frame.
   scene::SceneOptions outside = o;
   scene::Scene cut;
@@ -329,7 +350,8 @@ TEST(PerceptionBadInput, EachRefusalNamesItsCause) {
   nlohmann::json cut_json = cut.camera;
   cut_json["rope"] = kRedRope;
   options.rope_length = 0.38;
-  const std::string message = errorOf([&] { (void)observe(parseCamera(cut_json.dump()), viewOf(cut.bgr), nullptr, options); });
+  const std::string message =
+      errorOf([&] { (void)observe(parseCamera(cut_json.dump()), viewOf(cut.bgr), nullptr, options); });
   EXPECT_NE(message.find("partly outside the frame"), std::string::npos) << message;
 }
 
@@ -341,15 +363,33 @@ TEST(PerceptionFile, TheObservationFileIsWhatReplanReads) {
   ASSERT_EQ(read.points.cols(), seen.observation.positions.cols());
   EXPECT_LT((read.points - seen.observation.positions).cwiseAbs().maxCoeff(), 1e-6);
   const nlohmann::json json = nlohmann::json::parse(text);
-  for (const char* key : {"positions", "pixels", "length", "occluded", "crossings", "end", "end_margin", "width_px"})
+  for (const char* key :
+       {"positions", "pixels", "length", "occluded", "crossings", "end", "end_margin", "width_px"})
     EXPECT_TRUE(json.contains(key)) << key;
   EXPECT_EQ(json["pixels"].size(), json["positions"].size());
   // A previous polyline from an observation file, a task file or a bare list.
   EXPECT_EQ(parseRopePolyline(text, "prev").cols(), read.points.cols());
-  EXPECT_EQ(parseRopePolyline(R"({"initial": [[0, 0], [1, 0]], "target": [[0, 0], [1, 0]]})", "prev").cols(), 2);
+  EXPECT_EQ(parseRopePolyline(R"({"initial": [[0, 0], [1, 0]], "target": [[0, 0], [1, 0]]})", "prev").cols(),
+            2);
   EXPECT_EQ(parseRopePolyline("[[0, 0], [0.5, 0], [1, 0]]", "prev").cols(), 3);
-  EXPECT_NE(errorOf([] { (void)parseRopePolyline(R"({"shape": []})", "prev.json"); }).find("prev.json: must be"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf([] { (void)parseRopePolyline(R"({"shape": []})", "prev.json"); }).find("prev.json: must be"),
+      std::string::npos);
+}
+
+// A gripper over most of the rope (trackdlo #81 crashed there): a refusal, never the gripper's
+// own centreline taken for the rope, whether the colour is given or found against the table.
+TEST(PerceptionBadInput, AHandOverMostOfTheRopeIsARefusal) {
+  for (const double hidden : {0.6, 0.9, 1.2}) {
+    for (const bool given : {true, false}) {
+      scene::SceneOptions o = ropeScene(99);
+      o.occluder = scene::Occluder{0.5, hidden, 0.05};
+      const std::string message = errorOf([&] { (void)observeScene(o, given); });
+      EXPECT_TRUE(message.find("no rope found") != std::string::npos ||
+                  message.find("more than 10 % off") != std::string::npos)
+          << hidden << " " << given << ": " << message;
+    }
+  }
 }
 
 // `dloplan observe` end to end: the file, the overlay, and nothing written on bad input.
@@ -363,7 +403,8 @@ TEST(PerceptionCli, ObserveWritesTheFileAndTheOverlayOrNothing) {
   cv::imwrite((dir / "frame.png").string(), frame.bgr);
   std::ofstream(dir / "camera.json") << frame.camera.dump();
   const auto run = [&](const std::string& args) {
-    const std::string command = "cd '" + dir.string() + "' && '" + DLOPLAN_CLI + "' observe " + args + " 2>stderr.txt";
+    const std::string command =
+        "cd '" + dir.string() + "' && '" + DLOPLAN_CLI + "' observe " + args + " 2>stderr.txt";
     const int status = std::system(command.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   };

@@ -24,7 +24,7 @@ struct Distractor {
   Kind kind = Kind::tape;
   Eigen::Vector2d start{0.0, 0.0};  // table (m): the strip's centreline, or the box's corners
   Eigen::Vector2d end{0.0, 0.0};
-  double width = 0.02;        // m, tape only
+  double width = 0.02;         // m, tape only
   cv::Vec3b bgr{30, 30, 200};  // box colour (tape takes the rope's)
 };
 
@@ -56,16 +56,16 @@ struct SceneOptions {
   std::array<double, 5> distortion{0.0, 0.0, 0.0, 0.0, 0.0};
   double focal_px = 600.0;
 
-  Eigen::Matrix2Xd centreline;  // table (m), ordered; the rope's true centreline
-  double rope_width = 0.008;    // m
-  cv::Vec3b rope_bgr{40, 40, 210};   // a red rope by default (hue near 0/180: wraps)
+  Eigen::Matrix2Xd centreline;         // table (m), ordered; the rope's true centreline
+  double rope_width = 0.008;           // m
+  cv::Vec3b rope_bgr{40, 40, 210};     // a red rope by default (hue near 0/180: wraps)
   cv::Vec3b table_bgr{170, 185, 195};  // a light wooden table
-  bool table_texture = true;    // wood-like grain and blotches
-  double lighting_gradient = 0.0;  // 0: even light; 0.4: brightness falls 40 % across the frame
+  bool table_texture = true;           // wood-like grain and blotches
+  double lighting_gradient = 0.0;      // 0: even light; 0.4: brightness falls 40 % across the frame
   // Applied in the camera's order: light ramp, blur (optics), noise (sensor), JPEG.
-  double noise_std = 0.0;          // grey levels, Gaussian per pixel and channel
-  double blur_sigma = 0.0;         // px, Gaussian
-  int jpeg_quality = 0;            // 0: none; else encode and decode at this quality
+  double noise_std = 0.0;   // grey levels, Gaussian per pixel and channel
+  double blur_sigma = 0.0;  // px, Gaussian
+  int jpeg_quality = 0;     // 0: none; else encode and decode at this quality
   std::vector<Distractor> distractors;
   std::optional<Occluder> occluder;
   // Depth image (16-bit, `depth_scale` m per unit): the table plane at `table_depth` m from the
@@ -76,12 +76,12 @@ struct SceneOptions {
   double table_depth = 0.6;
   double depth_scale = 0.001;
   double depth_noise_std = 0.0;  // m
-  std::uint64_t seed = 1;  // texture, noise
+  std::uint64_t seed = 1;        // texture, noise
 };
 
 struct Scene {
-  cv::Mat bgr;     // CV_8UC3, height × width
-  cv::Mat depth;   // CV_16UC1 when options.depth, else empty
+  cv::Mat bgr;    // CV_8UC3, height × width
+  cv::Mat depth;  // CV_16UC1 when options.depth, else empty
   // The camera file (docs/files.md) that describes this frame: image_size, table_points (the
   // 4 image corners and the centre, mapped to the table), camera_matrix and distortion when the
   // lens has any, depth_scale when depth is on. No "rope" colour: tests add it when they want it.
@@ -111,11 +111,11 @@ Eigen::Matrix2Xd randomRope(double length, int crossings, Eigen::Vector2d box, s
 
 // TrackDLO's frame error and the rest of the metrics, estimated against true.
 struct CentrelineError {
-  double mean_mm = 0.0;      // symmetric mean distance: (mean est→true + mean true→est) / 2, mm
-  double endpoint_mm = 0.0;  // mean over both ends of |est end − true end|, the est oriented to true
+  double mean_mm = 0.0;       // symmetric mean distance: (mean est→true + mean true→est) / 2, mm
+  double endpoint_mm = 0.0;   // mean over both ends of |est end − true end|, the est oriented to true
   double length_ratio = 0.0;  // est length / true length
-  bool order_right = false;  // est arc length monotone in true arc length (projection), no shortcut
-  bool flipped = false;      // est listed from the other end than true
+  bool order_right = false;   // est arc length monotone in true arc length (projection), no shortcut
+  bool flipped = false;       // est listed from the other end than true
 };
 // Distances are to the polylines (point to segment), averaged over both densified to 1 mm, so
 // sparse estimates are not favoured. order_right: every point of the oriented, densified estimate

@@ -32,8 +32,8 @@ struct Camera {
   std::array<double, 5> distortion{0.0, 0.0, 0.0, 0.0, 0.0};
   // The rope's colour; absent: found against the table in each frame.
   std::optional<HsvRange> rope;
-  double depth_scale = 0.001;        // m per unit of a 16-bit depth image
-  double depth_min_height = 0.002;   // m above the table plane that counts as the rope
+  double depth_scale = 0.001;       // m per unit of a 16-bit depth image
+  double depth_min_height = 0.002;  // m above the table plane that counts as the rope
 
   [[nodiscard]] bool hasLens() const { return camera_matrix.has_value(); }
   // Image pixel → table (m); undistorts first when there is a lens.

@@ -42,7 +42,9 @@ struct Image {
   int height = 0;
   std::vector<std::uint8_t> bgr;     // width * height * 3
   std::vector<std::uint16_t> depth;  // width * height
-  [[nodiscard]] ImageView view() const { return {bgr.data(), width, height, width * 3, ImageView::Order::bgr}; }
+  [[nodiscard]] ImageView view() const {
+    return {bgr.data(), width, height, width * 3, ImageView::Order::bgr};
+  }
   [[nodiscard]] DepthView depthView() const { return {depth.data(), width, height, width * 2}; }
 };
 // PNG, JPEG, ... (colour), or a 16-bit PNG (depth); InputError naming `field` when the file is
@@ -78,7 +80,7 @@ struct Observation {
   // How clearly the reference decided the end: the other orientation's mean end distance minus
   // this one's (m; image: 0).
   double end_margin = 0.0;
-  double width_px = 0.0;  // the rope's width found in the image
+  double width_px = 0.0;       // the rope's width found in the image
   double matched_share = 0.0;  // share of the frame's pixels segmented as rope
 
   struct Timings {
