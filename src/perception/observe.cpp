@@ -37,13 +37,15 @@ Eigen::Matrix2Xd smoothAlong(const std::vector<Eigen::Vector2d>& points, double 
   const Eigen::Matrix2Xd raw = toMatrix(points);
   const double total = arcLength(raw);
   const int n = std::max(2, static_cast<int>(std::ceil(total)) + 1);
-  const Eigen::Matrix2Xd even = resampleByArcLength(raw, n);
+  Eigen::Matrix2Xd even = resampleByArcLength(raw, n);
   const int half = static_cast<int>(std::ceil(3.0 * sigma));
   if (half < 1 || n < 3) return even;
-  std::vector<double> kernel(static_cast<std::size_t>(2 * half + 1));
+  std::vector<double> kernel(2 * static_cast<std::size_t>(half) + 1);
   double sum = 0.0;
-  for (int k = -half; k <= half; ++k)
-    sum += kernel[static_cast<std::size_t>(k + half)] = std::exp(-0.5 * k * k / (sigma * sigma));
+  for (std::size_t j = 0; j < kernel.size(); ++j) {
+    const double k = static_cast<double>(j) - half;
+    sum += kernel[j] = std::exp(-0.5 * k * k / (sigma * sigma));
+  }
   for (double& k : kernel) k /= sum;
   const auto at = [&](int i) -> Eigen::Vector2d {
     if (i < 0) return 2.0 * even.col(0) - even.col(std::min(-i, n - 1));
@@ -53,7 +55,7 @@ Eigen::Matrix2Xd smoothAlong(const std::vector<Eigen::Vector2d>& points, double 
   Eigen::Matrix2Xd smooth(2, n);
   for (int i = 0; i < n; ++i) {
     Eigen::Vector2d p = Eigen::Vector2d::Zero();
-    for (int k = -half; k <= half; ++k) p += kernel[static_cast<std::size_t>(k + half)] * at(i + k);
+    for (std::size_t j = 0; j < kernel.size(); ++j) p += kernel[j] * at(i + static_cast<int>(j) - half);
     smooth.col(i) = p;
   }
   return smooth;
@@ -63,8 +65,8 @@ cv::Mat asBgr(const ImageView& image) {
   const std::ptrdiff_t stride =
       image.stride != 0 ? image.stride : static_cast<std::ptrdiff_t>(image.width) * 3;
   // OpenCV does not write through this header: the data stays the caller's.
-  const cv::Mat view(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.data),  // NOLINT
-                     static_cast<std::size_t>(stride));
+  cv::Mat view(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.data),  // NOLINT
+               static_cast<std::size_t>(stride));
   if (image.order == ImageView::Order::bgr) return view;
   cv::Mat bgr;
   cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);

@@ -33,7 +33,7 @@ void appendBridge(std::vector<Eigen::Vector2d>& out, const Eigen::Vector2d& a, c
     const double s = static_cast<double>(i) / n;
     const double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
     const double h01 = -2 * s * s * s + 3 * s * s, h11 = s * s * s - s * s;
-    out.push_back(h00 * a + h10 * d * da + h01 * b + h11 * d * db);
+    out.emplace_back(h00 * a + h10 * d * da + h01 * b + h11 * d * db);
   }
 }
 

@@ -155,7 +155,7 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
           const int x = p.x + kDu[static_cast<std::size_t>(k)], y = p.y + kDv[static_cast<std::size_t>(k)];
           if (on(x, y) && node_of.at<int>(y, x) < 0 && degree(x, y) >= 3) {
             node_of.at<int>(y, x) = id;
-            stack.push_back({x, y});
+            stack.emplace_back(x, y);
           }
         }
       }
@@ -320,7 +320,7 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
   for (const auto& members : group_members) {
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
     for (int node : members) c += Eigen::Vector2d(centre(node).x, centre(node).y);
-    graph.junctions.push_back(c / static_cast<double>(members.size()) + Eigen::Vector2d(roi.x, roi.y));
+    graph.junctions.emplace_back(c / static_cast<double>(members.size()) + Eigen::Vector2d(roi.x, roi.y));
   }
 
   // The graph's paths in image pixels, each end cut back from its crossing group (the skeleton

@@ -43,9 +43,11 @@ struct Image {
   std::vector<std::uint8_t> bgr;     // width * height * 3
   std::vector<std::uint16_t> depth;  // width * height
   [[nodiscard]] ImageView view() const {
-    return {bgr.data(), width, height, width * 3, ImageView::Order::bgr};
+    return {bgr.data(), width, height, static_cast<std::ptrdiff_t>(width) * 3, ImageView::Order::bgr};
   }
-  [[nodiscard]] DepthView depthView() const { return {depth.data(), width, height, width * 2}; }
+  [[nodiscard]] DepthView depthView() const {
+    return {depth.data(), width, height, static_cast<std::ptrdiff_t>(width) * 2};
+  }
 };
 // PNG, JPEG, ... (colour), or a 16-bit PNG (depth); InputError naming `field` when the file is
 // unreadable, empty or not of that kind.
