@@ -5,6 +5,7 @@
 // frame on one core.
 //
 //   dloplan_bench_perception [--scenes 40] [--seed 1] [--kinds clean,degraded,...] [--colour given|auto]
+//                            [--save DIR]   (every frame, its camera file and the overlay, into DIR)
 //
 // Kinds: clean; degraded (noise 6 grey levels, blur σ 1 px, a 40 % lighting gradient, JPEG 80);
 // hidden30 (degraded, a gripper over 30 % of the rope); tip (degraded, a gripper over one end,
@@ -15,11 +16,14 @@
 // to 1 cm and listed from a random end.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <opencv2/core/utility.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -38,6 +42,7 @@ struct Row {
   std::vector<double> error, endpoint, ratio, seconds;
   int order_right = 0, ends_right = 0, failures = 0, scenes = 0;
   std::string first_failure;
+  std::vector<int> wrong_order;
 };
 
 double quantile(std::vector<double> v, double q) {
@@ -103,6 +108,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> kinds = {"clean",     "degraded",    "hidden30", "tip",  "crossing1",
                                     "crossing2", "distractors", "lens",     "depth"};
   std::string colour = "given";
+  std::string save;  // a folder: every scene's frame, camera file and overlay, for a person to look at
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--scenes")
@@ -113,6 +119,8 @@ int main(int argc, char** argv) {
       kinds = bench::splitList(argv[i + 1]);
     else if (flag == "--colour")
       colour = argv[i + 1];
+    else if (flag == "--save")
+      save = argv[i + 1];
     else {
       fmt::print(stderr, "unknown option {}\n", flag);
       return 2;
@@ -156,8 +164,18 @@ int main(int argc, char** argv) {
           depth = {frame.depth.ptr<std::uint16_t>(), frame.depth.cols, frame.depth.rows,
                    static_cast<std::ptrdiff_t>(frame.depth.step)};
         const auto start = std::chrono::steady_clock::now();
+        if (!save.empty()) {
+          const std::string name = fmt::format("{}/{}_{}", save, kind, k);
+          cv::imwrite(name + ".png", frame.bgr);
+          std::ofstream(name + "_camera.json") << camera_json.dump(1);
+        }
+        perception::ObserveOptions with_debug = observe;
+        with_debug.keep_debug = !save.empty();
         const perception::Observation seen =
-            perception::observe(camera, view, frame.depth.empty() ? nullptr : &depth, observe);
+            perception::observe(camera, view, frame.depth.empty() ? nullptr : &depth, with_debug);
+        if (!save.empty())
+          std::ofstream(fmt::format("{}/{}_{}_overlay.png", save, kind, k), std::ios::binary)
+              << perception::overlayPng(view, seen);
         row.seconds.push_back(
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         const scene::CentrelineError error =
@@ -166,6 +184,7 @@ int main(int argc, char** argv) {
         row.endpoint.push_back(error.endpoint_mm);
         row.ratio.push_back(error.length_ratio);
         row.order_right += error.order_right ? 1 : 0;
+        if (!error.order_right) row.wrong_order.push_back(k);
         // Listed from previous's first end: flipped against the truth exactly when previous is.
         row.ends_right += error.flipped == reversed ? 1 : 0;
       } catch (const InputError& e) {
@@ -179,6 +198,8 @@ int main(int argc, char** argv) {
                quantile(row.ratio, 0.5), row.order_right, row.scenes, row.ends_right, row.scenes,
                row.failures, ms, 1e3 / ms);
     if (!row.first_failure.empty()) fmt::print("  first failure: {}\n", row.first_failure);
+    if (!row.wrong_order.empty())
+      fmt::print("  order wrong in scenes {}\n", fmt::join(row.wrong_order, ", "));
   }
   fmt::print(
       "\nerr: symmetric mean distance to the true centreline (mm); end: mean of both ends' errors (mm); len: "

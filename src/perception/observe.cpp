@@ -158,22 +158,50 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
   };
   if (rope_pixels < 40) throw no_rope();
 
-  stage = Clock::now();
-  const detail::SkeletonGraph graph = detail::buildSkeletonGraph(segmentation.mask);
-  out.seconds.skeleton = since(stage);
-  if (graph.paths.empty()) throw no_rope();
-  out.width_px = graph.width;
-  out.crossings = graph.crossings;
-
-  stage = Clock::now();
   std::vector<Eigen::Vector2d> previous_pixels;
   if (options.previous) {
     const Eigen::Matrix2Xd p = camera.tableToPixels(resampleByArcLength(*options.previous, 200));
     for (Eigen::Index i = 0; i < p.cols(); ++i) previous_pixels.emplace_back(p.col(i));
   }
-  detail::OrderedRope rope =
-      detail::orderRope(graph, camera, options.rope_length, options.previous ? &previous_pixels : nullptr);
-  out.seconds.graph = since(stage);
+  const auto look = [&](const cv::Mat& rope_mask) {
+    const Clock::time_point thinning = Clock::now();
+    detail::SkeletonGraph graph = detail::buildSkeletonGraph(rope_mask);
+    out.seconds.skeleton += since(thinning);
+    if (graph.paths.empty()) throw no_rope();
+    const Clock::time_point ordering = Clock::now();
+    detail::OrderedRope rope =
+        detail::orderRope(graph, camera, options.rope_length, options.previous ? &previous_pixels : nullptr);
+    out.seconds.graph += since(ordering);
+    return std::make_pair(std::move(graph), std::move(rope));
+  };
+  auto [graph, rope] = look(segmentation.mask);
+  cv::Mat mask = segmentation.mask;
+  if (!camera.rope) {
+    // Found against the table, the mask also holds whatever else is not the table; a second look
+    // in the rope's own colour, read off the first centreline, drops a gripper lying over it.
+    stage = Clock::now();
+    std::vector<Eigen::Vector2d> seen;
+    std::size_t bridge = 0;
+    for (std::size_t i = 0; i < rope.pixels.size(); ++i) {
+      while (bridge < rope.bridged.size() && rope.bridged[bridge].second < i) ++bridge;
+      if (bridge < rope.bridged.size() && i >= rope.bridged[bridge].first) continue;
+      seen.push_back(rope.pixels[i]);
+    }
+    cv::Mat coloured = detail::keepRopeColour(bgr, segmentation.mask, seen, graph.width);
+    out.seconds.segment += since(stage);
+    if (cv::countNonZero(coloured) != cv::countNonZero(segmentation.mask)) {
+      try {
+        auto second = look(coloured);
+        graph = std::move(second.first);
+        rope = std::move(second.second);
+        mask = coloured;
+      } catch (const InputError&) {
+        // The first look stands: the colour was read off a wrong chain, or split the rope.
+      }
+    }
+  }
+  out.width_px = graph.width;
+  out.crossings = graph.crossings;
 
   stage = Clock::now();
   // Arc length of every pixel point on the table, for the hidden spans.
@@ -253,7 +281,7 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
     Observation::Debug debug;
     debug.width = camera.width;
     debug.height = camera.height;
-    debug.mask.assign(segmentation.mask.datastart, segmentation.mask.dataend);
+    debug.mask.assign(mask.datastart, mask.dataend);
     debug.skeleton.assign(graph.skeleton.datastart, graph.skeleton.dataend);
     debug.crossing_pixels = graph.junctions;
     debug.bridges = rope.bridges;

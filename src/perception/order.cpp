@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dloplan/common/error.hpp"
+#include "dloplan/model/polyline.hpp"
 #include "stages.hpp"
 
 namespace dloplan::perception::detail {
@@ -33,7 +34,8 @@ void appendBridge(std::vector<Eigen::Vector2d>& out, const Eigen::Vector2d& a, c
     const double s = static_cast<double>(i) / n;
     const double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
     const double h01 = -2 * s * s * s + 3 * s * s, h11 = s * s * s - s * s;
-    out.emplace_back(h00 * a + h10 * d * da + h01 * b + h11 * d * db);
+    // Tangents of 0.7 × the gap: a long gap bends the least that meets both ends' directions.
+    out.emplace_back(h00 * a + h10 * 0.7 * d * da + h01 * b + h11 * 0.7 * d * db);
   }
 }
 
@@ -51,25 +53,30 @@ std::pair<std::size_t, double> project(const std::vector<Eigen::Vector2d>& polyl
   return {best, s};
 }
 
-// The part of `previous` from index `from` towards its end (`forward`) or its start, moved
-// rigidly so that its first point sits on `anchor` leaving along `direction`.
+// The part of `previous` beyond index `from` (towards its end when `forward`, else its start),
+// moved rigidly as the visible end moved: the rigid fit of the previous polyline's points nearest
+// to the last visible pixels onto those pixels (a direction taken at one point would turn the
+// copied part arbitrarily where the rope is kinked, as it is at a gripper).
 std::vector<Eigen::Vector2d> previousTail(const std::vector<Eigen::Vector2d>& previous, std::size_t from,
-                                          bool forward, const Eigen::Vector2d& anchor,
-                                          const Eigen::Vector2d& direction) {
+                                          bool forward, const std::vector<Eigen::Vector2d>& visible_end) {
   std::vector<Eigen::Vector2d> tail;
   if (forward) {
     for (std::size_t i = from; i < previous.size(); ++i) tail.push_back(previous[i]);
   } else {
     for (std::size_t i = from + 1; i-- > 0;) tail.push_back(previous[i]);
   }
-  if (tail.size() < 2) return {};
-  // The tail's own direction at its start, over a few points.
-  const std::size_t k = std::min<std::size_t>(tail.size() - 1, 6);
-  const Eigen::Vector2d own = (tail[k] - tail[0]).normalized();
-  const double angle = std::atan2(direction.y(), direction.x()) - std::atan2(own.y(), own.x());
-  const Eigen::Matrix2d r = Eigen::Rotation2Dd(angle).toRotationMatrix();
-  const Eigen::Vector2d origin = tail[0];
-  for (auto& p : tail) p = anchor + r * (p - origin);
+  if (tail.size() < 2 || visible_end.size() < 3) return {};
+  Eigen::Matrix2Xd near(2, static_cast<Eigen::Index>(visible_end.size()));
+  Eigen::Matrix2Xd seen(2, static_cast<Eigen::Index>(visible_end.size()));
+  for (std::size_t i = 0; i < visible_end.size(); ++i) {
+    near.col(static_cast<Eigen::Index>(i)) = previous[project(previous, visible_end[i]).first];
+    seen.col(static_cast<Eigen::Index>(i)) = visible_end[i];
+  }
+  const RigidMotion motion = bestRigidFit(near, seen);
+  for (auto& p : tail) p = motion.rotation * p + motion.translation;
+  // It starts where the visible rope ends.
+  const Eigen::Vector2d shift = visible_end.back() - tail.front();
+  for (auto& p : tail) p += shift;
   return tail;
 }
 
@@ -125,8 +132,11 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
         const Eigen::Vector2d g = gap / d;
         const double t1 = std::acos(std::clamp(ea.direction.dot(g), -1.0, 1.0));
         const double t2 = std::acos(std::clamp(-eb.direction.dot(g), -1.0, 1.0));
-        if (t1 > 0.85 * kRightAngle || t2 > 0.85 * kRightAngle) continue;
-        cost += 4.0 * (t1 * t1 + t2 * t2);
+        // A long gap must run on from both ends; a short one may turn: under a gripper the rope is
+        // kinked where it was held.
+        const bool short_gap = d <= 5.0 * w;
+        if (!short_gap && (t1 > 0.85 * kRightAngle || t2 > 0.85 * kRightAngle)) continue;
+        cost += (short_gap ? 1.0 : 4.0) * (t1 * t1 + t2 * t2);
       }
       candidates.push_back({cost, static_cast<int>(a), static_cast<int>(b)});
     }
@@ -240,8 +250,10 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
     const std::size_t k =
         std::min<std::size_t>(rope.pixels.size() - 1, static_cast<std::size_t>(1.5 * w) + 1);
     if (head_missing > 2.0 * w) {
-      const Eigen::Vector2d dir = (rope.pixels[0] - rope.pixels[k]).normalized();
-      std::vector<Eigen::Vector2d> head = previousTail(prev, head_index, !forward, rope.pixels.front(), dir);
+      // The visible end's last pixels, listed towards the end.
+      const auto m = static_cast<std::ptrdiff_t>(std::min(rope.pixels.size(), 4 * k + 1));
+      std::vector<Eigen::Vector2d> end(rope.pixels.rend() - m, rope.pixels.rend());
+      std::vector<Eigen::Vector2d> head = previousTail(prev, head_index, !forward, end);
       if (head.size() >= 2) {
         std::reverse(head.begin(), head.end());
         head.pop_back();
@@ -254,8 +266,9 @@ OrderedRope orderRope(const SkeletonGraph& graph, const Camera& camera, std::opt
     }
     if (tail_missing > 2.0 * w) {
       const std::size_t n = rope.pixels.size();
-      const Eigen::Vector2d dir = (rope.pixels[n - 1] - rope.pixels[n - 1 - k]).normalized();
-      std::vector<Eigen::Vector2d> tail = previousTail(prev, tail_index, forward, rope.pixels.back(), dir);
+      const auto m = static_cast<std::ptrdiff_t>(std::min(n, 4 * k + 1));
+      std::vector<Eigen::Vector2d> end(rope.pixels.end() - m, rope.pixels.end());
+      std::vector<Eigen::Vector2d> tail = previousTail(prev, tail_index, forward, end);
       if (tail.size() >= 2) {
         rope.bridged.emplace_back(n - 1, n - 1 + tail.size() - 1);
         rope.bridges.emplace_back(rope.pixels.back(), tail.back());

@@ -181,4 +181,85 @@ Segmentation segmentRope(const Camera& camera, const cv::Mat& bgr, const cv::Mat
   return out;
 }
 
+cv::Mat keepRopeColour(const cv::Mat& bgr, const cv::Mat& mask, const std::vector<Eigen::Vector2d>& samples,
+                       double width) {
+  // Chromaticity (each channel's share of the sum, ×255) and, weighted little, brightness: a
+  // shaded rope is darker at its sides, its chromaticity the same. (OpenCV's Lab builds its tables
+  // on first use, 140 ms: more than a whole frame.)
+  constexpr float kBrightness = 0.15F;
+  const auto features = [](const cv::Vec3b& c) {
+    const float sum = static_cast<float>(c[0]) + static_cast<float>(c[1]) + static_cast<float>(c[2]) + 1.0F;
+    return cv::Vec3f(255.0F * static_cast<float>(c[2]) / sum, 255.0F * static_cast<float>(c[1]) / sum,
+                     kBrightness * sum / 3.0F);
+  };
+  // Every pixel of the first mask within the rope's width of its centreline: the lit top, the
+  // shaded sides and a highlight alike, in their proportions.
+  cv::Mat band = cv::Mat::zeros(mask.size(), CV_8U);
+  std::vector<cv::Point> line;
+  for (const Eigen::Vector2d& p : samples)
+    line.emplace_back(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+  // The inner 60 %: the edge pixels blend with the table's colour.
+  cv::polylines(band, line, false, 255, std::max(1, static_cast<int>(std::lround(0.6 * width))));
+  band &= mask;
+  std::vector<float> r, g, y;
+  for (int v = 0; v < band.rows; ++v) {
+    const auto* b = band.ptr<std::uint8_t>(v);
+    const auto* c = bgr.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < band.cols; ++u) {
+      if (b[u] == 0) continue;
+      const cv::Vec3f f = features(c[u]);
+      r.push_back(f[0]);
+      g.push_back(f[1]);
+      y.push_back(f[2]);
+    }
+  }
+  if (r.size() < 20) return mask;
+  const auto median = [](std::vector<float> x) {
+    std::nth_element(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2), x.end());
+    return x[x.size() / 2];
+  };
+  const cv::Vec3f rope(median(r), median(g), median(y));
+  std::vector<float> distance(r.size());
+  for (std::size_t i = 0; i < r.size(); ++i)
+    distance[i] = static_cast<float>(cv::norm(cv::Vec3f(r[i], g[i], y[i]) - rope));
+  // The table's colour (a sparse median outside the mask) bounds how far the rope's may reach: a grey
+  // gripper on a beige table is nearer the table's chromaticity than a coloured rope's.
+  std::vector<float> tr, tg, ty;
+  for (int v = 0; v < bgr.rows; v += 8) {
+    const auto* m = mask.ptr<std::uint8_t>(v);
+    const auto* c = bgr.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < bgr.cols; u += 8) {
+      if (m[u] != 0) continue;
+      const cv::Vec3f f = features(c[u]);
+      tr.push_back(f[0]);
+      tg.push_back(f[1]);
+      ty.push_back(f[2]);
+    }
+  }
+  float tolerance = std::max(20.0F, 4.0F * 1.4826F * median(distance));
+  if (!tr.empty()) {
+    const cv::Vec3f table(median(tr), median(tg), median(ty));
+    tolerance = std::min(tolerance, 0.75F * static_cast<float>(cv::norm(table - rope)));
+  }
+  cv::Mat kept = mask.clone();
+  for (int v = 0; v < kept.rows; ++v) {
+    auto* k = kept.ptr<std::uint8_t>(v);
+    const auto* c = bgr.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < kept.cols; ++u)
+      if (k[u] != 0 && cv::norm(features(c[u]) - rope) > static_cast<double>(tolerance)) k[u] = 0;
+  }
+  // Only what is wide drops out (a gripper, a box): the rope's own edge pixels, blended with the
+  // table, and a highlight along it fail the colour too, in slivers an opening removes, and the
+  // first mask keeps them (its edges are the accurate ones).
+  cv::Mat removed = mask & ~kept;
+  const int size = 2 * std::max(1, static_cast<int>(std::lround(0.35 * width))) + 1;
+  const cv::Mat failed = removed.clone();
+  cv::morphologyEx(removed, removed, cv::MORPH_OPEN,
+                   cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(size, size)));
+  // Back to the wide part's own edge: what failed the colour beside it goes too.
+  cv::dilate(removed, removed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(size, size)));
+  removed &= failed;
+  return mask & ~removed;
+}
+
 }  // namespace dloplan::perception::detail

@@ -237,7 +237,8 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
       // Wide or thin parts are not the rope (tape of its colour, a cable of another gauge).
       const double length = raw_length(p);
       const double ratio = raw_width(p) / graph.width;
-      const bool other_width = length > 3.0 * graph.width && (ratio > 1.6 || ratio < 0.55);
+      // A dead end of another width is dropped however short: the arm of a bar across the rope.
+      const bool other_width = (length > 3.0 * graph.width || spur_path) && (ratio > 1.6 || ratio < 0.55);
       if ((spur_path && length < spur) || other_width) {
         p.alive = false;
         changed = true;
@@ -356,10 +357,10 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
       end.back = e == 1;
       const std::vector<Eigen::Vector2d>& p = path.pixels;
       end.position = end.back ? p.back() : p.front();
-      // Direction over about 1.5 rope widths of the path (or all of it).
+      // Direction over about 2.5 rope widths of the path (or all of it).
       Eigen::Vector2d inner = end.position;
       double s = 0.0;
-      for (std::size_t k = 1; k < p.size() && s < 1.5 * graph.width; ++k) {
+      for (std::size_t k = 1; k < p.size() && s < 2.5 * graph.width; ++k) {
         const std::size_t i = end.back ? p.size() - 1 - k : k;
         const std::size_t j = end.back ? i + 1 : i - 1;
         s += (p[i] - p[j]).norm();

@@ -47,6 +47,12 @@ struct Segmentation {
   std::string source;          // the fields that decided it, for messages
 };
 Segmentation segmentRope(const Camera& camera, const cv::Mat& bgr, const cv::Mat* depth);
+// Without a colour given, the second look: the rope's colour read off its first centreline
+// (`samples`, pixels, seen along it, the rope `width` px wide), and `mask` kept where the frame has
+// that colour. What differs from the table but not in the rope's colour (a gripper over it, a box
+// beside it) drops out.
+cv::Mat keepRopeColour(const cv::Mat& bgr, const cv::Mat& mask, const std::vector<Eigen::Vector2d>& samples,
+                       double width);
 
 // Stage 2 and 3: the skeleton as a graph of pixel paths between ends and junctions, spurs pruned
 // by the rope's width, crossings resolved by least bending, wide or blob-like parts removed.
