@@ -6,7 +6,7 @@
 //   dloplan_bench_closed_loop [--tasks s_shape,pretzel] [--ropes 16] [--seed 1] [--noise 0.001]
 //                             [--fine 1] [--modes open,replan,first] [--replan-std RAD]
 //                             [--spread 1] [--threads N] [--animate PATH.html] [--animate-rope K]
-//                             [--animate-mode first]
+//                             [--animate-mode first] [--image-gripper 1] [--save-frames DIR]
 //
 // A real rope: the task's rope with its edge directions off by σ 0.2 rad (placed by rigid fit),
 // α and μ each scaled by a factor uniform in [0.7, 1.3], and (with --fine 1, the default) a
@@ -24,6 +24,19 @@
 // ReplanOptions'); --spread scales the real ropes' differences (0: the nominal rope itself, a check of the
 // loop). --animate writes the first task's real rope number --animate-rope (default 0), closed loop in
 // --animate-mode (default first) and open loop (faint), as an HTML animation with the camera's observations.
+// With the perception library (DLOPLAN_WITH_PERCEPTION), every mode that observes also runs as
+// "<mode>_images" (replan_images, first_images, velocity_images, search_images, calibrated_images):
+// the camera is a camera. After each step the real rope is rendered into a synthetic top-down frame
+// (tests/support/scene.hpp: 640x480, centred on the task's initial/target bounding box, about 1 mm per
+// pixel; camera noise 3 grey levels, blur 0.8 px, a 20 % lighting gradient, JPEG 90, a textured table,
+// the rope 8 mm wide) with the gripper still over the grasped part (the step's first grasp point, 2
+// rope widths long, 5 cm wide), and dloplan::perception::observe finds its centreline (the rope's
+// length from the task, the model's expectation as `previous`); the replan is the mode's. The first
+// look before the first step sees the resting rope once, without a gripper. An observation that fails
+// (InputError) is reported and counted, and that step falls back to the noisy polyline. The
+// calibration's exploratory drags stay polylines with --noise. --image-gripper 0 leaves the gripper out
+// of the frames; --save-frames DIR writes every frame and its overlay (observe's debug) there, with a
+// line per frame of what was found against the truth.
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -48,6 +61,18 @@
 #include "dloplan/refine/calibration.hpp"
 #include "dloplan/render/animation.hpp"
 #include "exploration.hpp"
+
+#ifdef DLOPLAN_WITH_PERCEPTION
+#include <opencv2/imgcodecs.hpp>
+#include "dloplan/common/error.hpp"
+#include "dloplan/io/observation.hpp"
+#include "dloplan/perception/camera.hpp"
+#include "dloplan/perception/observe.hpp"
+#include "support/scene.hpp"
+#endif
+
+#include <algorithm>
+#include <optional>
 
 namespace {
 
@@ -114,6 +139,128 @@ Eigen::Matrix2Xd noisy(const Eigen::Matrix2Xd& x, double noise, std::uint64_t se
   return out;
 }
 
+// The mode without its "_images" suffix, and whether it has one.
+struct Mode {
+  std::string base;
+  bool images = false;
+};
+Mode parseMode(const std::string& mode) {
+  constexpr std::string_view suffix = "_images";
+  if (mode.ends_with(suffix)) return {mode.substr(0, mode.size() - suffix.size()), true};
+  return {mode, false};
+}
+
+// What the image observations of one run found.
+struct ImageStats {
+  int observations = 0;          // frames observed (successful or not)
+  int failures = 0;              // InputError: the step fell back to the noisy polyline
+  std::vector<double> error_mm;  // per successful observation: mean centreline error to the truth
+  std::vector<double> endpoint_mm;
+  double observe_seconds = 0.0;  // observe() alone, over every frame
+  double render_seconds = 0.0;
+  std::vector<std::string> messages;
+};
+
+struct ImageCamera;  // with the perception library only
+
+#ifdef DLOPLAN_WITH_PERCEPTION
+// The camera above the table: the frame's geometry and look, the rope's length.
+struct ImageCamera {
+  scene::SceneOptions scene;
+  double rope_length = 0.0;
+  bool gripper = true;      // the gripper over the grasped part at the release
+  std::string save_frames;  // a folder for every frame and its overlay; empty: none
+};
+
+ImageCamera imageCamera(const Task& task) {
+  ImageCamera c;
+  Eigen::Matrix2Xd both(2, task.initial.cols() + task.target.cols());
+  both << task.initial, task.target;
+  const Eigen::Vector2d low = both.rowwise().minCoeff(), high = both.rowwise().maxCoeff();
+  const Eigen::Vector2d size = high - low;
+  c.scene.width = 640;
+  c.scene.height = 480;
+  c.scene.centre_table = 0.5 * (low + high);
+  // 1 mm per pixel fits a workspace of 0.6 x 0.45 m with 2 cm to spare; a larger one, coarser.
+  c.scene.metres_per_pixel = 0.001 * std::max({1.0, size.x() / 0.6, size.y() / 0.45});
+  c.scene.rope_width = 0.008;
+  c.scene.table_texture = true;
+  c.scene.noise_std = 3.0;
+  c.scene.blur_sigma = 0.8;
+  c.scene.lighting_gradient = 0.2;
+  c.scene.jpeg_quality = 90;
+  c.rope_length = task.rest_length * (task.num_masses - 1);
+  return c;
+}
+
+// One frame of the real rope (`truth`, its masses), the gripper over arc fraction `grasp_at` when
+// it is not negative, observed with `previous` as the prior. Empty on an InputError, which is reported.
+std::optional<Eigen::Matrix2Xd> observeImage(const ImageCamera& camera, const Eigen::Matrix2Xd& truth,
+                                             double grasp_at, const Eigen::Matrix2Xd& previous,
+                                             std::uint64_t seed, int rope, int frame, const std::string& what,
+                                             ImageStats& stats) {
+  scene::SceneOptions o = camera.scene;
+  o.centreline = truth;
+  if (grasp_at >= 0.0 && camera.gripper)
+    o.occluder = scene::Occluder{grasp_at, 2.0 * o.rope_width / camera.rope_length, 0.05};
+  o.seed = seed * 1000003ULL + 1000ULL * static_cast<std::uint64_t>(rope) + static_cast<std::uint64_t>(frame);
+  const auto render_start = std::chrono::steady_clock::now();
+  const scene::Scene frame_image = scene::renderScene(o);
+  stats.render_seconds += seconds(render_start);
+  const std::string saved = camera.save_frames.empty()
+                                ? std::string()
+                                : fmt::format("{}/rope{}_frame{}", camera.save_frames, rope, frame);
+  if (!saved.empty()) cv::imwrite(saved + ".png", frame_image.bgr);
+  ++stats.observations;
+  perception::ObserveOptions options;
+  options.rope_length = camera.rope_length;
+  options.previous = previous;
+  options.keep_debug = !camera.save_frames.empty();
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    const perception::Camera cam = perception::parseCamera(frame_image.camera.dump());
+    const perception::ImageView view{frame_image.bgr.data, frame_image.bgr.cols, frame_image.bgr.rows,
+                                     static_cast<std::ptrdiff_t>(frame_image.bgr.step[0]),
+                                     perception::ImageView::Order::bgr};
+    const perception::Observation seen = perception::observe(cam, view, nullptr, options);
+    stats.observe_seconds += seconds(start);
+    checkObservedPoints(seen.positions, camera.rope_length, "observation");
+    const scene::CentrelineError error = scene::compareCentrelines(seen.positions, truth, o.rope_width);
+    if (!saved.empty()) {
+      // The overlay, and one line: what was found against the truth.
+      std::ofstream(saved + "_overlay.png", std::ios::binary) << perception::overlayPng(view, seen);
+      std::string hidden;
+      for (const auto& [from, to] : seen.occluded) hidden += fmt::format(" [{:.3f}, {:.3f}]", from, to);
+      fmt::print(
+          "  frame {}: rope {}, {}: error {:.2f} mm, ends {:.2f} mm, length {:.3f} of the truth, order {}, "
+          "crossings {}, end from {}, bridged (m):{}\n",
+          saved, rope, what, error.mean_mm, error.endpoint_mm, error.length_ratio,
+          error.order_right ? "right" : "wrong", seen.crossings,
+          seen.end == perception::EndReference::previous ? "previous" : "image",
+          hidden.empty() ? " none" : hidden);
+    }
+    stats.error_mm.push_back(error.mean_mm);
+    stats.endpoint_mm.push_back(error.endpoint_mm);
+    return seen.positions;
+  } catch (const InputError& e) {
+    stats.observe_seconds += seconds(start);
+    ++stats.failures;
+    stats.messages.push_back(fmt::format("rope {}, {}: {} (hidden {:.1f} %)", rope, what, e.what(),
+                                         100.0 * frame_image.hidden_fraction));
+    fmt::print("  observation failed: {}\n", stats.messages.back());
+    std::fflush(stdout);
+    return std::nullopt;
+  }
+}
+#endif
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 == 1 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
 // One real rope's run, for --animate: its frames at the model's resolution (every `scale`-th
 // mass) and what the camera saw after each step.
 struct Recording {
@@ -142,12 +289,18 @@ struct Outcome {
   double cost = 0.0;
   double replan_seconds = 0.0;
   int replans = 0;
+  ImageStats images;  // the image modes' observations
 };
 
-// Runs the plan on the real rope; with replanning, observes and replans after every step.
+// Runs the plan on the real rope; with replanning, observes and replans after every step (in the
+// "_images" modes from frames of `camera`, which they need).
 Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequence& sequence,
-                const Eigen::VectorXd& theta, const RealRope& real, const std::string& mode, double noise,
-                double replan_std, std::uint64_t seed, int rope, Recording* recording = nullptr) {
+                const Eigen::VectorXd& theta, const RealRope& real, const std::string& mode_name,
+                double noise, double replan_std, std::uint64_t seed, int rope, const ImageCamera* camera,
+                Recording* recording = nullptr) {
+  const Mode parsed = parseMode(mode_name);
+  const std::string& mode = parsed.base;
+  if (parsed.images && camera == nullptr) throw std::logic_error("an image mode needs the camera");
   PlanningTask planning = task.planningTask();
   const Dynamics real_dynamics = Dynamics::make(ModelSettings{}, real.dt);
   RodSystem state = real.system;
@@ -163,6 +316,19 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
   replan_options.search = mode == "search";
   replan_options.perturbation_std = replan_std;
   int elapsed = 0;  // real time steps run so far
+  // The camera's view of the real rope's masses `x` (gripper over arc fraction `grasp_at`, none when
+  // negative), or
+  // nothing when the image could not be observed (or this is not an image mode).
+  const auto fromImage = [&](const Eigen::Matrix2Xd& x, double grasp_at, const Eigen::Matrix2Xd& previous,
+                             int frame, const std::string& what) -> std::optional<Eigen::Matrix2Xd> {
+#ifdef DLOPLAN_WITH_PERCEPTION
+    if (parsed.images)
+      return observeImage(*camera, x, grasp_at, previous, seed, rope, frame, what, outcome.images);
+#else
+    (void)x, (void)grasp_at, (void)previous, (void)frame, (void)what;
+#endif
+    return std::nullopt;
+  };
   if (mode == "calibrated") {
     // Three exploratory drags of the rope as it lies (laid back the same way after each), α and
     // μ fitted to them (those the fit tells; the others keep the task's values).
@@ -183,14 +349,20 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
     outcome.calibrate_seconds = seconds(start);
   }
   if (mode == "calibrated" || mode == "first") {
-    // The whole plan refined from the rope as the camera sees it before the first step.
+    // The whole plan refined from the rope as the camera sees it before the first step: the mean
+    // of a second of noisy frames, or one image of it (no gripper yet).
     RopeObservation observation;
-    Eigen::Matrix2Xd still = Eigen::Matrix2Xd::Zero(2, real.system.initial.x.cols());
-    for (int k = 0; k < dloplan::bench::kStillFrames; ++k) {
-      still += noisy(real.system.initial.x, noise, seed, rope, 100 + k) / dloplan::bench::kStillFrames;
+    if (std::optional<Eigen::Matrix2Xd> seen =
+            fromImage(real.system.initial.x, -1.0, task.nominal, 0, "before the first step")) {
+      observation.points = std::move(*seen);
+    } else {
+      Eigen::Matrix2Xd still = Eigen::Matrix2Xd::Zero(2, real.system.initial.x.cols());
+      for (int k = 0; k < dloplan::bench::kStillFrames; ++k) {
+        still += noisy(real.system.initial.x, noise, seed, rope, 100 + k) / dloplan::bench::kStillFrames;
+      }
+      observation.points = still;
     }
-    observation.points = still;
-    if (recording != nullptr) recording->observations.push_back({0, still});
+    if (recording != nullptr) recording->observations.push_back({0, observation.points});
     // The rope lies at rest: the observed shape is its rest shape too, for this replan and the
     // later ones.
     const ObservedRope observed = observeRope(observation, task.nominal, task.nominal, task.rest_length);
@@ -218,16 +390,28 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
                           });
     state.initial = end;
     elapsed += until;
-    RopeObservation observation;
-    observation.points = noisy(end.x, noise, seed, rope, 2 * step);
-    if (recording != nullptr) recording->observations.push_back({elapsed, observation.points});
-    if (mode == "velocity") {
-      observation.previous = noisy(before.x, noise, seed, rope, 2 * step + 1);
-      observation.seconds_before = frame_gap * real.dt;
-    }
-    // Where the model expects the rope (which tells the observation's direction).
+    // Where the model expects the rope (which tells the observation's direction, and is the
+    // image observation's prior).
     const RodState expected =
         stateAfterSteps(task.dynamics(), nominalSystem(planning.material, model_rope), schedule, controls, 1);
+    // The gripper that held the rope is still over it at the release: the step's (first) grasp point.
+    const std::vector<int>& grasped = schedule.sequence().front().points;
+    const double grasp_at =
+        grasped.empty() ? -1.0 : static_cast<double>(grasped.front()) / (task.num_masses - 1);
+    RopeObservation observation;
+    const std::string what = fmt::format("after step {}", step + 1);
+    std::optional<Eigen::Matrix2Xd> seen = fromImage(end.x, grasp_at, expected.x, 2 * step + 1, what);
+    observation.points = seen ? std::move(*seen) : noisy(end.x, noise, seed, rope, 2 * step);
+    if (recording != nullptr) recording->observations.push_back({elapsed, observation.points});
+    if (mode == "velocity") {
+      std::optional<Eigen::Matrix2Xd> earlier =
+          seen ? fromImage(before.x, grasp_at, expected.x, 2 * step + 2, what + ", the earlier frame")
+               : std::nullopt;
+      if (seen && !earlier)
+        observation.points = noisy(end.x, noise, seed, rope, 2 * step);  // both or neither
+      observation.previous = earlier ? std::move(*earlier) : noisy(before.x, noise, seed, rope, 2 * step + 1);
+      observation.seconds_before = frame_gap * real.dt;
+    }
     const ObservedRope observed = observeRope(observation, expected.x, rest, task.rest_length);
     model_rope = observed.rope;
     const RemainingPlan remaining = remainingSteps(schedule, controls, 1);
@@ -294,23 +478,28 @@ void motionStudy(const Task& task, const GraspSequence& sequence, const Eigen::V
 // One real rope closed loop in `mode` (solid) and open loop (faint), with what the camera saw.
 void writeAnimation(const std::string& path, const Task& task, const PlannerOptions& options,
                     const SequenceOutcome& best, const RealRope& real, int rope, const std::string& mode,
-                    double noise, double replan_std, std::uint64_t seed) {
+                    double noise, double replan_std, std::uint64_t seed, const ImageCamera* camera) {
   Recording closed, open;
   closed.frame_steps = open.frame_steps = static_cast<int>(std::lround(0.02 / real.dt));  // 50 fps
-  const Outcome c =
-      execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed, rope, &closed);
-  const Outcome o =
-      execute(task, options, best.sequence, best.theta, real, "open", noise, replan_std, seed, rope, &open);
+  const Outcome c = execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed,
+                            rope, camera, &closed);
+  const Outcome o = execute(task, options, best.sequence, best.theta, real, "open", noise, replan_std, seed,
+                            rope, nullptr, &open);
   if (closed.steps != open.steps) throw std::logic_error("the open and closed runs have other frames");
   Animation a;
-  const std::string loop = mode == "first"        ? "replanned before the first step and after every step"
-                           : mode == "calibrated" ? "calibrated, then replanned before and after every step"
-                                                  : "replanned after every step";
+  const Mode parsed = parseMode(mode);
+  const std::string loop =
+      (parsed.base == "first"        ? std::string("replanned before the first step and after every step")
+       : parsed.base == "calibrated" ? std::string("calibrated, then replanned before and after every step")
+                                     : std::string("replanned after every step")) +
+      (parsed.images ? ", observed from camera images" : "");
   a.description = fmt::format(
-      "{} — a \"real\" rope the planner does not know{}, camera noise {:g} mm: {} (RMS {:.1f} mm from the "
+      "{} — a \"real\" rope the planner does not know{}, {}: {} (RMS {:.1f} mm from the "
       "target) and open loop (faint, {:.1f} mm)",
-      task.description, real.scale > 1 ? " (2N − 1 masses, every other one drawn)" : "", 1e3 * noise, loop,
-      1e3 * c.rms, 1e3 * o.rms);
+      task.description, real.scale > 1 ? " (2N − 1 masses, every other one drawn)" : "",
+      parsed.images ? std::string("rendered camera frames")
+                    : fmt::format("camera noise {:g} mm", 1e3 * noise),
+      loop, 1e3 * c.rms, 1e3 * o.rms);
   a.dt = real.dt;
   a.frame_steps = closed.frame_steps;
   a.steps = closed.steps;
@@ -345,6 +534,8 @@ int main(int argc, char** argv) {
   std::string animate;
   int animate_rope = 0;
   std::string animate_mode = "first";
+  bool image_gripper = true;  // the image modes: the gripper in the frame after each step
+  std::string save_frames;    // the image modes: a folder for the frames and their overlays
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     const std::string value = argv[a + 1];
@@ -372,10 +563,33 @@ int main(int argc, char** argv) {
       animate_rope = std::stoi(value);
     else if (flag == "--animate-mode")
       animate_mode = value;
+    else if (flag == "--image-gripper")
+      image_gripper = value != "0";
+    else if (flag == "--save-frames")
+      save_frames = value;
     else {
       fmt::print(stderr, "unknown option {}\n", flag);
       return 2;
     }
+  }
+  for (const std::string& mode : modes) {
+    const Mode parsed = parseMode(mode);
+    if (parsed.base != "open" && parsed.base != "replan" && parsed.base != "first" &&
+        parsed.base != "velocity" && parsed.base != "search" && parsed.base != "calibrated") {
+      fmt::print(stderr, "--modes: unknown mode {}\n", mode);
+      return 2;
+    }
+    if (parsed.images && parsed.base == "open") {
+      fmt::print(stderr, "--modes: open loop observes nothing: no {}\n", mode);
+      return 2;
+    }
+#ifndef DLOPLAN_WITH_PERCEPTION
+    if (parsed.images) {
+      fmt::print(stderr,
+                 "--modes: {} needs the perception library (configure with -DDLOPLAN_PERCEPTION=ON)\n", mode);
+      return 2;
+    }
+#endif
   }
   fmt::print(
       "machine: {}, {} hardware threads; threads {}; {} real ropes, seed {}, noise {:g} m, spread {:g}, "
@@ -387,6 +601,32 @@ int main(int argc, char** argv) {
         name.ends_with(".json") ? name : std::string(DLOPLAN_SOURCE_DIR) + "/examples/" + name + ".json";
     const Task task = loadTask(file);
     const PlannerOptions options = task.plannerOptions(threads);
+#ifdef DLOPLAN_WITH_PERCEPTION
+    ImageCamera image_camera = imageCamera(task);
+    image_camera.gripper = image_gripper;
+    image_camera.save_frames = save_frames;
+    const ImageCamera* camera = &image_camera;
+    const bool any_images =
+        std::any_of(modes.begin(), modes.end(), [](const std::string& m) { return parseMode(m).images; }) ||
+        parseMode(animate_mode).images;
+    if (any_images) {
+      fmt::print(
+          "camera: {}x{} px, {:.3g} mm per pixel, centred at ({:.3f}, {:.3f}) m; noise {:g}, blur {:g} px, "
+          "lighting gradient {:g}, JPEG {}, textured table; rope {:g} mm wide, {:.3f} m long; {}\n",
+          image_camera.scene.width, image_camera.scene.height, 1e3 * image_camera.scene.metres_per_pixel,
+          image_camera.scene.centre_table.x(), image_camera.scene.centre_table.y(),
+          image_camera.scene.noise_std, image_camera.scene.blur_sigma, image_camera.scene.lighting_gradient,
+          image_camera.scene.jpeg_quality, 1e3 * image_camera.scene.rope_width, image_camera.rope_length,
+          image_gripper
+              ? fmt::format("the gripper over the grasp point after each step, {:g} mm along the rope, 50 mm "
+                            "wide",
+                            2e3 * image_camera.scene.rope_width)
+              : std::string("no gripper in the frames (--image-gripper 0)"));
+    }
+#else
+    const ImageCamera* camera = nullptr;
+    (void)image_gripper;
+#endif
     const auto start = std::chrono::steady_clock::now();
     const PlannerSummary planned = plan(task.planningTask(), options);
     const double plan_seconds = seconds(start);
@@ -396,17 +636,19 @@ int main(int argc, char** argv) {
     fmt::print("\n{}: plan {} in {:.1f} s, cost {:.4g}\n", name, sequence, plan_seconds, best.cost);
     fmt::print("motion study (nominal rope):\n");
     motionStudy(task, best.sequence, best.theta);
-    fmt::print("{:<10} {:>8} {:>10} {:>10} {:>10} {:>12} {:>14} {:>10}\n", "mode", "success", "mean cost",
-               "mean rms", "max rms", "replan s", "replan/plan", "calib s");
+    fmt::print("{:<18} {:>13} {:>10} {:>10} {:>10} {:>10} {:>12} {:>10}\n", "mode", "within 1 cm",
+               "mean cost", "mean rms", "max rms", "replan s", "replan/plan", "calib s");
+    std::fflush(stdout);
     for (const std::string& mode : modes) {
       int successes = 0;
       double cost = 0.0, mean_rms = 0.0, max_rms = 0.0, replan_seconds = 0.0, calibrate_seconds = 0.0;
       int replans = 0, told = 0, asked = 0;
+      ImageStats images;
       std::vector<std::string> per_rope;
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
         const Outcome o =
-            execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed, r);
+            execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed, r, camera);
         if (o.rms < 0.01) ++successes;
         cost += o.cost / ropes;
         mean_rms += o.rms / ropes;
@@ -417,19 +659,44 @@ int main(int argc, char** argv) {
         per_rope.push_back(fmt::format("{:.1f}", 1e3 * o.rms));
         told += o.told;
         asked += o.asked;
+        images.observations += o.images.observations;
+        images.failures += o.images.failures;
+        images.error_mm.insert(images.error_mm.end(), o.images.error_mm.begin(), o.images.error_mm.end());
+        images.endpoint_mm.insert(images.endpoint_mm.end(), o.images.endpoint_mm.begin(),
+                                  o.images.endpoint_mm.end());
+        images.observe_seconds += o.images.observe_seconds;
+        images.render_seconds += o.images.render_seconds;
+        images.messages.insert(images.messages.end(), o.images.messages.begin(), o.images.messages.end());
       }
       const double per_replan = replans > 0 ? replan_seconds / replans : 0.0;
-      fmt::print("{:<10} {:>7.0f}% {:>10.4g} {:>9.2f}mm {:>9.2f}mm {:>12.2f} {:>13.1f}% {:>10.2f}\n", mode,
-                 100.0 * successes / ropes, cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan,
-                 100.0 * per_replan / plan_seconds, calibrate_seconds);
+      const std::string share = fmt::format("{}/{} {:.0f}%", successes, ropes, 100.0 * successes / ropes);
+      fmt::print("{:<18} {:>13} {:>10.4g} {:>8.2f}mm {:>8.2f}mm {:>10.2f} {:>11.1f}% {:>10.2f}\n", mode,
+                 share, cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan, 100.0 * per_replan / plan_seconds,
+                 calibrate_seconds);
       fmt::print("  RMS per rope (mm): {}\n", fmt::join(per_rope, " "));
       if (asked > 0)
         fmt::print("  calibration told {} of {} parameters (the others kept the task's)\n", told, asked);
+      if (parseMode(mode).images) {
+        const double frames = std::max(1, images.observations);
+        const auto largest = [](const std::vector<double>& v) {
+          return v.empty() ? std::numeric_limits<double>::quiet_NaN() : *std::max_element(v.begin(), v.end());
+        };
+        fmt::print(
+            "  images: {} observed, {} observation failures (fell back to the noisy polyline); centreline "
+            "error "
+            "to the true rope: median {:.2f} mm, max {:.2f} mm (ends: median {:.2f} mm, max {:.2f} mm); "
+            "observe "
+            "{:.0f} ms per frame (render {:.0f} ms)\n",
+            images.observations, images.failures, median(images.error_mm), largest(images.error_mm),
+            median(images.endpoint_mm), largest(images.endpoint_mm), 1e3 * images.observe_seconds / frames,
+            1e3 * images.render_seconds / frames);
+        for (const std::string& m : images.messages) fmt::print("  observation failure: {}\n", m);
+      }
       std::fflush(stdout);
     }
     if (!animate.empty() && name == tasks.front()) {
       writeAnimation(animate, task, options, best, makeRealRope(task, seed, animate_rope, fine, spread),
-                     animate_rope, animate_mode, noise, replan_std, seed);
+                     animate_rope, animate_mode, noise, replan_std, seed, camera);
     }
   }
   return 0;

@@ -4,7 +4,9 @@
 # planner does not know (shape, α and μ off, twice the masses), observed with 1 mm of noise;
 # also with α and μ first calibrated from three exploratory drags. Writes build/closed_loop_s_shape.html: the S plan on real rope 3,
 # replanned after every step and open loop, with the camera's observations. About 25 minutes on
-# two cores.
+# two cores. With the perception library (-DDLOPLAN_PERCEPTION=ON, the default) every mode that
+# observes also runs from rendered camera frames: "--tasks s_shape --modes first,first_images" compares
+# the loop from 1 mm-noise polylines with the loop from images on the same real ropes.
 # Usage: bench/closed_loop.sh [options of dloplan_bench_closed_loop, e.g. --ropes 8 --modes open,replan]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
