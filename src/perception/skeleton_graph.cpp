@@ -393,6 +393,8 @@ SkeletonGraph buildSkeletonGraph(const cv::Mat& mask) {
   const auto bend = [&](int a, int b) {
     const PathEnd& ea = graph.ends[static_cast<std::size_t>(a)];
     const PathEnd& eb = graph.ends[static_cast<std::size_t>(b)];
+    // An open rope never closes a loop on itself: a path's two ends are never a pair.
+    if (ea.path == eb.path) return 1e6;
     Eigen::Vector2d gap = eb.position - ea.position;
     const double d = gap.norm();
     gap = d > 1e-9 ? Eigen::Vector2d(gap / d) : ea.direction;
