@@ -442,6 +442,17 @@ TEST(PerceptionCli, ObserveWritesTheFileAndTheOverlayOrNothing) {
     EXPECT_FALSE(fs::exists(dir / "bad.jpg")) << args;
   }
   EXPECT_EQ(cv::imread((dir / "frame.png").string()).cols, 640);  // the input is still there
+
+  // `dloplan observe` is dloplan-observe beside dloplan: without it, one line that says so.
+  fs::copy_file(DLOPLAN_CLI, dir / "dloplan");
+  const int alone = std::system(("cd '" + dir.string() +
+                                 "' && ./dloplan observe frame.png --camera camera.json -o "
+                                 "bad.json 2>stderr.txt")
+                                    .c_str());
+  EXPECT_EQ(WIFEXITED(alone) ? WEXITSTATUS(alone) : -1, 2);
+  EXPECT_NE(stderr_text().find("dloplan-observe cannot be run"), std::string::npos) << stderr_text();
+  EXPECT_FALSE(fs::exists(dir / "bad.json"));
+  EXPECT_EQ(run("--help >/dev/null"), 0);
   std::error_code ec;
   fs::remove_all(dir, ec);
 }
