@@ -41,6 +41,18 @@ add_test(NAME install_and_consume
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 300 LABELS install
   REQUIRED_FILES $<TARGET_FILE:dloplan_cli>)
 
+# In CI every optional part that the README's set-up installs must be built: a machine without
+# pybind11 or MPI would otherwise pass with fewer tests. (The sanitizer and fuzz builds turn both
+# off on purpose.) Perception has no such gap: DLOPLAN_PERCEPTION=ON requires OpenCV.
+if("$ENV{CI}" STREQUAL "true")
+  if(DLOPLAN_PYTHON AND NOT DLOPLAN_PYTHON_MODULE)
+    message(FATAL_ERROR "CI: the Python module is not built (pybind11-dev, python3-dev, python3-numpy; scripts/setup.sh)")
+  endif()
+  if(DLOPLAN_MPI STREQUAL "AUTO" AND NOT DLOPLAN_WITH_MPI)
+    message(FATAL_ERROR "CI: MPI is not found (libopenmpi-dev, openmpi-bin; scripts/setup.sh)")
+  endif()
+endif()
+
 # The Python module through pytest, when it was built (python/).
 if(DLOPLAN_PYTHON_MODULE)
   add_test(NAME python_module

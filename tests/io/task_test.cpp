@@ -512,7 +512,7 @@ const std::vector<Case> kCases = {
        t["model"] = "abstracted";
        t["abstracted"] = {{"newton_max_iterations", 0}};
      },
-     "abstracted.newton_max_iterations", ""},
+     "abstracted.newton_max_iterations", "must be between 1 and 10000, got 0"},
     {"AbstractedModelHasNoCoarseSearch",
      [](json& t) {
        t["model"] = "abstracted";
