@@ -207,7 +207,7 @@ def test_evaluate_render_export(tmp_path, small_task):
     assert (tmp_path / "grippers.csv").read_text().count("\n") > 100
 
 
-def test_replan_and_calibrate():
+def test_replan_and_calibrate(tmp_path):
     task = dloplan.Task.load(S_TASK)
     plan = dloplan.Plan.load(S_PLAN)
     observed = json.loads((SOURCE / "examples" / "closed_loop" / "s_shape_after_step_1.json").read_text())
@@ -215,7 +215,14 @@ def test_replan_and_calibrate():
                                                       time_limit=60)
     assert new_plan.sequence == [[18], [6]]
     assert observed_task.num_masses == 20
-    assert flipped in (True, False)
+    # The example frame runs from the rope's other end (as the CLI reports for it); listed the
+    # other way round it is not flipped, and it is the same rope.
+    assert flipped is True
+    again_plan, again_task, again_flipped = dloplan.replan(task, plan, np.array(observed["positions"])[::-1].copy(),
+                                                           1, time_limit=60)
+    assert again_flipped is False
+    assert again_plan.sequence == new_plan.sequence
+    np.testing.assert_allclose(again_task.initial, observed_task.initial, atol=1e-12)
     assert dloplan.simulate(observed_task, new_plan).positions.shape[1] == 20
     with pytest.raises(dloplan.InputError, match="^after: "):
         dloplan.replan(task, plan, np.array(observed["positions"]), 3)
@@ -227,8 +234,14 @@ def test_replan_and_calibrate():
         dloplan.replan(task, plan, 2.0 * np.array(observed["positions"]), 1)
 
     fit = dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"])
-    assert set(fit["identifiable"]) == {"bending_stiffness", "friction"}
-    assert fit["rod"]["friction"] > 0
+    # Both parameters are told apart by the trial, and the fit is the CLI's, number for number.
+    assert fit["identifiable"] == {"bending_stiffness": True, "friction": True}
+    out = tmp_path / "fit.json"
+    subprocess.run([CLI, "calibrate", str(S_TASK), str(SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"),
+                    "-o", str(out), "-q"], check=True)
+    cli_fit = json.loads(out.read_text())
+    assert fit["rod"] == cli_fit["rod"]
+    assert fit["identifiable"] == cli_fit["identifiable"]
     with pytest.raises(dloplan.InputError, match='^fit: unknown rod parameter "stiffness"'):
         dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"], fit=["stiffness"])
 
