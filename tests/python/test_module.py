@@ -188,7 +188,8 @@ def test_evaluate_render_export(tmp_path, small_task):
     plan = dloplan.Plan.load(S_PLAN)
     report = dloplan.evaluate(task, plan, systems=4, seed=2)
     assert report["systems"] == 4 and len(report["rms"]) == 4
-    assert 0.0 <= report["success_rate"] <= 1.0
+    # The share of the new ropes that end within the tolerance (1 cm RMS), from their own RMS.
+    assert report["success_rate"] == sum(r < 0.01 for r in report["rms"]) / 4
     out = tmp_path / "evaluation.json"
     subprocess.run([CLI, "evaluate", S_TASK, "--plan", S_PLAN, "--systems", "4", "--seed", "2", "-o", out, "-q"],
                    check=True)
