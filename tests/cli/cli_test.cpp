@@ -70,8 +70,10 @@ class Cli : public testing::Test {
     fs::remove_all(root_, ec);
   }
 
-  Result run(const std::string& args) const {
-    const std::string command = "cd " + quote(work_.string()) + " && " + quote(DLOPLAN_CLI) + " " + args +
+  Result run(const std::string& args) const { return run_as("", args); }
+  // `prefix` runs the CLI under another command (e.g. as another user).
+  Result run_as(const std::string& prefix, const std::string& args) const {
+    const std::string command = "cd " + quote(work_.string()) + " && " + prefix + quote(DLOPLAN_CLI) + " " + args +
                                 " >" + quote((root_ / "stdout").string()) + " 2>" +
                                 quote((root_ / "stderr").string());
     const int status = std::system(command.c_str());
@@ -215,11 +217,25 @@ TEST_F(Cli, UnwritableOutputFolderIsAClearError) {
   EXPECT_EQ(readText(work_ / "blocker"), "a regular file, not a folder\n");
   EXPECT_EQ(workFiles(), (std::set<std::string>{"blocker"}));
 
-  if (::geteuid() == 0) return;  // root writes into a 0555 folder
+}
+
+// A 0555 folder: root writes into it anyway, so as root (how CI runs) the command runs as the
+// unprivileged user `nobody` (setpriv, util-linux); without setpriv the test says it is skipped.
+TEST_F(Cli, AFolderWithoutWritePermissionIsAClearError) {
+  std::string as_user;
+  if (::geteuid() == 0) {
+    if (std::system("command -v setpriv >/dev/null 2>&1") != 0)
+      GTEST_SKIP() << "running as root and setpriv is not installed: root writes into a 0555 folder";
+    as_user = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+    // `nobody` must reach the work folder; the streams are redirected by the (root) shell.
+    ASSERT_EQ(::chmod(root_.c_str(), 0755), 0);
+    ASSERT_EQ(::chmod(work_.c_str(), 0755), 0);
+  }
   const fs::path locked = work_ / "locked";
   fs::create_directory(locked);
   ASSERT_EQ(::chmod(locked.c_str(), 0555), 0);
-  const Result denied = simulate(kTask.string(), kPlan.string(), "locked/traj.json");
+  const Result denied = run_as(as_user, "simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) +
+                                            " -o locked/traj.json");
   expectOneErrorLine(denied, "output: cannot write locked/traj.json: Permission denied");
   EXPECT_TRUE(fs::is_empty(locked));
 }
@@ -609,9 +625,14 @@ TEST_F(CliReplan, ReplansTheRemainingStepsFromTheObservedRope) {
   EXPECT_EQ(stats["flipped"], false);
   EXPECT_EQ(stats["velocity"], "at rest");
   EXPECT_LT(stats["observed_rms_to_expected"].get<double>(), 1e-3);
-  // Refined from the remaining controls, never worse on its own ensemble.
+  // Refined from the remaining controls: the ensemble around the observed rope is not the plan's,
+  // so the refinement has work to do; it must lower the cost and converge (it accepts descents
+  // only, so "not higher" would hold for any run).
   const json& outcome = next["stats"]["sequences"][0];
-  EXPECT_LE(outcome["cost"].get<double>(), outcome["initial_cost"].get<double>());
+  EXPECT_LT(outcome["cost"].get<double>(), 0.99 * outcome["initial_cost"].get<double>());
+  EXPECT_FALSE(outcome["refine"]["iterations"].empty());
+  EXPECT_EQ(outcome["refine"]["termination"], "gradient_tolerance") << outcome["refine"]["message"];
+  EXPECT_LT(outcome["refine"]["final_gradient_norm"].get<double>(), 1e-3);
   // The task of the observed rope runs the new plan.
   const Task observed = loadTask(work_ / "next_task.json");
   ASSERT_EQ(observed.rest.cols(), 8);
