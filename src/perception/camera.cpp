@@ -48,11 +48,9 @@ std::array<int, 3> readHsv(const json* value, const std::string& field) {
                      "must be [h, s, v] (OpenCV: h 0–179, s and v 0–255), got " + detail::describe(*value));
   std::array<int, 3> out{};
   const int max[3] = {179, 255, 255};
-  const char* name[3] = {"h", "s", "v"};
   for (int i = 0; i < 3; ++i) {
     const std::string f = fmt::format("{}[{}]", field, i);
     out[static_cast<std::size_t>(i)] = detail::toInteger((*value)[static_cast<std::size_t>(i)], f, 0, max[i]);
-    (void)name;
   }
   return out;
 }
@@ -159,17 +157,17 @@ Camera parseCamera(std::string_view json_text) {
     if (!(table_scale > 0.0) || spread(table) < 1e-3 || !generalPosition(table, table_scale))
       throw InputError("table_points",
                        "the table points lie on one line: a homography needs 4 points with no 3 in a line");
-    Camera lens = camera;  // undistort with the lens just read
+    // The pixels undistorted with the lens just read: pixelsToTable with the identity homography.
+    Camera lens = camera;
+    lens.homography.setIdentity();
+    Eigen::Matrix2Xd raw(2, static_cast<Eigen::Index>(pixel.size()));
+    for (std::size_t i = 0; i < pixel.size(); ++i) raw.col(static_cast<Eigen::Index>(i)) = pixel[i];
+    const Eigen::Matrix2Xd undistorted = lens.pixelsToTable(raw);
     std::vector<cv::Point2d> from;
     std::vector<cv::Point2d> to;
     for (std::size_t i = 0; i < pixel.size(); ++i) {
-      Eigen::Matrix2Xd one(2, 1);
-      one.col(0) = pixel[i];
-      if (lens.hasLens()) {
-        lens.homography.setIdentity();
-        one = lens.pixelsToTable(one);  // with the identity: the undistorted pixel
-      }
-      from.emplace_back(one(0, 0), one(1, 0));
+      from.emplace_back(undistorted(0, static_cast<Eigen::Index>(i)),
+                        undistorted(1, static_cast<Eigen::Index>(i)));
       to.emplace_back(table[i].x(), table[i].y());
     }
     const cv::Mat h = cv::findHomography(from, to, 0);

@@ -75,42 +75,44 @@ cv::Mat asBgr(const ImageView& image) {
 
 }  // namespace
 
-Image loadImage(const std::filesystem::path& path, const std::string& field) {
+namespace {
+
+// The file decoded by OpenCV (`flags`: colour or unchanged), or InputError naming `field`.
+cv::Mat decodeImage(const std::filesystem::path& path, const std::string& field, int flags) {
   const std::string bytes = readFile(path, field);
   if (bytes.empty()) throw InputError(field, fmt::format("{} is empty", path.string()));
   const std::vector<std::uint8_t> buffer(bytes.begin(), bytes.end());
-  const cv::Mat decoded = cv::imdecode(buffer, cv::IMREAD_COLOR);
+  cv::Mat decoded = cv::imdecode(buffer, flags);
   if (decoded.empty())
     throw InputError(field,
                      fmt::format("{} is not an image OpenCV can read (PNG, JPEG, ...)", path.string()));
+  return decoded;
+}
+
+}  // namespace
+
+Image loadImage(const std::filesystem::path& path, const std::string& field) {
+  const cv::Mat decoded = decodeImage(path, field, cv::IMREAD_COLOR);
   Image image;
   image.width = decoded.cols;
   image.height = decoded.rows;
-  image.bgr.resize(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 3);
-  for (int v = 0; v < decoded.rows; ++v)
-    std::copy_n(decoded.ptr<std::uint8_t>(v), image.width * 3,
-                image.bgr.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(image.width) * 3);
+  image.bgr.resize(decoded.total() * 3);
+  decoded.copyTo(cv::Mat(decoded.rows, decoded.cols, CV_8UC3, image.bgr.data()));
   return image;
 }
 
 Image loadDepthImage(const std::filesystem::path& path, const std::string& field) {
-  const std::string bytes = readFile(path, field);
-  if (bytes.empty()) throw InputError(field, fmt::format("{} is empty", path.string()));
-  const std::vector<std::uint8_t> buffer(bytes.begin(), bytes.end());
-  const cv::Mat decoded = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
-  if (decoded.empty())
-    throw InputError(field, fmt::format("{} is not an image OpenCV can read", path.string()));
-  if (decoded.type() != CV_16UC1)
+  const cv::Mat decoded = decodeImage(path, field, cv::IMREAD_UNCHANGED);
+  if (decoded.type() != CV_16UC1) {
     throw InputError(
         field,
         fmt::format("{} must be a 16-bit single-channel PNG (depth in units of depth_scale)", path.string()));
+  }
   Image image;
   image.width = decoded.cols;
   image.height = decoded.rows;
-  image.depth.resize(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height));
-  for (int v = 0; v < decoded.rows; ++v)
-    std::copy_n(decoded.ptr<std::uint16_t>(v), image.width,
-                image.depth.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(image.width));
+  image.depth.resize(decoded.total());
+  decoded.copyTo(cv::Mat(decoded.rows, decoded.cols, CV_16UC1, image.depth.data()));
   return image;
 }
 
