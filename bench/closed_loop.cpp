@@ -123,7 +123,7 @@ ControlSchedule realSchedule(const ControlSchedule& schedule, const RealRope& re
   for (GraspStep& step : sequence) {
     for (int& point : step.points) point *= real.scale;
   }
-  return {sequence, schedule.duration(), schedule.pieces(), real.dt, schedule.settle()};
+  return {sequence, schedule.durations(), schedule.pieces(), real.dt, schedule.settle()};
 }
 
 // The real rope's masses at the model's resolution.
@@ -294,8 +294,7 @@ struct Outcome {
 
 // Runs the plan on the real rope; with replanning, observes and replans after every step (in the
 // "_images" modes from frames of `camera`, which they need).
-Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequence& sequence,
-                const Eigen::VectorXd& theta, const RealRope& real, const std::string& mode_name,
+Outcome execute(const Task& task, const PlannerOptions& options, const SequenceOutcome& plan, const RealRope& real, const std::string& mode_name,
                 double noise, double replan_std, std::uint64_t seed, int rope, const ImageCamera* camera,
                 Recording* recording = nullptr) {
   const Mode parsed = parseMode(mode_name);
@@ -304,8 +303,9 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
   PlanningTask planning = task.planningTask();
   const Dynamics real_dynamics = Dynamics::make(ModelSettings{}, real.dt);
   RodSystem state = real.system;
-  ControlSchedule schedule = task.schedule(sequence);
-  Eigen::VectorXd controls = theta;
+  const GraspSequence& sequence = plan.sequence;
+  ControlSchedule schedule = task.schedule(sequence, plan.durations);
+  Eigen::VectorXd controls = plan.theta;
   NominalRope model_rope = task.rope();
   // The rest shape the replans assume: the task's (the model's rope), or the rope as the camera
   // saw it at rest before the plan (calibrated).
@@ -378,7 +378,7 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
   for (int step = 0; mode != "open" && step + 1 < static_cast<int>(sequence.size()); ++step) {
     // One step on the real rope, remembering the frame 1/30 s before its end.
     const ControlSchedule on_real = realSchedule(schedule, real);
-    const int until = on_real.stepsPerGrasp();
+    const int until = on_real.stepLength(0);
     RodState end = state.initial;
     RodState before = state.initial;
     (void)simulateRollout(real_dynamics, state.rod, state.initial, on_real, controls,
@@ -419,7 +419,7 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
     const PlannerSummary summary = replan(planning, observed.rope, remaining, replan_options, options);
     outcome.replan_seconds += seconds(start);
     ++outcome.replans;
-    schedule = task.schedule(summary.best().sequence);
+    schedule = task.schedule(summary.best().sequence, summary.best().durations);
     controls = summary.best().theta;
   }
   // The last step (all of them when open loop), settle included.
@@ -438,13 +438,14 @@ Outcome execute(const Task& task, const PlannerOptions& options, const GraspSequ
 
 // How far the nominal rope's final shape moves when the plan is restarted after `k` steps from
 // the positions alone (at rest), or with velocities from a frame 1/30 s earlier.
-void motionStudy(const Task& task, const GraspSequence& sequence, const Eigen::VectorXd& theta) {
+void motionStudy(const Task& task, const SequenceOutcome& plan) {
+  const Eigen::VectorXd& theta = plan.theta;
   const Dynamics dynamics = task.dynamics();
-  const ControlSchedule schedule = task.schedule(sequence);
+  const ControlSchedule schedule = task.schedule(plan.sequence, plan.durations);
   const RodSystem nominal = nominalSystem(task.material, task.rope());
   const RolloutResult truth = simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta);
   for (int k = 1; k < schedule.numSteps(); ++k) {
-    const int until = k * schedule.stepsPerGrasp();
+    const int until = schedule.stepStart(k);
     const int gap = static_cast<int>(std::lround(1.0 / 30.0 / task.dt));
     RodState end, before;
     (void)simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta,
@@ -453,7 +454,7 @@ void motionStudy(const Task& task, const GraspSequence& sequence, const Eigen::V
                             if (t == until) end = s;
                           });
     const RemainingPlan remaining = remainingSteps(schedule, theta, k);
-    const ControlSchedule rest_schedule = task.schedule(remaining.sequence);
+    const ControlSchedule rest_schedule = task.schedule(remaining.sequence, remaining.durations);
     const auto finalFrom = [&](const Eigen::Matrix2Xd& velocity) {
       const RodSystem restart = nominalSystem(task.material, NominalRope(end.x, task.nominal, velocity));
       return simulateRollout(dynamics, restart.rod, restart.initial, rest_schedule, remaining.theta)
@@ -481,9 +482,9 @@ void writeAnimation(const std::string& path, const Task& task, const PlannerOpti
                     double noise, double replan_std, std::uint64_t seed, const ImageCamera* camera) {
   Recording closed, open;
   closed.frame_steps = open.frame_steps = static_cast<int>(std::lround(0.02 / real.dt));  // 50 fps
-  const Outcome c = execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed,
+  const Outcome c = execute(task, options, best, real, mode, noise, replan_std, seed,
                             rope, camera, &closed);
-  const Outcome o = execute(task, options, best.sequence, best.theta, real, "open", noise, replan_std, seed,
+  const Outcome o = execute(task, options, best, real, "open", noise, replan_std, seed,
                             rope, nullptr, &open);
   if (closed.steps != open.steps) throw std::logic_error("the open and closed runs have other frames");
   Animation a;
@@ -508,8 +509,9 @@ void writeAnimation(const std::string& path, const Task& task, const PlannerOpti
   a.initial = a.systems.front().front();
   a.target = task.target;
   a.sequence = best.sequence;
-  const ControlSchedule schedule = task.schedule(best.sequence);
-  a.duration = schedule.duration();
+  const ControlSchedule schedule = task.schedule(best.sequence, best.durations);
+  a.durations = schedule.durations();
+  for (int k = 0; k <= schedule.numSteps(); ++k) a.step_starts.push_back(schedule.stepStart(k));
   a.settle = schedule.settle();
   a.observations = std::move(closed.observations);
   a.rope_label = "real rope, " + loop;
@@ -635,7 +637,7 @@ int main(int argc, char** argv) {
     for (const GraspStep& step : best.sequence) sequence += fmt::format("[{}]", fmt::join(step.points, ","));
     fmt::print("\n{}: plan {} in {:.1f} s, cost {:.4g}\n", name, sequence, plan_seconds, best.cost);
     fmt::print("motion study (nominal rope):\n");
-    motionStudy(task, best.sequence, best.theta);
+    motionStudy(task, best);
     fmt::print("{:<18} {:>13} {:>10} {:>10} {:>10} {:>10} {:>12} {:>10}\n", "mode", "within 1 cm",
                "mean cost", "mean rms", "max rms", "replan s", "replan/plan", "calib s");
     std::fflush(stdout);
@@ -648,7 +650,7 @@ int main(int argc, char** argv) {
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
         const Outcome o =
-            execute(task, options, best.sequence, best.theta, real, mode, noise, replan_std, seed, r, camera);
+            execute(task, options, best, real, mode, noise, replan_std, seed, r, camera);
         if (o.rms < 0.01) ++successes;
         cost += o.cost / ropes;
         mean_rms += o.rms / ropes;

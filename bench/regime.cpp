@@ -65,7 +65,7 @@ Outcome run(const Variant& variant, const Motion& motion, int ropes, double std_
     for (int piece = 0; piece < 2; ++piece) theta(schedule.offset(0, 0, c, piece)) = motion.twist(c);
   }
   const Dynamics dynamics = SymplecticEuler(variant.dt);
-  const int release = schedule.stepsPerGrasp();
+  const int release = schedule.stepLength(0);
 
   // Nominal rope, observed: strain, the state at release, the time it comes to rest.
   Outcome out;

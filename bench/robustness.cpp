@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
       Row row;
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const SequenceOutcome& best = summary.best();
-      const ControlSchedule schedule = task.schedule(best.sequence);
+      const ControlSchedule schedule = task.schedule(best.sequence, best.durations);
       const RodSystem nominal = nominalSystem(task.material, task.rope());
       const RolloutResult r =
           simulateRollout(task.dynamics(), nominal.rod, nominal.initial, schedule, best.theta);

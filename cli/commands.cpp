@@ -652,7 +652,7 @@ int runRender(const RenderArgs& args) {
       const double rope_length = task.rest_length * (task.num_masses - 1);
       const RopeObservation observation =
           loadNamed(args.observed, [&](const std::string& p) { return loadObservation(p, rope_length); });
-      a.observations.push_back({*args.after * schedule.stepsPerGrasp(), observation.points});
+      a.observations.push_back({schedule.stepStart(*args.after), observation.points});
     }
     writeFileAtomically(args.output, animationHtml(a));
     if (!args.quiet) {

@@ -9,6 +9,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -380,7 +381,17 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly(
           "controls", [](const PyPlan& p) { return p.plan.theta; },
           "The control parameters θ, in the plan file's order")
-      .def_property_readonly("duration", [](const PyPlan& p) { return p.plan.duration; })
+      .def_property_readonly(
+          "duration",
+          [](const PyPlan& p) -> py::object {
+            const std::vector<double>& d = p.plan.durations;
+            if (d.empty() || std::any_of(d.begin(), d.end(), [&](double x) { return x != d.front(); }))
+              return py::none();
+            return py::float_(d.front());
+          },
+          "Every grasp step's duration in seconds, or None when the steps differ (see durations)")
+      .def_property_readonly(
+          "durations", [](const PyPlan& p) { return p.plan.durations; }, "Each grasp step's duration in seconds")
       .def_property_readonly("pieces", [](const PyPlan& p) { return p.plan.pieces; })
       .def_property_readonly("complete", [](const PyPlan& p) { return p.plan.complete; })
       .def_property_readonly("stats", [](const PyPlan& p) { return loads(planStatsToJson(p.plan.stats)); })

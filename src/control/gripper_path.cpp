@@ -24,7 +24,6 @@ double graspFrameDirection(const Eigen::Matrix2Xd& x, int p) {
 bool walkGrippers(const Dynamics& integrator, const Rod& rod, const RodState& initial,
                   const ControlSchedule& schedule, const Eigen::VectorXd& theta, const GripperVisitor& visit,
                   RolloutHealth* health) {
-  const int per_step = schedule.stepsPerGrasp();
   const int steps = schedule.numSteps();
   std::array<double, kMaxGrippers> previous{};  // unwrapped θ of the active step's grippers
   const auto visitStep = [&](int k, int t, const Eigen::Matrix2Xd& x, bool grasp, bool release) {
@@ -45,9 +44,11 @@ bool walkGrippers(const Dynamics& integrator, const Rod& rod, const RodState& in
     }
   };
   const auto observer = [&](int t, const RodState& state, std::span<const GripperCommand> /*commands*/) {
-    const int k = t / per_step;
-    if (t % per_step == 0 && k >= 1 && k <= steps) visitStep(k - 1, t, state.x, false, true);
-    if (k < steps) visitStep(k, t, state.x, t % per_step == 0, false);
+    // The step under way at t (steps once the grasping is over) and whether t begins it.
+    const int k = t < schedule.stepStart(steps) ? schedule.at(t).step : steps;
+    const bool begins = t == schedule.stepStart(k);
+    if (begins && k >= 1) visitStep(k - 1, t, state.x, false, true);
+    if (k < steps) visitStep(k, t, state.x, begins, false);
   };
   return simulateRollout(integrator, rod, initial, schedule, theta, observer, health).diverged;
 }

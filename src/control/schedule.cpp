@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "dloplan/common/error.hpp"
 
@@ -24,28 +26,30 @@ int wholeTimeSteps(double seconds, double dt, const char* field) {
 
 ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt,
                                  double settle, bool from_rest)
+    : ControlSchedule(std::move(sequence), std::vector<double>(), pieces, dt, settle, from_rest) {
+  // Delegated with no durations: each step gets this one, checked below as every other is.
+  if (!(duration > 0.0)) throw InputError("duration", "must be positive");
+  durations_.assign(sequence_.size(), duration);
+  setTiming();
+}
+
+ControlSchedule::ControlSchedule(GraspSequence sequence, std::vector<double> durations, int pieces, double dt,
+                                 double settle, bool from_rest)
     : sequence_(std::move(sequence)),
-      duration_(duration),
+      durations_(std::move(durations)),
       pieces_(pieces),
       dt_(dt),
       settle_(settle),
       from_rest_(from_rest) {
   if (!(dt > 0.0) || !std::isfinite(dt)) throw InputError("dt", "must be a positive number");
-  if (!(duration > 0.0)) throw InputError("duration", "must be positive");
   if (pieces < 1) throw InputError("pieces", "must be at least 1");
   if (settle < 0.0) throw InputError("settle", "must be zero or positive");
-  steps_per_grasp_ = wholeTimeSteps(duration, dt, "duration");
   settle_steps_ = wholeTimeSteps(settle, dt, "settle");
-  if (static_cast<double>(steps_per_grasp_) * static_cast<double>(sequence_.size()) + settle_steps_ >
-      kMaxTimeSteps) {
-    throw InputError("duration",
-                     fmt::format("{} steps of {} s plus {} s settling are more than {:g} time steps",
-                                 sequence_.size(), duration, settle, static_cast<double>(kMaxTimeSteps)));
-  }
-  if (steps_per_grasp_ < pieces) {
-    throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
-                                           "({} here)",
-                                           pieces, steps_per_grasp_));
+  if (!durations_.empty()) {
+    if (durations_.size() != sequence_.size())
+      throw InputError("durations", fmt::format("has {} entries for {} grasp steps", durations_.size(),
+                                                sequence_.size()));
+    setTiming();
   }
   const int per_gripper = kChannels * pieces_ * kCoefficients;
   for (const GraspStep& step : sequence_) {
@@ -55,6 +59,36 @@ ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pi
     parameter_count_ += per_gripper * static_cast<int>(step.points.size());
   }
   if (from_rest_) buildBasis();
+}
+
+void ControlSchedule::setTiming() {
+  step_starts_.assign(1, 0);
+  common_divisor_ = 0;
+  double total = static_cast<double>(settle_steps_);
+  for (const double duration : durations_) {
+    if (!(duration > 0.0)) throw InputError("duration", "must be positive");
+    const int steps = wholeTimeSteps(duration, dt_, "duration");
+    total += steps;
+    if (total > kMaxTimeSteps) {
+      throw InputError("duration", fmt::format("{} steps and {} s settling are more than {:g} time steps",
+                                               sequence_.size(), settle_, static_cast<double>(kMaxTimeSteps)));
+    }
+    if (steps < pieces_) {
+      throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
+                                             "({} here)",
+                                             pieces_, steps));
+    }
+    step_starts_.push_back(step_starts_.back() + steps);
+    common_divisor_ = std::gcd(common_divisor_, steps);
+  }
+  common_divisor_ = std::max(common_divisor_, 1);
+}
+
+bool ControlSchedule::uniformDurations() const {
+  for (const double d : durations_) {
+    if (d != durations_.front()) return false;
+  }
+  return true;
 }
 
 void ControlSchedule::buildBasis() {
@@ -125,14 +159,17 @@ int ControlSchedule::offset(int step, int gripper, int channel, int piece) const
 ControlSchedule::Instant ControlSchedule::at(int t) const {
   DLOPLAN_ASSERT(t >= 0 && t < numTimeSteps(), "time step outside the schedule");
   Instant instant;
-  const int step = t / steps_per_grasp_;
-  if (step >= numSteps()) return instant;
+  if (t >= step_starts_.back()) return instant;
+  const auto step = static_cast<int>(std::upper_bound(step_starts_.begin(), step_starts_.end(), t) -
+                                     step_starts_.begin()) -
+                    1;
+  const int length = stepLength(step);
   instant.step = step;
-  // Integer arithmetic keeps piece boundaries exact: τH/duration = i H / S.
-  const long scaled = static_cast<long>(t - step * steps_per_grasp_) * pieces_;
-  instant.piece = static_cast<int>(scaled / steps_per_grasp_);
-  instant.s =
-      static_cast<double>(scaled - static_cast<long>(instant.piece) * steps_per_grasp_) / steps_per_grasp_;
+  instant.local = t - stepStart(step);
+  // Integer arithmetic keeps piece boundaries exact: τH/T_k = i H / S_k.
+  const long scaled = static_cast<long>(instant.local) * pieces_;
+  instant.piece = static_cast<int>(scaled / length);
+  instant.s = static_cast<double>(scaled - static_cast<long>(instant.piece) * length) / length;
   return instant;
 }
 

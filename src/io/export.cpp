@@ -65,8 +65,8 @@ GripperExport exportGrippers(const Dynamics& integrator, const Rod& rod, const R
       m.step = k;
       m.gripper = g;
       m.point = schedule.sequence()[static_cast<std::size_t>(k)].points[static_cast<std::size_t>(g)];
-      m.grasp_time = cleanTime(k * schedule.stepsPerGrasp(), dt);
-      m.release_time = cleanTime((k + 1) * schedule.stepsPerGrasp(), dt);
+      m.grasp_time = cleanTime(schedule.stepStart(k), dt);
+      m.release_time = cleanTime(schedule.stepStart(k + 1), dt);
       out.grippers.push_back(std::move(m));
     }
   }
@@ -77,7 +77,7 @@ GripperExport exportGrippers(const Dynamics& integrator, const Rod& rod, const R
         first[static_cast<std::size_t>(k)] + static_cast<std::size_t>(schedule.numGrippers(k));
   std::vector<long long> next_sample(static_cast<std::size_t>(schedule.numSteps()), 0);
   for (int k = 0; k < schedule.numSteps(); ++k) {
-    const int t0 = k * schedule.stepsPerGrasp();
+    const int t0 = schedule.stepStart(k);
     long long j = static_cast<long long>(std::floor(t0 / steps_per_sample));
     while (j > 0 && sampleStep(j - 1) >= t0) --j;
     while (sampleStep(j) < t0) ++j;

@@ -93,6 +93,10 @@ json sequenceStatsJson(const SequenceStats& s) {
   if (s.validation_costs.size() > 1) {
     entry["validation"] = {{"costs", s.validation_costs}, {"kept_iteration", s.kept_iteration}};
   }
+  if (s.time_cost) {
+    entry["durations"] = s.durations;
+    entry["time_cost"] = *s.time_cost;
+  }
   return entry;
 }
 
@@ -310,6 +314,8 @@ SequenceStats readSequenceStats(const json& e) {
     s.validation_costs = numbersAt(*v, "costs");
     s.kept_iteration = integerAt<int>(*v, "kept_iteration");
   }
+  s.time_cost = optionalNumberAt(e, "time_cost");
+  if (s.time_cost) s.durations = numbersAt(e, "durations");
   return s;
 }
 
@@ -403,7 +409,7 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   const SequenceOutcome& best = summary.best();
   Plan plan;
   plan.sequence = best.sequence;
-  plan.duration = task.duration;
+  plan.durations = best.durations;
   plan.pieces = task.pieces;
   plan.settle = task.settle;
   plan.theta = best.theta;
@@ -428,6 +434,10 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
     if (std::isfinite(o.validation_cost)) entry.validation_cost = o.validation_cost;
     entry.validation_costs = o.validation_costs;
     entry.kept_iteration = o.kept_iteration;
+    if (task.decidesDurations()) {
+      entry.durations = o.durations;
+      entry.time_cost = o.time_cost;
+    }
   }
   stats.cost = best.cost;
   if (best.coarse) stats.coarse_cost = best.mppi.final_cost;
@@ -474,8 +484,27 @@ Plan parsePlan(std::string_view json_text) {
   for (std::size_t k = 0; k < sequence->size(); ++k) {
     plan.sequence.push_back(detail::readGraspStep((*sequence)[k], fmt::format("sequence[{}]", k), kMaxPoint));
   }
-  if (top.find("duration") == nullptr) throw InputError("duration", "is required: seconds per grasp step");
-  plan.duration = top.positiveNumber("duration", plan.duration);
+  // One duration for every step, or one per step.
+  const json* durations = top.find("durations");
+  if (top.find("duration") != nullptr && durations != nullptr)
+    throw InputError("durations", "give either \"duration\" (every step) or \"durations\" (one per step)");
+  if (durations != nullptr) {
+    if (!durations->is_array() || durations->size() != plan.sequence.size()) {
+      throw InputError("durations", fmt::format("must be a list of {} durations in seconds, one per grasp step, got {}",
+                                                plan.sequence.size(), detail::describe(*durations)));
+    }
+    for (std::size_t k = 0; k < durations->size(); ++k) {
+      const json& d = (*durations)[k];
+      if (!d.is_number() || !(d.get<double>() > 0.0) || !std::isfinite(d.get<double>()))
+        throw InputError(fmt::format("durations[{}]", k), "must be a positive number of seconds, got " +
+                                                              detail::describe(d));
+      plan.durations.push_back(d.get<double>());
+    }
+  } else {
+    if (top.find("duration") == nullptr)
+      throw InputError("duration", "is required: seconds per grasp step (or \"durations\", one per step)");
+    plan.durations.assign(plan.sequence.size(), top.positiveNumber("duration", 1.0));
+  }
   if (top.find("pieces") == nullptr) throw InputError("pieces", "is required: cubic pieces per step");
   plan.pieces = top.integer("pieces", plan.pieces, 1, 64);
   if (top.find("settle") != nullptr) plan.settle = top.number("settle", 0.0, 0.0, 1e9);
@@ -561,7 +590,8 @@ ControlSchedule Plan::schedule(const Task& task) const {
       }
     }
   }
-  ControlSchedule schedule(sequence, duration, pieces, task.dt, settle.value_or(task.settle));
+  DLOPLAN_ASSERT(durations.size() == sequence.size(), "a plan has one duration per grasp step");
+  ControlSchedule schedule(sequence, durations, pieces, task.dt, settle.value_or(task.settle));
   DLOPLAN_ASSERT(schedule.parameterCount() == theta.size(), "plan coefficients do not fit its sequence");
   return schedule;
 }
@@ -597,7 +627,13 @@ std::string planToJson(const Plan& plan) {
   json sequence = json::array();
   for (const GraspStep& step : plan.sequence) sequence.push_back(step.points);
   root["sequence"] = sequence;
-  root["duration"] = plan.duration;
+  const bool uniform = std::all_of(plan.durations.begin(), plan.durations.end(),
+                                   [&](double d) { return d == plan.durations.front(); });
+  if (uniform && !plan.durations.empty()) {
+    root["duration"] = plan.durations.front();
+  } else {
+    root["durations"] = plan.durations;
+  }
   root["pieces"] = plan.pieces;
   if (plan.settle) root["settle"] = *plan.settle;
   root["complete"] = plan.complete;

@@ -109,7 +109,24 @@ std::optional<bool> readGrasps(ObjectReader& top, Task& task) {
     }
   }
   g.sequence_length = grasps.integer("sequence_length", g.sequence_length, 1, 20);
-  task.duration = grasps.positiveNumber("duration", task.duration);
+  // A number: every step's duration; a range {"min", "max", "levels"}: the planner decides.
+  if (const json* duration = grasps.find("duration"); duration != nullptr && duration->is_object()) {
+    ObjectReader range(*duration, "grasps.duration");
+    if (range.find("min") == nullptr || range.find("max") == nullptr)
+      throw InputError("grasps.duration", "a range needs \"min\" and \"max\" in seconds, e.g. {\"min\": 1, \"max\": 3}");
+    task.duration = range.positiveNumber("min", task.duration);
+    task.max_duration = range.positiveNumber("max", task.duration);
+    task.duration_levels = range.integer("levels", task.duration_levels, 2, 16);
+    range.finish();
+    if (task.max_duration < task.duration) {
+      throw InputError("grasps.duration.max",
+                       fmt::format("{} s is less than grasps.duration.min ({} s)", task.max_duration, task.duration));
+    }
+    // min == max: one duration, as a number would give.
+    if (task.max_duration == task.duration) task.max_duration = 0.0;
+  } else {
+    task.duration = grasps.positiveNumber("duration", task.duration);
+  }
   task.pieces = grasps.integer("pieces", task.pieces, 1, 64);
   task.settle = grasps.number("settle", task.settle, 0.0, kInf);
   std::optional<bool> from_rest;
@@ -520,6 +537,7 @@ Task parseTask(std::string_view json_text) {
   w.velocity = weights.number("velocity", w.velocity, 0.0, kInf);
   w.acceleration = weights.number("acceleration", w.acceleration, 0.0, kInf);
   w.fold = weights.number("fold", w.fold, 0.0, kInf);
+  w.time = weights.number("time", w.time, 0.0, kInf);
   weights.finish();
 
   const json* refine_value = top.find("refine");
@@ -545,11 +563,18 @@ Task parseTask(std::string_view json_text) {
   keepExecutableSequences(task);
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.
+  const bool range = task.decidesDurations();
+  if (range && task.duration < task.dt) {
+    throw InputError("grasps.duration.min",
+                     fmt::format("{} s is less than one time step (dt = {} s)", task.duration, task.dt));
+  }
   try {
     (void)task.schedule(task.sequences.front());
   } catch (const InputError& e) {
-    throw InputError("grasps." + e.field(), std::string(e.what()).substr(e.field().size() + 2));
+    const std::string field = range && e.field() == "duration" ? "duration.min" : e.field();
+    throw InputError("grasps." + field, std::string(e.what()).substr(e.field().size() + 2));
   }
+  if (range) (void)wholeTimeSteps(task.max_duration, task.dt, "grasps.duration.max");
 
   const Eigen::Matrix2Xd& rest_shape = task.rest.size() != 0 ? task.rest : task.nominal;
   task.stability = estimateStability(Rod::restingIn(task.material, rest_shape), rest_shape);

@@ -95,7 +95,7 @@ BatchRollout::BatchRollout(const RobustProblem& problem, Kernel kernel) : schedu
     info.s = static_cast<float>(instant.s);
     if (instant.step >= 0) {
       info.grippers = schedule_.numGrippers(instant.step);
-      if (t % schedule_.stepsPerGrasp() == 0) info.grasp = instant.step;
+      if (instant.local == 0) info.grasp = instant.step;
       for (int g = 0; g < info.grippers; ++g) {
         info.point[g] =
             schedule_.sequence()[static_cast<std::size_t>(instant.step)].points[static_cast<std::size_t>(g)];
@@ -162,8 +162,7 @@ void BatchRollout::frameDisplacements(const Eigen::MatrixXf& thetas, int sample,
     std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> moved;
     moved.fill(Eigen::Vector2d::Zero());
     Eigen::AlignedBox2d* boxes = out.boxes.data() + static_cast<std::ptrdiff_t>(k) * kernel::kMaxStepGrippers;
-    const int t0 = k * schedule_.stepsPerGrasp();
-    for (int t = t0; t < t0 + schedule_.stepsPerGrasp(); ++t) {
+    for (int t = schedule_.stepStart(k); t < schedule_.stepStart(k + 1); ++t) {
       const kernel::StepInfo& info = steps_[static_cast<std::size_t>(t)];
       const auto& powers = powers_[static_cast<std::size_t>(t)];
       for (int g = 0; g < grippers; ++g) {
@@ -185,13 +184,13 @@ void BatchRollout::frameDisplacements(const Eigen::MatrixXf& thetas, int sample,
 
 double BatchRollout::positionCost(const FramePaths& paths, int system, const float* starts, int l) const {
   const Eigen::Matrix2Xd& x0 = initial_x_[static_cast<std::size_t>(system)];
-  const int per_step = schedule_.stepsPerGrasp() / limits_.positionStride();
   double sum = 0.0;
   std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> start;
   std::array<Eigen::Vector2d, kernel::kMaxStepGrippers> at;
   std::size_t next = 0;
   for (int k = 0; k < schedule_.numSteps(); ++k) {
     const int grippers = schedule_.numGrippers(k);
+    const int per_step = schedule_.stepLength(k) / limits_.positionStride();
     bool clear = !limits_.pairTermsAt(k);
     for (int g = 0; g < grippers; ++g) {
       const int p = schedule_.sequence()[static_cast<std::size_t>(k)].points[static_cast<std::size_t>(g)];

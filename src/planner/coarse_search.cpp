@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <utility>
 
 #include "dloplan/mppi/mppi.hpp"
@@ -37,6 +38,7 @@ struct Jobs {
   std::vector<MppiState>& states;
   std::function<MppiSummary&(int)> summaryOf;
   std::function<GraspSequence(int)> steps;
+  std::function<std::vector<double>(int)> durations;  // of steps(j)'s steps; empty: the task's
   std::function<std::uint32_t(int)> stream;
   // Job j done on this process (in a group: announced at once, booked after the exchange).
   std::function<void(int)> finished;
@@ -55,6 +57,11 @@ class CoarseSearch {
       alive_[static_cast<std::size_t>(s)] = s;
       SequenceOutcome& outcome = summary_.sequences[static_cast<std::size_t>(s)];
       outcome.sequence = task_.sequences[static_cast<std::size_t>(s)];
+      // Fixed durations, or the task's one; with a range, decided by durationTrial().
+      outcome.durations = task_.fixedDurations(s);
+      if (outcome.durations.empty() && !task_.decidesDurations())
+        outcome.durations.assign(outcome.sequence.size(), task_.duration);
+      outcome.time_cost = task_.timeCost(outcome.durations);
       states_[static_cast<std::size_t>(s)].mean = task_.startingControl(s);
     }
   }
@@ -71,7 +78,7 @@ class CoarseSearch {
 
  private:
   void runJob(const Jobs& on, int j, int iterations, const TerminationCondition& stop) const {
-    const BatchRollout rollout(task_.problem(on.steps(j)));
+    const BatchRollout rollout(task_.problem(on.steps(j), on.durations(j)));
     MppiState& state = on.states[static_cast<std::size_t>(j)];
     MppiSummary& record = on.summaryOf(j);
     MppiSolver solver(rollout, std::move(state), std::move(record), on.mppi, task_.ensemble.seed,
@@ -149,8 +156,8 @@ class CoarseSearch {
     SequenceOutcome& outcome = summary_.sequences[static_cast<std::size_t>(s)];
     outcome.coarse = true;
     outcome.theta = states_[static_cast<std::size_t>(s)].best;
-    outcome.initial_cost = outcome.mppi.initial_cost;
-    outcome.cost = outcome.mppi.final_cost;
+    outcome.initial_cost = outcome.mppi.initial_cost + outcome.time_cost;
+    outcome.cost = outcome.mppi.final_cost + outcome.time_cost;
     summary_.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
     run_.best = std::min(run_.best, outcome.cost);
     if (notify_now) announce(PlannerEvent::Kind::kCoarseDone, s, outcome.cost, 0);
@@ -197,6 +204,7 @@ class CoarseSearch {
           prefix_mppi, prefix_states,
           [&](int i) -> MppiSummary& { return prefix_summaries[static_cast<std::size_t>(i)]; },
           [&](int i) { return record_stage.prefixes[static_cast<std::size_t>(i)]; },
+          [&](int i) { return prefixDurations(beam.prefixes()[static_cast<std::size_t>(i)].first, stage); },
           // A stream of its own: stage k's prefixes after every sequence's (k ≥ 1).
           [&](int i) {
             return static_cast<std::uint32_t>(stage * count +
@@ -235,6 +243,101 @@ class CoarseSearch {
     }
   }
 
+  // The beam's prefix of `length` steps of sequence s: its fixed durations' head; with a range,
+  // every step at the range's longest (the control is retimed to each level afterwards).
+  [[nodiscard]] std::vector<double> prefixDurations(int s, int length) const {
+    const std::vector<double> fixed = task_.fixedDurations(s);
+    if (!fixed.empty()) return {fixed.begin(), fixed.begin() + length};
+    if (task_.decidesDurations()) return std::vector<double>(static_cast<std::size_t>(length), task_.max_duration);
+    return {};
+  }
+
+  // Durations as a decision (PlanningTask::max_duration): each sequence without fixed durations
+  // runs its first `iterations` MPPI iterations once per duration level, every step at that
+  // level, from its starting control retimed to keep its path (beam search: made at the longest
+  // level) and with one noise stream; it keeps the level whose cost plus time term is lowest
+  // (ties: the shorter). The rounds go on from that run.
+  void durationTrial(int iterations) {
+    const std::vector<double> levels = task_.durationLevels();
+    const auto count_levels = static_cast<int>(levels.size());
+    std::vector<int> jobs;
+    std::vector<std::pair<int, int>> trial;  // job → (sequence, level)
+    for (const int s : alive_) {
+      if (!task_.fixedDurations(s).empty()) continue;
+      for (int l = 0; l < count_levels; ++l) {
+        jobs.push_back(static_cast<int>(trial.size()));
+        trial.emplace_back(s, l);
+      }
+    }
+    if (jobs.empty()) return;
+    const bool beam = run_.options.search.kind == SequenceSearch::Kind::kBeam && !summary_.beam.empty();
+    std::vector<MppiState> states(trial.size());
+    std::vector<MppiSummary> summaries(trial.size());
+    for (std::size_t j = 0; j < trial.size(); ++j) {
+      const auto [s, l] = trial[j];
+      const Eigen::VectorXd& start = states_[static_cast<std::size_t>(s)].mean;
+      states[j].mean = beam ? Eigen::VectorXd(start * (task_.max_duration / levels[static_cast<std::size_t>(l)]))
+                            : start;
+    }
+    const auto durations = [&](int j) {
+      const auto [s, l] = trial[static_cast<std::size_t>(j)];
+      return std::vector<double>(task_.sequences[static_cast<std::size_t>(s)].size(),
+                                 levels[static_cast<std::size_t>(l)]);
+    };
+    const Jobs trial_jobs{
+        run_.options.mppi,
+        states,
+        [&](int j) -> MppiSummary& { return summaries[static_cast<std::size_t>(j)]; },
+        [&](int j) { return task_.sequences[static_cast<std::size_t>(trial[static_cast<std::size_t>(j)].first)]; },
+        durations,
+        [&](int j) { return static_cast<std::uint32_t>(trial[static_cast<std::size_t>(j)].first); },
+        [&](int j) {
+          announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first,
+                   summaries[static_cast<std::size_t>(j)].final_cost, 0);
+        },
+        [&](int j, double mass_steps_before, bool notify_now) {
+          const MppiSummary& m = summaries[static_cast<std::size_t>(j)];
+          summary_.rollout_mass_steps += m.mass_steps - mass_steps_before;
+          if (notify_now) announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first,
+                                   m.final_cost, 0);
+        }};
+    searchRound(jobs, iterations, trial_jobs);
+    // Per sequence, the level that ran with the lowest cost plus time term.
+    std::vector<int> chosen(summary_.sequences.size(), -1);
+    std::vector<double> chosen_cost(summary_.sequences.size(), std::numeric_limits<double>::infinity());
+    for (std::size_t j = 0; j < trial.size(); ++j) {
+      if (states[j].iterations_done == 0) continue;  // stopped before it ran
+      const auto s = static_cast<std::size_t>(trial[j].first);
+      const double cost = summaries[j].final_cost + task_.timeCost(durations(static_cast<int>(j)));
+      if (chosen[s] < 0 || cost < chosen_cost[s]) {
+        chosen[s] = static_cast<int>(j);
+        chosen_cost[s] = cost;
+      }
+    }
+    std::vector<int> ran;
+    for (const int s : alive_) {
+      const auto i = static_cast<std::size_t>(s);
+      if (!task_.fixedDurations(s).empty()) {
+        ran.push_back(s);
+        continue;
+      }
+      if (chosen[i] < 0) continue;
+      const auto j = static_cast<std::size_t>(chosen[i]);
+      SequenceOutcome& outcome = summary_.sequences[i];
+      outcome.durations = durations(chosen[i]);
+      outcome.time_cost = task_.timeCost(outcome.durations);
+      states_[i] = std::move(states[j]);
+      outcome.mppi = std::move(summaries[j]);
+      outcome.coarse = true;
+      outcome.theta = states_[i].best;
+      outcome.initial_cost = outcome.mppi.initial_cost + outcome.time_cost;
+      outcome.cost = outcome.mppi.final_cost + outcome.time_cost;
+      run_.best = std::min(run_.best, outcome.cost);
+      ran.push_back(s);
+    }
+    alive_ = std::move(ran);
+  }
+
   // MPPI on the surviving full sequences, in rounds; after each but the last only the best
   // prune_keep fraction goes on (successive halving).
   void halvingRounds() {
@@ -243,6 +346,7 @@ class CoarseSearch {
         states_,
         [&](int s) -> MppiSummary& { return summary_.sequences[static_cast<std::size_t>(s)].mppi; },
         [&](int s) { return task_.sequences[static_cast<std::size_t>(s)]; },
+        [&](int s) { return summary_.sequences[static_cast<std::size_t>(s)].durations; },
         [](int s) { return static_cast<std::uint32_t>(s); },
         [&](int s) {
           const double cost = summary_.sequences[static_cast<std::size_t>(s)].mppi.final_cost;
@@ -253,7 +357,19 @@ class CoarseSearch {
           record(s, mass_steps_before, notify_now);
         }};
     const MppiOptions& mppi = run_.options.mppi;
-    const std::vector<int> round_iterations = roundIterations(mppi, run_.count);
+    std::vector<int> round_iterations = roundIterations(mppi, run_.count);
+    if (task_.decidesDurations() && !run_.interrupted()) {
+      const int trial = durationTrialIterations(mppi);
+      durationTrial(trial);
+      // The trial's iterations are the first of the sequence's budget: the rounds run the rest.
+      int left = trial;
+      for (int& its : round_iterations) {
+        const int taken = std::min(its, left);
+        its -= taken;
+        left -= taken;
+      }
+      std::erase(round_iterations, 0);
+    }
     const int rounds = static_cast<int>(round_iterations.size());
     std::vector<int>& alive = alive_;
     for (int r = 0; r < rounds && !run_.interrupted(); ++r) {

@@ -10,6 +10,7 @@
 #include "dloplan/mppi/batch_rollout.hpp"
 #include "mppi/batch_buffers.hpp"
 #include "mppi/rollout_kernel.hpp"
+#include "planner/coarse_search.hpp"
 #include "planner/beam_search.hpp"
 #include "refine/derivative_rows.hpp"
 
@@ -127,6 +128,14 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
       std::max(0.0, screened - 1.0) * options.screening.iterations * kRecordNumbersPerRefineIteration;
   e.parts.push_back({"record of every sequence searched", "grasps.sequence_length",
                      searched * params * kDouble + record_numbers * kJsonNumberBytes * 2.0});
+  if (coarse && task.decidesDurations()) {
+    // The duration trial keeps every level's state (mean, best) and record until each
+    // sequence keeps one (coarse_search.cpp).
+    const double levels = static_cast<double>(task.durationLevels().size());
+    const double trial = detail::durationTrialIterations(options.mppi);
+    e.parts.push_back({"duration trial", "grasps.duration.levels",
+                       searched * levels * (2.0 * params + trial * kRecordNumbersPerMppiIteration) * kDouble});
+  }
   e.bytes = kProgramBytes;
   for (const auto& part : e.parts) e.bytes += part.bytes;
   return e;

@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "common/distributed.hpp"
@@ -37,9 +39,86 @@ std::string message(PlannerStatus status) {
   return "complete";
 }
 
+// A plan "reaches the target" when its nominal rope ends within this RMS distance of it (the
+// evaluation's default tolerance, EvaluationOptions).
+constexpr double kReachTolerance = 0.01;
+
+// Why no duration of the range reached the target (docs/limits.md): the chosen plan, retimed to
+// the range's longest duration, is refined without the limits for a few iterations, and the
+// path it finds is checked against them. A speed or acceleration it breaks would be met by
+// time scaling (speed ∝ 1/T, acceleration ∝ 1/T²), which gives the duration it would need;
+// a workspace or reach it leaves is not a matter of time.
+std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& options, const SequenceOutcome& best,
+                             double rms) {
+  constexpr int kFreeIterations = 15;
+  const double longest = task.max_duration;
+  const std::vector<double> durations(best.sequence.size(), longest);
+  PlanningTask free = task;
+  free.limits = RobotLimits{};
+  double total = 0.0;
+  for (const double d : best.durations) total += d;
+  // The same path at the longest duration: the coefficients are velocities over normalized time.
+  Eigen::VectorXd theta = best.theta * (total / static_cast<double>(best.durations.size()) / longest);
+  GaussNewtonOptions refine = options.refine;
+  refine.max_iterations = kFreeIterations;
+  const RobustProblem problem = free.refineProblem(best.sequence, durations);
+  GaussNewtonSolver solver(problem, theta, refine, options.execution);
+  solver.run(kFreeIterations);
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const ControlSchedule schedule = task.schedule(best.sequence, durations);
+  const RolloutResult path =
+      simulateRollout(task.dynamics(), nominal.rod, nominal.initial, schedule, solver.theta());
+  const double free_rms = std::sqrt((path.final_state.x - task.target).squaredNorm() /
+                                    static_cast<double>(task.target.cols()));
+  const std::vector<LimitViolation> broken =
+      checkLimits(task.dynamics(), nominal.rod, nominal.initial, schedule, solver.theta(), task.limits,
+                  task.limitTerms(best.sequence, durations).assignment());
+  const std::array<double, kLimitKinds> excess = largestExcess(broken, task.limits);
+  std::array<double, kLimitKinds> peak{};  // the largest value of each kind broken
+  for (const LimitViolation& v : broken) {
+    auto& p = peak[static_cast<std::size_t>(v.kind)];
+    p = std::max(p, v.value);
+  }
+  const std::string head = fmt::format(
+      "no duration in {:g}-{:g} s reaches the target within the limits (the plan ends {:.1f} mm RMS "
+      "from it, more than {:.0f} mm)",
+      task.duration, longest, 1e3 * rms, 1e3 * kReachTolerance);
+  std::vector<std::string> binds;
+  double needed = 0.0;  // s per step, by time scaling
+  for (int k = 0; k < kLimitKinds; ++k) {
+    const auto kind = static_cast<LimitKind>(k);
+    const double e = excess[static_cast<std::size_t>(k)];
+    if (!(e > 0.0)) continue;
+    const double value = peak[static_cast<std::size_t>(k)];
+    const double limit = value - e;
+    if (kind == LimitKind::kSpeed || kind == LimitKind::kAngularSpeed || kind == LimitKind::kAcceleration) {
+      const double ratio = value / limit;
+      const double scale = kind == LimitKind::kAcceleration ? std::sqrt(ratio) : ratio;
+      needed = std::max(needed, longest * scale);
+      binds.push_back(fmt::format("{} binds (the path to the target peaks at {:.3g} against {:.3g})",
+                                  limitKindField(kind), value, limit));
+    } else if (kind == LimitKind::kWorkspace || kind == LimitKind::kReach) {
+      binds.push_back(fmt::format("{} binds: the path to the target leaves it by {:.0f} mm, which no "
+                                  "duration changes",
+                                  limitKindField(kind), 1e3 * e));
+    } else {
+      binds.push_back(fmt::format("{} binds (by {:.3g})", limitKindField(kind), e));
+    }
+  }
+  if (binds.empty()) {
+    return fmt::format("{}; without the limits the planner's path at {:g} s ends {:.1f} mm from it and breaks "
+                       "none of them: the target is out of reach of these grasps at these durations",
+                       head, longest, 1e3 * free_rms);
+  }
+  std::string out = head + ": ";
+  for (std::size_t i = 0; i < binds.size(); ++i) out += (i > 0 ? "; " : "") + binds[i];
+  if (needed > 0.0) out += fmt::format("; about {:.2g} s per step would meet the rates (estimated)", needed);
+  return out;
+}
+
 // What the optimizers stepped around (diverged samples and trials) and whether the chosen
 // control itself leaves the model's range on the nominal rope.
-void collectWarnings(const PlanningTask& task, PlannerSummary& summary) {
+void collectWarnings(const PlanningTask& task, const PlannerOptions& options, PlannerSummary& summary) {
   long long samples = 0;
   long long diverged = 0;
   int trials = 0;
@@ -66,26 +145,57 @@ void collectWarnings(const PlanningTask& task, PlannerSummary& summary) {
   const SequenceOutcome& best = summary.best();
   const RodSystem nominal = nominalSystem(task.material, task.rope());
   RolloutHealth health;
-  (void)simulateRollout(task.dynamics(), nominal.rod, nominal.initial, task.schedule(best.sequence),
-                        best.theta, {}, &health);
+  const ControlSchedule schedule = task.schedule(best.sequence, best.durations);
+  const RolloutResult rollout =
+      simulateRollout(task.dynamics(), nominal.rod, nominal.initial, schedule, best.theta, {}, &health);
   for (const std::string& line : health.describe(task.dt)) {
     summary.warnings.push_back(fmt::format("the chosen plan on the nominal rope: {}", line));
   }
   if (task.limits.any()) {
-    summary.arms = task.limitTerms(best.sequence).assignment();
-    summary.limit_violations =
-        checkLimits(task.dynamics(), nominal.rod, nominal.initial, task.schedule(best.sequence), best.theta,
-                    task.limits, summary.arms);
+    summary.arms = task.limitTerms(best.sequence, best.durations).assignment();
+    summary.limit_violations = checkLimits(task.dynamics(), nominal.rod, nominal.initial, schedule, best.theta,
+                                           task.limits, summary.arms);
     summary.limit_excess = largestExcess(summary.limit_violations, task.limits);
     for (const std::string& line : limitWarnings(summary.limit_violations, task.limits))
       summary.warnings.push_back(fmt::format("the chosen plan breaks a limit: {}", line));
+    const double rms = std::sqrt((rollout.final_state.x - task.target).squaredNorm() /
+                                 static_cast<double>(task.target.cols()));
+    if (task.decidesDurations() && rms > kReachTolerance)
+      summary.warnings.push_back(closedWayWarning(task, options, best, rms));
   }
 }
 
 }  // namespace
 
+std::vector<double> PlanningTask::durationLevels() const {
+  if (!decidesDurations()) return {duration};
+  // Evenly spaced whole time steps from the least to the most, each once.
+  const long first = std::lround(duration / dt);
+  const long last = std::lround(max_duration / dt);
+  const int levels = std::max(2, duration_levels);
+  std::vector<double> out;
+  for (int i = 0; i < levels; ++i) {
+    const long steps = first + std::lround(static_cast<double>(last - first) * i / (levels - 1));
+    const double seconds = static_cast<double>(steps) * dt;
+    if (out.empty() || seconds > out.back()) out.push_back(seconds);
+  }
+  return out;
+}
+
+std::vector<double> PlanningTask::fixedDurations(int index) const {
+  const auto i = static_cast<std::size_t>(index);
+  return i < sequence_durations.size() ? sequence_durations[i] : std::vector<double>();
+}
+
+double PlanningTask::timeCost(const std::vector<double>& durations) const {
+  if (!decidesDurations()) return 0.0;
+  double total = 0.0;
+  for (const double d : durations) total += d;
+  return weights.time * total;
+}
+
 Eigen::VectorXd PlanningTask::startingControl(int index) const {
-  const int size = schedule(sequences.at(static_cast<std::size_t>(index))).parameterCount();
+  const int size = schedule(sequences.at(static_cast<std::size_t>(index)), fixedDurations(index)).parameterCount();
   if (static_cast<std::size_t>(index) < warm_starts.size() &&
       warm_starts[static_cast<std::size_t>(index)].size() != 0) {
     const Eigen::VectorXd& warm = warm_starts[static_cast<std::size_t>(index)];
@@ -95,33 +205,36 @@ Eigen::VectorXd PlanningTask::startingControl(int index) const {
   return Eigen::VectorXd::Zero(size);
 }
 
-LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence) const {
+LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence, const std::vector<double>& durations) const {
   if (!limits.any()) return {};
   std::string why;
   std::optional<ArmAssignment> arms = assignArms(limits, sequence, nominal, &why);
   // The task reader drops such sequences; a replan's rope may have moved a point out of reach.
   if (!arms) throw InputError("limits.arms", "no arm can execute the grasp sequence on this rope: " + why);
-  return {limits, schedule(sequence), std::move(*arms)};
+  return {limits, schedule(sequence, durations), std::move(*arms)};
 }
 
-RobustProblem PlanningTask::problem(const GraspSequence& sequence) const {
-  return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization), schedule(sequence),
-          Objective(weights, target, dt), dynamics(), limitTerms(sequence)};
+RobustProblem PlanningTask::problem(const GraspSequence& sequence, const std::vector<double>& durations) const {
+  return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization),
+          schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
+          limitTerms(sequence, durations)};
 }
 
-RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence) const {
+RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence,
+                                          const std::vector<double>& durations) const {
   EnsembleOptions refine = ensemble;
   if (refine_systems > 0) refine.systems = refine_systems;
-  return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization), schedule(sequence),
-          Objective(weights, target, dt), dynamics(), limitTerms(sequence)};
+  return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization), schedule(sequence, durations),
+          Objective(weights, target, dt), dynamics(), limitTerms(sequence, durations)};
 }
 
-RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence) const {
+RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence,
+                                              const std::vector<double>& durations) const {
   DLOPLAN_ASSERT(validation_systems > 0, "no validation systems");
   EnsembleOptions held_out = ensemble;
   held_out.systems = validation_systems;
-  return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation), schedule(sequence),
-          Objective(weights, target, dt), dynamics(), limitTerms(sequence)};
+  return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation), schedule(sequence, durations),
+          Objective(weights, target, dt), dynamics(), limitTerms(sequence, durations)};
 }
 
 PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
@@ -145,7 +258,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   }
   summary.status = static_cast<PlannerStatus>(run.stopReason());  // the same values
   if (!summary.complete()) summary.message = message(summary.status);
-  collectWarnings(task, summary);
+  collectWarnings(task, options, summary);
   summary.total_seconds = run.total.seconds();
   return summary;
 }

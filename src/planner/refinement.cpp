@@ -22,16 +22,16 @@ class Refinement {
              PlannerSummary& summary)
       : index_(index),
         outcome_(outcome),
-        problem_(task.refineProblem(outcome.sequence)),
+        problem_(task.refineProblem(outcome.sequence, outcome.durations)),
         solver_(problem_, outcome.theta, options.refine, options.execution),
         early_stopping_(task.early_stopping && task.validation_systems > 0) {
     summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
     if (task.validation_systems > 0) {
       const Stopwatch watch;
-      validation_.emplace(task.validationProblem(outcome.sequence));
+      validation_.emplace(task.validationProblem(outcome.sequence, outcome.durations));
       best_theta_ = solver_.theta();
-      best_cost_ = solver_.summary().initial_cost;
-      best_validation_ = validation_->cost(best_theta_, nullptr, options.execution.threads);
+      best_cost_ = solver_.summary().initial_cost + outcome_.time_cost;
+      best_validation_ = validation_->cost(best_theta_, nullptr, options.execution.threads) + outcome_.time_cost;
       outcome_.validation_costs.assign(1, best_validation_);
       summary.refine_seconds += watch.seconds();
     }
@@ -50,12 +50,13 @@ class Refinement {
     solver_.run(iterations, [&](const GaussNewtonIteration& it) {
       if (early_stopping_) {
         // Inside the solver's run, so its time counts as the refinement's.
-        const double held_out = validation_->cost(solver_.theta(), nullptr, options.execution.threads);
+        const double held_out =
+            validation_->cost(solver_.theta(), nullptr, options.execution.threads) + outcome_.time_cost;
         outcome_.validation_costs.push_back(held_out);
         if (held_out < best_validation_) {
           best_validation_ = held_out;
           best_theta_ = solver_.theta();
-          best_cost_ = it.cost;
+          best_cost_ = it.cost + outcome_.time_cost;
           best_iteration_ = it.iteration;
         }
       }
@@ -79,10 +80,12 @@ class Refinement {
       return;
     }
     outcome_.theta = solver_.theta();
-    outcome_.cost = outcome_.refine.final_cost;
+    outcome_.cost = outcome_.refine.final_cost + outcome_.time_cost;
     outcome_.kept_iteration = static_cast<int>(outcome_.refine.iterations.size());
-    if (validation_)
-      outcome_.validation_cost = validation_->cost(outcome_.theta, nullptr, options.execution.threads);
+    if (validation_) {
+      outcome_.validation_cost =
+          validation_->cost(outcome_.theta, nullptr, options.execution.threads) + outcome_.time_cost;
+    }
   }
   [[nodiscard]] int index() const { return index_; }
   [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
@@ -160,9 +163,14 @@ void refineEverySequence(PlanRun& run) {
   for (int s = 0; s < count; ++s) {
     SequenceOutcome outcome;
     outcome.sequence = task.sequences[static_cast<std::size_t>(s)];
+    // Without MPPI durations are not searched: fixed ones, or the range's longest.
+    outcome.durations = task.fixedDurations(s);
+    if (outcome.durations.empty())
+      outcome.durations.assign(outcome.sequence.size(), task.decidesDurations() ? task.max_duration : task.duration);
+    outcome.time_cost = task.timeCost(outcome.durations);
     outcome.theta = task.startingControl(s);
     Refinement(task, options, s, outcome, summary).run(options.refine.max_iterations, run);
-    outcome.initial_cost = outcome.refine.initial_cost;
+    outcome.initial_cost = outcome.refine.initial_cost + outcome.time_cost;
     if (outcome.cost < run.best || summary.chosen < 0) {
       run.best = std::min(run.best, outcome.cost);
       summary.chosen = s;

@@ -14,7 +14,7 @@ RemainingPlan remainingSteps(const ControlSchedule& schedule, const Eigen::Vecto
   DLOPLAN_ASSERT(theta.size() == schedule.parameterCount(), "θ does not fit the schedule");
   RemainingPlan remaining;
   remaining.executed = executed;
-  remaining.duration = schedule.duration();
+  remaining.durations.assign(schedule.durations().begin() + executed, schedule.durations().end());
   remaining.pieces = schedule.pieces();
   remaining.settle = schedule.settle();
   remaining.sequence.assign(schedule.sequence().begin() + executed, schedule.sequence().end());
@@ -29,7 +29,8 @@ RodState stateAfterSteps(const Dynamics& dynamics, const RodSystem& system, cons
   if (steps == 0) return system.initial;
   // The first `steps` steps alone (θ is in step order): no rollout past the observation.
   const ControlSchedule first(GraspSequence(schedule.sequence().begin(), schedule.sequence().begin() + steps),
-                              schedule.duration(), schedule.pieces(), schedule.dt());
+                              std::vector<double>(schedule.durations().begin(), schedule.durations().begin() + steps),
+                              schedule.pieces(), schedule.dt());
   return simulateRollout(dynamics, system.rod, system.initial, first, theta.head(first.parameterCount()))
       .final_state;
 }
@@ -82,7 +83,10 @@ PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observe
   next.rest = observed.rest;
   next.velocity = observed.velocity;
   next.sequences = {remaining.sequence};
-  next.duration = remaining.duration;
+  // The remaining steps keep their durations; with search, the other endings get the task's
+  // (or, with a range, decided again).
+  next.sequence_durations = {remaining.durations};
+  if (!task.decidesDurations() && !remaining.durations.empty()) next.duration = remaining.durations.front();
   next.pieces = remaining.pieces;
   next.settle = remaining.settle;
   next.warm_starts = {remaining.theta};

@@ -199,15 +199,16 @@ LimitTerms::LimitTerms(const RobotLimits& limits, const ControlSchedule& schedul
     edgeDistance(limits_.workspace, i, Eigen::Vector2d::Zero(), &n);
     workspace_edges_.emplace_back(n.x(), n.y(), n.dot(limits_.workspace[i]));
   }
-  const int per_step = schedule.stepsPerGrasp();
-  for (int i = 0; i < per_step; ++i) {
-    const ControlSchedule::Instant phase = schedule.at(i);
+  for (int t = 0; t < schedule.stepStart(schedule.numSteps()); ++t) {
+    const ControlSchedule::Instant phase = schedule.at(t);
     DLOPLAN_ASSERT(phase.s >= 0.0 && phase.s <= 1.0, "a piece's phase lies in [0, 1]");
     phases_.emplace_back(phase.piece, ControlSchedule::powers(phase.s));
   }
+  // A stride that divides every step's length, so that each step's evaluations end with it.
+  const int divisor = schedule.commonStepDivisor();
   const int most = std::max(1, static_cast<int>(std::floor(kPositionInterval / dt_ + 1e-9)));
-  for (int stride = std::min(most, per_step); stride >= 1; --stride) {
-    if (per_step % stride == 0) {
+  for (int stride = std::min(most, divisor); stride >= 1; --stride) {
+    if (divisor % stride == 0) {
       position_stride_ = stride;
       break;
     }
@@ -435,16 +436,14 @@ void LimitTerms::forEachRate(int t, const Theta& theta, Visit&& visit) const {
   const ControlSchedule& schedule = *schedule_;
   const ControlSchedule::Instant now = schedule.at(t);
   if (now.step < 0) return;
-  const int per_step = schedule.stepsPerGrasp();
-  const int i = t % per_step;
-  const bool first = i == 0;
-  const bool last = i + 1 == per_step;
+  const bool first = now.local == 0;
+  const bool last = now.local + 1 == schedule.stepLength(now.step);
   for (int g = 0; g < schedule.numGrippers(now.step); ++g) {
-    const auto& [piece, powers] = phases_[static_cast<std::size_t>(i)];
+    const auto& [piece, powers] = phases_[static_cast<std::size_t>(t)];
     const Eigen::Vector3d u = twistAt(now.step, g, piece, powers, theta);
     Eigen::Vector3d previous = Eigen::Vector3d::Zero();
     if (!first && limits_.max_acceleration) {
-      const auto& [piece_before, powers_before] = phases_[static_cast<std::size_t>(i - 1)];
+      const auto& [piece_before, powers_before] = phases_[static_cast<std::size_t>(t - 1)];
       previous = twistAt(now.step, g, piece_before, powers_before, theta);
     }
     visitRates(g, u, first ? nullptr : &previous, last, visit);
@@ -477,10 +476,10 @@ bool LimitTerms::pieceIsClear(int k, int g, int piece, const Theta& theta) const
   if (limits_.max_angular_speed && bound[2] > keep * *limits_.max_angular_speed) return false;
   if (!limits_.max_acceleration) return true;
   // The acceleration between two time steps of the piece is at most the largest |du/ds| times
-  // H / duration; its first time step also compares with the previous piece's last (or with rest
+  // H / T_k; its first time step also compares with the previous piece's last (or with rest
   // at the grasp: the jump between them, 0 from rest), its last, for the release, with rest.
   const int pieces = schedule_->pieces();
-  const double per_s = pieces / schedule_->duration();
+  const double per_s = pieces / schedule_->duration(k);
   const auto slope = [&](int c, int j) {
     return std::abs(coefficient(c, j, 1)) + 2.0 * std::abs(coefficient(c, j, 2)) +
            3.0 * std::abs(coefficient(c, j, 3));
@@ -511,21 +510,21 @@ double LimitTerms::rateCostOf(const Theta& theta) const {
   const auto add = [&](const RateResidual& r) {
     sum += r.r * r.r;
   };
-  const int per_step = schedule_->stepsPerGrasp();
   std::array<Eigen::Vector3d, kMaxGrippers> previous;
   for (int k = 0; k < schedule_->numSteps(); ++k) {
     const int grippers = schedule_->numGrippers(k);
+    const int per_step = schedule_->stepLength(k);
+    const auto* phases = phases_.data() + schedule_->stepStart(k);  // this step's
     for (int i = 0; i < per_step; ++i) {
-      const auto& [piece, powers] = phases_[static_cast<std::size_t>(i)];
-      if (i == 0 || piece != phases_[static_cast<std::size_t>(i - 1)].first) {
+      const auto& [piece, powers] = phases[i];
+      if (i == 0 || piece != phases[i - 1].first) {
         bool clear = true;
         for (int g = 0; g < grippers && clear; ++g) clear = pieceIsClear(k, g, piece, theta);
         if (clear) {  // no time step of this piece adds anything: on to the next piece
-          while (i + 1 < per_step && phases_[static_cast<std::size_t>(i + 1)].first == piece) ++i;
+          while (i + 1 < per_step && phases[i + 1].first == piece) ++i;
           if (limits_.max_acceleration) {  // the next piece's first acceleration starts here
             for (int g = 0; g < grippers; ++g)
-              previous[static_cast<std::size_t>(g)] =
-                  twistAt(k, g, piece, phases_[static_cast<std::size_t>(i)].second, theta);
+              previous[static_cast<std::size_t>(g)] = twistAt(k, g, piece, phases[i].second, theta);
           }
           continue;
         }

@@ -184,12 +184,14 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
   $("desc").textContent = D.description;
   slider.max = String(times.length - 1);
 
-  // Grasp step k holds its points during time steps [k G, (k + 1) G).
-  const G = D.grasp_steps, K = D.sequence.length;
+  // Grasp step k holds its points during time steps [S[k], S[k + 1]) (each step its own length).
+  const S = D.step_starts, K = D.sequence.length;
   function graspStepAt(t) {
     const s = t / D.dt + 1e-6;
-    if (t >= T || s >= K * G) return -1;
-    return Math.floor(s / G);
+    if (t >= T || s >= S[K]) return -1;
+    let k = 0;
+    while (k + 1 < K && s >= S[k + 1]) k++;
+    return k;
   }
   // Per step and gripper, the frames of the nominal rope while the step runs (for the paths).
   const paths = [];
@@ -197,7 +199,7 @@ constexpr std::string_view kPageTail = R"DLOPLAN(</script>
     D.sequence[k].forEach(function (p) {
       const frames = [];
       for (let f = 0; f < nominal.length; f++) {
-        if (D.frame_steps[f] >= k * G && D.frame_steps[f] <= (k + 1) * G) frames.push(f);
+        if (D.frame_steps[f] >= S[k] && D.frame_steps[f] <= S[k + 1]) frames.push(f);
       }
       paths.push({ step: k, point: p, frames: frames });
     });
@@ -647,7 +649,8 @@ Animation buildAnimation(const Task& task, const Plan& plan, const AnimationOpti
   a.initial = ensemble.front().initial.x;
   a.target = task.target;
   a.sequence = schedule.sequence();
-  a.duration = schedule.duration();
+  a.durations = schedule.durations();
+  for (int k = 0; k <= schedule.numSteps(); ++k) a.step_starts.push_back(schedule.stepStart(k));
   a.settle = schedule.settle();
   a.perturbation_std = task.ensemble.perturbation_std;
   a.layers = options.layers;
@@ -693,16 +696,16 @@ std::string animationHtml(const Animation& a) {
   }
   nlohmann::json sequence = nlohmann::json::array();
   for (const GraspStep& step : a.sequence) sequence.push_back(step.points);
-  const int grasp_steps = static_cast<int>(std::lround(a.duration / a.dt));
+  DLOPLAN_ASSERT(a.step_starts.size() == a.sequence.size() + 1, "an animation knows where every step starts");
   nlohmann::json data = {{"format", "dloplan-animation-1"},
                          {"description", a.description},
                          {"unit", kUnit},
                          {"masses", a.initial.cols()},
                          {"dt", a.dt},
                          {"frame_steps", a.steps},
-                         {"grasp_steps", grasp_steps},
+                         {"step_starts", a.step_starts},
                          {"sequence", sequence},
-                         {"duration", a.duration},
+                         {"durations", a.durations},
                          {"settle", a.settle},
                          {"perturbation_std", a.perturbation_std},
                          {"initial", deltaCoded({a.initial})},

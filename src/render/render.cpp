@@ -90,11 +90,11 @@ struct Scene {
 // between steps (and the start of the settle time), at most kMaxGhosts, evenly picked.
 std::vector<int> ghostSteps(const ControlSchedule& schedule) {
   constexpr std::size_t kMaxGhosts = 7;
-  const int per = schedule.stepsPerGrasp();
   std::vector<int> all;
   for (int k = 0; k < schedule.numSteps(); ++k) {
-    if (per >= 2) all.push_back(k * per + per / 2);
-    const int end = (k + 1) * per;
+    const int per = schedule.stepLength(k);
+    if (per >= 2) all.push_back(schedule.stepStart(k) + per / 2);
+    const int end = schedule.stepStart(k + 1);
     if (end < schedule.numTimeSteps()) all.push_back(end);
   }
   if (all.size() <= kMaxGhosts) return all;
@@ -130,8 +130,9 @@ Scene buildScene(const Task& task, const Plan& plan) {
       scene.paths.push_back({k, points[g], arm, {}});
     }
   }
-  const int per = schedule.stepsPerGrasp();
-  const int stride = std::max(1, per / 600);
+  int longest = 1;
+  for (int k = 0; k < schedule.numSteps(); ++k) longest = std::max(longest, schedule.stepLength(k));
+  const int stride = std::max(1, longest / 600);
   const int last = schedule.numTimeSteps();
   const std::vector<int> ghost_at = ghostSteps(schedule);
 

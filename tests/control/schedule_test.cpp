@@ -10,7 +10,8 @@ namespace {
 TEST(Schedule, MapsTimeStepsToGraspStepsPiecesAndLocalTime) {
   const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 12}}, GraspStep{{18}}};
   const ControlSchedule schedule(sequence, 1.0, 4, 1e-3, 0.25);
-  EXPECT_EQ(schedule.stepsPerGrasp(), 1000);
+  EXPECT_EQ(schedule.stepLength(0), 1000);
+  EXPECT_EQ(schedule.stepStart(2), 2000);
   EXPECT_EQ(schedule.numTimeSteps(), 3250);
   EXPECT_DOUBLE_EQ(schedule.finalTime(), 3.25);
   EXPECT_EQ(schedule.parameterCount(), (1 + 2 + 1) * 3 * 4 * 4);
@@ -76,7 +77,7 @@ TEST(Schedule, FromRestControlsStartAndEndEveryStepAtRestWithoutJumps) {
     }
     // The commands agree: zero at each step's first time step.
     std::array<GripperCommand, kMaxGrippers> out{};
-    ASSERT_EQ(schedule.commands(schedule.stepsPerGrasp(), theta, out), 2);
+    ASSERT_EQ(schedule.commands(schedule.stepStart(1), theta, out), 2);
     EXPECT_EQ(out[0].twist.norm(), 0.0);
     EXPECT_EQ(out[1].twist.norm(), 0.0);
     // φ is θ's free part, and the subspace is left alone by the projection.
@@ -167,6 +168,68 @@ TEST(Schedule, RefusesDurationsThatAreNotWholeTimeSteps) {
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "duration");
   }
+}
+
+TEST(Schedule, EachStepHasItsOwnDuration) {
+  // 0.5 s, 1.2 s and 0.3 s at 1 ms, 2 pieces each, then 0.1 s of settling.
+  const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 12}}, GraspStep{{18}}};
+  const ControlSchedule schedule(sequence, std::vector<double>{0.5, 1.2, 0.3}, 2, 1e-3, 0.1);
+  EXPECT_FALSE(schedule.uniformDurations());
+  EXPECT_EQ(schedule.stepStart(0), 0);
+  EXPECT_EQ(schedule.stepStart(1), 500);
+  EXPECT_EQ(schedule.stepStart(2), 1700);
+  EXPECT_EQ(schedule.stepStart(3), 2000);
+  EXPECT_EQ(schedule.stepLength(1), 1200);
+  EXPECT_EQ(schedule.numTimeSteps(), 2100);
+  EXPECT_DOUBLE_EQ(schedule.duration(1), 1.2);
+  EXPECT_EQ(schedule.commonStepDivisor(), 100);  // gcd(500, 1200, 300)
+  // The durations change the time, not θ's layout.
+  EXPECT_EQ(schedule.parameterCount(), ControlSchedule(sequence, 1.0, 2, 1e-3).parameterCount());
+  // Step 1's piece 1 begins 600 time steps into it; s runs over its own length.
+  EXPECT_EQ(schedule.at(499).step, 0);
+  EXPECT_EQ(schedule.at(500).step, 1);
+  EXPECT_EQ(schedule.at(500).local, 0);
+  EXPECT_EQ(schedule.at(1099).piece, 0);
+  EXPECT_EQ(schedule.at(1100).piece, 1);
+  EXPECT_EQ(schedule.at(1100).s, 0.0);
+  EXPECT_NEAR(schedule.at(1400).s, 0.5, 1e-15);
+  EXPECT_EQ(schedule.at(1700).step, 2);
+  EXPECT_EQ(schedule.at(1775).piece, 0);
+  EXPECT_NEAR(schedule.at(1775).s, 0.5, 1e-15);  // 75 of piece 0's 150 time steps in step 2
+  EXPECT_EQ(schedule.at(2000).step, -1);
+  // A step's commands come from its own coefficients at its own phase.
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(schedule.parameterCount());
+  theta.segment<4>(schedule.offset(2, 0, 0, 0)) << 1.0, 2.0, 0.0, 0.0;  // vx = 1 + 2s on piece 0
+  std::array<GripperCommand, kMaxGrippers> out{};
+  ASSERT_EQ(schedule.commands(1775, theta, out), 1);
+  EXPECT_NEAR(out[0].twist.x(), 2.0, 1e-14);
+  EXPECT_EQ(out[0].point, 18);
+  // One duration for every step is the uniform schedule, time step for time step.
+  const ControlSchedule same(sequence, std::vector<double>(3, 0.4), 2, 1e-3);
+  const ControlSchedule uniform(sequence, 0.4, 2, 1e-3);
+  EXPECT_TRUE(same.uniformDurations());
+  for (int t = 0; t < uniform.numTimeSteps(); t += 37) {
+    EXPECT_EQ(same.at(t).step, uniform.at(t).step);
+    EXPECT_EQ(same.at(t).piece, uniform.at(t).piece);
+    EXPECT_EQ(same.at(t).s, uniform.at(t).s);
+  }
+}
+
+TEST(Schedule, RefusesPerStepDurationsThatDoNotFit) {
+  const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6}}};
+  const auto field = [&](std::vector<double> durations, int pieces) -> std::string {
+    try {
+      (void)ControlSchedule(sequence, std::move(durations), pieces, 1e-3);
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return "accepted";
+  };
+  EXPECT_EQ(field({1.0}, 1), "durations");              // one per step
+  EXPECT_EQ(field({1.0, 0.0105}, 1), "duration");       // 10.5 time steps
+  EXPECT_EQ(field({1.0, -1.0}, 1), "duration");         // not positive
+  EXPECT_EQ(field({1.0, 0.002}, 3), "pieces");          // fewer time steps than pieces
+  EXPECT_EQ(field({1.0, 0.003}, 3), "accepted");
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ Task straightTask() {
 TEST(PlanFile, RoundTripIsExact) {
   Plan plan;
   plan.sequence = {GraspStep{{0}}, GraspStep{{6, 12}}, GraspStep{{18}}};
-  plan.duration = 0.5;
+  plan.durations = {0.5, 0.25, 0.75};
   plan.pieces = 3;
   plan.settle = 0.25;
   plan.complete = false;
@@ -56,9 +56,18 @@ TEST(PlanFile, RoundTripIsExact) {
   plan.theta(1) = -0.0;
   plan.theta(2) = 5e-324;  // smallest subnormal
 
-  const Plan back = parsePlan(planToJson(plan));
+  const std::string text = planToJson(plan);
+  // Steps of different durations are written one per step; one for all as today's "duration".
+  EXPECT_EQ(json::parse(text)["durations"], json({0.5, 0.25, 0.75}));
+  EXPECT_FALSE(json::parse(text).contains("duration"));
+  Plan uniform = plan;
+  uniform.durations.assign(3, 0.5);
+  EXPECT_EQ(json::parse(planToJson(uniform))["duration"], 0.5);
+  EXPECT_FALSE(json::parse(planToJson(uniform)).contains("durations"));
+  EXPECT_EQ(parsePlan(planToJson(uniform)).durations, uniform.durations);
+  const Plan back = parsePlan(text);
   EXPECT_EQ(back.sequence, plan.sequence);
-  EXPECT_EQ(back.duration, plan.duration);
+  EXPECT_EQ(back.durations, plan.durations);
   EXPECT_EQ(back.pieces, plan.pieces);
   ASSERT_TRUE(back.settle.has_value());
   EXPECT_EQ(*back.settle, 0.25);
@@ -263,7 +272,7 @@ TEST(PlanFile, HandWrittenExampleLoadsAndFitsItsTask) {
   const GraspSequence expected = {GraspStep{{0}}, GraspStep{{18}}, GraspStep{{6}}};
   EXPECT_EQ(plan.sequence, expected);
   EXPECT_EQ(plan.pieces, 1);
-  EXPECT_EQ(plan.duration, 1.0);
+  EXPECT_EQ(plan.durations, std::vector<double>(3, 1.0));
   EXPECT_FALSE(plan.settle.has_value());
   ASSERT_EQ(plan.theta.size(), 3 * 3 * 4);
   EXPECT_EQ(plan.theta(0), 0.10);          // step 0 vx a0
@@ -313,6 +322,23 @@ const std::vector<Case> kCases = {
     {"NegativePoint", [](json& p) { p["sequence"][0][0] = -1; }, "sequence[0][0]", "between 0 and"},
     {"DurationNotPositive", [](json& p) { p["duration"] = 0; }, "duration", "must be positive"},
     {"PiecesZero", [](json& p) { p["pieces"] = 0; }, "pieces", "between 1 and 64"},
+    {"DurationAndDurations",
+     [](json& p) {
+       p["durations"] = {1.0, 2.0};
+     },
+     "durations", "either \"duration\""},
+    {"DurationsOnePerStep",
+     [](json& p) {
+       p.erase("duration");
+       p["durations"] = {1.0};
+     },
+     "durations", "a list of 2 durations"},
+    {"DurationsNotPositive",
+     [](json& p) {
+       p.erase("duration");
+       p["durations"] = {1.0, -2.0};
+     },
+     "durations[1]", "must be a positive number"},
     {"NegativeSettle", [](json& p) { p["settle"] = -1; }, "settle", "between 0 and"},
 };
 

@@ -122,6 +122,39 @@ TEST(TaskDefaults, SearchIsExhaustiveUnlessTheBeamIsAskedFor) {
   EXPECT_EQ(defaults.search.prefix_iterations, 10);
 }
 
+TEST(TaskDurations, ANumberIsEveryStepsDurationAndARangeIsDecidedByThePlanner) {
+  json fixed = minimalTask();
+  fixed["grasps"] = {{"duration", 1.5}};
+  const Task one = parseTask(fixed.dump());
+  EXPECT_FALSE(one.decidesDurations());
+  EXPECT_EQ(one.duration, 1.5);
+  EXPECT_EQ(one.durationLevels(), std::vector<double>{1.5});
+  EXPECT_EQ(one.timeCost({1.5, 1.5, 1.5}), 0.0);  // a fixed duration costs nothing extra
+  EXPECT_EQ(one.weights.time, 0.01);               // the documented default
+
+  json range = minimalTask();
+  range["grasps"] = {{"duration", {{"min", 1.0}, {"max", 3.0}}}};
+  range["weights"] = {{"time", 0.02}};
+  const Task decided = parseTask(range.dump());
+  EXPECT_TRUE(decided.decidesDurations());
+  EXPECT_EQ(decided.duration, 1.0);
+  EXPECT_EQ(decided.max_duration, 3.0);
+  EXPECT_EQ(decided.durationLevels(), (std::vector<double>{1.0, 2.0, 3.0}));
+  EXPECT_NEAR(decided.timeCost({1.0, 2.0, 3.0}), 0.02 * 6.0, 1e-15);
+
+  // Levels are whole time steps, evenly spaced, each once.
+  range["grasps"] = {{"duration", {{"min", 1.0}, {"max", 1.004}, {"levels", 6}}}};
+  EXPECT_EQ(parseTask(range.dump()).durationLevels().size(), 5U);  // 1.000 … 1.004: 5 whole steps
+  range["grasps"] = {{"duration", {{"min", 0.5}, {"max", 2.0}, {"levels", 4}}}};
+  const std::vector<double> four = parseTask(range.dump()).durationLevels();
+  ASSERT_EQ(four.size(), 4U);
+  EXPECT_NEAR(four[1], 1.0, 1e-12);
+  EXPECT_NEAR(four[2], 1.5, 1e-12);
+  // min == max is one duration, as the number would be.
+  range["grasps"] = {{"duration", {{"min", 2.0}, {"max", 2.0}}}};
+  EXPECT_FALSE(parseTask(range.dump()).decidesDurations());
+}
+
 TEST(TaskDefaults, GraspPointsAreFourEvenlySpacedPairsIncludingTheEnds) {
   EXPECT_EQ(defaultGraspPoints(20), (std::vector<int>{0, 6, 12, 18}));
   EXPECT_EQ(defaultGraspPoints(3), (std::vector<int>{0, 1}));
@@ -561,6 +594,46 @@ const std::vector<Case> kCases = {
        t["grasps"] = {{"search", "beam"}, {"beam_widht", 2}};
      },
      "grasps.beam_widht", "did you mean \"beam_width\""},
+    {"DurationRangeMinAboveMax",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 2.0}, {"max", 1.0}}}};
+     },
+     "grasps.duration.max", "is less than grasps.duration.min (2 s)"},
+    {"DurationRangeMinBelowDt",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 0.0005}, {"max", 1.0}}}};
+     },
+     "grasps.duration.min", "less than one time step (dt = 0.001 s)"},
+    {"DurationRangeMinNotWholeTimeSteps",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 1.0005}, {"max", 2.0}}}};
+     },
+     "grasps.duration.min", "is not a whole number of time steps"},
+    {"DurationRangeMaxNotWholeTimeSteps",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 1.0}, {"max", 2.0005}}}};
+     },
+     "grasps.duration.max", "is not a whole number of time steps"},
+    {"DurationRangeWithoutMax",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 1.0}}}};
+     },
+     "grasps.duration", "a range needs \"min\" and \"max\""},
+    {"DurationRangeMisspelt",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 1.0}, {"max", 2.0}, {"level", 3}}}};
+     },
+     "grasps.duration.level", "did you mean \"levels\""},
+    {"DurationRangeOneLevel",
+     [](json& t) {
+       t["grasps"] = {{"duration", {{"min", 1.0}, {"max", 2.0}, {"levels", 1}}}};
+     },
+     "grasps.duration.levels", "between 2 and 16"},
+    {"TimeWeightNegative",
+     [](json& t) {
+       t["weights"] = {{"time", -0.01}};
+     },
+     "weights.time", ">= 0"},
     {"TooManyDefaultSequences",
      [](json& t) {
        t["grasps"] = {{"sequence_length", 9}};

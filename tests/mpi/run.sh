@@ -52,4 +52,24 @@ PY
 cmp beam_one.json beam_two.json || fail "2 processes planned another beam-search plan than 1"
 "${launch[@]}" -n 3 "$cli" plan beam.json -o beam_three.json --reproducible --threads 1 -q
 cmp beam_one.json beam_three.json || fail "3 processes planned another beam-search plan than 1"
-echo "mpi test: 1, 2 and 3 processes agree (exhaustive and beam); time limit stopped both processes after $elapsed s"
+# Durations as a decision (issue 28): the trial of each duration level splits over the
+# processes as the sequences do, exhaustive and beam.
+python3 - "$task" range.json range_beam.json <<'PY'
+import json, sys
+task = json.load(open(sys.argv[1]))
+d = task.get("grasps", {}).get("duration", 1.0)
+task["grasps"]["duration"] = {"min": d, "max": 2 * d, "levels": 2}
+json.dump(task, open(sys.argv[2], "w"))
+task["grasps"].update({"search": "beam", "beam_width": 2, "beam_iterations": 2})
+json.dump(task, open(sys.argv[3], "w"))
+PY
+for t in range range_beam; do
+  "$cli" plan $t.json -o ${t}_one.json --reproducible --threads 2 -q
+  "${launch[@]}" -n 2 "$cli" plan $t.json -o ${t}_two.json --reproducible --threads 1 -q
+  cmp ${t}_one.json ${t}_two.json || fail "2 processes planned another plan than 1 ($t.json)"
+  "${launch[@]}" -n 3 "$cli" plan $t.json -o ${t}_three.json --reproducible --threads 1 -q
+  cmp ${t}_one.json ${t}_three.json || fail "3 processes planned another plan than 1 ($t.json)"
+done
+python3 -c "import json, sys; s = json.load(open(sys.argv[1]))['stats']['sequences']; sys.exit(0 if all('durations' in e for e in s) else 1)" range_one.json \
+  || fail "a plan of a duration range does not record each sequence's durations"
+echo "mpi test: 1, 2 and 3 processes agree (exhaustive, beam, and both with a duration range); time limit stopped both processes after $elapsed s"

@@ -379,6 +379,22 @@ TEST(Planner, BeamSearchRunsThePrefixesThenOnlyTheSurvivorsExtensions) {
 }
 
 // The exhaustive search, and the beam search (issue 16) with its prefix stage.
+TEST(Planner, DecidedDurationsAreTheSameOnOneAndTwoThreads) {
+  PlanningTask task = smallTask();
+  task.max_duration = 0.1;
+  task.duration_levels = 2;
+  PlannerOptions one = smallOptions();
+  one.execution.threads = 1;
+  PlannerOptions two = smallOptions();
+  two.execution.threads = 2;
+  const PlannerSummary a = plan(task, one);
+  const PlannerSummary b = plan(task, two);
+  ASSERT_EQ(a.chosen, b.chosen);
+  EXPECT_EQ(a.best().durations, b.best().durations);
+  EXPECT_EQ(a.best().theta, b.best().theta);
+  EXPECT_EQ(a.best().cost, b.best().cost);
+}
+
 TEST(Planner, SameResultOnOneAndTwoThreads) {
   for (const bool beam : {false, true}) {
     PlannerOptions one = beam ? beamOptions(2) : smallOptions();
@@ -441,6 +457,76 @@ TEST(Planner, FromRestMeetsAnAccelerationLimitAndStillMoves) {
   const PlannerSummary jumps = plan(task, options);
   ASSERT_TRUE(jumps.hasResult());
   EXPECT_LT(smooth.best().cost, 0.5 * jumps.best().cost);
+}
+
+// Durations as a decision: with a speed limit that the shortest duration cannot meet on the
+// way to the target, the planner takes a longer one; with a time term that outweighs the
+// target, the shortest. Every cost includes the time term, and each candidate's durations are
+// one of the levels for every step.
+TEST(Planner, DecidesDurationsUnderASpeedLimitAndWeighsTheTimeTerm) {
+  PlanningTask task = smallTask();
+  task.sequences.resize(2);
+  task.duration = 0.05;
+  task.max_duration = 0.15;
+  task.duration_levels = 3;
+  // 1 cm in 0.05 s from rest needs about 0.3 m/s at the peak; 0.12 m/s leaves 0.1 s or more.
+  task.limits.max_speed = 0.12;
+  task.from_rest = true;
+  PlannerOptions options = smallOptions();
+  options.mppi.iterations = 12;
+  options.refine.max_iterations = 10;
+  const std::vector<double> levels = task.durationLevels();
+  ASSERT_EQ(levels, (std::vector<double>{0.05, 0.1, 0.15}));
+  const PlannerSummary slow = plan(task, options);
+  ASSERT_TRUE(slow.hasResult());
+  for (const SequenceOutcome& o : slow.sequences) {
+    ASSERT_EQ(o.durations.size(), o.sequence.size());
+    EXPECT_NE(std::find(levels.begin(), levels.end(), o.durations.front()), levels.end());
+    EXPECT_EQ(o.durations, std::vector<double>(o.sequence.size(), o.durations.front()));
+    EXPECT_NEAR(o.time_cost, task.weights.time * o.durations.front() * static_cast<double>(o.sequence.size()),
+                1e-15);
+    const double robust = o.refined ? o.refine.final_cost : o.mppi.final_cost;
+    EXPECT_NEAR(o.cost, robust + o.time_cost, 1e-12 * o.cost);
+  }
+  EXPECT_GT(slow.best().durations.front(), 0.05);
+
+  task.weights.time = 1e3;  // time outweighs everything: the shortest level wins
+  const PlannerSummary hurried = plan(task, options);
+  for (const SequenceOutcome& o : hurried.sequences) EXPECT_EQ(o.durations.front(), 0.05);
+}
+
+// Without a range nothing changes: the task's one duration, no time term.
+TEST(Planner, AFixedDurationHasNoTimeTerm) {
+  const PlannerSummary summary = plan(smallTask(), smallOptions());
+  for (const SequenceOutcome& o : summary.sequences) {
+    EXPECT_EQ(o.durations, std::vector<double>(o.sequence.size(), 0.05));
+    EXPECT_EQ(o.time_cost, 0.0);
+    EXPECT_EQ(o.cost, o.refined ? o.refine.final_cost : o.mppi.final_cost);
+  }
+}
+
+// When no duration of the range can reach the target inside a workspace that the way to it
+// leaves, the plan says so in one line naming the workspace and how far out the path goes.
+TEST(Planner, WarnsWhenNoDurationReachesTheTargetAndNamesTheBindingLimit) {
+  PlanningTask task = smallTask();
+  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}}};
+  task.target.row(1).array() += 0.04;  // 5 cm sideways
+  task.duration = 0.1;
+  task.max_duration = 0.2;
+  task.duration_levels = 2;
+  // A workspace that ends 2 cm short of the target's side.
+  const double top = task.nominal.row(1).maxCoeff() + 0.02;
+  task.limits.workspace = {{-1.0, -1.0}, {1.0, -1.0}, {1.0, top}, {-1.0, top}};
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 10;
+  const PlannerSummary summary = plan(task, options);
+  ASSERT_TRUE(summary.hasResult());
+  const auto it = std::find_if(summary.warnings.begin(), summary.warnings.end(), [](const std::string& w) {
+    return w.find("no duration in 0.1-0.2 s reaches the target") != std::string::npos;
+  });
+  ASSERT_NE(it, summary.warnings.end()) << testing::PrintToString(summary.warnings);
+  EXPECT_NE(it->find("limits.workspace binds: the path to the target leaves it by"), std::string::npos) << *it;
+  EXPECT_EQ(it->find('\n'), std::string::npos);
 }
 
 TEST(Planner, ACleanPlanHasNoWarnings) {

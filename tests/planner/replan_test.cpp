@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -110,6 +111,45 @@ TEST(Replan, TheRemainingPlanKeepsItsOwnTiming) {
   EXPECT_EQ(next.settle, 0.01);
   EXPECT_EQ(next.schedule(next.sequences[0]).parameterCount(), remaining.theta.size());
   EXPECT_EQ(next.startingControl(0), remaining.theta);
+}
+
+// Steps of their own durations keep them: the remaining steps' schedule is the plan's tail, and
+// a replan without search refines it with those durations. With search under a duration range
+// the plan's own ending keeps its durations and the other endings are decided again.
+TEST(Replan, TheRemainingStepsKeepTheirOwnDurations) {
+  PlanningTask task = threeStepTask();
+  const ControlSchedule schedule(task.sequences[0], std::vector<double>{0.03, 0.04, 0.06}, task.pieces, task.dt);
+  const Eigen::VectorXd theta = someControl(schedule);
+  const RemainingPlan remaining = remainingSteps(schedule, theta, 1);
+  EXPECT_EQ(remaining.durations, (std::vector<double>{0.04, 0.06}));
+  const PlanningTask next = replanningTask(task, NominalRope(task.nominal), remaining, {});
+  EXPECT_EQ(next.fixedDurations(0), remaining.durations);
+  // The state after step 1 under the plan's own timing.
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const RodState after = stateAfterSteps(task.dynamics(), nominal, schedule, theta, 1);
+  const ControlSchedule first({task.sequences[0][0]}, 0.03, task.pieces, task.dt);
+  EXPECT_EQ(after.x, simulateRollout(task.dynamics(), nominal.rod, nominal.initial, first,
+                                     theta.head(first.parameterCount()))
+                         .final_state.x);
+  PlannerOptions options;
+  options.mppi.iterations = 0;
+  options.refine.max_iterations = 2;
+  const PlannerSummary summary = replan(task, NominalRope(after.x), remaining, {}, options);
+  ASSERT_TRUE(summary.hasResult());
+  EXPECT_EQ(summary.best().durations, remaining.durations);
+
+  task.sequences.push_back({GraspStep{{0}}, GraspStep{{3}}, GraspStep{{6}}});
+  task.max_duration = 0.1;
+  ReplanOptions search;
+  search.search = true;
+  options.mppi.iterations = 3;
+  options.mppi.samples = 8;
+  const PlannerSummary searched = replan(task, NominalRope(after.x), remaining, search, options);
+  ASSERT_EQ(searched.sequences.size(), 2U);
+  EXPECT_EQ(searched.sequences[0].durations, remaining.durations);
+  const std::vector<double> levels = task.durationLevels();
+  const double decided = searched.sequences[1].durations.front();
+  EXPECT_NE(std::find(levels.begin(), levels.end(), decided), levels.end()) << decided;
 }
 
 TEST(Replan, SearchTriesEveryEndingOfTheTasksSequencesThePlansOwnFirst) {

@@ -124,6 +124,30 @@ def test_plan_equals_the_cli_reproducible_file(tmp_path, small_task):
     assert dloplan.plan(small_task, seed=4, reproducible=True).to_dict() != cli
 
 
+def test_a_duration_range_plans_as_the_cli_and_simulates_each_steps_duration(tmp_path):
+    d = small_task_dict()
+    d["grasps"] = {"sequence_length": 2, "points": [0, 18], "duration": {"min": 0.5, "max": 1.0, "levels": 2}}
+    task_file = tmp_path / "range.json"
+    task_file.write_text(json.dumps(d))
+    out = tmp_path / "plan.json"
+    subprocess.run([CLI, "plan", task_file, "-o", out, "--reproducible", "-q"], check=True)
+    cli = json.loads(out.read_text())
+    plan = dloplan.plan(dloplan.Task.from_dict(d), reproducible=True)
+    assert plan.to_dict() == cli
+    assert len(plan.durations) == 2 and all(x in (0.5, 1.0) for x in plan.durations)
+    assert plan.duration == plan.durations[0]  # the planner gives a sequence's steps one duration
+    chosen = cli["stats"]["sequences"][[e["index"] for e in cli["stats"]["sequences"]].index(cli["stats"]["chosen"])]
+    assert chosen["durations"] == plan.durations
+    assert chosen["time_cost"] == pytest.approx(0.01 * sum(plan.durations), rel=1e-12)
+    # A plan of steps with durations of their own: simulate runs each for its own time.
+    retimed = {k: v for k, v in cli.items() if k not in ("duration", "durations")}
+    retimed["durations"] = [0.5, 1.0]
+    hand = dloplan.Plan.from_dict(retimed)
+    assert hand.duration is None and hand.durations == [0.5, 1.0]
+    trajectory = dloplan.simulate(dloplan.Task.from_dict(d), hand)
+    assert trajectory.times[-1] == pytest.approx(1.5 + d.get("grasps", {}).get("settle", 0.0))
+
+
 def test_progress_events_and_a_callback_that_raises(small_task):
     events = []
     dloplan.plan(small_task, progress=events.append)

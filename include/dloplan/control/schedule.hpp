@@ -22,8 +22,9 @@ using GraspSequence = std::vector<GraspStep>;
 // u = a0 + a1 s + a2 s² + a3 s³. θ stacks the coefficients in the order
 // [step][gripper][channel][piece][a0..a3], the plan file's order.
 //
-// The schedule also maps time steps to grasp steps: step k runs for `duration`, the next
-// starts at once, and an optional settle time with no grasp ends the trajectory.
+// The schedule also maps time steps to grasp steps: step k runs for its duration T_k (a whole
+// number of time steps; one for every step, or each its own: docs/limits.md), the next starts
+// at once, and an optional settle time with no grasp ends the trajectory.
 //
 // From rest (`from_rest`): every gripper starts and ends each grasp step at rest, and its twist
 // is continuous from piece to piece, so that the grippers' accelerations are finite
@@ -36,8 +37,11 @@ class ControlSchedule {
   static constexpr int kChannels = 3;
   static constexpr int kCoefficients = 4;
 
-  // Throws InputError when duration or settle is not a whole number of time steps, or
-  // pieces < 1.
+  // Throws InputError when a duration or settle is not a whole number of time steps, or
+  // pieces < 1. `durations` has one entry per step.
+  ControlSchedule(GraspSequence sequence, std::vector<double> durations, int pieces, double dt,
+                  double settle = 0.0, bool from_rest = false);
+  // Every step `duration` long.
   ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt, double settle = 0.0,
                   bool from_rest = false);
 
@@ -47,12 +51,19 @@ class ControlSchedule {
     return static_cast<int>(sequence_[static_cast<std::size_t>(step)].points.size());
   }
   [[nodiscard]] int pieces() const { return pieces_; }
-  [[nodiscard]] double duration() const { return duration_; }
+  // Step k's duration T_k in seconds, all of them, and whether they are all one.
+  [[nodiscard]] double duration(int step) const { return durations_[static_cast<std::size_t>(step)]; }
+  [[nodiscard]] const std::vector<double>& durations() const { return durations_; }
+  [[nodiscard]] bool uniformDurations() const;
   [[nodiscard]] double settle() const { return settle_; }
   [[nodiscard]] double dt() const { return dt_; }
   [[nodiscard]] bool fromRest() const { return from_rest_; }
-  [[nodiscard]] int stepsPerGrasp() const { return steps_per_grasp_; }
-  [[nodiscard]] int numTimeSteps() const { return numSteps() * steps_per_grasp_ + settle_steps_; }
+  // Step k's first time step (k = numSteps(): where the grasping ends) and its time steps.
+  [[nodiscard]] int stepStart(int step) const { return step_starts_[static_cast<std::size_t>(step)]; }
+  [[nodiscard]] int stepLength(int step) const { return stepStart(step + 1) - stepStart(step); }
+  // The largest number of time steps that divides every step's length.
+  [[nodiscard]] int commonStepDivisor() const { return common_divisor_; }
+  [[nodiscard]] int numTimeSteps() const { return step_starts_.back() + settle_steps_; }
   [[nodiscard]] double finalTime() const { return numTimeSteps() * dt_; }
 
   // Size of θ and the index of a0 of one cubic.
@@ -72,10 +83,11 @@ class ControlSchedule {
   // φ of a θ of the subspace (its free coefficients).
   [[nodiscard]] Eigen::VectorXd freeParameters(const Eigen::VectorXd& theta) const;
 
-  // Where time step t (0 <= t < numTimeSteps()) falls: grasp step (−1 while settling),
-  // piece, and s ∈ [0, 1) inside the piece.
+  // Where time step t (0 <= t < numTimeSteps()) falls: grasp step (−1 while settling), its
+  // time step inside the grasp step, piece, and s ∈ [0, 1) inside the piece.
   struct Instant {
     int step = -1;
+    int local = 0;
     int piece = 0;
     double s = 0.0;
   };
@@ -94,15 +106,17 @@ class ControlSchedule {
   }
 
  private:
+  void setTiming();  // step_starts_ and common_divisor_ from durations_ (checked)
   void buildBasis();
 
   GraspSequence sequence_;
   std::vector<int> step_offsets_;  // θ offset of each step's first gripper
-  double duration_;
+  std::vector<double> durations_;
+  std::vector<int> step_starts_;  // numSteps() + 1 time steps
+  int common_divisor_ = 1;
   int pieces_;
   double dt_;
   double settle_;
-  int steps_per_grasp_ = 0;
   int settle_steps_ = 0;
   int parameter_count_ = 0;
   bool from_rest_ = false;

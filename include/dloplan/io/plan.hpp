@@ -30,6 +30,10 @@ struct SequenceStats {
   // one kept.
   std::vector<double> validation_costs;
   int kept_iteration = 0;
+  // When the task decides durations: the steps' durations tried last and their time term
+  // (included in the costs above).
+  std::vector<double> durations;
+  std::optional<double> time_cost;
 };
 
 // What `dloplan replan` adds (a plan's "stats.replan", docs/files.md).
@@ -76,7 +80,9 @@ struct PlanStats {
 // (docs/files.md). `theta` is in ControlSchedule order.
 struct Plan {
   GraspSequence sequence;
-  double duration = 1.0;
+  // Each step's duration, s: written as one "duration" when they are all one (the format
+  // before durations were a decision), else as "durations".
+  std::vector<double> durations;
   int pieces = 1;
   std::optional<double> settle;  // absent: the task's grasps.settle
   Eigen::VectorXd theta;
@@ -87,7 +93,7 @@ struct Plan {
   std::optional<PlanStats> stats;  // the planner's record; absent in a plan written by hand
 
   // The schedule to run this plan under `task` (its dt and rod); throws InputError when
-  // the plan does not fit the task (grasp points outside the rod, duration not a whole
+  // the plan does not fit the task (grasp points outside the rod, a duration not a whole
   // number of time steps).
   [[nodiscard]] ControlSchedule schedule(const Task& task) const;
   // The arms that run it under `task`: the plan's own, by name, or assigned on the task's rope

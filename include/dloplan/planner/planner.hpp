@@ -33,7 +33,17 @@ struct PlanningTask {
   // Controls to start from, per sequence (a replan's remaining plan); missing or empty: zero.
   // MPPI starts its mean there, Gauss–Newton without MPPI its iterate.
   std::vector<Eigen::VectorXd> warm_starts;
+  // Every grasp step's duration, s; with a range (max_duration > duration) the range's least.
   double duration = 1.0;
+  // Durations as a decision (docs/limits.md): with max_duration > duration, the coarse search
+  // tries `duration_levels` durations in [duration, max_duration] (whole time steps, evenly
+  // spaced) for every step of each sequence, keeps each sequence's lowest cost plus
+  // weights.time × its total duration, and every cost of the plan includes that time term.
+  double max_duration = 0.0;
+  int duration_levels = 3;
+  // Per sequence, its steps' durations fixed in advance (a replan's remaining plan, which keeps
+  // its own); missing or empty: the task's (or decided, with a range).
+  std::vector<std::vector<double>> sequence_durations;
   int pieces = 2;
   double settle = 0.0;
   // Every grasp step from rest to rest with a continuous twist (ControlSchedule, docs/limits.md).
@@ -55,9 +65,20 @@ struct PlanningTask {
   // the nominal rope (docs/limits.md).
   RobotLimits limits;
 
-  [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence) const {
-    return {sequence, duration, pieces, dt, settle, from_rest};
+  // The schedule of `sequence` with its steps' `durations` (empty: each the task's duration).
+  [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence,
+                                         const std::vector<double>& durations = {}) const {
+    if (durations.empty()) return {sequence, duration, pieces, dt, settle, from_rest};
+    return {sequence, durations, pieces, dt, settle, from_rest};
   }
+  [[nodiscard]] bool decidesDurations() const { return max_duration > duration; }
+  // The durations the coarse search tries per step (ascending, whole time steps; with a range).
+  [[nodiscard]] std::vector<double> durationLevels() const;
+  // Sequence `index`'s fixed durations (sequence_durations), or empty.
+  [[nodiscard]] std::vector<double> fixedDurations(int index) const;
+  // weights.time × the total of `durations` when the task decides durations, else 0: a plan
+  // of fixed durations costs what it did before durations were a decision.
+  [[nodiscard]] double timeCost(const std::vector<double>& durations) const;
   [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
   [[nodiscard]] NominalRope rope() const { return {nominal, rest, velocity}; }
   // Sequence `index`'s starting control: its warm start, or zero.
@@ -65,13 +86,16 @@ struct PlanningTask {
   // The limits' terms of one sequence, its arms assigned on the nominal rope (empty without
   // limits). Throws InputError naming limits.arms when no arm can execute the sequence on the
   // nominal rope (the task reader drops such sequences; a replan's rope may have moved).
-  [[nodiscard]] LimitTerms limitTerms(const GraspSequence& sequence) const;
-  // The robust problem of one sequence over the coarse search's ensemble.
-  [[nodiscard]] RobustProblem problem(const GraspSequence& sequence) const;
+  [[nodiscard]] LimitTerms limitTerms(const GraspSequence& sequence, const std::vector<double>& durations = {}) const;
+  // The robust problem of one sequence (its steps' durations as for schedule()) over the coarse
+  // search's ensemble.
+  [[nodiscard]] RobustProblem problem(const GraspSequence& sequence, const std::vector<double>& durations = {}) const;
   // The same over the refinement's ensemble.
-  [[nodiscard]] RobustProblem refineProblem(const GraspSequence& sequence) const;
+  [[nodiscard]] RobustProblem refineProblem(const GraspSequence& sequence,
+                                            const std::vector<double>& durations = {}) const;
   // The same over the held-out validation systems (needs validation_systems > 0).
-  [[nodiscard]] RobustProblem validationProblem(const GraspSequence& sequence) const;
+  [[nodiscard]] RobustProblem validationProblem(const GraspSequence& sequence,
+                                                const std::vector<double>& durations = {}) const;
 };
 
 // Which of the coarse search's sequences Gauss–Newton refines (beyond the paper, which refines
@@ -153,6 +177,10 @@ using PlannerCallback = std::function<void(const PlannerEvent&)>;
 
 struct SequenceOutcome {
   GraspSequence sequence;
+  // Its steps' durations (the task's fixed ones, or the coarse search's choice) and their time
+  // term (PlanningTask::timeCost), which every cost below includes.
+  std::vector<double> durations;
+  double time_cost = 0.0;
   Eigen::VectorXd theta;
   double initial_cost = 0.0;  // of the zero control
   double cost = 0.0;          // after the last stage run on this sequence

@@ -22,7 +22,7 @@ struct RemainingPlan {
   GraspSequence sequence;
   Eigen::VectorXd theta;
   // The plan's timing, which its controls are made for (it may differ from the task's).
-  double duration = 1.0;
+  std::vector<double> durations;  // per remaining step, s
   int pieces = 1;
   double settle = 0.0;
 };

@@ -206,7 +206,7 @@ class LimitTerms {
   std::vector<Eigen::Vector3d> workspace_edges_;
   double dt_ = 0.0;
   int position_stride_ = 1;
-  // Per time step of a grasp step (the same in every step): its piece and the powers of s.
+  // Per time step of the grasp steps (numbered as the schedule does): its piece and the powers of s.
   std::vector<std::pair<int, std::array<double, 4>>> phases_;
   bool positions_ = false;
   bool rates_ = false;

@@ -14,6 +14,9 @@ struct ObjectiveWeights {
   double velocity = 0.1;
   double acceleration = 1e-4;
   double fold = 100.0;
+  // Cost per second of the plan's total grasp duration, when the planner decides durations
+  // (PlanningTask::timeCost; docs/limits.md): the shortest plan that reaches the target wins.
+  double time = 0.01;
 };
 
 // The running terms' weights per time step of length dt: the integral below as a sum over

@@ -40,7 +40,8 @@ struct Animation {
   Eigen::Matrix2Xd initial;  // the nominal rope at t = 0
   Eigen::Matrix2Xd target;
   GraspSequence sequence;
-  double duration = 0.0;  // s per grasp step
+  std::vector<double> durations;  // s, per grasp step
+  std::vector<int> step_starts;   // each step's first time step, and where the grasping ends
   double settle = 0.0;    // s after the last step
   double perturbation_std = 0.0;
   unsigned layers = kAllLayers;
