@@ -294,9 +294,9 @@ struct Outcome {
 
 // Runs the plan on the real rope; with replanning, observes and replans after every step (in the
 // "_images" modes from frames of `camera`, which they need).
-Outcome execute(const Task& task, const PlannerOptions& options, const SequenceOutcome& plan, const RealRope& real, const std::string& mode_name,
-                double noise, double replan_std, std::uint64_t seed, int rope, const ImageCamera* camera,
-                Recording* recording = nullptr) {
+Outcome execute(const Task& task, const PlannerOptions& options, const SequenceOutcome& plan,
+                const RealRope& real, const std::string& mode_name, double noise, double replan_std,
+                std::uint64_t seed, int rope, const ImageCamera* camera, Recording* recording = nullptr) {
   const Mode parsed = parseMode(mode_name);
   const std::string& mode = parsed.base;
   if (parsed.images && camera == nullptr) throw std::logic_error("an image mode needs the camera");
@@ -482,10 +482,8 @@ void writeAnimation(const std::string& path, const Task& task, const PlannerOpti
                     double noise, double replan_std, std::uint64_t seed, const ImageCamera* camera) {
   Recording closed, open;
   closed.frame_steps = open.frame_steps = static_cast<int>(std::lround(0.02 / real.dt));  // 50 fps
-  const Outcome c = execute(task, options, best, real, mode, noise, replan_std, seed,
-                            rope, camera, &closed);
-  const Outcome o = execute(task, options, best, real, "open", noise, replan_std, seed,
-                            rope, nullptr, &open);
+  const Outcome c = execute(task, options, best, real, mode, noise, replan_std, seed, rope, camera, &closed);
+  const Outcome o = execute(task, options, best, real, "open", noise, replan_std, seed, rope, nullptr, &open);
   if (closed.steps != open.steps) throw std::logic_error("the open and closed runs have other frames");
   Animation a;
   const Mode parsed = parseMode(mode);
@@ -649,8 +647,7 @@ int main(int argc, char** argv) {
       std::vector<std::string> per_rope;
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
-        const Outcome o =
-            execute(task, options, best, real, mode, noise, replan_std, seed, r, camera);
+        const Outcome o = execute(task, options, best, real, mode, noise, replan_std, seed, r, camera);
         if (o.rms < 0.01) ++successes;
         cost += o.cost / ropes;
         mean_rms += o.rms / ropes;

@@ -21,6 +21,8 @@ import subprocess
 import sys
 import time
 
+from limits_targets import cut_workspace
+
 
 def run(cmd):
     start = time.monotonic()
@@ -140,22 +142,13 @@ def main():
         limits = {"max_speed": args.speed_cap * peak}
         if args.cut_workspace:
             paths = [p for path in paths_of(free["export"]) for p in path]
-            xs = [p[0] for p in task["initial"] + task["target"]]
-            ys = [p[1] for p in task["initial"] + task["target"]]
-            lo, hi = [min(xs), min(ys)], [max(xs), max(ys)]
-            plo = [min(p[i] for p in paths) for i in (0, 1)]
-            phi = [max(p[i] for p in paths) for i in (0, 1)]
-            beyond = {("min", 0): lo[0] - plo[0], ("min", 1): lo[1] - plo[1], ("max", 0): phi[0] - hi[0],
-                      ("max", 1): phi[1] - hi[1]}
-            side, axis = max(beyond, key=beyond.get)
-            box = [[min(lo[i], plo[i]) - 0.05 for i in (0, 1)], [max(hi[i], phi[i]) + 0.05 for i in (0, 1)]]
-            if side == "min":
-                box[0][axis] = 0.5 * (lo[axis] + plo[axis])
-            else:
-                box[1][axis] = 0.5 * (hi[axis] + phi[axis])
+            box, side, axis = cut_workspace(task["initial"] + task["target"], paths)
+            # The free paths' farthest point beyond the cut side.
+            far = min(p[axis] for p in paths) if side == "min" else max(p[axis] for p in paths)
+            cut = box[0][axis] if side == "min" else box[1][axis]
+            print(f"{'':>28}workspace {box}: the free paths leave it by {1e3 * abs(far - cut):.1f} mm on the "
+                  f"{side} {'xy'[axis]} side", flush=True)
             limits["workspace"] = box
-            print(f"{'':>28}workspace {box}: the free paths leave it by "
-                  f"{1e3 * abs(beyond[(side, axis)]) / 2:.1f} mm on the {side} {'xy'[axis]} side", flush=True)
         task["limits"] = limits
         print(f"{'':>28}free peak speed {peak:.4f} m/s; limits {json.dumps(limits)}", flush=True)
     fixed = []

@@ -61,6 +61,25 @@ def outside(box, paths):
     return worst
 
 
+def cut_workspace(rope, points):
+    """A workspace box around the rope (initial and target, rows [x, y]) and the gripper paths'
+    points: the side where the paths go farthest beyond the rope's own extent is cut halfway
+    between the two; the other sides leave 5 cm around everything. Returns (box, side, axis)."""
+    lo = [min(p[i] for p in rope) for i in (0, 1)]
+    hi = [max(p[i] for p in rope) for i in (0, 1)]
+    plo = [min(p[i] for p in points) for i in (0, 1)]
+    phi = [max(p[i] for p in points) for i in (0, 1)]
+    beyond = {("min", 0): lo[0] - plo[0], ("min", 1): lo[1] - plo[1], ("max", 0): phi[0] - hi[0],
+              ("max", 1): phi[1] - hi[1]}
+    side, axis = max(beyond, key=beyond.get)
+    box = [[min(lo[i], plo[i]) - 0.05 for i in (0, 1)], [max(hi[i], phi[i]) + 0.05 for i in (0, 1)]]
+    if side == "min":
+        box[0][axis] = 0.5 * (lo[axis] + plo[axis])
+    else:
+        box[1][axis] = 0.5 * (hi[axis] + phi[axis])
+    return [[float(v) for v in c] for c in box], side, axis
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", required=True)
@@ -86,21 +105,7 @@ def main():
 
     task = json.load(open(args.task))
     t = dloplan.Task.load(args.task)
-    rope = np.vstack([t.initial, t.target])
-    lo, hi = rope.min(axis=0), rope.max(axis=0)
-    pts = np.array([[x, y] for p in paths for _, x, y in p])
-    plo, phi = pts.min(axis=0), pts.max(axis=0)
-    # The side where the paths go farthest beyond the rope's own extent (initial and target) is
-    # cut halfway between the two; the other sides leave 5 cm around everything.
-    beyond = {("min", 0): lo[0] - plo[0], ("min", 1): lo[1] - plo[1], ("max", 0): phi[0] - hi[0],
-              ("max", 1): phi[1] - hi[1]}
-    side, axis = max(beyond, key=beyond.get)
-    box = [list(np.minimum(lo, plo) - 0.05), list(np.maximum(hi, phi) + 0.05)]
-    if side == "min":
-        box[0][axis] = 0.5 * (lo[axis] + plo[axis])
-    else:
-        box[1][axis] = 0.5 * (hi[axis] + phi[axis])
-    box = [[float(v) for v in c] for c in box]
+    box, side, axis = cut_workspace(np.vstack([t.initial, t.target]), [p[1:] for path in paths for p in path])
     task["limits"] = {"workspace": box, "max_speed": args.speed_fraction * peak}
     limited_task = os.path.join(args.out, f"{name}_limited_task.json")
     json.dump(task, open(limited_task, "w"), indent=1)

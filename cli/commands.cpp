@@ -2,6 +2,7 @@
 #include "file_arguments.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -247,12 +248,18 @@ void printReport(const PlannerSummary& summary, const PlanningTask& planning, co
                                    warm                   ? "the plan's own controls"
                                    : summary.beam.empty() ? "zero control"
                                                           : "its prefix's control");
-  if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost);
+  // With a duration range every cost includes the time term (docs/limits.md).
+  if (best.coarse) stages += fmt::format(", {:.6g} after MPPI", best.mppi.final_cost + best.time_cost);
   if (best.refined) {
-    stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})", best.refine.final_cost,
-                          best.refine.final_terms.goal, toString(best.refine.termination));
+    stages += fmt::format(", {:.6g} after Gauss–Newton (goal term {:.6g}; {})",
+                          best.refine.final_cost + best.time_cost, best.refine.final_terms.goal,
+                          toString(best.refine.termination));
   }
   fmt::print(stderr, "dloplan: {}\n", stages);
+  if (planning.decidesDurations()) {
+    fmt::print(stderr, "dloplan: step durations {} s, chosen among {} s (time term {:.6g} of the cost)\n",
+               fmt::join(best.durations, ", "), fmt::join(planning.durationLevels(), ", "), best.time_cost);
+  }
   if (best.coarse) {
     // The screened candidates, best MPPI cost first.
     std::vector<const SequenceOutcome*> screened;
@@ -264,11 +271,11 @@ void printReport(const PlannerSummary& summary, const PlanningTask& planning, co
     });
     std::string others;
     for (const SequenceOutcome* o : screened) {
-      others +=
-          fmt::format("{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
-                      o->mppi.final_cost, o->refine.final_cost, o->refine.iterations.size(),
-                      std::isfinite(o->validation_cost) ? fmt::format(", held-out {:.6g}", o->validation_cost)
-                                                        : std::string());
+      others += fmt::format(
+          "{}{} {:.6g} → {:.6g} ({} it{})", others.empty() ? "" : ", ", sequenceText(o->sequence),
+          o->mppi.final_cost + o->time_cost, o->refine.final_cost + o->time_cost, o->refine.iterations.size(),
+          std::isfinite(o->validation_cost) ? fmt::format(", held-out {:.6g}", o->validation_cost)
+                                            : std::string());
     }
     if (!screened.empty()) {
       fmt::print(stderr, "dloplan: also screened (MPPI → Gauss–Newton): {}\n", others);

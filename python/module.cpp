@@ -391,7 +391,8 @@ PYBIND11_MODULE(_core, m) {
           },
           "Every grasp step's duration in seconds, or None when the steps differ (see durations)")
       .def_property_readonly(
-          "durations", [](const PyPlan& p) { return p.plan.durations; }, "Each grasp step's duration in seconds")
+          "durations", [](const PyPlan& p) { return p.plan.durations; },
+          "Each grasp step's duration in seconds")
       .def_property_readonly("pieces", [](const PyPlan& p) { return p.plan.pieces; })
       .def_property_readonly("complete", [](const PyPlan& p) { return p.plan.complete; })
       .def_property_readonly("stats", [](const PyPlan& p) { return loads(planStatsToJson(p.plan.stats)); })

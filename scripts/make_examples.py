@@ -349,6 +349,9 @@ def ex_yumi_s_shape():
              "max_reach": 0.48, "sector": [round(170 * deg, 4), round(320 * deg, 4)]},
         ],
     }
+    # The reduced speed leaves 1 s steps 15 mm short; the planner chooses the durations
+    # (docs/limits.md, "Durations as a decision").
+    task.setdefault("grasps", {})["duration"] = {"min": 1.0, "max": 3.0}
     return task
 
 

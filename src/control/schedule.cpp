@@ -47,8 +47,8 @@ ControlSchedule::ControlSchedule(GraspSequence sequence, std::vector<double> dur
   settle_steps_ = wholeTimeSteps(settle, dt, "settle");
   if (!durations_.empty()) {
     if (durations_.size() != sequence_.size())
-      throw InputError("durations", fmt::format("has {} entries for {} grasp steps", durations_.size(),
-                                                sequence_.size()));
+      throw InputError("durations",
+                       fmt::format("has {} entries for {} grasp steps", durations_.size(), sequence_.size()));
     setTiming();
   }
   const int per_gripper = kChannels * pieces_ * kCoefficients;
@@ -70,8 +70,9 @@ void ControlSchedule::setTiming() {
     const int steps = wholeTimeSteps(duration, dt_, "duration");
     total += steps;
     if (total > kMaxTimeSteps) {
-      throw InputError("duration", fmt::format("{} steps and {} s settling are more than {:g} time steps",
-                                               sequence_.size(), settle_, static_cast<double>(kMaxTimeSteps)));
+      throw InputError("duration",
+                       fmt::format("{} steps and {} s settling are more than {:g} time steps",
+                                   sequence_.size(), settle_, static_cast<double>(kMaxTimeSteps)));
     }
     if (steps < pieces_) {
       throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
@@ -160,9 +161,9 @@ ControlSchedule::Instant ControlSchedule::at(int t) const {
   DLOPLAN_ASSERT(t >= 0 && t < numTimeSteps(), "time step outside the schedule");
   Instant instant;
   if (t >= step_starts_.back()) return instant;
-  const auto step = static_cast<int>(std::upper_bound(step_starts_.begin(), step_starts_.end(), t) -
-                                     step_starts_.begin()) -
-                    1;
+  const auto step =
+      static_cast<int>(std::upper_bound(step_starts_.begin(), step_starts_.end(), t) - step_starts_.begin()) -
+      1;
   const int length = stepLength(step);
   instant.step = step;
   instant.local = t - stepStart(step);

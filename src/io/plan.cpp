@@ -490,14 +490,15 @@ Plan parsePlan(std::string_view json_text) {
     throw InputError("durations", "give either \"duration\" (every step) or \"durations\" (one per step)");
   if (durations != nullptr) {
     if (!durations->is_array() || durations->size() != plan.sequence.size()) {
-      throw InputError("durations", fmt::format("must be a list of {} durations in seconds, one per grasp step, got {}",
-                                                plan.sequence.size(), detail::describe(*durations)));
+      throw InputError("durations",
+                       fmt::format("must be a list of {} durations in seconds, one per grasp step, got {}",
+                                   plan.sequence.size(), detail::describe(*durations)));
     }
     for (std::size_t k = 0; k < durations->size(); ++k) {
       const json& d = (*durations)[k];
       if (!d.is_number() || !(d.get<double>() > 0.0) || !std::isfinite(d.get<double>()))
-        throw InputError(fmt::format("durations[{}]", k), "must be a positive number of seconds, got " +
-                                                              detail::describe(d));
+        throw InputError(fmt::format("durations[{}]", k),
+                         "must be a positive number of seconds, got " + detail::describe(d));
       plan.durations.push_back(d.get<double>());
     }
   } else {

@@ -113,14 +113,15 @@ std::optional<bool> readGrasps(ObjectReader& top, Task& task) {
   if (const json* duration = grasps.find("duration"); duration != nullptr && duration->is_object()) {
     ObjectReader range(*duration, "grasps.duration");
     if (range.find("min") == nullptr || range.find("max") == nullptr)
-      throw InputError("grasps.duration", "a range needs \"min\" and \"max\" in seconds, e.g. {\"min\": 1, \"max\": 3}");
+      throw InputError("grasps.duration",
+                       "a range needs \"min\" and \"max\" in seconds, e.g. {\"min\": 1, \"max\": 3}");
     task.duration = range.positiveNumber("min", task.duration);
     task.max_duration = range.positiveNumber("max", task.duration);
     task.duration_levels = range.integer("levels", task.duration_levels, 2, 16);
     range.finish();
     if (task.max_duration < task.duration) {
-      throw InputError("grasps.duration.max",
-                       fmt::format("{} s is less than grasps.duration.min ({} s)", task.max_duration, task.duration));
+      throw InputError("grasps.duration.max", fmt::format("{} s is less than grasps.duration.min ({} s)",
+                                                          task.max_duration, task.duration));
     }
     // min == max: one duration, as a number would give.
     if (task.max_duration == task.duration) task.max_duration = 0.0;

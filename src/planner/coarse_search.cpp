@@ -248,7 +248,8 @@ class CoarseSearch {
   [[nodiscard]] std::vector<double> prefixDurations(int s, int length) const {
     const std::vector<double> fixed = task_.fixedDurations(s);
     if (!fixed.empty()) return {fixed.begin(), fixed.begin() + length};
-    if (task_.decidesDurations()) return std::vector<double>(static_cast<std::size_t>(length), task_.max_duration);
+    if (task_.decidesDurations())
+      return std::vector<double>(static_cast<std::size_t>(length), task_.max_duration);
     return {};
   }
 
@@ -276,8 +277,8 @@ class CoarseSearch {
     for (std::size_t j = 0; j < trial.size(); ++j) {
       const auto [s, l] = trial[j];
       const Eigen::VectorXd& start = states_[static_cast<std::size_t>(s)].mean;
-      states[j].mean = beam ? Eigen::VectorXd(start * (task_.max_duration / levels[static_cast<std::size_t>(l)]))
-                            : start;
+      states[j].mean =
+          beam ? Eigen::VectorXd(start * (task_.max_duration / levels[static_cast<std::size_t>(l)])) : start;
     }
     const auto durations = [&](int j) {
       const auto [s, l] = trial[static_cast<std::size_t>(j)];
@@ -288,7 +289,9 @@ class CoarseSearch {
         run_.options.mppi,
         states,
         [&](int j) -> MppiSummary& { return summaries[static_cast<std::size_t>(j)]; },
-        [&](int j) { return task_.sequences[static_cast<std::size_t>(trial[static_cast<std::size_t>(j)].first)]; },
+        [&](int j) {
+          return task_.sequences[static_cast<std::size_t>(trial[static_cast<std::size_t>(j)].first)];
+        },
         durations,
         [&](int j) { return static_cast<std::uint32_t>(trial[static_cast<std::size_t>(j)].first); },
         [&](int j) {
@@ -298,8 +301,9 @@ class CoarseSearch {
         [&](int j, double mass_steps_before, bool notify_now) {
           const MppiSummary& m = summaries[static_cast<std::size_t>(j)];
           summary_.rollout_mass_steps += m.mass_steps - mass_steps_before;
-          if (notify_now) announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first,
-                                   m.final_cost, 0);
+          if (notify_now)
+            announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first, m.final_cost,
+                     0);
         }};
     searchRound(jobs, iterations, trial_jobs);
     // Per sequence, the level that ran with the lowest cost plus time term.

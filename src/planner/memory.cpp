@@ -10,8 +10,8 @@
 #include "dloplan/mppi/batch_rollout.hpp"
 #include "mppi/batch_buffers.hpp"
 #include "mppi/rollout_kernel.hpp"
-#include "planner/coarse_search.hpp"
 #include "planner/beam_search.hpp"
+#include "planner/coarse_search.hpp"
 #include "refine/derivative_rows.hpp"
 
 namespace dloplan {
@@ -133,8 +133,9 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
     // sequence keeps one (coarse_search.cpp).
     const double levels = static_cast<double>(task.durationLevels().size());
     const double trial = detail::durationTrialIterations(options.mppi);
-    e.parts.push_back({"duration trial", "grasps.duration.levels",
-                       searched * levels * (2.0 * params + trial * kRecordNumbersPerMppiIteration) * kDouble});
+    e.parts.push_back(
+        {"duration trial", "grasps.duration.levels",
+         searched * levels * (2.0 * params + trial * kRecordNumbersPerMppiIteration) * kDouble});
   }
   e.bytes = kProgramBytes;
   for (const auto& part : e.parts) e.bytes += part.bytes;

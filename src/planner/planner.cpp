@@ -48,8 +48,8 @@ constexpr double kReachTolerance = 0.01;
 // path it finds is checked against them. A speed or acceleration it breaks would be met by
 // time scaling (speed ∝ 1/T, acceleration ∝ 1/T²), which gives the duration it would need;
 // a workspace or reach it leaves is not a matter of time.
-std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& options, const SequenceOutcome& best,
-                             double rms) {
+std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& options,
+                             const SequenceOutcome& best, double rms) {
   constexpr int kFreeIterations = 15;
   const double longest = task.max_duration;
   const std::vector<double> durations(best.sequence.size(), longest);
@@ -68,8 +68,8 @@ std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& opt
   const ControlSchedule schedule = task.schedule(best.sequence, durations);
   const RolloutResult path =
       simulateRollout(task.dynamics(), nominal.rod, nominal.initial, schedule, solver.theta());
-  const double free_rms = std::sqrt((path.final_state.x - task.target).squaredNorm() /
-                                    static_cast<double>(task.target.cols()));
+  const double free_rms =
+      std::sqrt((path.final_state.x - task.target).squaredNorm() / static_cast<double>(task.target.cols()));
   const std::vector<LimitViolation> broken =
       checkLimits(task.dynamics(), nominal.rod, nominal.initial, schedule, solver.theta(), task.limits,
                   task.limitTerms(best.sequence, durations).assignment());
@@ -98,17 +98,19 @@ std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& opt
       binds.push_back(fmt::format("{} binds (the path to the target peaks at {:.3g} against {:.3g})",
                                   limitKindField(kind), value, limit));
     } else if (kind == LimitKind::kWorkspace || kind == LimitKind::kReach) {
-      binds.push_back(fmt::format("{} binds: the path to the target leaves it by {:.0f} mm, which no "
-                                  "duration changes",
-                                  limitKindField(kind), 1e3 * e));
+      binds.push_back(
+          fmt::format("{} binds: the path to the target leaves it by {:.0f} mm, which no "
+                      "duration changes",
+                      limitKindField(kind), 1e3 * e));
     } else {
       binds.push_back(fmt::format("{} binds (by {:.3g})", limitKindField(kind), e));
     }
   }
   if (binds.empty()) {
-    return fmt::format("{}; without the limits the planner's path at {:g} s ends {:.1f} mm from it and breaks "
-                       "none of them: the target is out of reach of these grasps at these durations",
-                       head, longest, 1e3 * free_rms);
+    return fmt::format(
+        "{}; without the limits the planner's path at {:g} s ends {:.1f} mm from it and breaks "
+        "none of them: the target is out of reach of these grasps at these durations",
+        head, longest, 1e3 * free_rms);
   }
   std::string out = head + ": ";
   for (std::size_t i = 0; i < binds.size(); ++i) out += (i > 0 ? "; " : "") + binds[i];
@@ -153,8 +155,8 @@ void collectWarnings(const PlanningTask& task, const PlannerOptions& options, Pl
   }
   if (task.limits.any()) {
     summary.arms = task.limitTerms(best.sequence, best.durations).assignment();
-    summary.limit_violations = checkLimits(task.dynamics(), nominal.rod, nominal.initial, schedule, best.theta,
-                                           task.limits, summary.arms);
+    summary.limit_violations = checkLimits(task.dynamics(), nominal.rod, nominal.initial, schedule,
+                                           best.theta, task.limits, summary.arms);
     summary.limit_excess = largestExcess(summary.limit_violations, task.limits);
     for (const std::string& line : limitWarnings(summary.limit_violations, task.limits))
       summary.warnings.push_back(fmt::format("the chosen plan breaks a limit: {}", line));
@@ -195,7 +197,8 @@ double PlanningTask::timeCost(const std::vector<double>& durations) const {
 }
 
 Eigen::VectorXd PlanningTask::startingControl(int index) const {
-  const int size = schedule(sequences.at(static_cast<std::size_t>(index)), fixedDurations(index)).parameterCount();
+  const int size =
+      schedule(sequences.at(static_cast<std::size_t>(index)), fixedDurations(index)).parameterCount();
   if (static_cast<std::size_t>(index) < warm_starts.size() &&
       warm_starts[static_cast<std::size_t>(index)].size() != 0) {
     const Eigen::VectorXd& warm = warm_starts[static_cast<std::size_t>(index)];
@@ -205,7 +208,8 @@ Eigen::VectorXd PlanningTask::startingControl(int index) const {
   return Eigen::VectorXd::Zero(size);
 }
 
-LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence, const std::vector<double>& durations) const {
+LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence,
+                                    const std::vector<double>& durations) const {
   if (!limits.any()) return {};
   std::string why;
   std::optional<ArmAssignment> arms = assignArms(limits, sequence, nominal, &why);
@@ -214,7 +218,8 @@ LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence, const std::ve
   return {limits, schedule(sequence, durations), std::move(*arms)};
 }
 
-RobustProblem PlanningTask::problem(const GraspSequence& sequence, const std::vector<double>& durations) const {
+RobustProblem PlanningTask::problem(const GraspSequence& sequence,
+                                    const std::vector<double>& durations) const {
   return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization),
           schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
           limitTerms(sequence, durations)};
@@ -224,8 +229,9 @@ RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence,
                                           const std::vector<double>& durations) const {
   EnsembleOptions refine = ensemble;
   if (refine_systems > 0) refine.systems = refine_systems;
-  return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization), schedule(sequence, durations),
-          Objective(weights, target, dt), dynamics(), limitTerms(sequence, durations)};
+  return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization),
+          schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
+          limitTerms(sequence, durations)};
 }
 
 RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence,
@@ -233,8 +239,9 @@ RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence,
   DLOPLAN_ASSERT(validation_systems > 0, "no validation systems");
   EnsembleOptions held_out = ensemble;
   held_out.systems = validation_systems;
-  return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation), schedule(sequence, durations),
-          Objective(weights, target, dt), dynamics(), limitTerms(sequence, durations)};
+  return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation),
+          schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
+          limitTerms(sequence, durations)};
 }
 
 PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,

@@ -31,7 +31,8 @@ class Refinement {
       validation_.emplace(task.validationProblem(outcome.sequence, outcome.durations));
       best_theta_ = solver_.theta();
       best_cost_ = solver_.summary().initial_cost + outcome_.time_cost;
-      best_validation_ = validation_->cost(best_theta_, nullptr, options.execution.threads) + outcome_.time_cost;
+      best_validation_ =
+          validation_->cost(best_theta_, nullptr, options.execution.threads) + outcome_.time_cost;
       outcome_.validation_costs.assign(1, best_validation_);
       summary.refine_seconds += watch.seconds();
     }
@@ -166,7 +167,8 @@ void refineEverySequence(PlanRun& run) {
     // Without MPPI durations are not searched: fixed ones, or the range's longest.
     outcome.durations = task.fixedDurations(s);
     if (outcome.durations.empty())
-      outcome.durations.assign(outcome.sequence.size(), task.decidesDurations() ? task.max_duration : task.duration);
+      outcome.durations.assign(outcome.sequence.size(),
+                               task.decidesDurations() ? task.max_duration : task.duration);
     outcome.time_cost = task.timeCost(outcome.durations);
     outcome.theta = task.startingControl(s);
     Refinement(task, options, s, outcome, summary).run(options.refine.max_iterations, run);

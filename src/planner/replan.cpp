@@ -28,9 +28,10 @@ RodState stateAfterSteps(const Dynamics& dynamics, const RodSystem& system, cons
   DLOPLAN_ASSERT(steps >= 0 && steps <= schedule.numSteps(), "steps out of range");
   if (steps == 0) return system.initial;
   // The first `steps` steps alone (θ is in step order): no rollout past the observation.
-  const ControlSchedule first(GraspSequence(schedule.sequence().begin(), schedule.sequence().begin() + steps),
-                              std::vector<double>(schedule.durations().begin(), schedule.durations().begin() + steps),
-                              schedule.pieces(), schedule.dt());
+  const ControlSchedule first(
+      GraspSequence(schedule.sequence().begin(), schedule.sequence().begin() + steps),
+      std::vector<double>(schedule.durations().begin(), schedule.durations().begin() + steps),
+      schedule.pieces(), schedule.dt());
   return simulateRollout(dynamics, system.rod, system.initial, first, theta.head(first.parameterCount()))
       .final_state;
 }

@@ -39,6 +39,17 @@ execFileSync(dloplan, ["render", path.join(source, "examples/s_shape.json"), "--
   path.join(source, "examples/closed_loop/s_shape_after_step_1.json"), "--after", "1", "-o", observedHtml, "-q"],
   { stdio: "inherit" });
 
+// The same plan with steps of their own durations (0.5, 1.5 and 1 s): the timeline's steps follow.
+const retimedPlan = path.join(work, "s_shape_hand_retimed.json");
+const hand = JSON.parse(fs.readFileSync(path.join(source, "examples/plans/s_shape_hand.json"), "utf8"));
+delete hand.duration;
+hand.durations = [0.5, 1.5, 1.0];
+fs.writeFileSync(retimedPlan, JSON.stringify(hand));
+const retimedHtml = path.join(work, "s_shape_hand_retimed.html");
+fs.rmSync(retimedHtml, { force: true });
+execFileSync(dloplan, ["render", path.join(source, "examples/s_shape.json"), "--plan", retimedPlan, "-o",
+  retimedHtml, "-q"], { stdio: "inherit" });
+
 // Pixels whose colour differs by more than `tolerance` in any channel.
 function differing(a, b, tolerance = 24) {
   assert.equal(a.width, b.width);
@@ -188,6 +199,15 @@ try {
   assert.ok(points.length >= 5 && marked === points.length, `${marked} of ${points.length} observed points drawn`);
   await page.locator("#show-camera").check();
   assert.equal(differing(withCamera, await shot(), 0).count, 0, "the camera switches back on");
+
+  // Steps of their own durations: step 2 runs from 0.5 s to 2 s.
+  await page.goto(pathToFileURL(retimedHtml).href);
+  await page.waitForFunction(() => window.dloplan !== undefined, null, { timeout: 30_000 });
+  for (const [t, step] of [[0.4, /^step 1 of 3: gripper on point 0$/], [0.6, /^step 2 of 3: gripper on point 18$/],
+    [1.9, /^step 2 of 3: gripper on point 18$/], [2.1, /^step 3 of 3: gripper on point 6$/]]) {
+    await showTime(page, t);
+    assert.match(await page.locator("#step").textContent(), step, `at t = ${t} s`);
+  }
 
   assert.deepEqual(problems, [], "no console errors, page errors or requests beyond file://");
 } finally {

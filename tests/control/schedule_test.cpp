@@ -225,10 +225,10 @@ TEST(Schedule, RefusesPerStepDurationsThatDoNotFit) {
     }
     return "accepted";
   };
-  EXPECT_EQ(field({1.0}, 1), "durations");              // one per step
-  EXPECT_EQ(field({1.0, 0.0105}, 1), "duration");       // 10.5 time steps
-  EXPECT_EQ(field({1.0, -1.0}, 1), "duration");         // not positive
-  EXPECT_EQ(field({1.0, 0.002}, 3), "pieces");          // fewer time steps than pieces
+  EXPECT_EQ(field({1.0}, 1), "durations");         // one per step
+  EXPECT_EQ(field({1.0, 0.0105}, 1), "duration");  // 10.5 time steps
+  EXPECT_EQ(field({1.0, -1.0}, 1), "duration");    // not positive
+  EXPECT_EQ(field({1.0, 0.002}, 3), "pieces");     // fewer time steps than pieces
   EXPECT_EQ(field({1.0, 0.003}, 3), "accepted");
 }
 

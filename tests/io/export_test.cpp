@@ -168,8 +168,8 @@ TEST(Export, ThreeStepSingleGripperPlanGraspsAndReleasesAtTheStepBoundaries) {
 
 TEST(Export, StepsOfTheirOwnDurationsGraspAndReleaseAtTheirOwnBoundaries) {
   const Case c;
-  const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{8}}, GraspStep{{4}}}, std::vector<double>{0.2, 0.35, 0.1},
-                                 2, kDt, 0.05);
+  const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{8}}, GraspStep{{4}}},
+                                 std::vector<double>{0.2, 0.35, 0.1}, 2, kDt, 0.05);
   const GripperExport exported = exportGrippers(c.integrator, c.rope.rod, c.rope.initial, schedule,
                                                 constantTwist(schedule, 0.02, 0.0, 0.0), 100.0);
   const double starts[4] = {0.0, 0.2, 0.55, 0.65};
@@ -182,7 +182,8 @@ TEST(Export, StepsOfTheirOwnDurationsGraspAndReleaseAtTheirOwnBoundaries) {
     EXPECT_DOUBLE_EQ(m.samples.back().time, starts[k + 1]);
     EXPECT_EQ(m.samples.back().event, GripperSample::Event::kRelease);
     // 100 Hz: a sample every 10 ms of the step, both ends included.
-    EXPECT_EQ(m.samples.size(), static_cast<std::size_t>(std::lround((starts[k + 1] - starts[k]) / 0.01)) + 1);
+    EXPECT_EQ(m.samples.size(),
+              static_cast<std::size_t>(std::lround((starts[k + 1] - starts[k]) / 0.01)) + 1);
   }
   EXPECT_DOUBLE_EQ(exported.final_time, 0.7);
 }

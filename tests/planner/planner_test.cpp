@@ -525,7 +525,8 @@ TEST(Planner, WarnsWhenNoDurationReachesTheTargetAndNamesTheBindingLimit) {
     return w.find("no duration in 0.1-0.2 s reaches the target") != std::string::npos;
   });
   ASSERT_NE(it, summary.warnings.end()) << testing::PrintToString(summary.warnings);
-  EXPECT_NE(it->find("limits.workspace binds: the path to the target leaves it by"), std::string::npos) << *it;
+  EXPECT_NE(it->find("limits.workspace binds: the path to the target leaves it by"), std::string::npos)
+      << *it;
   EXPECT_EQ(it->find('\n'), std::string::npos);
 }
 

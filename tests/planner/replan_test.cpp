@@ -118,7 +118,8 @@ TEST(Replan, TheRemainingPlanKeepsItsOwnTiming) {
 // the plan's own ending keeps its durations and the other endings are decided again.
 TEST(Replan, TheRemainingStepsKeepTheirOwnDurations) {
   PlanningTask task = threeStepTask();
-  const ControlSchedule schedule(task.sequences[0], std::vector<double>{0.03, 0.04, 0.06}, task.pieces, task.dt);
+  const ControlSchedule schedule(task.sequences[0], std::vector<double>{0.03, 0.04, 0.06}, task.pieces,
+                                 task.dt);
   const Eigen::VectorXd theta = someControl(schedule);
   const RemainingPlan remaining = remainingSteps(schedule, theta, 1);
   EXPECT_EQ(remaining.durations, (std::vector<double>{0.04, 0.06}));

@@ -85,6 +85,21 @@ TEST_F(AnimationTest, FramesAtTheRequestedRateWithTheFinalState) {
   EXPECT_NE(html.find(",2970,3000]"), std::string::npos);
 }
 
+// Steps of their own durations: the page's timeline knows where each step starts, and the
+// frames run to the end of the longer plan.
+TEST_F(AnimationTest, StepsOfTheirOwnDurationsStartWhereTheScheduleSays) {
+  Plan plan = plan_;
+  plan.durations = {0.5, 1.5, 1.0};
+  const Animation a = buildAnimation(task_, plan);
+  EXPECT_EQ(a.step_starts, (std::vector<int>{0, 500, 2000, 3000}));
+  EXPECT_EQ(a.steps.back(), 3000);
+  const std::string html = animationHtml(a);
+  EXPECT_NE(html.find("\"step_starts\":[0,500,2000,3000]"), std::string::npos);
+  EXPECT_NE(html.find("\"durations\":[0.5,1.5,1.0]"), std::string::npos);
+  // The page picks the step from the starts, not from one step length.
+  EXPECT_NE(html.find("S[k + 1]"), std::string::npos);
+}
+
 // The frames are the task's own model rolled out: the abstracted model's, not the full one's.
 TEST_F(AnimationTest, RollsOutTheTasksModel) {
   Task task = task_;

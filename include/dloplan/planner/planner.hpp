@@ -86,10 +86,12 @@ struct PlanningTask {
   // The limits' terms of one sequence, its arms assigned on the nominal rope (empty without
   // limits). Throws InputError naming limits.arms when no arm can execute the sequence on the
   // nominal rope (the task reader drops such sequences; a replan's rope may have moved).
-  [[nodiscard]] LimitTerms limitTerms(const GraspSequence& sequence, const std::vector<double>& durations = {}) const;
+  [[nodiscard]] LimitTerms limitTerms(const GraspSequence& sequence,
+                                      const std::vector<double>& durations = {}) const;
   // The robust problem of one sequence (its steps' durations as for schedule()) over the coarse
   // search's ensemble.
-  [[nodiscard]] RobustProblem problem(const GraspSequence& sequence, const std::vector<double>& durations = {}) const;
+  [[nodiscard]] RobustProblem problem(const GraspSequence& sequence,
+                                      const std::vector<double>& durations = {}) const;
   // The same over the refinement's ensemble.
   [[nodiscard]] RobustProblem refineProblem(const GraspSequence& sequence,
                                             const std::vector<double>& durations = {}) const;

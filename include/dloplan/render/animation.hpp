@@ -42,7 +42,7 @@ struct Animation {
   GraspSequence sequence;
   std::vector<double> durations;  // s, per grasp step
   std::vector<int> step_starts;   // each step's first time step, and where the grasping ends
-  double settle = 0.0;    // s after the last step
+  double settle = 0.0;            // s after the last step
   double perturbation_std = 0.0;
   unsigned layers = kAllLayers;
   // Optional, for a closed-loop run (bench/closed_loop.sh): the camera's observations, and the
