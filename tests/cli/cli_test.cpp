@@ -1094,7 +1094,8 @@ TEST_F(Cli, TheLargeGraspSpacesMemoryEstimateMatchesTheMeasuredPeak) {
     estimates.push_back(estimate);
     EXPECT_EQ(plan["stats"]["sequences"].size(), beam ? 28U : 2401U);
 #if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer's shadow memory and redzones are not in the estimate
-    EXPECT_GT(estimate, 0.9 * peak) << (beam ? "beam" : "exhaustive");
+    // The estimate is an upper bound (docs/results.md, "Memory"), and not a loose one.
+    EXPECT_GE(estimate, peak) << (beam ? "beam" : "exhaustive");
     EXPECT_LT(estimate, 2.0 * peak) << (beam ? "beam" : "exhaustive");
 #endif
     EXPECT_NE(r.err.find("chose "), std::string::npos) << r.err;
@@ -1126,7 +1127,7 @@ TEST_F(Cli, APlanRecordsItsEstimatedAndPeakMemory) {
   EXPECT_GT(peak, 1e6);
   EXPECT_GT(estimate, 1e6);
 #if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer's shadow memory and redzones are not in the estimate
-  EXPECT_GT(estimate, 0.5 * peak);
+  EXPECT_GE(estimate, peak);  // an upper bound (docs/results.md, "Memory")
   EXPECT_LT(estimate, 4.0 * peak);
 #endif
 }

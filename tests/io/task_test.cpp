@@ -130,7 +130,7 @@ TEST(TaskDurations, ANumberIsEveryStepsDurationAndARangeIsDecidedByThePlanner) {
   EXPECT_EQ(one.duration, 1.5);
   EXPECT_EQ(one.durationLevels(), std::vector<double>{1.5});
   EXPECT_EQ(one.timeCost({1.5, 1.5, 1.5}), 0.0);  // a fixed duration costs nothing extra
-  EXPECT_EQ(one.weights.time, 0.01);              // the documented default
+  EXPECT_EQ(one.weights.time, 0.05);              // the documented default
 
   json range = minimalTask();
   range["grasps"] = {{"duration", {{"min", 1.0}, {"max", 3.0}}}};

@@ -138,7 +138,7 @@ def test_a_duration_range_plans_as_the_cli_and_simulates_each_steps_duration(tmp
     assert plan.duration == plan.durations[0]  # the planner gives a sequence's steps one duration
     chosen = cli["stats"]["sequences"][[e["index"] for e in cli["stats"]["sequences"]].index(cli["stats"]["chosen"])]
     assert chosen["durations"] == plan.durations
-    assert chosen["time_cost"] == pytest.approx(0.01 * sum(plan.durations), rel=1e-12)
+    assert chosen["time_cost"] == pytest.approx(0.05 * sum(plan.durations), rel=1e-12)
     # A plan of steps with durations of their own: simulate runs each for its own time.
     retimed = {k: v for k, v in cli.items() if k not in ("duration", "durations")}
     retimed["durations"] = [0.5, 1.0]
@@ -230,6 +230,22 @@ def test_evaluate_render_export(tmp_path, small_task):
     warnings_list = dloplan.export(task, plan, tmp_path / "grippers.csv", rate=100)
     assert isinstance(warnings_list, list)
     assert (tmp_path / "grippers.csv").read_text().count("\n") > 100
+    # The same file as the CLI's, byte for byte, and the same warnings (the S task has no
+    # limits: none) as a task with a speed limit the hand plan breaks.
+    subprocess.run([CLI, "export", S_TASK, "--plan", S_PLAN, "--rate", "100", "-o", tmp_path / "cli.csv", "-q"],
+                   check=True)
+    assert (tmp_path / "cli.csv").read_bytes() == (tmp_path / "grippers.csv").read_bytes()
+    assert warnings_list == []
+    limited = json.loads(S_TASK.read_text())
+    limited["limits"] = {"max_speed": 0.01}
+    limited_file = tmp_path / "limited.json"
+    limited_file.write_text(json.dumps(limited))
+    broken = dloplan.export(dloplan.Task.from_dict(limited), plan, tmp_path / "limited.json.csv", rate=100)
+    cli = subprocess.run([CLI, "export", limited_file, "--plan", S_PLAN, "--rate", "100", "-o",
+                          tmp_path / "limited_cli.csv"], capture_output=True, text=True, check=True)
+    assert broken and all("limits.max_speed" in w for w in broken if "speed" in w)
+    assert all(w in cli.stderr for w in broken)
+    assert (tmp_path / "limited_cli.csv").read_bytes() == (tmp_path / "limited.json.csv").read_bytes()
 
 
 def test_replan_and_calibrate(tmp_path):

@@ -16,7 +16,7 @@ struct ObjectiveWeights {
   double fold = 100.0;
   // Cost per second of the plan's total grasp duration, when the planner decides durations
   // (PlanningTask::timeCost; docs/limits.md): the shortest plan that reaches the target wins.
-  double time = 0.01;
+  double time = 0.05;
 };
 
 // The running terms' weights per time step of length dt: the integral below as a sum over
