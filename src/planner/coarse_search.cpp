@@ -295,15 +295,18 @@ class CoarseSearch {
         durations,
         [&](int j) { return static_cast<std::uint32_t>(trial[static_cast<std::size_t>(j)].first); },
         [&](int j) {
-          announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first,
-                   summaries[static_cast<std::size_t>(j)].final_cost, 0);
+          const double cost =
+              summaries[static_cast<std::size_t>(j)].final_cost + task_.timeCost(durations(j));
+          run_.best = std::min(run_.best, cost);
+          announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first, cost, 0);
         },
         [&](int j, double mass_steps_before, bool notify_now) {
           const MppiSummary& m = summaries[static_cast<std::size_t>(j)];
           summary_.rollout_mass_steps += m.mass_steps - mass_steps_before;
+          const double cost = m.final_cost + task_.timeCost(durations(j));
+          run_.best = std::min(run_.best, cost);
           if (notify_now)
-            announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first, m.final_cost,
-                     0);
+            announce(PlannerEvent::Kind::kCoarseDone, trial[static_cast<std::size_t>(j)].first, cost, 0);
         }};
     searchRound(jobs, iterations, trial_jobs);
     // Per sequence, the level that ran with the lowest cost plus time term.

@@ -95,8 +95,11 @@ std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& opt
       const double ratio = value / limit;
       const double scale = kind == LimitKind::kAcceleration ? std::sqrt(ratio) : ratio;
       needed = std::max(needed, longest * scale);
-      binds.push_back(fmt::format("{} binds (the path to the target peaks at {:.3g} against {:.3g})",
-                                  limitKindField(kind), value, limit));
+      const char* unit = kind == LimitKind::kSpeed          ? "m/s"
+                         : kind == LimitKind::kAngularSpeed ? "rad/s"
+                                                            : "m/s²";
+      binds.push_back(fmt::format("{} binds (the path to the target peaks at {:.3g} {} against {:.3g})",
+                                  limitKindField(kind), value, unit, limit));
     } else if (kind == LimitKind::kWorkspace || kind == LimitKind::kReach) {
       binds.push_back(
           fmt::format("{} binds: the path to the target leaves it by {:.0f} mm, which no "

@@ -104,6 +104,41 @@ class Refinement {
   int best_iteration_ = 0;
 };
 
+// Durations as a decision, after the refinement (docs/limits.md): the coarse search picks a
+// sequence's duration after a third of MPPI's iterations, when a longer duration often looks
+// better than it ends up. So the refined plan is tried at the next shorter level, its control
+// retimed to keep its path (θ·T/T': the coefficients are velocities over normalized time), for
+// the screening's iterations; when that ranks lower (cost plus time term, held-out where the
+// task ranks on held-out systems) it is refined to the end and kept, and the next shorter is
+// tried. One level at a time, so that each start is near a plan that works.
+void shortenDurations(PlanRun& run, int index) {
+  const PlanningTask& task = run.task;
+  const auto rankingCost = [&](const SequenceOutcome& o) {
+    return task.validation_systems > 0 ? o.validation_cost : o.cost;
+  };
+  const PlannerOptions& options = run.options;
+  SequenceOutcome& kept = run.summary.sequences[static_cast<std::size_t>(index)];
+  if (!task.decidesDurations() || !task.fixedDurations(index).empty() || kept.durations.empty()) return;
+  const std::vector<double> levels = task.durationLevels();
+  const auto level = std::find(levels.begin(), levels.end(), kept.durations.front());
+  if (level == levels.end() || kept.durations != std::vector<double>(kept.durations.size(), *level)) return;
+  for (auto shorter = level; shorter != levels.begin() && !run.interrupted();) {
+    --shorter;
+    SequenceOutcome candidate = kept;
+    candidate.durations.assign(kept.durations.size(), *shorter);
+    candidate.time_cost = task.timeCost(candidate.durations);
+    candidate.theta = kept.theta * (kept.durations.front() / *shorter);
+    candidate.validation_costs.clear();
+    Refinement trial(task, options, index, candidate, run.summary);
+    trial.run(options.screening.iterations, run);
+    if (!(rankingCost(candidate) < rankingCost(kept))) break;
+    trial.run(options.refine.max_iterations, run);
+    if (!(rankingCost(candidate) < rankingCost(kept))) break;
+    kept = candidate;
+    run.best = std::min(run.best, kept.cost);
+  }
+}
+
 }  // namespace
 
 void screenAndRefine(PlanRun& run, const std::vector<int>& ranked) {
@@ -151,7 +186,11 @@ void screenAndRefine(PlanRun& run, const std::vector<int>& ranked) {
     if (!run.interrupted()) {
       winner->run(options.refine.max_iterations, run);
       run.best = std::min(run.best, winner->outcome().cost);
-      run.notify(PlannerEvent::Kind::kSequenceDone, winner->index(), winner->outcome().cost);
+      const int index = winner->index();
+      winner.reset();
+      shortenDurations(run, index);
+      run.notify(PlannerEvent::Kind::kSequenceDone, index,
+                 summary.sequences[static_cast<std::size_t>(index)].cost);
     }
   }
 }

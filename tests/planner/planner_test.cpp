@@ -530,6 +530,32 @@ TEST(Planner, WarnsWhenNoDurationReachesTheTargetAndNamesTheBindingLimit) {
   EXPECT_EQ(it->find('\n'), std::string::npos);
 }
 
+// A speed cap that no duration of the range can meet on the way to the target: the line names
+// the speed limit and estimates the duration that would meet it, longer than the range's.
+TEST(Planner, WarnsWhenTheSpeedCapNeedsLongerStepsThanTheRange) {
+  PlanningTask task = smallTask();
+  task.sequences = {{GraspStep{{0}}, GraspStep{{6}}}};
+  task.target.row(1).array() += 0.02;  // 3 cm sideways
+  task.duration = 0.05;
+  task.max_duration = 0.1;
+  task.duration_levels = 2;
+  task.limits.max_speed = 0.05;  // 3 cm at 0.05 m/s take more than 0.6 s
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 10;
+  const PlannerSummary summary = plan(task, options);
+  ASSERT_TRUE(summary.hasResult());
+  const auto it = std::find_if(summary.warnings.begin(), summary.warnings.end(), [](const std::string& w) {
+    return w.find("no duration in 0.05-0.1 s reaches the target") != std::string::npos;
+  });
+  ASSERT_NE(it, summary.warnings.end()) << testing::PrintToString(summary.warnings);
+  EXPECT_NE(it->find("limits.max_speed binds (the path to the target peaks at "), std::string::npos) << *it;
+  const auto at = it->find("about ");
+  ASSERT_NE(at, std::string::npos) << *it;
+  EXPECT_GT(std::stod(it->substr(at + 6)), 0.1) << *it;  // longer than the range allows
+  EXPECT_NE(it->find(" s per step would meet the rates (estimated)"), std::string::npos) << *it;
+  RecordProperty("warning", *it);
+}
+
 TEST(Planner, ACleanPlanHasNoWarnings) {
   const PlannerSummary summary = plan(smallTask(), smallOptions());
   EXPECT_TRUE(summary.warnings.empty()) << testing::PrintToString(summary.warnings);
