@@ -128,6 +128,24 @@ TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariant) {
             problem.systems()[2].rod.material().bending_stiffness);
 }
 
+// The same variants over a longer horizon (3 × 0.3 s) at MPPI's σ: within the whole horizon's
+// bounds above (the 60 ms check alone said nothing about the drift).
+TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariantOverALongerHorizon) {
+  const Variant variants[] = {
+      {true, 0.0, 2e-6, Placement::kFromStart},
+      {true, 5.0, 2e-6, Placement::kRigidFit},
+      {false, 5.0, 0.0, Placement::kRigidFit},
+      {false, 0.0, 0.0, Placement::kFromStart},
+  };
+  for (const Variant& v : variants) {
+    const Agreement a = agreement(0.3, 8, 0.01F, v);
+    EXPECT_LT(a.median, 1e-5) << v.material_perturbations << " " << v.stretch_damping << " "
+                              << v.bending_damping;
+    EXPECT_LT(a.p99, 1e-4);
+    EXPECT_LT(a.worst_cost, 1e-3);
+  }
+}
+
 TEST(BatchRollout, SameCostsOnOneAndTwoThreadsAndForAnyBatchSplit) {
   const RobustProblem problem = paperProblem();
   const BatchRollout batch(problem);

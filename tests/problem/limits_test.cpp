@@ -276,14 +276,16 @@ TEST(LimitTerms, RateCostSkipsOnlyPiecesThatCannotBreakALimit) {
 }
 
 // A short problem of the bundled S task with every limit kind active.
-RobustProblem limitedProblem(const RobotLimits& limits, const GraspSequence& sequence) {
+// Steps of 0.05 s, or of their own `durations`.
+RobustProblem limitedProblem(const RobotLimits& limits, const GraspSequence& sequence,
+                             const std::vector<double>& durations = {}) {
   const Task task = loadTask(std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json");
   PlanningTask planning = task.planningTask();
   planning.duration = 0.05;
   planning.pieces = 2;
   planning.ensemble.systems = 3;
   planning.limits = limits;
-  return planning.problem(sequence);
+  return planning.problem(sequence, durations);
 }
 
 RobotLimits everyLimitOf(const Eigen::Matrix2Xd& rope) {
@@ -301,11 +303,13 @@ RobotLimits everyLimitOf(const Eigen::Matrix2Xd& rope) {
   return l;
 }
 
-TEST(LimitTerms, RobustGradientWithLimitsMatchesFiniteDifferences) {
+// The robust gradient with every limit against central differences; with steps of one duration
+// and with steps of their own (each step's phases and position evaluations its own).
+void expectLimitedGradientMatchesFiniteDifferences(const std::vector<double>& durations) {
   const Task task = loadTask(std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json");
   const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 18}}};
   const RobotLimits limits = everyLimitOf(task.nominal);
-  const RobustProblem problem = limitedProblem(limits, sequence);
+  const RobustProblem problem = limitedProblem(limits, sequence, durations);
   ASSERT_TRUE(problem.limits().hasPositionTerms());
   const Eigen::VectorXd theta = randomSmoothControls(problem.schedule(), 1, 3, 0.1F).col(0).cast<double>();
   CostTerms terms;
@@ -320,12 +324,22 @@ TEST(LimitTerms, RobustGradientWithLimitsMatchesFiniteDifferences) {
   EXPECT_LT(test::relativeError(d.gradient.transpose(), numeric), 1e-6);
 }
 
-TEST(LimitTerms, FloatKernelAndDoubleReferenceAgreeOnTheLimitTerms) {
+TEST(LimitTerms, RobustGradientWithLimitsMatchesFiniteDifferences) {
+  expectLimitedGradientMatchesFiniteDifferences({});
+}
+
+TEST(LimitTerms, RobustGradientWithLimitsMatchesFiniteDifferencesForStepsOfTheirOwnDurations) {
+  expectLimitedGradientMatchesFiniteDifferences({0.03, 0.07});
+}
+
+// The float kernel's limit part (its cost with the limits minus without) and its whole cost
+// against the double reference, for random controls.
+void expectKernelAgreesOnTheLimitTerms(const std::vector<double>& durations) {
   const Task task = loadTask(std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json");
   const GraspSequence sequence = {GraspStep{{0}}, GraspStep{{6, 18}}};
   const RobotLimits limits = everyLimitOf(task.nominal);
-  const RobustProblem limited = limitedProblem(limits, sequence);
-  const RobustProblem free = limitedProblem(RobotLimits{}, sequence);
+  const RobustProblem limited = limitedProblem(limits, sequence, durations);
+  const RobustProblem free = limitedProblem(RobotLimits{}, sequence, durations);
   const BatchRollout batch(limited);
   const BatchRollout batch_free(free);
   const Eigen::MatrixXf thetas = randomSmoothControls(limited.schedule(), 8, 5, 0.1F);
@@ -337,10 +351,24 @@ TEST(LimitTerms, FloatKernelAndDoubleReferenceAgreeOnTheLimitTerms) {
     CostTerms terms;
     const double reference = limited.cost(thetas.col(k).cast<double>(), &terms);
     ASSERT_GT(terms.limits, 0.0);
-    // The kernel's limit part against the reference's limit term.
     EXPECT_NEAR(costs(k) - costs_free(k), terms.limits, 1e-5 * reference) << "sample " << k;
     EXPECT_NEAR(costs(k), reference, 1e-5 * reference) << "sample " << k;
   }
+}
+
+TEST(LimitTerms, FloatKernelAndDoubleReferenceAgreeOnTheLimitTerms) {
+  expectKernelAgreesOnTheLimitTerms({});
+}
+
+// 30 and 70 ms: the position terms' stride must divide both steps (10 time steps here).
+TEST(LimitTerms, FloatKernelAndDoubleReferenceAgreeOnTheLimitTermsForStepsOfTheirOwnDurations) {
+  const Task task = loadTask(std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json");
+  const RobustProblem problem =
+      limitedProblem(everyLimitOf(task.nominal), {GraspStep{{0}}, GraspStep{{6, 18}}}, {0.03, 0.07});
+  EXPECT_EQ(problem.schedule().commonStepDivisor(), 10);
+  EXPECT_EQ(30 % problem.limits().positionStride(), 0);
+  EXPECT_EQ(70 % problem.limits().positionStride(), 0);
+  expectKernelAgreesOnTheLimitTerms({0.03, 0.07});
 }
 
 TEST(AssignArms, TheDeepestReachForOneGripperAndNoCrossingForTwo) {
