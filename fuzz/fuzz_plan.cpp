@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::fprintf(stderr, "dloplan fuzz finding: a written plan does not read back: %s\n", e.what());
       std::abort();
     }
-    if (back.sequence != plan.sequence || back.duration != plan.duration || back.pieces != plan.pieces ||
+    if (back.sequence != plan.sequence || back.durations != plan.durations || back.pieces != plan.pieces ||
         back.settle != plan.settle || back.complete != plan.complete || back.theta != plan.theta ||
         planStatsToJson(back.stats) != planStatsToJson(plan.stats))
       fuzz::finding("a plan changed on the round trip through planToJson");

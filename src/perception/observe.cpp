@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -246,6 +247,20 @@ Observation observe(const Camera& camera, const ImageView& image, const DepthVie
     }
   }
 
+  // A camera file whose table points or distortion map the frame onto an absurd table (a fuzzed
+  // or mistyped one) would give millions of points: refused, with what to check.
+  constexpr double kLongestRope = 100.0;  // m
+  constexpr double kMostPoints = 100000.0;
+  if (!(length <= kLongestRope)) {
+    throw InputError("camera",
+                     fmt::format("maps the rope seen onto {:.3g} m of table, more than {:g} m: check "
+                                 "its table_points and distortion",
+                                 length, kLongestRope));
+  }
+  if (length / options.spacing > kMostPoints) {
+    throw InputError("spacing", fmt::format("{:g} m along a rope of {:.3g} m is more than {:g} points",
+                                            options.spacing, length, kMostPoints));
+  }
   const int count = std::max(5, static_cast<int>(std::lround(length / options.spacing)) + 1);
   Eigen::Matrix2Xd positions = resampleByArcLength(smooth_table, count);
   // Which end first: the previous observation's, else the end nearer the image's top-left.
@@ -349,6 +364,39 @@ std::string observationToJson(const Observation& observation) {
       number(observation.end_margin, 1e6), number(observation.width_px, 1e2));
 }
 
+namespace {
+
+// Liang–Barsky: clips the segment a–b to `box`; false when no part of it is inside.
+bool clipSegment(const Eigen::AlignedBox2d& box, Eigen::Vector2d& a, Eigen::Vector2d& b) {
+  if (!a.allFinite() || !b.allFinite()) return false;
+  const Eigen::Vector2d d = b - a;
+  double t0 = 0.0;
+  double t1 = 1.0;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (const double side : {-1.0, 1.0}) {
+      const double p = side * d(axis);
+      const double q = side > 0 ? box.max()(axis) - a(axis) : a(axis) - box.min()(axis);
+      if (p == 0.0) {
+        if (q < 0.0) return false;
+        continue;
+      }
+      const double t = q / p;
+      if (p < 0.0) {
+        t0 = std::max(t0, t);
+      } else {
+        t1 = std::min(t1, t);
+      }
+      if (t0 > t1) return false;
+    }
+  }
+  const Eigen::Vector2d start = a;
+  a = start + t0 * d;
+  b = start + t1 * d;
+  return true;
+}
+
+}  // namespace
+
 std::string overlayPng(const ImageView& image, const Observation& observation) {
   DLOPLAN_ASSERT(observation.debug.has_value(), "the overlay needs an observation made with keep_debug");
   const Observation::Debug& debug = *observation.debug;
@@ -361,21 +409,33 @@ std::string overlayPng(const ImageView& image, const Observation& observation) {
   tint.setTo(cv::Scalar(255, 200, 0), mask);
   cv::addWeighted(canvas, 0.6, tint, 0.4, 0.0, canvas);
   canvas.setTo(cv::Scalar(255, 255, 255), skeleton);
+  // What is drawn lies in the frame and a margin of one frame around it: parts of the rope that
+  // the camera model maps far outside (a wild distortion) are clipped, so that no drawing call
+  // meets a coordinate of millions of pixels (cv::polylines then rasterizes for seconds).
+  const Eigen::AlignedBox2d drawn(Eigen::Vector2d(-debug.width, -debug.height),
+                                  Eigen::Vector2d(2.0 * debug.width, 2.0 * debug.height));
   const auto point = [](const Eigen::Vector2d& p) {
     return cv::Point(static_cast<int>(std::lround(p.x() * 16)), static_cast<int>(std::lround(p.y() * 16)));
   };
-  for (const auto& [a, b] : debug.bridges)
-    cv::line(canvas, point(a), point(b), cv::Scalar(0, 200, 255), 1, cv::LINE_AA, 4);
-  std::vector<cv::Point> line;
-  for (Eigen::Index i = 0; i < observation.pixels.cols(); ++i)
-    line.push_back(point(observation.pixels.col(i)));
-  cv::polylines(canvas, line, false, cv::Scalar(0, 220, 0), 2, cv::LINE_AA, 4);
-  for (const auto& p : line) cv::circle(canvas, p, 2 * 16, cv::Scalar(0, 120, 0), cv::FILLED, cv::LINE_AA, 4);
-  for (const auto& c : debug.crossing_pixels)
-    cv::circle(canvas, point(c), 9 * 16, cv::Scalar(255, 0, 255), 2, cv::LINE_AA, 4);
-  if (!line.empty()) {
-    cv::circle(canvas, line.front(), 6 * 16, cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA, 4);
-    cv::putText(canvas, "first", line.front() / 16 + cv::Point(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+  const auto segment = [&](Eigen::Vector2d a, Eigen::Vector2d b, const cv::Scalar& colour, int thickness) {
+    if (!clipSegment(drawn, a, b)) return;
+    cv::line(canvas, point(a), point(b), colour, thickness, cv::LINE_AA, 4);
+  };
+  for (const auto& [a, b] : debug.bridges) segment(a, b, cv::Scalar(0, 200, 255), 1);
+  const Eigen::Matrix2Xd& pixels = observation.pixels;
+  for (Eigen::Index i = 0; i + 1 < pixels.cols(); ++i)
+    segment(pixels.col(i), pixels.col(i + 1), cv::Scalar(0, 220, 0), 2);
+  for (Eigen::Index i = 0; i < pixels.cols(); ++i) {
+    if (drawn.contains(pixels.col(i)))
+      cv::circle(canvas, point(pixels.col(i)), 2 * 16, cv::Scalar(0, 120, 0), cv::FILLED, cv::LINE_AA, 4);
+  }
+  for (const auto& c : debug.crossing_pixels) {
+    if (drawn.contains(c)) cv::circle(canvas, point(c), 9 * 16, cv::Scalar(255, 0, 255), 2, cv::LINE_AA, 4);
+  }
+  if (pixels.cols() > 0 && drawn.contains(pixels.col(0))) {
+    const cv::Point first = point(pixels.col(0));
+    cv::circle(canvas, first, 6 * 16, cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA, 4);
+    cv::putText(canvas, "first", first / 16 + cv::Point(8, -8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
   }
   std::vector<std::uint8_t> png;
