@@ -151,15 +151,22 @@ class CoarseSearch {
     run_.callback(e);
   }
 
-  // A full sequence's MPPI result, booked into its outcome.
-  void record(int s, double mass_steps_before, bool notify_now) {
+  // Sequence s's MPPI state and record as its outcome: its best control and its costs with the
+  // time term.
+  const SequenceOutcome& book(int s) {
     SequenceOutcome& outcome = summary_.sequences[static_cast<std::size_t>(s)];
     outcome.coarse = true;
     outcome.theta = states_[static_cast<std::size_t>(s)].best;
     outcome.initial_cost = outcome.mppi.initial_cost + outcome.time_cost;
     outcome.cost = outcome.mppi.final_cost + outcome.time_cost;
-    summary_.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
     run_.best = std::min(run_.best, outcome.cost);
+    return outcome;
+  }
+
+  // A full sequence's MPPI result, booked into its outcome.
+  void record(int s, double mass_steps_before, bool notify_now) {
+    const SequenceOutcome& outcome = book(s);
+    summary_.rollout_mass_steps += outcome.mppi.mass_steps - mass_steps_before;
     if (notify_now) announce(PlannerEvent::Kind::kCoarseDone, s, outcome.cost, 0);
   }
 
@@ -278,7 +285,7 @@ class CoarseSearch {
       const auto [s, l] = trial[j];
       const Eigen::VectorXd& start = states_[static_cast<std::size_t>(s)].mean;
       states[j].mean =
-          beam ? Eigen::VectorXd(start * (task_.max_duration / levels[static_cast<std::size_t>(l)])) : start;
+          beam ? retimedControls(start, task_.max_duration, levels[static_cast<std::size_t>(l)]) : start;
     }
     const auto durations = [&](int j) {
       const auto [s, l] = trial[static_cast<std::size_t>(j)];
@@ -335,11 +342,7 @@ class CoarseSearch {
       outcome.time_cost = task_.timeCost(outcome.durations);
       states_[i] = std::move(states[j]);
       outcome.mppi = std::move(summaries[j]);
-      outcome.coarse = true;
-      outcome.theta = states_[i].best;
-      outcome.initial_cost = outcome.mppi.initial_cost + outcome.time_cost;
-      outcome.cost = outcome.mppi.final_cost + outcome.time_cost;
-      run_.best = std::min(run_.best, outcome.cost);
+      (void)book(s);
       ran.push_back(s);
     }
     alive_ = std::move(ran);

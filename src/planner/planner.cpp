@@ -58,7 +58,8 @@ std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& opt
   double total = 0.0;
   for (const double d : best.durations) total += d;
   // The same path at the longest duration: the coefficients are velocities over normalized time.
-  Eigen::VectorXd theta = best.theta * (total / static_cast<double>(best.durations.size()) / longest);
+  const Eigen::VectorXd theta =
+      retimedControls(best.theta, total / static_cast<double>(best.durations.size()), longest);
   GaussNewtonOptions refine = options.refine;
   refine.max_iterations = kFreeIterations;
   const RobustProblem problem = free.refineProblem(best.sequence, durations);

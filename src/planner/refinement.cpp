@@ -127,7 +127,7 @@ void shortenDurations(PlanRun& run, int index) {
     SequenceOutcome candidate = kept;
     candidate.durations.assign(kept.durations.size(), *shorter);
     candidate.time_cost = task.timeCost(candidate.durations);
-    candidate.theta = kept.theta * (kept.durations.front() / *shorter);
+    candidate.theta = retimedControls(kept.theta, kept.durations.front(), *shorter);
     candidate.validation_costs.clear();
     Refinement trial(task, options, index, candidate, run.summary);
     trial.run(options.screening.iterations, run);

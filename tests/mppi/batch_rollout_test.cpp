@@ -106,15 +106,17 @@ TEST(BatchRollout, Float32MatchesTheDoubleReferenceOverTheWholeHorizon) {
 }
 
 // Each system's own α and μ, both damping terms, with and without bending damping, and copies
-// placed by rigid fit: the same agreement.
+// placed by rigid fit.
+const Variant kVariants[] = {
+    {true, 0.0, 2e-6, Placement::kFromStart},
+    {true, 5.0, 2e-6, Placement::kRigidFit},
+    {false, 5.0, 0.0, Placement::kRigidFit},
+    {false, 0.0, 0.0, Placement::kFromStart},
+};
+
+// Every variant: the same agreement.
 TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariant) {
-  const Variant variants[] = {
-      {true, 0.0, 2e-6, Placement::kFromStart},
-      {true, 5.0, 2e-6, Placement::kRigidFit},
-      {false, 5.0, 0.0, Placement::kRigidFit},
-      {false, 0.0, 0.0, Placement::kFromStart},
-  };
-  for (const Variant& v : variants) {
+  for (const Variant& v : kVariants) {
     const Agreement a = agreement(0.02, 16, 0.05F, v);
     EXPECT_LT(a.median, 1e-7) << v.material_perturbations << " " << v.stretch_damping << " "
                               << v.bending_damping;
@@ -122,7 +124,7 @@ TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariant) {
     EXPECT_LT(a.worst_cost, 1e-5);
   }
   // The systems really differ in α and μ.
-  const RobustProblem problem = paperProblem(0.02, variants[0]);
+  const RobustProblem problem = paperProblem(0.02, kVariants[0]);
   EXPECT_NE(problem.systems()[1].rod.material().friction, problem.systems()[2].rod.material().friction);
   EXPECT_NE(problem.systems()[1].rod.material().bending_stiffness,
             problem.systems()[2].rod.material().bending_stiffness);
@@ -131,13 +133,7 @@ TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariant) {
 // The same variants over a longer horizon (3 × 0.3 s) at MPPI's σ: within the whole horizon's
 // bounds above (the 60 ms check alone said nothing about the drift).
 TEST(BatchRollout, Float32MatchesTheDoubleReferenceForEveryModelVariantOverALongerHorizon) {
-  const Variant variants[] = {
-      {true, 0.0, 2e-6, Placement::kFromStart},
-      {true, 5.0, 2e-6, Placement::kRigidFit},
-      {false, 5.0, 0.0, Placement::kRigidFit},
-      {false, 0.0, 0.0, Placement::kFromStart},
-  };
-  for (const Variant& v : variants) {
+  for (const Variant& v : kVariants) {
     const Agreement a = agreement(0.3, 8, 0.01F, v);
     EXPECT_LT(a.median, 1e-5) << v.material_perturbations << " " << v.stretch_damping << " "
                               << v.bending_damping;

@@ -127,6 +127,12 @@ class ControlSchedule {
 // Longest trajectory, in time steps (about 28 hours at Δt = 1 ms).
 inline constexpr int kMaxTimeSteps = 100'000'000;
 
+// Controls made for steps of `from` seconds that move the grippers along the same paths in steps
+// of `to` seconds: the coefficients are velocities over the step's normalized time, so θ·from/to.
+[[nodiscard]] inline Eigen::VectorXd retimedControls(const Eigen::VectorXd& theta, double from, double to) {
+  return theta * (from / to);
+}
+
 // Whole number of time steps in `seconds`, or InputError naming `field`.
 int wholeTimeSteps(double seconds, double dt, const char* field);
 
