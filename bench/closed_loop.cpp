@@ -3,7 +3,8 @@
 // camera sees the rope with noise and the rest of the plan is replanned from there), and
 // reports how many end within 1 cm RMS of the target, the mean terminal cost and the times.
 //
-//   dloplan_bench_closed_loop [--tasks s_shape,pretzel] [--ropes 16] [--seed 1] [--noise 0.001]
+//   dloplan_bench_closed_loop [--tasks s_shape,pretzel] [--ropes 16] [--seed 1] [--plan-seed S] [--noise
+//   0.001]
 //                             [--fine 1] [--modes open,replan,first] [--replan-std RAD]
 //                             [--spread 1] [--threads N] [--animate PATH.html] [--animate-rope K]
 //                             [--animate-mode first] [--image-gripper 1] [--save-frames DIR]
@@ -36,7 +37,9 @@
 // (InputError) is reported and counted, and that step falls back to the noisy polyline. The
 // calibration's exploratory drags stay polylines with --noise. --image-gripper 0 leaves the gripper out
 // of the frames; --save-frames DIR writes every frame and its overlay (observe's debug) there, with a
-// line per frame of what was found against the truth.
+// line per frame of what was found against the truth. --plan-seed sets the task's robust.seed (the
+// ensemble's perturbations and MPPI's noise) for the plan; --seed draws the real ropes and the camera's
+// noise. Each share is printed with its count and 95 % Wilson interval.
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -526,6 +529,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> modes = {"open", "replan", "first"};
   int ropes = 16;
   std::uint64_t seed = 1;
+  std::optional<std::uint64_t> plan_seed;  // the task's robust.seed unless given
   double noise = 1e-3;
   bool fine = true;
   double spread = 1.0;  // 0: real ropes that are the nominal one (a check of the loop itself)
@@ -547,6 +551,8 @@ int main(int argc, char** argv) {
       ropes = std::stoi(value);
     else if (flag == "--seed")
       seed = std::stoull(value);
+    else if (flag == "--plan-seed")
+      plan_seed = std::stoull(value);
     else if (flag == "--noise")
       noise = std::stod(value);
     else if (flag == "--fine")
@@ -599,7 +605,8 @@ int main(int argc, char** argv) {
   for (const std::string& name : tasks) {
     const std::string file =
         name.ends_with(".json") ? name : std::string(DLOPLAN_SOURCE_DIR) + "/examples/" + name + ".json";
-    const Task task = loadTask(file);
+    Task task = loadTask(file);
+    if (plan_seed) task.ensemble.seed = *plan_seed;
     const PlannerOptions options = task.plannerOptions(threads);
 #ifdef DLOPLAN_WITH_PERCEPTION
     ImageCamera image_camera = imageCamera(task);
@@ -633,14 +640,16 @@ int main(int argc, char** argv) {
     const SequenceOutcome& best = planned.best();
     std::string sequence;
     for (const GraspStep& step : best.sequence) sequence += fmt::format("[{}]", fmt::join(step.points, ","));
-    fmt::print("\n{}: plan {} in {:.1f} s, cost {:.4g}\n", name, sequence, plan_seconds, best.cost);
+    fmt::print("\n{}: plan seed {}, plan {} in {:.1f} s, cost {:.4g}\n", name, task.ensemble.seed, sequence,
+               plan_seconds, best.cost);
     fmt::print("motion study (nominal rope):\n");
     motionStudy(task, best);
-    fmt::print("{:<18} {:>13} {:>10} {:>10} {:>10} {:>10} {:>12} {:>10}\n", "mode", "within 1 cm",
-               "mean cost", "mean rms", "max rms", "replan s", "replan/plan", "calib s");
+    fmt::print("{:<18} {:>22} {:>22} {:>10} {:>10} {:>10} {:>10} {:>12} {:>10}\n", "mode",
+               "within 1 cm (95 % CI)", "within 5 mm (95 % CI)", "mean cost", "mean rms", "max rms",
+               "replan s", "replan/plan", "calib s");
     std::fflush(stdout);
     for (const std::string& mode : modes) {
-      int successes = 0;
+      int successes = 0, within_5mm = 0;
       double cost = 0.0, mean_rms = 0.0, max_rms = 0.0, replan_seconds = 0.0, calibrate_seconds = 0.0;
       int replans = 0, told = 0, asked = 0;
       ImageStats images;
@@ -649,6 +658,7 @@ int main(int argc, char** argv) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
         const Outcome o = execute(task, options, best, real, mode, noise, replan_std, seed, r, camera);
         if (o.rms < 0.01) ++successes;
+        if (o.rms < 0.005) ++within_5mm;
         cost += o.cost / ropes;
         mean_rms += o.rms / ropes;
         max_rms = std::max(max_rms, o.rms);
@@ -668,10 +678,14 @@ int main(int argc, char** argv) {
         images.messages.insert(images.messages.end(), o.images.messages.begin(), o.images.messages.end());
       }
       const double per_replan = replans > 0 ? replan_seconds / replans : 0.0;
-      const std::string share = fmt::format("{}/{} {:.0f}%", successes, ropes, 100.0 * successes / ropes);
-      fmt::print("{:<18} {:>13} {:>10.4g} {:>8.2f}mm {:>8.2f}mm {:>10.2f} {:>11.1f}% {:>10.2f}\n", mode,
-                 share, cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan, 100.0 * per_replan / plan_seconds,
-                 calibrate_seconds);
+      const auto share = [ropes](int k) {
+        const auto [low, high] = dloplan::bench::wilsonInterval(k, ropes);
+        return fmt::format("{}/{} {:.0f}% ({:.0f}-{:.0f})", k, ropes, 100.0 * k / ropes, 100.0 * low,
+                           100.0 * high);
+      };
+      fmt::print("{:<18} {:>22} {:>22} {:>10.4g} {:>8.2f}mm {:>8.2f}mm {:>10.2f} {:>11.1f}% {:>10.2f}\n",
+                 mode, share(successes), share(within_5mm), cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan,
+                 100.0 * per_replan / plan_seconds, calibrate_seconds);
       fmt::print("  RMS per rope (mm): {}\n", fmt::join(per_rope, " "));
       if (asked > 0)
         fmt::print("  calibration told {} of {} parameters (the others kept the task's)\n", told, asked);

@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (fuzz/, clang, ASan + UBSan) into build-fuzz/ and runs each for
+# Builds the libFuzzer targets (fuzz/, clang, ASan + UBSan) in build-sanitize/ and runs each for
 # N seconds (default 60) from the committed seed corpus, printing the executions per target.
 # Fails on any finding: a crash, a sanitizer report, a leak, an unexpected exception, a timeout
-# or running out of memory. Findings are saved as build-fuzz/artifacts/<target>/crash-*; rerun
-# one with: build-fuzz/fuzz/dloplan_fuzz_<target> FILE.
+# or running out of memory. Findings are saved as build-sanitize/artifacts/<target>/crash-*; rerun
+# one with: build-sanitize/fuzz/dloplan_fuzz_<target> FILE.
 #   scripts/run_fuzz.sh [--seconds N] [--jobs J] [TARGET...]
 # targets: task plan simulate observation observe (the camera pipeline, which needs OpenCV).
 # --jobs runs that many targets at the same time (default 1).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-fuzz"
+build="$root/build-sanitize"
 seconds=60
 jobs=1
 targets=()
@@ -24,15 +24,12 @@ while [ $# -gt 0 ]; do
 done
 [ ${#targets[@]} -gt 0 ] || targets=(task plan simulate observation observe)
 
-"$root/scripts/setup.sh"
 start=$SECONDS
-# -O2 for speed, asserts (Eigen's included) left on: a failed assert is a finding too.
-# Without MPI (as the sanitizer build): the fuzzed parsers never reach it, and LSan would report
-# OpenMPI's own allocations.
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DDLOPLAN_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" -DDLOPLAN_BUILD_TESTS=OFF -DDLOPLAN_BUILD_BENCHMARKS=OFF \
-  -DDLOPLAN_MPI=OFF >/dev/null
-cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/dloplan_fuzz_}"
+# The sanitizer stage's build (scripts/build_sanitized.sh): -O2, asserts (Eigen's included) on, a
+# failed assert is a finding too; after scripts/run_sanitizers.sh only the targets are left to link.
+build_targets=()
+for t in "${targets[@]}"; do build_targets+=(--target "dloplan_fuzz_$t"); done
+"$root/scripts/build_sanitized.sh" "${build_targets[@]}"
 echo "run_fuzz: build $((SECONDS - start)) s" >&2
 
 export ASAN_OPTIONS="detect_leaks=1"

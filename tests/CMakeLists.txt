@@ -13,7 +13,28 @@ target_compile_definitions(dloplan_tests PRIVATE
   DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DLOPLAN_CLI="$<TARGET_FILE:dloplan_cli>")
 add_dependencies(dloplan_tests dloplan_cli)
-gtest_discover_tests(dloplan_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The sanitizer build (scripts/run_sanitizers.sh) turns both on. The tests' own sources at -O0
+# build in less than half the time; the library they test and the test support keep the build's
+# optimization, which is where the tests spend their time.
+option(DLOPLAN_TESTS_UNOPTIMIZED "Compile the tests' own *_test.cpp at -O0 (the library keeps its flags)" OFF)
+if(DLOPLAN_TESTS_UNOPTIMIZED)
+  set_source_files_properties(${DLOPLAN_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS -O0)
+endif()
+# 0: one ctest test per GoogleTest test. N > 0: N ctest tests, each one process that runs every
+# N-th GoogleTest test (GTEST_TOTAL_SHARDS): under ASan a process takes 0.4 s to start, which over
+# 500 one-test processes was a third of the sanitizer stage's test time.
+set(DLOPLAN_TEST_SHARDS 0 CACHE STRING "Run the GoogleTest suite as this many sharded processes (0: one per test)")
+if(DLOPLAN_TEST_SHARDS GREATER 0)
+  math(EXPR last_shard "${DLOPLAN_TEST_SHARDS} - 1")
+  foreach(shard RANGE ${last_shard})
+    add_test(NAME dloplan_tests_shard_${shard} COMMAND dloplan_tests --gtest_brief=1)
+    set_tests_properties(dloplan_tests_shard_${shard} PROPERTIES TIMEOUT 900 LABELS gtest
+      ENVIRONMENT "GTEST_TOTAL_SHARDS=${DLOPLAN_TEST_SHARDS};GTEST_SHARD_INDEX=${shard}")
+  endforeach()
+else()
+  gtest_discover_tests(dloplan_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()
 
 # The HTML animation in a real browser: Debian's chromium driven by playwright-core
 # (tests/browser/). The fixture installs node_modules there from the lock file once.

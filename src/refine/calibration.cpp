@@ -108,7 +108,9 @@ TrialResiduals trialResiduals(const RodMaterial& material, double dt, const Cali
     for (int i = 0; i < n; ++i) {
       const Eigen::Index row = 2 * n * f + 2 * i;
       out.residuals.segment<2>(row) = state.x.col(i) - seen.col(i);
-      out.jacobian.middleRows(row, 2) = sensitivity.middleRows(Eigen::Index{4} * i, 2);
+      // Without parameters both have no columns and no storage: a block of one would offset a
+      // null pointer (UBSan's pointer-overflow).
+      if (count > 0) out.jacobian.middleRows(row, 2) = sensitivity.middleRows(Eigen::Index{4} * i, 2);
     }
   };
   record(0);
@@ -194,7 +196,8 @@ Evaluation evaluate(const RodMaterial& material, double dt, const std::vector<Ca
   e.jacobian.resize(rows, static_cast<Eigen::Index>(parameters.size()));
   for (std::size_t k = 0; k < parts.size(); ++k) {
     e.residuals.segment(e.trial_rows[k], parts[k].residuals.size()) = parts[k].residuals;
-    e.jacobian.middleRows(e.trial_rows[k], parts[k].residuals.size()) = parts[k].jacobian;
+    if (!parameters.empty())  // no columns, no storage: see trialResiduals
+      e.jacobian.middleRows(e.trial_rows[k], parts[k].residuals.size()) = parts[k].jacobian;
   }
   for (std::size_t j = 0; j < parameters.size(); ++j) {
     e.jacobian.col(static_cast<Eigen::Index>(j)) *= valueOf(material, parameters[j]);  // d/d log p

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "dloplan/io/task.hpp"
+#include "support/sanitizers.hpp"
 
 namespace dloplan {
 namespace {
@@ -73,8 +74,8 @@ class Cli : public testing::Test {
   Result run(const std::string& args) const { return run_as("", args); }
   // `prefix` runs the CLI under another command (e.g. as another user).
   Result run_as(const std::string& prefix, const std::string& args) const {
-    const std::string command = "cd " + quote(work_.string()) + " && " + prefix + quote(DLOPLAN_CLI) + " " + args +
-                                " >" + quote((root_ / "stdout").string()) + " 2>" +
+    const std::string command = "cd " + quote(work_.string()) + " && " + prefix + quote(DLOPLAN_CLI) + " " +
+                                args + " >" + quote((root_ / "stdout").string()) + " 2>" +
                                 quote((root_ / "stderr").string());
     const int status = std::system(command.c_str());
     Result r;
@@ -216,7 +217,6 @@ TEST_F(Cli, UnwritableOutputFolderIsAClearError) {
   expectOneErrorLine(r, "output: cannot write blocker/traj.json: Not a directory");
   EXPECT_EQ(readText(work_ / "blocker"), "a regular file, not a folder\n");
   EXPECT_EQ(workFiles(), (std::set<std::string>{"blocker"}));
-
 }
 
 // A 0555 folder: root writes into it anyway, so as root (how CI runs) the command runs as the
@@ -234,8 +234,8 @@ TEST_F(Cli, AFolderWithoutWritePermissionIsAClearError) {
   const fs::path locked = work_ / "locked";
   fs::create_directory(locked);
   ASSERT_EQ(::chmod(locked.c_str(), 0555), 0);
-  const Result denied = run_as(as_user, "simulate " + quote(kTask.string()) + " --plan " + quote(kPlan.string()) +
-                                            " -o locked/traj.json");
+  const Result denied = run_as(as_user, "simulate " + quote(kTask.string()) + " --plan " +
+                                            quote(kPlan.string()) + " -o locked/traj.json");
   expectOneErrorLine(denied, "output: cannot write locked/traj.json: Permission denied");
   EXPECT_TRUE(fs::is_empty(locked));
 }
@@ -498,6 +498,10 @@ json longTask() {
 }
 
 TEST_F(Cli, InterruptWritesTheBestPlanSoFarMarkedIncompleteAndExits130) {
+  if (test::kUnderAddressSanitizer) {
+    GTEST_SKIP() << "bounds the plan's wall-clock time: under AddressSanitizer one refinement iteration of "
+                    "this task takes longer than the bound (the plain build runs it)";
+  }
   writeText(work_ / "task.json", longTask().dump());
   const Result r = run("plan task.json -o plan.json 2>plan.err & pid=$!; sleep 2; kill -INT $pid; wait $pid");
   EXPECT_EQ(r.code, 130) << r.err;
@@ -512,6 +516,10 @@ TEST_F(Cli, InterruptWritesTheBestPlanSoFarMarkedIncompleteAndExits130) {
 }
 
 TEST_F(Cli, TimeLimitStopsThePlanAndReturnsTheBestSoFar) {
+  if (test::kUnderAddressSanitizer) {
+    GTEST_SKIP() << "bounds the plan's wall-clock time: under AddressSanitizer one refinement iteration of "
+                    "this task takes longer than the bound (the plain build runs it)";
+  }
   writeText(work_ / "task.json", longTask().dump());
   const Result r = run("plan task.json -o plan.json --time-limit 1.5");
   EXPECT_EQ(r.code, 0) << r.err;
@@ -1093,11 +1101,12 @@ TEST_F(Cli, TheLargeGraspSpacesMemoryEstimateMatchesTheMeasuredPeak) {
     const double peak = memory["peak_bytes"].get<double>();
     estimates.push_back(estimate);
     EXPECT_EQ(plan["stats"]["sequences"].size(), beam ? 28U : 2401U);
-#if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer's shadow memory and redzones are not in the estimate
     // The estimate is an upper bound (docs/results.md, "Memory"), and not a loose one.
-    EXPECT_GE(estimate, peak) << (beam ? "beam" : "exhaustive");
-    EXPECT_LT(estimate, 2.0 * peak) << (beam ? "beam" : "exhaustive");
-#endif
+    // AddressSanitizer's shadow memory and redzones are not in the estimate.
+    if (!test::kUnderAddressSanitizer) {
+      EXPECT_GE(estimate, peak) << (beam ? "beam" : "exhaustive");
+      EXPECT_LT(estimate, 2.0 * peak) << (beam ? "beam" : "exhaustive");
+    }
     EXPECT_NE(r.err.find("chose "), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(" of 2401 sequences: "), std::string::npos) << r.err;
     if (beam) {
@@ -1126,10 +1135,10 @@ TEST_F(Cli, APlanRecordsItsEstimatedAndPeakMemory) {
   const double peak = memory["peak_bytes"].get<double>();
   EXPECT_GT(peak, 1e6);
   EXPECT_GT(estimate, 1e6);
-#if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer's shadow memory and redzones are not in the estimate
-  EXPECT_GE(estimate, peak);  // an upper bound (docs/results.md, "Memory")
-  EXPECT_LT(estimate, 4.0 * peak);
-#endif
+  if (!test::kUnderAddressSanitizer) {  // its shadow memory and redzones are not in the estimate
+    EXPECT_GE(estimate, peak);          // an upper bound (docs/results.md, "Memory")
+    EXPECT_LT(estimate, 4.0 * peak);
+  }
 }
 
 }  // namespace

@@ -796,7 +796,8 @@ TEST(TaskLimits, BadFieldsAreNamed) {
   expectInputError(withLimits(json::array()), "limits", "must be an object");
   expectInputError(withLimits({{"max_speed", -1.0}}), "limits.max_speed", "must be positive");
   expectInputError(withLimits({{"max_speed", 0.0}}), "limits.max_speed", "must be positive");
-  expectInputError(withLimits({{"max_speed", "fast"}}), "limits.max_speed", "");
+  expectInputError(withLimits({{"max_speed", "fast"}}), "limits.max_speed",
+                   "must be a number, got the string \"fast\"");
   expectInputError(withLimits({{"max_angular_speed", -2.0}}), "limits.max_angular_speed", "must be positive");
   expectInputError(withLimits({{"min_gripper_distance", -0.01}}), "limits.min_gripper_distance",
                    "must be >= 0");
@@ -805,7 +806,8 @@ TEST(TaskLimits, BadFieldsAreNamed) {
                    "[[xmin, ymin], [xmax, ymax]]");
   expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0}}}}), "limits.workspace[1]",
                    "must be a point");
-  expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0, "a"}}}}), "limits.workspace[1][1]", "");
+  expectInputError(withLimits({{"workspace", {{0.0, 0.0}, {1.0, "a"}}}}), "limits.workspace[1][1]",
+                   "must be a number, got the string \"a\"");
   expectInputError(withLimits({{"workspace", {{0.5, 0.0}, {0.5, 1.0}}}}), "limits.workspace",
                    "xmin must be less than xmax");
   expectInputError(withLimits({{"workspace", {{0.0, 2.0}, {1.0, 1.0}}}}), "limits.workspace",
@@ -953,7 +955,8 @@ TEST(TaskLimits, NewFieldsAreValidatedAndNamed) {
   expectInputError(withLimits({{"weights", {{"sped", 1.0}}}}), "limits.weights.sped",
                    "did you mean \"speed\"");
   expectInputError(withLimits({{"weights", {{"speed", -1.0}}}}), "limits.weights.speed", "must be >= 0");
-  expectInputError(withLimits({{"rate_margin", 0.9}}), "limits.rate_margin", "");
+  expectInputError(withLimits({{"rate_margin", 0.9}}), "limits.rate_margin",
+                   "must be between 0 and 0.5, got 0.9");
 }
 
 // grasps.from_rest follows limits.max_acceleration unless the task says otherwise.

@@ -231,7 +231,8 @@ RodState unpack(const Eigen::VectorXd& packed) {
 class ImplicitStepDerivatives : public ::testing::TestWithParam<std::tuple<Shape, int>> {};
 
 TEST_P(ImplicitStepDerivatives, StateAndControlJacobiansMatchFiniteDifferences) {
-  const auto [shape, num_grippers] = GetParam();
+  const Shape shape = std::get<0>(GetParam());
+  const int num_grippers = std::get<1>(GetParam());  // a variable, not a binding: the lambda below uses it
   ImplicitEulerOptions options;
   options.tolerance = 1e-12;  // Newton's rounding floor is near 1e-13 here
   const ImplicitEuler integrator = ImplicitEuler::abstracted(kDt, kDamping, options);
