@@ -14,5 +14,10 @@ while [ $# -gt 0 ]; do
   esac
 done
 "$root/scripts/setup.sh"
-cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release "${configure[@]}" >/dev/null
+# Ninja compiles a target's objects while the libraries it links are still building; Make waits
+# for them (the sanitizer build took 478 s with Make, 391 s with Ninja, 2 cores). A build folder
+# keeps the generator it was made with.
+generator=()
+[ -f "$root/build/CMakeCache.txt" ] || ! command -v ninja >/dev/null || generator=(-G Ninja)
+cmake -S "$root" -B "$root/build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release "${configure[@]}" >/dev/null
 cmake --build "$root/build" -j "$(nproc)" "${targets[@]}"

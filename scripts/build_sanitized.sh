@@ -25,7 +25,9 @@ done
 # clang puts UBSan's checks in before inlining, so Eigen's one-line accessors grow past the
 # inliner's default threshold and stay calls: the planner tests ran 10x slower than under gcc.
 # A higher threshold inlines them again (forces.cpp: 36 out-of-line Eigen accessors, then 0).
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+generator=()  # Ninja for a new build folder, as scripts/build.sh
+[ -f "$build/CMakeCache.txt" ] || ! command -v ninja >/dev/null || generator=(-G Ninja)
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" -DCMAKE_CXX_FLAGS="-mllvm -inline-threshold=1000" \
   -DDLOPLAN_FUZZ=ON -DDLOPLAN_BUILD_BENCHMARKS=OFF -DDLOPLAN_PYTHON=OFF -DDLOPLAN_WERROR=OFF \
   -DDLOPLAN_MPI=OFF -DDLOPLAN_TESTS_UNOPTIMIZED=ON -DDLOPLAN_TEST_SHARDS=16 "${configure[@]}" >/dev/null

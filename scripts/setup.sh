@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  cmake g++ make pkg-config python3
+  cmake g++ make ninja-build pkg-config python3  # Ninja: scripts/build.sh (Make is the fallback)
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/)
   clang libclang-rt-14-dev libomp-dev  # scripts/run_fuzz.sh (libFuzzer, OpenMP for clang)
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev
