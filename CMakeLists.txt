@@ -148,7 +148,8 @@ if(DLOPLAN_PERCEPTION)
   endif()
 endif()
 
-add_executable(dloplan_cli cli/main.cpp cli/commands.cpp)
+add_executable(dloplan_cli cli/main.cpp cli/reporting.cpp cli/planner_output.cpp cli/plan.cpp cli/replan.cpp
+  cli/simulate.cpp cli/evaluate.cpp cli/calibrate.cpp cli/export.cpp cli/render.cpp)
 set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
 target_link_libraries(dloplan_cli PRIVATE dloplan dloplan_render CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   dloplan_warnings)

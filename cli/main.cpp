@@ -7,36 +7,33 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
-#include <filesystem>
-#include <string_view>
-#include <vector>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "commands.hpp"
+#include "dloplan/app/requests.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/process_group.hpp"
 
 namespace {
 constexpr int kInputErrorExit = 2;
 
-// A seed as the task file allows it (robust.seed): a whole number from 0 to 2^53, so that it
-// survives a round trip through JSON.
+// A seed is a whole number; its range is the request's check (dloplan::kMaxSeed).
 const CLI::Validator kSeed(
     [](const std::string& text) -> std::string {
       std::size_t used = 0;
-      unsigned long long value = 0;
       try {
-        value = std::stoull(text, &used);
+        (void)std::stoull(text, &used);
       } catch (...) {
         used = 0;
       }
-      if (used == 0 || used != text.size() || text.front() == '-' || value > (1ULL << 53)) {
-        return "must be a whole number from 0 to 9007199254740992, got " + text;
-      }
+      if (used == 0 || used != text.size() || text.front() == '-') return dloplan::seedProblem(text);
       return "";
     },
     "SEED");
@@ -46,17 +43,19 @@ const CLI::Validator kSeed(
 int execObserve(int argc, char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path observe = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "dloplan-observe";
+  const std::filesystem::path observe =
+      (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "dloplan-observe";
   std::vector<char*> args;
   std::string program = observe.string();
   args.push_back(program.data());
   for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
   args.push_back(nullptr);
   ::execv(program.c_str(), args.data());
-  fmt::print(stderr,
-             "dloplan: error: observe: {} cannot be run ({}); it is built with the perception library (OpenCV, "
-             "-DDLOPLAN_PERCEPTION=ON)\n",
-             program, std::strerror(errno));
+  fmt::print(
+      stderr,
+      "dloplan: error: observe: {} cannot be run ({}); it is built with the perception library (OpenCV, "
+      "-DDLOPLAN_PERCEPTION=ON)\n",
+      program, std::strerror(errno));
   return kInputErrorExit;
 }
 
@@ -122,9 +121,10 @@ int main(int argc, char** argv) {
 
   // `observe` is its own executable beside this one (cli/observe_main.cpp): OpenCV stays out of
   // the planner's process. Listed here for --help; run by exec before parsing.
-  app.add_subcommand("observe",
-                     "Find the rope in a top-down camera frame and write its polyline on the table: an observation "
-                     "file for replan --observed and calibration trials (dloplan observe --help; docs/perception.md).")
+  app.add_subcommand(
+         "observe",
+         "Find the rope in a top-down camera frame and write its polyline on the table: an observation "
+         "file for replan --observed and calibration trials (dloplan observe --help; docs/perception.md).")
       ->prefix_command()
       ->allow_extras();
 

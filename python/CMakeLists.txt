@@ -18,7 +18,7 @@ set(DLOPLAN_PYTHON_MODULE ON PARENT_SCOPE)
 set(DLOPLAN_PYTHON_EXECUTABLE ${Python_EXECUTABLE} PARENT_SCOPE)
 
 set(package_dir ${PROJECT_BINARY_DIR}/python/dloplan)
-pybind11_add_module(dloplan_python MODULE NO_EXTRAS module.cpp)
+pybind11_add_module(dloplan_python MODULE NO_EXTRAS module.cpp files.cpp planner.cpp rollouts.cpp observe.cpp)
 set_target_properties(dloplan_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_link_libraries(dloplan_python PRIVATE dloplan dloplan_render dloplan_warnings)
 # dloplan.observe, when the camera pipeline is built (DLOPLAN_PERCEPTION, OpenCV); without it the

@@ -8,6 +8,7 @@
 #include "common/threads.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/mppi/batch_rollout.hpp"
+#include "dloplan/planner/planner.hpp"
 #include "mppi/batch_buffers.hpp"
 #include "mppi/rollout_kernel.hpp"
 #include "planner/beam_search.hpp"
@@ -37,6 +38,8 @@ constexpr double kSolverMatrices = 4.0;
 constexpr double kRecordNumbersPerSequence = 20.0;
 constexpr double kRecordNumbersPerMppiIteration = 3.0;
 constexpr double kRecordNumbersPerRefineIteration = 7.0;
+// A small heap block (a grasp step's points): glibc's smallest chunk.
+constexpr double kSmallBlockBytes = 32.0;
 
 }  // namespace
 
@@ -128,6 +131,13 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
       std::max(0.0, screened - 1.0) * options.screening.iterations * kRecordNumbersPerRefineIteration;
   e.parts.push_back({"record of every sequence searched", "grasps.sequence_length",
                      searched * params * kDouble + record_numbers * kJsonNumberBytes * 2.0});
+  // Every sequence of the task, searched or not (the beam search lists all and searches few):
+  // twice as a list of grasp steps (the task's and the planning task's) and once as an outcome
+  // in the summary. 2.4 MB for 2401 sequences of 4 steps, which the estimate missed.
+  const double sequence_bytes =
+      sizeof(GraspSequence) + grasp_steps * (sizeof(GraspStep) + kSmallBlockBytes);
+  e.parts.push_back({"grasp sequences", "grasps.sequence_length",
+                     sequences * (2.0 * sequence_bytes + sizeof(SequenceOutcome))});
   if (coarse && task.decidesDurations()) {
     // The duration trial keeps every level's state (mean, best) and record until each
     // sequence keeps one (coarse_search.cpp).

@@ -287,6 +287,117 @@ def test_replan_and_calibrate(tmp_path):
         dloplan.calibrate(task, [SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"], fit=["stiffness"])
 
 
+# The CLI and the module run the same requests (include/dloplan/app/requests.hpp): a bad value is
+# refused by both with the same message, the CLI naming its option where the module names the
+# keyword, and the CLI writes nothing.
+OBSERVED = SOURCE / "examples" / "closed_loop" / "s_shape_after_step_1.json"
+TRIAL = SOURCE / "examples" / "closed_loop" / "s_shape_trial.json"
+TOO_BIG_SEED = 2**53 + 1
+
+
+def observed_points():
+    return np.array(json.loads(OBSERVED.read_text())["positions"])
+
+
+REFUSALS = [
+    # command, the CLI's options, the module's call (task, plan), the option, the keyword
+    ("plan", ["--threads", "2000"], lambda t, p: dloplan.plan(t, threads=2000), "--threads", "threads"),
+    ("plan", ["--time-limit", "0"], lambda t, p: dloplan.plan(t, time_limit=0), "--time-limit", "time_limit"),
+    ("plan", ["--seed", str(TOO_BIG_SEED)], lambda t, p: dloplan.plan(t, seed=TOO_BIG_SEED), "--seed", "seed"),
+    ("replan", ["--after", "3"], lambda t, p: dloplan.replan(t, p, observed_points(), 3), "--after", "after"),
+    ("replan", ["--after", "-1"], lambda t, p: dloplan.replan(t, p, observed_points(), -1), "--after", "after"),
+    ("replan", ["--after", "1", "--perturbation-std", "4"],
+     lambda t, p: dloplan.replan(t, p, observed_points(), 1, perturbation_std=4), "--perturbation-std",
+     "perturbation_std"),
+    ("replan", ["--after", "1", "--time-limit", "-1"],
+     lambda t, p: dloplan.replan(t, p, observed_points(), 1, time_limit=-1), "--time-limit", "time_limit"),
+    ("replan", ["--after", "1", "--threads", "-2"],
+     lambda t, p: dloplan.replan(t, p, observed_points(), 1, threads=-2), "--threads", "threads"),
+    ("simulate", ["--every", "0"], lambda t, p: dloplan.simulate(t, p, every=0), "--every", "every"),
+    ("evaluate", ["--systems", "0"], lambda t, p: dloplan.evaluate(t, p, systems=0), "--systems", "systems"),
+    ("evaluate", ["--perturbation-std", "-1"], lambda t, p: dloplan.evaluate(t, p, perturbation_std=-1),
+     "--perturbation-std", "perturbation_std"),
+    ("evaluate", ["--material-std", "3"], lambda t, p: dloplan.evaluate(t, p, material_std=3), "--material-std",
+     "material_std"),
+    ("evaluate", ["--placement", "nearest"], lambda t, p: dloplan.evaluate(t, p, placement="nearest"),
+     "--placement", "placement"),
+    ("evaluate", ["--tolerance", "0"], lambda t, p: dloplan.evaluate(t, p, tolerance=0), "--tolerance",
+     "tolerance"),
+    ("evaluate", ["--threads", "-1"], lambda t, p: dloplan.evaluate(t, p, threads=-1), "--threads", "threads"),
+    ("evaluate", ["--seed", str(TOO_BIG_SEED)], lambda t, p: dloplan.evaluate(t, p, seed=TOO_BIG_SEED), "--seed",
+     "seed"),
+    ("export", ["--rate", "0"], lambda t, p: dloplan.export(t, p, "unused.csv", rate=0), "--rate", "rate"),
+    ("calibrate", ["--fit", "stiffness"], lambda t, p: dloplan.calibrate(t, [TRIAL], fit=["stiffness"]), "--fit",
+     "fit"),
+    ("calibrate", ["--fit", "friction,friction"],
+     lambda t, p: dloplan.calibrate(t, [TRIAL], fit=["friction", "friction"]), "--fit", "fit"),
+    ("calibrate", ["--fit", "stretch_damping"], lambda t, p: dloplan.calibrate(t, [TRIAL], fit=["stretch_damping"]),
+     "--fit", "fit"),
+    ("calibrate", ["--noise", "0"], lambda t, p: dloplan.calibrate(t, [TRIAL], noise=0), "--noise", "noise"),
+    ("calibrate", ["--noise", "2"], lambda t, p: dloplan.calibrate(t, [TRIAL], noise=2), "--noise", "noise"),
+]
+
+
+def cli_refusal(tmp_path, command, options):
+    """Runs the CLI command on the S task and its hand plan; returns its one error line."""
+    out = tmp_path / ("grippers.csv" if command == "export" else "out.json")
+    inputs = {
+        "plan": [str(S_TASK)],
+        "calibrate": [str(S_TASK), str(TRIAL)],
+        "replan": [str(S_TASK), "--plan", str(S_PLAN), "--observed", str(OBSERVED)],
+    }.get(command, [str(S_TASK), "--plan", str(S_PLAN)])
+    r = subprocess.run([CLI, command, *inputs, "-o", str(out), *options], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    assert not out.exists()
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("dloplan: error: ")
+    return lines[0][len("dloplan: error: "):]
+
+
+@pytest.mark.parametrize("command, options, call, option, keyword", REFUSALS,
+                         ids=[f"{c}{''.join(o)}" for c, o, *_ in REFUSALS])
+def test_the_cli_and_the_module_refuse_the_same_values_with_the_same_message(
+        tmp_path, command, options, call, option, keyword):
+    task = dloplan.Task.load(S_TASK)
+    plan = dloplan.Plan.load(S_PLAN)
+    cli_line = cli_refusal(tmp_path, command, options)
+    with pytest.raises(dloplan.InputError) as error:
+        call(task, plan)
+    assert error.value.field == keyword
+    problem = str(error.value)[len(keyword) + 2:]
+    assert str(error.value) == f"{keyword}: {problem}"
+    assert cli_line == f"{option}: {problem}"
+
+
+def test_an_earlier_frame_that_implies_impossible_speeds_is_refused_naming_previous(tmp_path):
+    # 1 cm in 0.1 ms is 100 m/s: no rope on a table moves so fast. It used to run and end as
+    # "every rollout diverged" (exit 3); now both name "previous" before planning.
+    points = observed_points()
+    earlier = points + np.array([0.01, 0.0])
+    observation = {"positions": points.tolist(), "previous": {"positions": earlier.tolist(), "seconds_before": 1e-4}}
+    path = tmp_path / "fast.json"
+    path.write_text(json.dumps(observation))
+    out = tmp_path / "out.json"
+    r = subprocess.run([CLI, "replan", str(S_TASK), "--plan", str(S_PLAN), "--observed", str(path), "--after", "1",
+                        "-o", str(out)], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    assert not out.exists()
+    line = r.stderr.splitlines()[-1]
+    prefix = f"dloplan: error: {path}: previous: "
+    assert line.startswith(prefix), line
+    assert "m/s" in line and "seconds_before" in line
+    task = dloplan.Task.load(S_TASK)
+    plan = dloplan.Plan.load(S_PLAN)
+    with pytest.raises(dloplan.InputError) as error:
+        dloplan.replan(task, plan, points, 1, previous=earlier, seconds_before=1e-4)
+    assert error.value.field == "previous"
+    assert str(error.value) == "previous: " + line[len(prefix):]
+    # The same frames a second apart (1 cm/s) are a rope in motion, and the replan runs.
+    new_plan, _, _ = dloplan.replan(task, plan, points, 1, previous=earlier, seconds_before=1.0, time_limit=60)
+    assert new_plan.stats["replan"]["velocity"] == "from the earlier frame"
+
+
 # The camera (dloplan.observe): a synthetic top-down frame at 1 mm/px, 480 × 320 px, the table's
 # origin at the image's centre and y up; a red rope (0.38 m, the line task's) as a sine on beige.
 FRAME_SIZE = (480, 320)

@@ -10,11 +10,13 @@ namespace dloplan {
 // is one line: "<field>: <problem>".
 class InputError : public std::runtime_error {
  public:
-  InputError(std::string field, const std::string& problem);
+  InputError(std::string field, std::string problem);
   [[nodiscard]] const std::string& field() const noexcept { return field_; }
+  [[nodiscard]] const std::string& problem() const noexcept { return problem_; }  // what() after the field
 
  private:
   std::string field_;
+  std::string problem_;
 };
 
 // Programmer errors: a broken invariant inside the library. Always checked (cheap checks

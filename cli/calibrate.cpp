@@ -1,0 +1,58 @@
+// dloplan calibrate: the rod's material fitted to recorded trials.
+
+#include "commands.hpp"
+#include "reporting.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "dloplan/app/requests.hpp"
+#include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/observation.hpp"
+
+namespace dloplan::cli {
+
+int runCalibrate(const CalibrateArgs& args) {
+  CalibrateRequest request;
+  request.trials = args.trials;
+  request.noise = args.noise;
+  request.fit.clear();
+  std::stringstream names(args.fit);
+  for (std::string name; std::getline(names, name, ',');) request.fit.push_back(name);
+  withOptionNames([&] { request.validate(); });
+  for (const std::string& input : args.trials) refuseOverwritingInput(args.output, {input});
+  refuseOverwritingInput(args.output, {args.task});
+  const Task task = loadTaskFile(args.task, args.quiet);
+  const CalibrateOutcome outcome =
+      withOptionNames([&] { return runCalibrate(task, request); }, {{"model", args.task + ": model"}});
+  const CalibrationSummary& summary = outcome.summary;
+  if (!args.quiet) {
+    for (std::size_t k = 0; k < args.trials.size(); ++k) {
+      if (outcome.flipped[k] > 0) {
+        fmt::print(stderr, "dloplan: {}: {} frame(s) listed from the rope's other end; reversed them\n",
+                   args.trials[k], outcome.flipped[k]);
+      }
+    }
+  }
+  writeFileAtomically(args.output, calibrationToJson(summary, args.trials));
+  if (!args.quiet) {
+    for (const CalibrationSummary::Parameter& p : summary.parameters) {
+      const std::string spread = std::isfinite(p.relative_std)
+                                     ? fmt::format("± {:.2g} %", 100.0 * p.relative_std)
+                                     : std::string("unbounded");
+      if (p.identifiable) {
+        fmt::print("{:<19} {:.4g} → {:.4g} ({})\n", toString(p.parameter), p.start, p.value, spread);
+      } else {
+        fmt::print("{:<19} not identifiable: {} ({}; the fit found {:.4g}); kept at {:.4g}\n",
+                   toString(p.parameter), p.reason, spread, p.estimate, p.value);
+      }
+    }
+    fmt::print("residual RMS {:.3g} mm over {} trial(s); {} iterations, {}; {:.2f} s\n",
+               1e3 * summary.residual_rms, args.trials.size(), summary.iterations, summary.termination,
+               summary.seconds);
+    fmt::print(stderr, "dloplan: wrote {}\n", args.output);
+  }
+  return 0;
+}
+
+}  // namespace dloplan::cli

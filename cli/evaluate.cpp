@@ -1,0 +1,85 @@
+// dloplan evaluate: the plan on new perturbed ropes (the share within a tolerance), optionally
+// over perturbation sizes (a sweep, drawn).
+
+#include "commands.hpp"
+#include "reporting.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "dloplan/app/requests.hpp"
+#include "dloplan/io/atomic_file.hpp"
+#include "dloplan/io/evaluation_file.hpp"
+#include "dloplan/render/render.hpp"
+#include "dloplan/render/sweep.hpp"
+
+namespace dloplan::cli {
+
+namespace {
+
+std::string millimetres(double metres) {
+  return std::isfinite(metres) ? fmt::format("{:.3g} mm", 1e3 * metres) : std::string("-");
+}
+
+// One line of the summary.
+std::string evaluationLine(const EvaluationResult& r) {
+  const int successes = static_cast<int>(std::lround(r.success_rate * r.systems));
+  return fmt::format(
+      "success {:.0f} % ({} of {} within {} RMS), RMS median {}, p90 {}, max {}; terminal cost {:.4g} ± "
+      "{:.4g}{}",
+      100.0 * r.success_rate, successes, r.systems, millimetres(r.tolerance), millimetres(r.median_rms),
+      millimetres(r.p90_rms), millimetres(r.max_rms), r.mean_terminal_cost, r.std_terminal_cost,
+      r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
+}
+
+}  // namespace
+
+int runEvaluate(const EvaluateArgs& args) {
+  EvaluateRequest request;
+  request.systems = args.systems;
+  request.seed = args.seed;
+  request.perturbation_std = args.perturbation_std;
+  request.material_std = args.material_std;
+  request.placement = args.placement;
+  request.tolerance = args.tolerance;
+  request.sweep = args.sweep;
+  request.threads = args.threads;
+  withOptionNames([&] { request.validate(); });
+  if (!args.plot.empty()) {
+    if (!args.sweep) throw InputError("--plot", "draws a sweep: add --sweep");
+    renderFormatFor(args.plot, "--plot");
+    refuseOverwritingInput(args.plot, {args.task, args.plan, args.compare});
+    if (args.plot == args.output) throw InputError("--plot", "must differ from -o");
+  }
+  if (!args.compare.empty() && args.plot.empty()) throw InputError("--compare", "is drawn by --plot: add it");
+  refuseOverwritingInput(args.output, {args.task, args.plan, args.compare});
+  const auto [task, plan] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  std::vector<SweepPoint> compared;
+  if (!args.compare.empty())
+    compared = loadNamed(args.compare, [](const std::string& p) { return loadSweep(p); });
+
+  const EvaluateOutcome outcome = runEvaluate(task, plan, request);
+  printWarnings(outcome.warnings, args.quiet);
+  if (!outcome.hasResult()) return failed(outcome.error);
+  const EvaluationReport& report = outcome.report;
+  writeFileAtomically(args.output, evaluationToJson(report));
+  if (!args.plot.empty()) {
+    std::vector<SweepCurve> curves{{std::filesystem::path(args.plan).filename().string(), report.sweep}};
+    if (!compared.empty())
+      curves.push_back({std::filesystem::path(args.compare).filename().string(), compared});
+    renderSweepToFile(curves, SweepPlotOptions{}, args.plot);
+  }
+  if (!args.quiet) {
+    const EnsembleOptions& s = report.options.systems;
+    const EvaluationResult& r = report.result;
+    fmt::print("{} new ropes (σ {:g} rad, α std {:g}, μ std {:g}, {}, seed {}): {}\n", r.systems,
+               s.perturbation_std, s.bending_std, s.friction_std, toString(s.placement), s.seed,
+               evaluationLine(r));
+    for (const SweepPoint& p : report.sweep)
+      fmt::print("  σ {:<6g} {}\n", p.perturbation_std, evaluationLine(p.result));
+    fmt::print(stderr, "dloplan: wrote {}{}\n", args.output, args.plot.empty() ? "" : " and " + args.plot);
+  }
+  return 0;
+}
+
+}  // namespace dloplan::cli
