@@ -15,7 +15,10 @@ int runExport(const ExportArgs& args) {
   request.rate = args.rate;
   withOptionNames([&] { request.validate(); });
   refuseOverwritingInput(args.output, {args.task, args.plan});
-  const auto [task, plan] = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  // Named, not a structured binding: clang 14 refuses one captured by a lambda.
+  const TaskAndPlan loaded = loadTaskAndPlan(args.task, args.plan, args.quiet);
+  const Task& task = loaded.task;
+  const Plan& plan = loaded.plan;
   const ExportOutcome outcome = withOptionNames([&] { return runExport(task, plan, request); });
   printWarnings(outcome.warnings, args.quiet);
   if (!outcome.hasResult()) return failed(outcome.error);

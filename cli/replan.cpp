@@ -24,7 +24,10 @@ int runReplan(const ReplanArgs& args, const ProcessGroup& processes) {
   }
   checkRenderPath(args.render, args.output, {args.task, args.plan, args.observed});
   const bool quiet = args.quiet || !processes.leader();  // the others say nothing
-  const auto [task, plan] = loadTaskAndPlan(args.task, args.plan, quiet);
+  // Named, not a structured binding: clang 14 refuses one captured by a lambda.
+  const TaskAndPlan loaded = loadTaskAndPlan(args.task, args.plan, quiet);
+  const Task& task = loaded.task;
+  const Plan& plan = loaded.plan;
   const double rope_length = task.rest_length * (task.num_masses - 1);
   request.observation =
       loadNamed(args.observed, [&](const std::string& p) { return loadObservation(p, rope_length); });

@@ -44,7 +44,7 @@ PlanOutcome solve(const Task& task, const PlanningTask& planning, const PlanRequ
                   const PlanControl& control, const Solve& run) {
   request.validate();
   PlannerOptions options = task.plannerOptions(request.threads);
-  options.processes = control.processes;
+  options.execution.processes = control.processes;
   PlanOutcome out;
   // Refused up front, not killed hours later: the estimate, when it fits in the memory here.
   out.memory = estimatePlanMemory(planning, options);

@@ -1,9 +1,9 @@
 #pragma once
 
 // How the planner's work is split over the processes of a ProcessGroup (docs/scaling.md): the
-// library's internals only. Every function here is collective over the group that a running
-// plan() installed with CollectiveScope: each process calls it at the same point with the same
-// arguments (but its own share of the results), or none does. Alone, each is a no-op.
+// library's internals only. Every function here that takes a group is collective over it: each
+// process calls it at the same point with the same arguments (but its own share of the
+// results), or none does. With a null group or a group of one, each is a no-op.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -92,22 +92,6 @@ class ByteReader {
   std::size_t used_ = 0;
 };
 
-// The group that the running plan() spreads its work over, or null: this process alone.
-// Per thread, since plan() may run in several threads of one program (each alone).
-const ProcessGroup* collectiveGroup();
-class CollectiveScope {
- public:
-  explicit CollectiveScope(const ProcessGroup* group);
-  CollectiveScope(const CollectiveScope&) = delete;
-  CollectiveScope& operator=(const CollectiveScope&) = delete;
-  CollectiveScope(CollectiveScope&&) = delete;
-  CollectiveScope& operator=(CollectiveScope&&) = delete;
-  ~CollectiveScope();
-
- private:
-  const ProcessGroup* previous_;
-};
-
 // A contiguous block [begin, end) of count items.
 struct Share {
   int begin = 0;
@@ -115,22 +99,22 @@ struct Share {
 };
 // Rank `rank`'s block of [0, count) out of `size` (the first count % size get one more).
 Share shareOf(int count, int rank, int size);
-// This process's block under the collective group; all of [0, count) when alone.
-Share localShare(int count);
+// This process's block of [0, count) in `group`; all of it when alone (null or one process).
+Share localShare(int count, const ProcessGroup* group);
 
 // Every process's bytes, in rank order, on every process (MPI_Allgatherv).
 std::vector<std::vector<std::byte>> allGather(const ProcessGroup& group, const std::vector<std::byte>& mine);
-// The largest value any process of the collective group gives; `value` when alone. Decisions
-// that depend on a clock or a signal (stop or go on) go through it, so that every process
-// takes the same branch.
-int agree(int value);
+// The largest value any process of `group` gives; `value` when alone. Decisions that depend on
+// a clock or a signal (stop or go on) go through it, so that every process takes the same
+// branch.
+int agree(int value, const ProcessGroup* group);
 
-// items[share] were computed here (share = localShare(items.size())); afterwards every process
-// has all of them, as if it had computed them itself. `pack(writer, item)` writes one item,
-// `unpack(reader, item)` reads it back bit-exact.
+// items[share] were computed here (share = localShare(items.size(), group)); afterwards every
+// process of `group` has all of them, as if it had computed them itself. `pack(writer, item)`
+// writes one item, `unpack(reader, item)` reads it back bit-exact.
 template <class T, class Pack, class Unpack>
-void shareResults(std::vector<T>& items, const Share& share, Pack&& pack, Unpack&& unpack) {
-  const ProcessGroup* group = collectiveGroup();
+void shareResults(const ProcessGroup* group, std::vector<T>& items, const Share& share, Pack&& pack,
+                  Unpack&& unpack) {
   if (group == nullptr || !group->distributed()) return;
   ByteWriter out;
   for (int i = share.begin; i < share.end; ++i) pack(out, items[static_cast<std::size_t>(i)]);

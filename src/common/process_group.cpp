@@ -127,22 +127,6 @@ void ProcessGroup::abort(int code) const {
 
 namespace detail {
 
-namespace {
-thread_local const ProcessGroup* t_collective = nullptr;
-}
-
-const ProcessGroup* collectiveGroup() {
-  return t_collective;
-}
-
-CollectiveScope::CollectiveScope(const ProcessGroup* group) : previous_(t_collective) {
-  t_collective = group != nullptr && group->distributed() ? group : nullptr;
-}
-
-CollectiveScope::~CollectiveScope() {
-  t_collective = previous_;
-}
-
 Share shareOf(int count, int rank, int size) {
   DLOPLAN_ASSERT(count >= 0 && size >= 1 && rank >= 0 && rank < size, "invalid share");
   const int base = count / size;
@@ -153,9 +137,8 @@ Share shareOf(int count, int rank, int size) {
   return share;
 }
 
-Share localShare(int count) {
-  const ProcessGroup* group = collectiveGroup();
-  if (group == nullptr) return {0, count};
+Share localShare(int count, const ProcessGroup* group) {
+  if (group == nullptr || !group->distributed()) return {0, count};
   return shareOf(count, group->rank(), group->size());
 }
 
@@ -194,9 +177,8 @@ std::vector<std::vector<std::byte>> allGather(const ProcessGroup& group, const s
   return out;
 }
 
-int agree(int value) {
-  const ProcessGroup* group = collectiveGroup();
-  if (group == nullptr) return value;
+int agree(int value, const ProcessGroup* group) {
+  if (group == nullptr || !group->distributed()) return value;
   const Stopwatch watch;
   int result = value;
   check(MPI_Allreduce(&value, &result, 1, MPI_INT, MPI_MAX, group->impl().world), "MPI_Allreduce");
@@ -287,7 +269,7 @@ std::vector<std::vector<std::byte>> allGather(const ProcessGroup& /*group*/,
   return {mine};
 }
 
-int agree(int value) {
+int agree(int value, const ProcessGroup* /*group*/) {
   return value;
 }
 

@@ -19,13 +19,16 @@ struct PlanRun {
         options(planner_options),
         callback(progress),
         summary(result),
-        group(collectiveGroup()),
+        group(planner_options.execution.processes != nullptr &&
+                      planner_options.execution.processes->distributed()
+                  ? planner_options.execution.processes
+                  : nullptr),
         count(static_cast<int>(planning_task.sequences.size())) {}
 
   // Why any process has to stop (the largest reason), and whether: every process takes the
   // same branch.
   [[nodiscard]] StopReason stopReason() const {
-    return static_cast<StopReason>(agree(static_cast<int>(options.execution.stop.check())));
+    return static_cast<StopReason>(agree(static_cast<int>(options.execution.stop.check()), group));
   }
   [[nodiscard]] bool interrupted() const { return stopReason() != StopReason::kNone; }
 

@@ -254,9 +254,8 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   if (task.model.kind != ModelKind::kFull && options.mppi.iterations > 0) {
     throw InputError("mppi.iterations", "the abstracted model has no coarse search; set it to 0");
   }
-  // Under several processes (docs/scaling.md) the refinement's derivatives and costs split
-  // their systems over them (detail::CollectiveScope), the coarse search its sequences.
-  const detail::CollectiveScope collective(options.processes);
+  // Under several processes (docs/scaling.md, options.execution.processes) the refinement's
+  // derivatives and costs split their systems over them, the coarse search its sequences.
   PlannerSummary summary;
   detail::PlanRun run(task, options, callback, summary);
   if (options.mppi.iterations > 0) {

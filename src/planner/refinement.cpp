@@ -31,8 +31,7 @@ class Refinement {
       validation_.emplace(task.validationProblem(outcome.sequence, outcome.durations));
       best_theta_ = solver_.theta();
       best_cost_ = solver_.summary().initial_cost + outcome_.time_cost;
-      best_validation_ =
-          validation_->cost(best_theta_, nullptr, options.execution.threads) + outcome_.time_cost;
+      best_validation_ = validation_->cost(best_theta_, options.execution) + outcome_.time_cost;
       outcome_.validation_costs.assign(1, best_validation_);
       summary.refine_seconds += watch.seconds();
     }
@@ -51,8 +50,7 @@ class Refinement {
     solver_.run(iterations, [&](const GaussNewtonIteration& it) {
       if (early_stopping_) {
         // Inside the solver's run, so its time counts as the refinement's.
-        const double held_out =
-            validation_->cost(solver_.theta(), nullptr, options.execution.threads) + outcome_.time_cost;
+        const double held_out = validation_->cost(solver_.theta(), options.execution) + outcome_.time_cost;
         outcome_.validation_costs.push_back(held_out);
         if (held_out < best_validation_) {
           best_validation_ = held_out;
@@ -84,8 +82,7 @@ class Refinement {
     outcome_.cost = outcome_.refine.final_cost + outcome_.time_cost;
     outcome_.kept_iteration = static_cast<int>(outcome_.refine.iterations.size());
     if (validation_) {
-      outcome_.validation_cost =
-          validation_->cost(outcome_.theta, nullptr, options.execution.threads) + outcome_.time_cost;
+      outcome_.validation_cost = validation_->cost(outcome_.theta, options.execution) + outcome_.time_cost;
     }
   }
   [[nodiscard]] int index() const { return index_; }

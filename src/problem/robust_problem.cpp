@@ -65,15 +65,21 @@ RobustProblem::SystemResult RobustProblem::evaluateSystem(int system, const Eige
 }
 
 double RobustProblem::cost(const Eigen::VectorXd& theta, CostTerms* terms, int threads) const {
+  Execution alone;
+  alone.threads = threads;
+  return cost(theta, alone, terms);
+}
+
+double RobustProblem::cost(const Eigen::VectorXd& theta, const Execution& execution, CostTerms* terms) const {
   std::vector<SystemResult> results(systems_.size());
   // Under several processes each rolls out its share of the systems (common/distributed.hpp);
   // only the terms travel, and the sum stays in system order.
-  const detail::Share share = detail::localShare(numSystems());
-#pragma omp parallel for schedule(static) num_threads(resolveThreads(threads))
+  const detail::Share share = detail::localShare(numSystems(), execution.processes);
+#pragma omp parallel for schedule(static) num_threads(resolveThreads(execution.threads))
   for (int i = share.begin; i < share.end; ++i)
     results[static_cast<std::size_t>(i)] = evaluateSystem(i, theta);
   detail::shareResults(
-      results, share,
+      execution.processes, results, share,
       [](detail::ByteWriter& out, const SystemResult& r) {
         out.put(r.diverged);
         out.put(r.terms);

@@ -99,7 +99,7 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
 
 RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
   const Stopwatch watch;
-  RobustDerivatives d = computeDerivatives(problem_, theta, execution_.threads);
+  RobustDerivatives d = computeDerivatives(problem_, theta, execution_);
   // From rest, the solver works on φ (θ = B φ): the gradient Bᵀ g and the Hessian Bᵀ H B.
   const ControlSchedule& schedule = problem_.schedule();
   if (schedule.fromRest()) {
@@ -146,7 +146,8 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     // The stops that depend on a clock or a signal; under several processes (the planner's,
     // common/distributed.hpp) they agree on the largest reason, so that every process stops
     // together.
-    const auto stop = static_cast<StopReason>(detail::agree(static_cast<int>(execution_.stop.check())));
+    const auto stop = static_cast<StopReason>(
+        detail::agree(static_cast<int>(execution_.stop.check()), execution_.processes));
     if (stop == StopReason::kTimeLimit) {
       finish(GaussNewtonTermination::kTimeLimit, "time limit");
       break;
@@ -187,7 +188,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
                                             ? Eigen::VectorXd(theta_ + problem_.schedule().basis() * step)
                                             : Eigen::VectorXd(theta_ + step);
       const Stopwatch t_trial;
-      const double cost = problem_.cost(candidate, nullptr, execution_.threads);
+      const double cost = problem_.cost(candidate, execution_);
       summary_.trial_seconds += t_trial.seconds();
       ++summary_.trials;
       if (!std::isfinite(cost)) ++summary_.diverged_trials;

@@ -268,17 +268,24 @@ void unpackDerivatives(detail::ByteReader& in, SystemDerivatives& part) {
 
 RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
                                      int threads) {
+  Execution alone;
+  alone.threads = threads;
+  return computeDerivatives(problem, theta, alone);
+}
+
+RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
+                                     const Execution& execution) {
   DLOPLAN_ASSERT(theta.size() == problem.parameterCount(), "θ does not fit the problem");
   std::vector<SystemDerivatives> parts(static_cast<std::size_t>(problem.numSystems()));
   const RunningWeights r = runningWeights(problem.objective().weights(), problem.integrator().dt());
   const RunningFactor factor(problem.schedule().numTimeSteps(), 2.0 * r.velocity, 2.0 * r.acceleration);
   // Under several processes each computes its share of the systems and gets the others'
   // (common/distributed.hpp); the sum below stays in system order, so the result is the same.
-  const detail::Share share = detail::localShare(problem.numSystems());
-#pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(threads))
+  const detail::Share share = detail::localShare(problem.numSystems(), execution.processes);
+#pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(execution.threads))
   for (int i = share.begin; i < share.end; ++i)
     parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta, factor);
-  detail::shareResults(parts, share, packDerivatives, unpackDerivatives);
+  detail::shareResults(execution.processes, parts, share, packDerivatives, unpackDerivatives);
 
   RobustDerivatives out;
   const int params = problem.parameterCount();

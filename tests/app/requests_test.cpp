@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 
 #include "dloplan/common/error.hpp"
@@ -68,7 +69,8 @@ TEST(Requests, EachOptionOutOfItsRangeIsRefusedNamingIt) {
   EXPECT_EQ(evaluate([](EvaluateRequest& r) { r.placement = "nearest"; }), "placement");
   EXPECT_EQ(evaluate([](EvaluateRequest& r) { r.placement = "from_start"; }), "");
   EXPECT_EQ(evaluate([](EvaluateRequest& r) { r.tolerance = 0.0; }), "tolerance");
-  EXPECT_EQ(evaluate([](EvaluateRequest& r) { r.tolerance = INFINITY; }), "tolerance");
+  EXPECT_EQ(evaluate([](EvaluateRequest& r) { r.tolerance = std::numeric_limits<double>::infinity(); }),
+            "tolerance");
   EXPECT_EQ(evaluate([](EvaluateRequest& r) { r.seed = kMaxSeed + 1; }), "seed");
 
   ReplanRequest replan;
@@ -80,7 +82,7 @@ TEST(Requests, EachOptionOutOfItsRangeIsRefusedNamingIt) {
 
   EXPECT_EQ(refusedField([] { SimulateRequest{0}.validate(); }), "every");
   EXPECT_EQ(refusedField([] { ExportRequest{0.0}.validate(); }), "rate");
-  EXPECT_EQ(refusedField([] { ExportRequest{-INFINITY}.validate(); }), "rate");
+  EXPECT_EQ(refusedField([] { ExportRequest{-std::numeric_limits<double>::infinity()}.validate(); }), "rate");
 
   CalibrateRequest calibrate;
   calibrate.trials = {"trial.json"};

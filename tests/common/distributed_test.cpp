@@ -66,21 +66,22 @@ TEST(Distributed, MessagesAreBitExact) {
   EXPECT_TRUE(flag);
 }
 
-// Alone (no collective group), sharing is a no-op and every decision is this process's own.
+// Alone (no group, or a group of one), sharing is a no-op and every decision is this
+// process's own.
 TEST(Distributed, AloneEverythingStaysLocal) {
-  EXPECT_EQ(collectiveGroup(), nullptr);
-  const Share share = localShare(5);
-  EXPECT_EQ(share.begin, 0);
-  EXPECT_EQ(share.end, 5);
-  EXPECT_EQ(agree(3), 3);
-  std::vector<int> items = {1, 2, 3};
-  shareResults(
-      items, share, [](ByteWriter&, int) { FAIL(); }, [](ByteReader&, int&) { FAIL(); });
-  EXPECT_EQ(items, (std::vector<int>{1, 2, 3}));
   const auto group = ProcessGroup::single();
   EXPECT_FALSE(group->distributed());
-  const CollectiveScope scope(group.get());
-  EXPECT_EQ(collectiveGroup(), nullptr);  // a group of one is not a collective
+  for (const ProcessGroup* alone :
+       {static_cast<const ProcessGroup*>(nullptr), static_cast<const ProcessGroup*>(group.get())}) {
+    const Share share = localShare(5, alone);
+    EXPECT_EQ(share.begin, 0);
+    EXPECT_EQ(share.end, 5);
+    EXPECT_EQ(agree(3, alone), 3);
+    std::vector<int> items = {1, 2, 3};
+    shareResults(
+        alone, items, share, [](ByteWriter&, int) { FAIL(); }, [](ByteReader&, int&) { FAIL(); });
+    EXPECT_EQ(items, (std::vector<int>{1, 2, 3}));
+  }
   // One process's exchange gives back its own results.
   CoarseResult r;
   r.sequence = 2;

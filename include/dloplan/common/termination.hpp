@@ -43,12 +43,18 @@ class TerminationCondition {
   std::function<StopReason()> check_;  // empty: never
 };
 
-// How a solver runs, as opposed to what it computes (its Options): on how many threads and
-// until when. The planner passes its own to every solver it runs; results never depend on
-// `threads`.
+class ProcessGroup;
+
+// How a solver runs, as opposed to what it computes (its Options): on how many threads, over
+// which processes and until when. The planner passes its own to every solver it runs; results
+// never depend on `threads` or on the processes.
 struct Execution {
   int threads = 0;            // 0: OpenMP's default
   TerminationCondition stop;  // never, by default
+  // The processes that share the work (mpirun, docs/scaling.md); null or a group of one: this
+  // process alone. A function given an Execution with several is a collective call: every
+  // process of the group makes it at the same point with the same arguments, or none does.
+  const ProcessGroup* processes = nullptr;
 };
 
 }  // namespace dloplan

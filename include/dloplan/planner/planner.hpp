@@ -137,16 +137,14 @@ struct PlannerOptions {
   GaussNewtonOptions refine;
   CandidateScreening screening;
   SequenceSearch search;
-  // The threads and the termination condition (OMPL-style: a time limit, a flag that another
-  // thread or a signal handler sets, combined with ||) of the whole plan, the one place they
-  // are set: every solver the planner runs gets them. When the condition stops the plan, the
-  // best result so far is returned and PlannerSummary::status says why.
+  // The threads, the processes and the termination condition (OMPL-style: a time limit, a flag
+  // that another thread or a signal handler sets, combined with ||) of the whole plan, the one
+  // place they are set: every solver the planner runs gets them. When the condition stops the
+  // plan, the best result so far is returned and PlannerSummary::status says why. Processes
+  // that plan together (mpirun, docs/scaling.md) each call plan() with the same task and
+  // options: the coarse search splits the sequences over them, the refinement its systems, and
+  // every process returns the same summary (wall-clock times aside).
   Execution execution;
-  // The processes that plan together (mpirun, docs/scaling.md), each calling plan() with the
-  // same task and options: the coarse search splits the sequences over them, the refinement
-  // its systems, and every process returns the same summary (wall-clock times aside). Null,
-  // or a group of one: this process alone.
-  const ProcessGroup* processes = nullptr;
 };
 
 // Progress of a plan, for a terminal.

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "dloplan/common/termination.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/dynamics.hpp"
 #include "dloplan/problem/ensemble.hpp"
@@ -43,6 +44,10 @@ class RobustProblem {
 
   // Mean cost over the ensemble (+inf if any system diverges); `terms` gets the mean terms.
   [[nodiscard]] double cost(const Eigen::VectorXd& theta, CostTerms* terms = nullptr, int threads = 0) const;
+  // The same, collective over `execution.processes` when there are several: each rolls out its
+  // share of the systems and they exchange the terms; every process gets the same cost.
+  [[nodiscard]] double cost(const Eigen::VectorXd& theta, const Execution& execution,
+                            CostTerms* terms = nullptr) const;
 
  private:
   std::vector<RodSystem> systems_;

@@ -23,6 +23,10 @@ struct RobustDerivatives {
 
 RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
                                      int threads = 0);
+// The same, collective over `execution.processes` when there are several: each computes its share
+// of the systems and they exchange them; every process gets the same derivatives.
+RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
+                                     const Execution& execution);
 
 // The gradient by the adjoint method, an independent second path for tests: stores the
 // trajectory (O(T · N) memory) and runs backwards with the dense step Jacobians.
