@@ -1,6 +1,7 @@
 // dloplan calibrate: the rod's material fitted to recorded trials.
 
 #include "commands.hpp"
+#include "planner_output.hpp"
 #include "reporting.hpp"
 
 #include <cmath>
@@ -16,6 +17,7 @@ int runCalibrate(const CalibrateArgs& args) {
   CalibrateRequest request;
   request.trials = args.trials;
   request.noise = args.noise;
+  request.time_limit = args.time_limit;
   request.fit.clear();
   std::stringstream names(args.fit);
   for (std::string name; std::getline(names, name, ',');) request.fit.push_back(name);
@@ -23,8 +25,9 @@ int runCalibrate(const CalibrateArgs& args) {
   for (const std::string& input : args.trials) refuseOverwritingInput(args.output, {input});
   refuseOverwritingInput(args.output, {args.task});
   const Task task = loadTaskFile(args.task, args.quiet);
-  const CalibrateOutcome outcome =
-      withOptionNames([&] { return runCalibrate(task, request); }, {{"model", args.task + ": model"}});
+  const std::atomic<bool>* interrupt = catchInterrupts();
+  const CalibrateOutcome outcome = withOptionNames([&] { return runCalibrate(task, request, interrupt); },
+                                                   {{"model", args.task + ": model"}});
   const CalibrationSummary& summary = outcome.summary;
   if (!args.quiet) {
     for (std::size_t k = 0; k < args.trials.size(); ++k) {
@@ -52,7 +55,8 @@ int runCalibrate(const CalibrateArgs& args) {
                summary.seconds);
     fmt::print(stderr, "dloplan: wrote {}\n", args.output);
   }
-  return 0;
+  printWarnings(outcome.warnings, args.quiet);
+  return outcome.status == CommandStatus::kInterrupted ? 130 : 0;  // as plan: 130 after Ctrl-C
 }
 
 }  // namespace dloplan::cli

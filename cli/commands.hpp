@@ -51,6 +51,7 @@ struct CalibrateArgs {
   std::string output;
   std::string fit = "bending_stiffness,friction";
   double noise = 1e-3;  // m, the camera's
+  std::optional<double> time_limit;
   bool quiet = false;
 };
 

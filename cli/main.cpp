@@ -146,6 +146,9 @@ int main(int argc, char** argv) {
       "friction_smoothing, mass, bending_damping, stretch_damping)");
   ca->add_option("--noise", calibrate.noise,
                  "The camera's noise, m (default 0.001): the least spread assumed");
+  ca->add_option(
+      "--time-limit", calibrate.time_limit,
+      "Stop the fit after SECONDS and write the fit so far, marked \"complete\": false (Ctrl-C too)");
   ca->add_flag("-q,--quiet", calibrate.quiet, "Print nothing but errors");
 
   dloplan::cli::EvaluateArgs evaluate;

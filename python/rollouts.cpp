@@ -147,21 +147,24 @@ void bindRollouts(py::module_& m) {
   m.def(
       "calibrate",
       [](const std::shared_ptr<const PyTask>& task, const std::vector<std::filesystem::path>& trials,
-         std::optional<std::vector<std::string>> fit, std::optional<double> noise) {
+         std::optional<std::vector<std::string>> fit, std::optional<double> noise,
+         std::optional<double> time_limit) {
         CalibrateRequest request;
         for (const std::filesystem::path& path : trials) request.trials.push_back(path.string());
         if (fit) request.fit = *fit;
         if (noise) request.noise = *noise;
+        request.time_limit = time_limit;
         request.validate();
         CalibrateOutcome outcome;
         {
           const py::gil_scoped_release release;
           outcome = runCalibrate(task->task, request);
         }
+        warnAll(outcome.warnings);
         return loads(calibrationToJson(outcome.summary, request.trials));
       },
       py::arg("task"), py::arg("trials"), py::kw_only(), py::arg("fit") = py::none(),
-      py::arg("noise") = py::none(),
+      py::arg("noise") = py::none(), py::arg("time_limit") = py::none(),
       "Fit the rod's material to recorded trials (trial files); returns the fit file's dict");
 }
 

@@ -2,8 +2,8 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "dloplan/app/requests.hpp"
 #include "dloplan/common/error.hpp"
@@ -24,33 +24,41 @@ std::vector<RodParameter> parametersOf(const std::vector<std::string>& names) {
                                    "stretch_damping",
                                    name));
     }
-    if (std::find(parameters.begin(), parameters.end(), *parameter) != parameters.end()) {
-      throw InputError("fit", fmt::format("{} is named twice", name));
-    }
     parameters.push_back(*parameter);
   }
   if (parameters.empty()) throw InputError("fit", "names no parameter");
   return parameters;
 }
 
+// The fit's options from the request: CalibrationOptions::isValid holds their ranges.
+CalibrationOptions optionsOf(const CalibrateRequest& request) {
+  CalibrationOptions options;
+  options.noise = request.noise;
+  options.parameters = parametersOf(request.fit);
+  if (std::string error; !options.isValid(&error)) {
+    const std::size_t colon = error.find(": ");
+    throw InputError(error.substr(0, colon), error.substr(colon + 2));
+  }
+  return options;
+}
+
 }  // namespace
 
 void CalibrateRequest::validate() const {
   if (trials.empty()) throw InputError("trials", "give at least one trial file");
-  (void)parametersOf(fit);
-  if (!(noise > 0.0 && noise < 1.0)) {
-    throw InputError("noise", fmt::format("must be a positive number of metres below 1, got {}", noise));
+  (void)optionsOf(*this);
+  if (time_limit && !(*time_limit > 0.0)) {
+    throw InputError("time_limit", fmt::format("must be a positive number of seconds, got {}", *time_limit));
   }
 }
 
-CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request) {
+CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request,
+                              const std::atomic<bool>* interrupt) {
   request.validate();
   if (task.model.kind != ModelKind::kFull) {
     throw InputError("model", "calibration fits the full model's rod; remove \"model\": \"abstracted\"");
   }
-  CalibrationOptions options;
-  options.noise = request.noise;
-  options.parameters = parametersOf(request.fit);
+  const CalibrationOptions options = optionsOf(request);
   for (std::size_t k = 0; k < options.parameters.size(); ++k) {
     if (!(valueOf(task.material, options.parameters[k]) > 0.0)) {
       throw InputError("fit", fmt::format("{} is 0 in the task; give rod.{} a positive starting value (it is "
@@ -72,7 +80,20 @@ CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request)
     out.flipped.push_back(file.flipped);
     trials.push_back(std::move(file.trial));
   }
-  out.summary = calibrate(task.material, task.dt, trials, options);
+  // The interrupt flag or the time limit, whichever comes first; the clock starts here.
+  Execution execution;
+  execution.stop =
+      TerminationCondition::interrupt(interrupt) ||
+      TerminationCondition::timeLimit(request.time_limit.value_or(std::numeric_limits<double>::infinity()));
+  out.summary = calibrate(task.material, task.dt, trials, options, execution);
+  if (!out.summary.complete) {
+    out.status = out.summary.termination == toString(StopReason::kInterrupted) ? CommandStatus::kInterrupted
+                                                                               : CommandStatus::kTimeLimit;
+    out.warnings.push_back(
+        fmt::format("calibrate: {}: the fit is the one found so far and is marked "
+                    "\"complete\": false",
+                    out.summary.termination));
+  }
   return out;
 }
 

@@ -216,6 +216,7 @@ std::string calibrationToJson(const CalibrationSummary& summary,
                     {"iterations", summary.iterations},
                     {"costs", summary.costs},
                     {"termination", summary.termination},
+                    {"complete", summary.complete},
                     {"seconds", summary.seconds}};
   return out.dump(2) + "\n";
 }

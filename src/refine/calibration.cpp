@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/option_check.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"
 #include "dloplan/model/step.hpp"
@@ -218,7 +219,7 @@ RodMaterial withLogStep(const RodMaterial& material, const std::vector<RodParame
 // Levenberg–Marquardt on the log-parameters from `material`; returns the last evaluation.
 Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTrial>& trials,
                const std::vector<RodParameter>& parameters, const CalibrationOptions& options,
-               CalibrationSummary& summary) {
+               const Execution& execution, CalibrationSummary& summary) {
   Evaluation current = evaluate(material, dt, trials, parameters, options.huber);
   if (!current.ok) throw InputError("rod", "the rope's rollout diverges at the starting material");
   summary.costs.push_back(current.cost);
@@ -228,6 +229,11 @@ Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTr
   }
   double lambda = 1e-3;
   for (int it = 0; it < options.max_iterations; ++it) {
+    if (const StopReason reason = execution.stop.check(); reason != StopReason::kNone) {
+      summary.termination = toString(reason);
+      summary.complete = false;
+      return current;
+    }
     const Eigen::MatrixXd wj = current.weights.asDiagonal() * current.jacobian;
     const Eigen::MatrixXd h = current.jacobian.transpose() * wj;
     const Eigen::VectorXd g = wj.transpose() * current.residuals;
@@ -303,8 +309,8 @@ void uncertainty(const Evaluation& fit, double noise, Eigen::VectorXd& stds, Eig
 // subset cannot fit.
 Eigen::VectorXd jackknifeStds(const RodMaterial& fitted, double dt,
                               const std::vector<CalibrationTrial>& trials,
-                              const std::vector<RodParameter>& parameters,
-                              const CalibrationOptions& options) {
+                              const std::vector<RodParameter>& parameters, const CalibrationOptions& options,
+                              const Execution& execution) {
   const auto k = static_cast<Eigen::Index>(parameters.size());
   if (trials.size() < 2 || k == 0) return {};
   Eigen::MatrixXd logs(k, static_cast<Eigen::Index>(trials.size()));
@@ -316,7 +322,8 @@ Eigen::VectorXd jackknifeStds(const RodMaterial& fitted, double dt,
     RodMaterial material = fitted;
     CalibrationSummary scratch;
     try {
-      (void)fit(material, dt, subset, parameters, options, scratch);
+      (void)fit(material, dt, subset, parameters, options, execution, scratch);
+      if (!scratch.complete) return {};  // stopped: the covariance alone judges the fit
     } catch (const InputError&) {
       return Eigen::VectorXd::Constant(k, std::numeric_limits<double>::infinity());
     }
@@ -332,9 +339,35 @@ Eigen::VectorXd jackknifeStds(const RodMaterial& fitted, double dt,
 
 }  // namespace
 
+bool CalibrationOptions::isValid(std::string* error) const {
+  using detail::outside;
+  const auto fail = [&](const char* field, const std::string& what) {
+    return detail::invalidOption(error, field, what);
+  };
+  for (std::size_t j = 0; j < parameters.size(); ++j) {
+    if (std::find(parameters.begin(), parameters.begin() + static_cast<std::ptrdiff_t>(j), parameters[j]) !=
+        parameters.begin() + static_cast<std::ptrdiff_t>(j)) {
+      return fail("fit", fmt::format("{} is named twice", toString(parameters[j])));
+    }
+  }
+  if (!(huber > 0.0) || !std::isfinite(huber)) return fail("huber", "must be a positive distance in m");
+  if (!(noise > 0.0 && noise < 1.0)) {
+    return fail("noise", fmt::format("must be a positive number of metres below 1, got {}", noise));
+  }
+  if (!(identifiable_std > 0.0)) return fail("identifiable_std", "must be positive");
+  if (!kMaxIterationsRange.contains(max_iterations))
+    return fail("max_iterations", outside(kMaxIterationsRange));
+  if (!kFunctionToleranceRange.contains(function_tolerance)) {
+    return fail("function_tolerance", outside(kFunctionToleranceRange));
+  }
+  return true;
+}
+
 CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
-                             const CalibrationOptions& options) {
+                             const CalibrationOptions& options, const Execution& execution) {
   DLOPLAN_ASSERT(!trials.empty(), "calibration needs at least one trial");
+  std::string error;
+  DLOPLAN_ASSERT(options.isValid(&error), "invalid calibration options");
   const Stopwatch watch;
   CalibrationSummary summary;
   // Every parameter asked for, judged by the first fit (all free); those the trials do not tell
@@ -358,10 +391,11 @@ CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vec
     material = start;  // held parameters stay at their start
     summary.costs.clear();
     summary.iterations = 0;
-    last = fit(material, dt, trials, free, options, summary);
+    last = fit(material, dt, trials, free, options, execution, summary);
     uncertainty(last, options.noise, stds, correlation);
-    const Eigen::VectorXd jackknife =
-        options.jackknife ? jackknifeStds(material, dt, trials, free, options) : Eigen::VectorXd();
+    const Eigen::VectorXd jackknife = options.jackknife && summary.complete
+                                          ? jackknifeStds(material, dt, trials, free, options, execution)
+                                          : Eigen::VectorXd();
     std::vector<RodParameter> told;
     for (std::size_t j = 0; j < free.size(); ++j) {
       const auto jj = static_cast<Eigen::Index>(j);
@@ -380,7 +414,7 @@ CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vec
       }
       e.identifiable = e.reason.empty();
     }
-    if (told.size() == free.size() || pass == 1) {
+    if (told.size() == free.size() || pass == 1 || !summary.complete) {
       // A parameter judged untold only now keeps its start too (without a third fit).
       for (const RodParameter p : free) {
         if (!entry(p).identifiable) valueOf(material, p) = valueOf(start, p);

@@ -790,6 +790,26 @@ TEST_F(CliCalibrate, FitsTheFrictionOfTheRecordedRope) {
   EXPECT_NO_THROW((void)parseTask(task.dump()));
 }
 
+// A time limit that has passed before the first iteration: the fit file is still written, at the
+// start, marked incomplete, with a warning; without the limit the same fit is complete.
+TEST_F(CliCalibrate, ATimeLimitWritesTheFitSoFarMarkedIncomplete) {
+  const Result r =
+      run("calibrate task.json trial0.json trial1.json -o fit.json --fit friction --noise 1e-6 "
+          "--time-limit 1e-9");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("dloplan: warning: calibrate: time_limit: the fit is the one found so far"),
+            std::string::npos)
+      << r.err;
+  const json fit = json::parse(readText(work_ / "fit.json"));
+  EXPECT_EQ(fit["complete"], false);
+  EXPECT_EQ(fit["termination"], "time_limit");
+  EXPECT_EQ(fit["iterations"], 0);
+  EXPECT_EQ(fit["rod"]["friction"].get<double>(), fit["start"]["friction"].get<double>());
+  ASSERT_EQ(run("calibrate task.json trial0.json trial1.json -o fit.json --fit friction --noise 1e-6").code,
+            0);
+  EXPECT_EQ(json::parse(readText(work_ / "fit.json"))["complete"], true);
+}
+
 TEST_F(CliCalibrate, BadTrialsAndOptionsAreRefusedWithNoOutput) {
   const std::set<std::string> before = workFiles();
   expectOneErrorLine(run("calibrate task.json trial0.json -o fit.json --fit stiffness"),

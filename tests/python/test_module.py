@@ -335,6 +335,8 @@ REFUSALS = [
      "--fit", "fit"),
     ("calibrate", ["--noise", "0"], lambda t, p: dloplan.calibrate(t, [TRIAL], noise=0), "--noise", "noise"),
     ("calibrate", ["--noise", "2"], lambda t, p: dloplan.calibrate(t, [TRIAL], noise=2), "--noise", "noise"),
+    ("calibrate", ["--time-limit", "0"], lambda t, p: dloplan.calibrate(t, [TRIAL], time_limit=0), "--time-limit",
+     "time_limit"),
 ]
 
 

@@ -159,6 +159,49 @@ TEST(Calibration, TrialsThatDisagreeAreNotTrusted) {
   EXPECT_NEAR(agreeing.material.friction / truth.friction, 1.0, 1e-6);
 }
 
+// The Execution's condition stops the fit between iterations: the fit so far, marked incomplete
+// and judged by the covariance alone; with room for every iteration it is the complete fit.
+TEST(Calibration, StopsAtTheExecutionsConditionWithTheFitSoFarMarkedIncomplete) {
+  RodMaterial truth = startMaterial();
+  truth.bending_stiffness = 1.5e-4;
+  truth.friction = 0.24;
+  const std::vector<CalibrationTrial> trials = {makeTrial(truth, 0.15, 1), makeTrial(truth, -0.1, 2)};
+  CalibrationOptions options;
+  options.noise = 1e-5;
+  Execution one;
+  one.stop = TerminationCondition::iterations(1);
+  const CalibrationSummary stopped = calibrate(startMaterial(), kDt, trials, options, one);
+  EXPECT_FALSE(stopped.complete);
+  EXPECT_EQ(stopped.termination, "iteration_limit");
+  EXPECT_EQ(stopped.iterations, 1);
+  ASSERT_EQ(stopped.costs.size(), 2U);
+  EXPECT_LT(stopped.costs[1], stopped.costs[0]);
+  const CalibrationSummary full = calibrate(startMaterial(), kDt, trials, options);
+  EXPECT_TRUE(full.complete);
+  EXPECT_GT(full.iterations, 1);
+  EXPECT_LT(full.costs.back(), stopped.costs.back());
+}
+
+TEST(Calibration, OptionsOutOfRangeAreNamed) {
+  const auto refused = [](auto change) {
+    CalibrationOptions o;
+    change(o);
+    std::string error;
+    return o.isValid(&error) ? std::string() : error.substr(0, error.find(':'));
+  };
+  EXPECT_EQ(refused([](CalibrationOptions&) {}), "");
+  EXPECT_EQ(refused([](CalibrationOptions& o) { o.noise = 0.0; }), "noise");
+  EXPECT_EQ(refused([](CalibrationOptions& o) { o.noise = 1.0; }), "noise");
+  EXPECT_EQ(refused([](CalibrationOptions& o) { o.huber = -1.0; }), "huber");
+  EXPECT_EQ(refused([](CalibrationOptions& o) { o.identifiable_std = 0.0; }), "identifiable_std");
+  EXPECT_EQ(refused([](CalibrationOptions& o) { o.max_iterations = -1; }), "max_iterations");
+  EXPECT_EQ(refused([](CalibrationOptions& o) { o.function_tolerance = 2.0; }), "function_tolerance");
+  EXPECT_EQ(refused([](CalibrationOptions& o) {
+              o.parameters = {RodParameter::kFriction, RodParameter::kFriction};
+            }),
+            "fit");
+}
+
 TEST(Calibration, ParameterNamesAreTheTaskFields) {
   for (const char* name : {"bending_stiffness", "friction", "stretch_stiffness", "friction_smoothing", "mass",
                            "bending_damping", "stretch_damping"}) {

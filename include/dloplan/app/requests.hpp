@@ -146,16 +146,21 @@ ExportOutcome runExport(const Task& task, const Plan& plan, const ExportRequest&
 // ---- calibrate ----------------------------------------------------------------------------------
 
 struct CalibrateRequest {
-  std::vector<std::string> trials;                                   // trial files (docs/calibration.md)
+  std::vector<std::string> trials;  // trial files (docs/closed_loop.md, "Calibration")
   std::vector<std::string> fit = {"bending_stiffness", "friction"};  // rod parameters
   double noise = 1e-3;                                               // m: the camera's
-  void validate() const;  // the options; the parameters are checked against the task's rod too
+  std::optional<double> time_limit;  // s: the fit so far after it, marked incomplete
+  // The options (CalibrationOptions::isValid holds their ranges); runCalibrate checks the
+  // parameters against the task's rod too.
+  void validate() const;
 };
 struct CalibrateOutcome : CommandOutcome {
   CalibrationSummary summary;
   std::vector<int> flipped;  // per trial file: frames listed from the rope's other end (reversed)
 };
-// Reads the trials (errors name the file) and fits the task's rod to them.
-CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request);
+// Reads the trials (errors name the file) and fits the task's rod to them; `interrupt` set
+// (Ctrl-C) stops the fit as the time limit does (status kInterrupted, the fit so far).
+CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request,
+                              const std::atomic<bool>* interrupt = nullptr);
 
 }  // namespace dloplan

@@ -6,6 +6,8 @@
 #include <string_view>
 #include <vector>
 
+#include "dloplan/common/range.hpp"
+#include "dloplan/common/termination.hpp"
 #include "dloplan/control/schedule.hpp"
 #include "dloplan/model/rod.hpp"
 
@@ -61,6 +63,16 @@ struct CalibrationOptions {
   bool jackknife = true;
   int max_iterations = 50;
   double function_tolerance = 1e-12;  // stop when the robust cost falls by less than this fraction
+  // On how many threads and until when it runs is the caller's Execution, as for Gauss–Newton.
+
+  // The ranges isValid checks; huber and identifiable_std are positive, noise positive and below
+  // 1 m.
+  static constexpr Range<int> kMaxIterationsRange{0, 100000};
+  static constexpr Range<double> kFunctionToleranceRange{0.0, 1.0};
+
+  // Returns false and sets `error` ("field: problem") when an option is out of range or a
+  // parameter is named twice.
+  bool isValid(std::string* error) const;
 };
 
 struct CalibrationSummary {
@@ -80,14 +92,17 @@ struct CalibrationSummary {
   std::vector<double> trial_rms;  // m, per trial
   std::vector<double> costs;      // robust cost after each iteration (first: at the start)
   int iterations = 0;
-  std::string termination;  // why it stopped
+  std::string termination;  // why it stopped: "converged: ...", "max_iterations", "time_limit", …
+  bool complete = true;     // false: stopped by the Execution's condition, the fit so far
   double seconds = 0.0;
 };
 
 // Gauss–Newton (Levenberg–Marquardt) on the log-parameters with a Huber loss. A parameter the
 // trials do not tell (its covariance or jackknife 1σ above `identifiable_std`) is reported as
-// such and held at its starting value while the others are fitted again. Trials must not be empty.
+// such and held at its starting value while the others are fitted again. Trials must not be empty
+// and the options valid. When `execution.stop` says stop (a time limit, Ctrl-C), the fit so far
+// is returned with `complete` false, its parameters judged by the covariance alone.
 CalibrationSummary calibrate(const RodMaterial& start, double dt, const std::vector<CalibrationTrial>& trials,
-                             const CalibrationOptions& options);
+                             const CalibrationOptions& options, const Execution& execution = {});
 
 }  // namespace dloplan
