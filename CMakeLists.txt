@@ -150,7 +150,9 @@ endif()
 
 add_executable(dloplan_cli cli/main.cpp cli/reporting.cpp cli/planner_output.cpp cli/plan.cpp cli/replan.cpp
   cli/simulate.cpp cli/evaluate.cpp cli/calibrate.cpp cli/export.cpp cli/render.cpp)
-set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan)
+# One file per command, compiled as one unit: each includes most of the library's headers, and
+# ten units cost 70 s of CPU against about 25 s.
+set_target_properties(dloplan_cli PROPERTIES OUTPUT_NAME dloplan UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 target_link_libraries(dloplan_cli PRIVATE dloplan dloplan_render CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   dloplan_warnings)
 # `dloplan observe` is an executable of its own, run by dloplan: the planner's process does not

@@ -19,7 +19,9 @@ set(DLOPLAN_PYTHON_EXECUTABLE ${Python_EXECUTABLE} PARENT_SCOPE)
 
 set(package_dir ${PROJECT_BINARY_DIR}/python/dloplan)
 pybind11_add_module(dloplan_python MODULE NO_EXTRAS module.cpp files.cpp planner.cpp rollouts.cpp observe.cpp)
-set_target_properties(dloplan_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
+# One file per topic, compiled as one unit (each includes pybind11 and most of the library).
+set_target_properties(dloplan_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir}
+  UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 target_link_libraries(dloplan_python PRIVATE dloplan dloplan_render dloplan_warnings)
 # dloplan.observe, when the camera pipeline is built (DLOPLAN_PERCEPTION, OpenCV); without it the
 # function is there and raises InputError.

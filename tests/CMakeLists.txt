@@ -5,32 +5,39 @@ file(GLOB_RECURSE DLOPLAN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 if(NOT DLOPLAN_PERCEPTION)
   list(FILTER DLOPLAN_TEST_SOURCES EXCLUDE REGEX "/perception/")
 endif()
-# The test cases compile as their own objects (dloplan_test_cases; the top-level CMakeLists.txt
-# adds the render and perception libraries to it). The executable links the libraries' objects
-# first and then the test cases': a linker keeps the first copy of each inline function (Eigen's
-# evaluators), and with the tests first, their copies at -O0 (below) replaced the library's
-# optimized ones: the sanitizer suite took 345 s instead of 167 s (2 cores).
-add_library(dloplan_test_cases OBJECT ${DLOPLAN_TEST_SOURCES} support/numdiff.cpp support/reference_hessian.cpp)
-target_include_directories(dloplan_test_cases PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(dloplan_test_cases PUBLIC dloplan nlohmann_json::nlohmann_json fmt::fmt
-  GTest::gtest GTest::gtest_main PRIVATE dloplan_warnings)
+# The tests' own sources at -O0 build in less time (gcc: 186 CPU-s against 254 at -O3; under the
+# sanitizers, less than half); the library they test and the test support (finite differences,
+# the reference Hessian) keep the build's optimization, which is where the tests spend their
+# time. scripts/run_tests.sh and the sanitizer build (scripts/run_sanitizers.sh) turn it on.
+option(DLOPLAN_TESTS_UNOPTIMIZED "Compile the tests' own *_test.cpp at -O0 (the library keeps its flags)" OFF)
+
+add_library(dloplan_test_support OBJECT support/numdiff.cpp support/reference_hessian.cpp)
+add_library(dloplan_test_cases OBJECT ${DLOPLAN_TEST_SOURCES})
+foreach(part dloplan_test_support dloplan_test_cases)
+  target_include_directories(${part} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${part} PUBLIC dloplan nlohmann_json::nlohmann_json fmt::fmt
+    GTest::gtest GTest::gtest_main PRIVATE dloplan_warnings)
+endforeach()
 target_compile_definitions(dloplan_test_cases PRIVATE
   DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DLOPLAN_CLI="$<TARGET_FILE:dloplan_cli>")
+if(DLOPLAN_TESTS_UNOPTIMIZED)
+  target_compile_options(dloplan_test_cases PRIVATE -O0)  # after the build type's -O
+endif()
+# GoogleTest, Eigen and JSON parsed once for all 33 test files, with the test files' own flags.
+target_precompile_headers(dloplan_test_cases PRIVATE <gtest/gtest.h> <Eigen/Core> <nlohmann/json.hpp>
+  <string> <vector>)
+# The executable links the libraries' objects first, then the test support's, then the test
+# cases' (the top-level CMakeLists.txt adds the render and perception libraries to them): a
+# linker keeps the first copy of each inline function (Eigen's evaluators), and with the tests
+# first, their copies at -O0 replaced the library's optimized ones: the sanitizer suite took
+# 345 s instead of 167 s (2 cores).
 add_executable(dloplan_tests $<TARGET_OBJECTS:dloplan> $<TARGET_OBJECTS:dloplan_render>
   $<$<BOOL:${DLOPLAN_PERCEPTION}>:$<TARGET_OBJECTS:dloplan_perception>>
-  $<TARGET_OBJECTS:dloplan_test_cases>)
+  $<TARGET_OBJECTS:dloplan_test_support> $<TARGET_OBJECTS:dloplan_test_cases>)
 target_link_libraries(dloplan_tests PRIVATE dloplan_test_cases)
 add_dependencies(dloplan_tests dloplan_cli)
 
-# scripts/run_tests.sh and the sanitizer build (scripts/run_sanitizers.sh) turn both on. The
-# tests' own sources at -O0 build in less time (gcc: 186 CPU-s against 254 at -O3; under the
-# sanitizers, less than half); the library they test and the test support keep the build's
-# optimization, which is where the tests spend their time.
-option(DLOPLAN_TESTS_UNOPTIMIZED "Compile the tests' own *_test.cpp at -O0 (the library keeps its flags)" OFF)
-if(DLOPLAN_TESTS_UNOPTIMIZED)
-  set_source_files_properties(${DLOPLAN_TEST_SOURCES} PROPERTIES COMPILE_OPTIONS -O0)
-endif()
 # 0: one ctest test per GoogleTest test. N > 0: N ctest tests, each one process that runs every
 # N-th GoogleTest test (GTEST_TOTAL_SHARDS). A process takes 0.13 s to start (0.4 s under ASan):
 # over 500 one-test processes that was half of the Release suite's time (115 s, then 55 s with
