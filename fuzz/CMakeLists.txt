@@ -13,3 +13,11 @@ endforeach()
 if(TARGET dloplan_perception)
   target_link_libraries(dloplan_fuzz_observe PRIVATE dloplan_perception)
 endif()
+# Each target as a ctest test too (label fuzz), so that scripts/run_sanitizers.sh --fuzz-seconds
+# can run the fuzzers in the same ctest pool as the suite: the cores that the suite's last shards
+# leave idle fuzz instead (CI). Each still gets its whole time ($DLOPLAN_FUZZ_SECONDS, default
+# 60). The high COST starts them first, before the shards that fill the gaps.
+foreach(name IN LISTS targets)
+  add_test(NAME fuzz_${name} COMMAND ${PROJECT_SOURCE_DIR}/scripts/run_fuzz.sh --no-build ${name})
+  set_tests_properties(fuzz_${name} PROPERTIES LABELS fuzz COST 1000 TIMEOUT 1200)
+endforeach()

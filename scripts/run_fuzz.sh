@@ -4,20 +4,24 @@
 # Fails on any finding: a crash, a sanitizer report, a leak, an unexpected exception, a timeout
 # or running out of memory. Findings are saved as build-sanitize/artifacts/<target>/crash-*; rerun
 # one with: build-sanitize/fuzz/dloplan_fuzz_<target> FILE.
-#   scripts/run_fuzz.sh [--seconds N] [--jobs J] [TARGET...]
+#   scripts/run_fuzz.sh [--seconds N] [--jobs J] [--no-build] [TARGET...]
 # targets: task plan simulate observation observe (the camera pipeline, which needs OpenCV).
-# --jobs runs that many targets at the same time (default 1).
+# --jobs runs that many targets at the same time (default 1). --no-build uses the targets as they
+# are (the fuzz_* ctest tests of build-sanitize/ run them so). N defaults to $DLOPLAN_FUZZ_SECONDS,
+# else 60.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$root/build-sanitize"
-seconds=60
+seconds="${DLOPLAN_FUZZ_SECONDS:-60}"
 jobs=1
+build_first=1
 targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --no-build) build_first=0; shift ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     task|plan|simulate|observation|observe) targets+=("$1"); shift ;;
     *) echo "run_fuzz: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -27,10 +31,12 @@ done
 start=$SECONDS
 # The sanitizer stage's build (scripts/build_sanitized.sh): -O2, asserts (Eigen's included) on, a
 # failed assert is a finding too; after scripts/run_sanitizers.sh only the targets are left to link.
-build_targets=()
-for t in "${targets[@]}"; do build_targets+=(--target "dloplan_fuzz_$t"); done
-"$root/scripts/build_sanitized.sh" "${build_targets[@]}"
-echo "run_fuzz: build $((SECONDS - start)) s" >&2
+if [ "$build_first" = 1 ]; then
+  build_targets=()
+  for t in "${targets[@]}"; do build_targets+=(--target "dloplan_fuzz_$t"); done
+  "$root/scripts/build_sanitized.sh" "${build_targets[@]}"
+  echo "run_fuzz: build $((SECONDS - start)) s" >&2
+fi
 
 export ASAN_OPTIONS="detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
