@@ -109,7 +109,21 @@ endif()
 target_compile_definitions(dloplan PUBLIC DLOPLAN_VERSION="${PROJECT_VERSION}")
 
 file(GLOB DLOPLAN_RENDER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/render/*.cpp)
-add_library(dloplan_render STATIC ${DLOPLAN_RENDER_SOURCES})
+# The animation's page and app are HTML and JavaScript files, embedded as strings at build time.
+set(DLOPLAN_EMBEDDED_TEXTS)
+foreach(text IN ITEMS "kAnimationPage;animation_page.html" "kAnimationApp;animation_app.js")
+  list(GET text 0 name)
+  list(GET text 1 file)
+  set(output ${CMAKE_CURRENT_BINARY_DIR}/generated/render/${file}.inc)
+  add_custom_command(OUTPUT ${output}
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${PROJECT_SOURCE_DIR}/src/render/${file} -DNAME=${name}
+      -DOUTPUT=${output} -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    DEPENDS ${PROJECT_SOURCE_DIR}/src/render/${file} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    COMMENT "Embedding src/render/${file}" VERBATIM)
+  list(APPEND DLOPLAN_EMBEDDED_TEXTS ${output})
+endforeach()
+add_library(dloplan_render STATIC ${DLOPLAN_RENDER_SOURCES} ${DLOPLAN_EMBEDDED_TEXTS})
+target_include_directories(dloplan_render PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_library(dloplan::render ALIAS dloplan_render)
 set_target_properties(dloplan_render PROPERTIES EXPORT_NAME render)
 target_link_libraries(dloplan_render

@@ -106,7 +106,7 @@ RealRope makeRealRope(const Task& task, std::uint64_t seed, int index, bool fine
   material.friction *= 1.0 + spread * (0.6 * draws.uniform(1) - 0.3);
   const Eigen::Matrix2Xd coarse =
       perturbedShape(task.nominal, shape, EnsemblePurpose::kEvaluation, index + 1000);
-  if (!fine) return {restingSystem(material, coarse), task.dt, 1};
+  if (!fine) return {restingSystem(material, coarse), task.schedule_settings.dt, 1};
   const int n = static_cast<int>(coarse.cols());
   const int m = 2 * n - 1;
   Eigen::Matrix2Xd points(2, m);
@@ -339,13 +339,13 @@ Outcome execute(const Task& task, const PlannerOptions& options, const SequenceO
     std::vector<CalibrationTrial> trials;
     const std::vector<dloplan::bench::ExplorationMotion> motions = dloplan::bench::explorationMotions();
     for (std::size_t k = 0; k < motions.size(); ++k) {
-      trials.push_back(dloplan::bench::recordExploration(real.system, real.dt, real.scale, task.num_masses,
-                                                         task.rest_length, task.dt, motions[k], noise, seed,
-                                                         1000 * rope + static_cast<int>(k)));
+      trials.push_back(dloplan::bench::recordExploration(
+          real.system, real.dt, real.scale, task.num_masses, task.rest_length, task.schedule_settings.dt,
+          motions[k], noise, seed, 1000 * rope + static_cast<int>(k)));
     }
     CalibrationOptions calibration;
     calibration.noise = std::max(noise, 1e-6);
-    const CalibrationSummary fit = calibrate(task.material, task.dt, trials, calibration);
+    const CalibrationSummary fit = calibrate(task.material, task.schedule_settings.dt, trials, calibration);
     planning.material = fit.material;
     for (const CalibrationSummary::Parameter& p : fit.parameters) outcome.told += p.identifiable ? 1 : 0;
     outcome.asked = static_cast<int>(fit.parameters.size());
@@ -449,7 +449,7 @@ void motionStudy(const Task& task, const SequenceOutcome& plan) {
   const RolloutResult truth = simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta);
   for (int k = 1; k < schedule.numSteps(); ++k) {
     const int until = schedule.stepStart(k);
-    const int gap = static_cast<int>(std::lround(1.0 / 30.0 / task.dt));
+    const int gap = static_cast<int>(std::lround(1.0 / 30.0 / task.schedule_settings.dt));
     RodState end, before;
     (void)simulateRollout(dynamics, nominal.rod, nominal.initial, schedule, theta,
                           [&](int t, const RodState& s, std::span<const GripperCommand> /*commands*/) {
@@ -465,7 +465,7 @@ void motionStudy(const Task& task, const SequenceOutcome& plan) {
     };
     const Eigen::Matrix2Xd exact = finalFrom(end.v);
     const Eigen::Matrix2Xd at_rest = finalFrom(Eigen::Matrix2Xd::Zero(2, end.x.cols()));
-    const Eigen::Matrix2Xd estimated = finalFrom((end.x - before.x) / (gap * task.dt));
+    const Eigen::Matrix2Xd estimated = finalFrom((end.x - before.x) / (gap * task.schedule_settings.dt));
     const auto largest = [&](const Eigen::Matrix2Xd& x) {
       return (x - truth.final_state.x).colwise().norm().maxCoeff();
     };

@@ -57,7 +57,7 @@ void BM_Step(benchmark::State& state) {
   const bool with_jacobians = state.range(0) != 0;
   const RodSystem system = sSystem(sTask().num_masses);
   const int n = system.rod.numMasses();
-  const SymplecticEuler integrator(sTask().dt);
+  const SymplecticEuler integrator(sTask().schedule_settings.dt);
   const std::array<GripperCommand, 1> grippers{GripperCommand{0, Eigen::Vector3d(0.05, 0.02, 0.3)}};
 
   StepData data(n);
@@ -88,7 +88,7 @@ void BM_NominalRollout(benchmark::State& state) {
   const double dt = 1e-3;
   const SymplecticEuler integrator(dt);
   const GraspSequence sequence{{{scaledPoint(0, n)}}, {{scaledPoint(18, n)}}, {{scaledPoint(6, n)}}};
-  const ControlSchedule schedule(sequence, 1.0, sTask().pieces, dt);
+  const ControlSchedule schedule(sequence, 1.0, sTask().schedule_settings.pieces, dt);
   // Small, so the rope slides but stays well inside the stable regime.
   const Eigen::VectorXd theta = Eigen::VectorXd::Constant(schedule.parameterCount(), 0.01);
 

@@ -98,8 +98,8 @@ int main(int argc, char** argv) {
   fmt::print("machine: {}, {} hardware threads, {} used\n", dloplan::bench::cpuModel(),
              std::thread::hardware_concurrency(), used_threads);
   fmt::print("task: {} sequence [{}], N_xi = {}, dt = {:g} s, {} steps, {} masses, {} parameters\n", path,
-             sequence_text, problem.numSystems(), planning.dt, problem.schedule().numTimeSteps(),
-             planning.nominal.cols(), problem.parameterCount());
+             sequence_text, problem.numSystems(), planning.schedule_settings.dt,
+             problem.schedule().numTimeSteps(), planning.nominal.cols(), problem.parameterCount());
 
   const Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e-3);
   std::vector<double> cost_times;

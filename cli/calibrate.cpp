@@ -5,6 +5,7 @@
 #include "reporting.hpp"
 
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "dloplan/app/requests.hpp"
@@ -12,6 +13,18 @@
 #include "dloplan/io/observation.hpp"
 
 namespace dloplan::cli {
+
+namespace {
+
+struct CalibrateArgs {
+  std::string task;
+  std::vector<std::string> trials;
+  std::string output;
+  std::string fit = "bending_stiffness,friction";
+  double noise = 1e-3;  // m, the camera's
+  std::optional<double> time_limit;
+  bool quiet = false;
+};
 
 int runCalibrate(const CalibrateArgs& args) {
   CalibrateRequest request;
@@ -57,6 +70,32 @@ int runCalibrate(const CalibrateArgs& args) {
   }
   printWarnings(outcome.warnings, args.quiet);
   return outcome.status == CommandStatus::kInterrupted ? 130 : 0;  // as plan: 130 after Ctrl-C
+}
+
+}  // namespace
+
+Command addCalibrate(CLI::App& app) {
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* ca = app.add_subcommand(
+      "calibrate",
+      "Fit the rod's material to recorded motions: what the robot did and what the camera saw "
+      "(docs/closed_loop.md).");
+  ca->add_option("task", args->task, "Task file (JSON): the rope, its starting material and dt")->required();
+  ca->add_option("trials", args->trials,
+                 "Trial files (JSON): {\"initial\": [...], \"plan\": {...}, \"observed\": [{\"time\": t, "
+                 "\"positions\": [...]}, ...]}")
+      ->required();
+  ca->add_option("-o,--output", args->output, "Fit file to write (JSON)")->required();
+  ca->add_option(
+      "--fit", args->fit,
+      "Comma-separated rod parameters to fit (default bending_stiffness,friction; also stretch_stiffness, "
+      "friction_smoothing, mass, bending_damping, stretch_damping)");
+  ca->add_option("--noise", args->noise, "The camera's noise, m (default 0.001): the least spread assumed");
+  ca->add_option(
+      "--time-limit", args->time_limit,
+      "Stop the fit after SECONDS and write the fit so far, marked \"complete\": false (Ctrl-C too)");
+  ca->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
+  return {ca, [args](const ProcessGroup& /*processes*/) { return runCalibrate(*args); }, false};
 }
 
 }  // namespace dloplan::cli

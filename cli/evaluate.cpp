@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 
 #include "dloplan/app/requests.hpp"
 #include "dloplan/io/atomic_file.hpp"
@@ -16,6 +17,23 @@
 namespace dloplan::cli {
 
 namespace {
+
+struct EvaluateArgs {
+  std::string task;
+  std::string plan;
+  std::string output;
+  int systems = 32;
+  std::optional<std::uint64_t> seed;
+  std::optional<double> perturbation_std;  // default: the task's robust.perturbation_std
+  std::optional<double> material_std;      // default: the task's robust.bending_std, friction_std
+  std::string placement;                   // default: the task's robust.placement
+  double tolerance = 0.01;                 // m
+  bool sweep = false;
+  std::string plot;     // sweep picture (.png, .svg, .pdf); needs --sweep
+  std::string compare;  // an earlier evaluation file with a sweep, drawn beside this one
+  int threads = 0;
+  bool quiet = false;
+};
 
 std::string millimetres(double metres) {
   return std::isfinite(metres) ? fmt::format("{:.3g} mm", 1e3 * metres) : std::string("-");
@@ -31,8 +49,6 @@ std::string evaluationLine(const EvaluationResult& r) {
       millimetres(r.p90_rms), millimetres(r.max_rms), r.mean_terminal_cost, r.std_terminal_cost,
       r.diverged > 0 ? fmt::format(" ({} diverged)", r.diverged) : "");
 }
-
-}  // namespace
 
 int runEvaluate(const EvaluateArgs& args) {
   EvaluateRequest request;
@@ -80,6 +96,40 @@ int runEvaluate(const EvaluateArgs& args) {
     fmt::print(stderr, "dloplan: wrote {}{}\n", args.output, args.plot.empty() ? "" : " and " + args.plot);
   }
   return 0;
+}
+
+}  // namespace
+
+Command addEvaluate(CLI::App& app) {
+  auto args = std::make_shared<EvaluateArgs>();
+  CLI::App* ev =
+      app.add_subcommand("evaluate", "Apply a plan to new perturbed ropes and report its robustness.");
+  ev->add_option("task", args->task, "Task file (JSON)")->required();
+  ev->add_option("--plan", args->plan, "Plan file (JSON)")->required();
+  ev->add_option("-o,--output", args->output, "Evaluation file to write (JSON)")->required();
+  ev->add_option("--systems", args->systems, "Number of new perturbed systems");
+  ev->add_option("--seed", args->seed, "Seed of the new systems (default: the task's robust.seed)")
+      ->check(seedCheck());
+  ev->add_option(
+      "--perturbation-std", args->perturbation_std,
+      "Std of the new ropes' edge-direction offsets, rad (default: the task's robust.perturbation_std)");
+  ev->add_option("--material-std", args->material_std,
+                 "Relative (log-normal) std of the new ropes' bending stiffness and friction (default: the "
+                 "task's robust.bending_std and robust.friction_std)");
+  ev->add_option(
+      "--placement", args->placement,
+      "Where a new rope lies: rigid_fit (best rigid fit onto the task's rope) or from_start (rebuilt "
+      "from mass 0, the paper's) (default: the task's robust.placement)");
+  ev->add_option("--tolerance", args->tolerance,
+                 "RMS distance to the target, m, within which a rope counts as a success (default 0.01)");
+  ev->add_flag("--sweep", args->sweep,
+               "Also evaluate at perturbation std 1e-4, 1e-3, 1e-2, 0.1 and 0.2 rad: one line each");
+  ev->add_option("--plot", args->plot, "With --sweep: draw it into OUT.png|OUT.svg|OUT.pdf");
+  ev->add_option("--compare", args->compare,
+                 "With --plot: an earlier evaluation file written with --sweep, drawn beside this one");
+  ev->add_option("--threads", args->threads, "Worker threads (default: all cores)");
+  ev->add_flag("-q,--quiet", args->quiet, "Print nothing on stdout, nothing but errors on stderr");
+  return {ev, [args](const ProcessGroup& /*processes*/) { return runEvaluate(*args); }, false};
 }
 
 }  // namespace dloplan::cli

@@ -4,6 +4,7 @@
 #include "reporting.hpp"
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 
 #include "dloplan/io/atomic_file.hpp"
@@ -13,6 +14,30 @@
 #include "dloplan/render/render.hpp"
 
 namespace dloplan::cli {
+
+namespace {
+
+struct RenderArgs {
+  std::string task;
+  std::string plan;
+  std::string output;
+  int width = 1200;
+  int height = 800;
+  std::string layers = "all";
+  std::optional<double> fps;  // HTML only
+  std::string observed;       // HTML only: an observation file, drawn from the end of step `after`
+  std::optional<int> after;
+  bool quiet = false;
+};
+
+struct ConvergenceArgs {
+  std::string plan;
+  std::string compare;  // empty: none
+  std::string output;
+  int width = 1200;
+  int height = 800;
+  bool quiet = false;
+};
 
 int runRender(const RenderArgs& args) {
   RenderOptions options;
@@ -85,6 +110,50 @@ int runConvergence(const ConvergenceArgs& args) {
     fmt::print(stderr, "dloplan: wrote {} ({} × {})\n", args.output, options.width, options.height);
   }
   return 0;
+}
+
+}  // namespace
+
+Command addRender(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* rd = app.add_subcommand(
+      "render",
+      "Draw a plan: initial, target, final and perturbed shapes, gripper paths (PNG, SVG, PDF), or "
+      "animate it in one self-contained HTML file.");
+  rd->add_option("task", args->task, "Task file (JSON)")->required();
+  rd->add_option("--plan", args->plan, "Plan file (JSON)")->required();
+  rd->add_option("-o,--output", args->output, "Picture to write: .png, .svg, .pdf, or .html (animation)")
+      ->required();
+  rd->add_option("--width", args->width, "Width in pixels (default 1200)");
+  rd->add_option("--height", args->height, "Height in pixels (default 800)");
+  rd->add_option("--layers", args->layers,
+                 "Comma-separated layers to draw: initial, target, final, ensemble, grippers, ghosts, "
+                 "scale, legend, limits (default: all)");
+  rd->add_option("--fps", args->fps,
+                 "Animation frames per second of simulated time, .html only (default 50)");
+  rd->add_option("--observed", args->observed,
+                 "Observation file (as for replan) to draw over the animation from the end of step --after, "
+                 ".html only");
+  rd->add_option("--after", args->after, "Grasp steps run when the rope was observed (with --observed)");
+  rd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
+  return {rd, [args](const ProcessGroup& /*processes*/) { return runRender(*args); }, false};
+}
+
+Command addConvergence(CLI::App& app) {
+  auto args = std::make_shared<ConvergenceArgs>();
+  CLI::App* cv = app.add_subcommand(
+      "convergence",
+      "Plot the cost per iteration from a plan's records: MPPI per sequence, then Gauss–Newton (PNG, SVG, "
+      "PDF; log scale).");
+  cv->add_option("plan", args->plan, "Plan file (JSON) written by `dloplan plan`")->required();
+  cv->add_option("--compare", args->compare,
+                 "Another plan of the same task whose Gauss–Newton curve is drawn from the same start");
+  cv->add_option("-o,--output", args->output, "Picture to write: .png, .svg, .pdf, or .html (animation)")
+      ->required();
+  cv->add_option("--width", args->width, "Width in pixels (default 1200)");
+  cv->add_option("--height", args->height, "Height in pixels (default 800)");
+  cv->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
+  return {cv, [args](const ProcessGroup& /*processes*/) { return runConvergence(*args); }, false};
 }
 
 }  // namespace dloplan::cli

@@ -47,7 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const ControlSchedule schedule = plan.schedule(task);
     if (schedule.numTimeSteps() > kMaxSteps) return;
     const RodSystem system = restingSystem(task.material, task.nominal);
-    const SymplecticEuler integrator(task.dt);
+    const SymplecticEuler integrator(task.schedule_settings.dt);
     const Trajectory trajectory =
         recordTrajectory(integrator, system.rod, system.initial, schedule, plan.theta, 7);
     if (trajectory.frames.empty()) fuzz::finding("an empty trajectory");

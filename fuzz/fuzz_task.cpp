@@ -16,7 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!task.initial.allFinite() || !task.nominal.allFinite() || !task.target.allFinite())
       fuzz::finding("a non-finite point in an accepted task");
     if (task.sequences.empty()) fuzz::finding("no grasp sequence in an accepted task");
-    if (!(task.stability.max_dt > 0.0) || !(task.dt <= task.stability.max_dt))
+    if (!(task.stability.max_dt > 0.0) || !(task.schedule_settings.dt <= task.stability.max_dt))
       fuzz::finding("an accepted task with an unstable time step");
     for (const GraspSequence& sequence : task.sequences) (void)task.schedule(sequence);
     (void)task.planningTask();

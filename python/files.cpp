@@ -38,7 +38,7 @@ void bindFiles(py::module_& m) {
           "to_dict", [](const PyTask& t) { return loads(t.json); }, "The task as written (without defaults)")
       .def_property_readonly("description", [](const PyTask& t) { return t.task.description; })
       .def_property_readonly("num_masses", [](const PyTask& t) { return t.task.num_masses; })
-      .def_property_readonly("dt", [](const PyTask& t) { return t.task.dt; })
+      .def_property_readonly("dt", [](const PyTask& t) { return t.task.schedule_settings.dt; })
       .def_property_readonly(
           "initial", [](const PyTask& t) { return rows(t.task.nominal); },
           "(N, 2) the rope's masses at the start (rebuilt with the rest length)")

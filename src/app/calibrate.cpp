@@ -85,7 +85,7 @@ CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request,
   execution.stop =
       TerminationCondition::interrupt(interrupt) ||
       TerminationCondition::timeLimit(request.time_limit.value_or(std::numeric_limits<double>::infinity()));
-  out.summary = calibrate(task.material, task.dt, trials, options, execution);
+  out.summary = calibrate(task.material, task.schedule_settings.dt, trials, options, execution);
   if (!out.summary.complete) {
     out.status = out.summary.termination == toString(StopReason::kInterrupted) ? CommandStatus::kInterrupted
                                                                                : CommandStatus::kTimeLimit;

@@ -34,7 +34,7 @@ SimulateOutcome runSimulate(const Task& task, const Plan& plan, const SimulateRe
   SimulateOutcome out;
   out.trajectory =
       recordTrajectory(task.dynamics(), system.rod, system.initial, schedule, plan.theta, request.every);
-  addHealth(out.trajectory.health, task.dt, "simulate", out.warnings);
+  addHealth(out.trajectory.health, task.schedule_settings.dt, "simulate", out.warnings);
   if (out.trajectory.diverged) {
     // The frames up to the last finite one are still the result: they show where it went wrong.
     out.status = CommandStatus::kFailed;
@@ -71,7 +71,7 @@ EvaluateOutcome runEvaluate(const Task& task, const Plan& plan, const EvaluateRe
   const ControlSchedule schedule = plan.schedule(task);
   EvaluateOutcome out;
   EvaluationReport& report = out.report;
-  report.dt = task.dt;
+  report.dt = task.schedule_settings.dt;
   EvaluationOptions& options = report.options;
   options.systems = task.ensemble;
   options.systems.systems = request.systems;
@@ -86,7 +86,8 @@ EvaluateOutcome runEvaluate(const Task& task, const Plan& plan, const EvaluateRe
   report.result = evaluateControl(dynamics, task.material, task.rope(), task.target, task.weights.goal,
                                   schedule, plan.theta, options);
   const EvaluationResult& r = report.result;
-  addHealth(r.health, task.dt, fmt::format("evaluate (worst of {} systems)", r.systems), out.warnings);
+  addHealth(r.health, task.schedule_settings.dt, fmt::format("evaluate (worst of {} systems)", r.systems),
+            out.warnings);
   if (r.diverged == r.systems) {
     out.status = CommandStatus::kFailed;
     out.error = fmt::format(
@@ -116,7 +117,7 @@ ExportOutcome runExport(const Task& task, const Plan& plan, const ExportRequest&
   ExportOutcome out;
   out.exported =
       exportGrippers(integrator, system.rod, system.initial, schedule, plan.theta, request.rate, "rate");
-  addHealth(out.exported.health, task.dt, "export", out.warnings);
+  addHealth(out.exported.health, task.schedule_settings.dt, "export", out.warnings);
   if (out.exported.diverged) {
     // A robot must never get a motion the model could not follow.
     out.status = CommandStatus::kFailed;

@@ -46,6 +46,12 @@ class ByteWriter {
     const auto* p = reinterpret_cast<const std::byte*>(text.data());
     bytes_.insert(bytes_.end(), p, p + text.size());
   }
+  // Every field of a struct with a field list (common/fields.hpp), in its order.
+  template <class Fields>
+  void putFields(const Fields& fields) {
+    ByteWriter& out = *this;
+    Fields::fields(fields, [&out](const char* /*name*/, const auto& value) { out.put(value); });
+  }
   [[nodiscard]] const std::vector<std::byte>& bytes() const { return bytes_; }
 
  private:
@@ -72,6 +78,11 @@ class ByteReader {
   void get(std::string& text) {
     text.resize(length());
     take(text.data(), text.size());
+  }
+  template <class Fields>
+  void getFields(Fields& fields) {
+    ByteReader& in = *this;
+    Fields::fields(fields, [&in](const char* /*name*/, auto& value) { in.get(value); });
   }
   [[nodiscard]] bool done() const { return used_ == bytes_.size(); }
 

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -24,41 +23,40 @@ int wholeTimeSteps(double seconds, double dt, const char* field) {
   return static_cast<int>(rounded);
 }
 
-ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt,
-                                 double settle, bool from_rest)
-    : ControlSchedule(std::move(sequence), std::vector<double>(), pieces, dt, settle, from_rest) {
+ControlSchedule::ControlSchedule(GraspSequence sequence, double duration, const ScheduleSettings& settings)
+    : ControlSchedule(std::move(sequence), std::vector<double>(), settings) {
   // Delegated with no durations: each step gets this one, checked below as every other is.
   if (!(duration > 0.0)) throw InputError("duration", "must be positive");
   durations_.assign(sequence_.size(), duration);
   setTiming();
 }
 
-ControlSchedule::ControlSchedule(GraspSequence sequence, std::vector<double> durations, int pieces, double dt,
-                                 double settle, bool from_rest)
-    : sequence_(std::move(sequence)),
-      durations_(std::move(durations)),
-      pieces_(pieces),
-      dt_(dt),
-      settle_(settle),
-      from_rest_(from_rest) {
+ControlSchedule::ControlSchedule(GraspSequence sequence, std::vector<double> durations,
+                                 const ScheduleSettings& settings)
+    : sequence_(std::move(sequence)), settings_(settings), durations_(std::move(durations)) {
+  const double dt = settings_.dt;
   if (!(dt > 0.0) || !std::isfinite(dt)) throw InputError("dt", "must be a positive number");
-  if (pieces < 1) throw InputError("pieces", "must be at least 1");
-  if (settle < 0.0) throw InputError("settle", "must be zero or positive");
-  settle_steps_ = wholeTimeSteps(settle, dt, "settle");
+  if (settings_.pieces < 1) throw InputError("pieces", "must be at least 1");
+  if (settings_.settle < 0.0) throw InputError("settle", "must be zero or positive");
+  settle_steps_ = wholeTimeSteps(settings_.settle, dt, "settle");
   if (!durations_.empty()) {
     if (durations_.size() != sequence_.size())
       throw InputError("durations",
                        fmt::format("has {} entries for {} grasp steps", durations_.size(), sequence_.size()));
     setTiming();
   }
-  const int per_gripper = kChannels * pieces_ * kCoefficients;
+  const int per_gripper = kChannels * settings_.pieces * kCoefficients;
   for (const GraspStep& step : sequence_) {
     DLOPLAN_ASSERT(!step.points.empty() && step.points.size() <= kMaxGrippers,
                    "a grasp step has one or two grippers");
     step_offsets_.push_back(parameter_count_);
     parameter_count_ += per_gripper * static_cast<int>(step.points.size());
   }
-  if (from_rest_) buildBasis();
+  // One cubic block per (step, gripper, channel), [piece][a0..a3], one after another.
+  parametrization_ = settings_.from_rest
+                         ? ControlParametrization::fromRest(
+                               parameter_count_ / (kCoefficients * settings_.pieces), settings_.pieces)
+                         : ControlParametrization::free(parameter_count_);
 }
 
 void ControlSchedule::setTiming() {
@@ -67,17 +65,17 @@ void ControlSchedule::setTiming() {
   double total = static_cast<double>(settle_steps_);
   for (const double duration : durations_) {
     if (!(duration > 0.0)) throw InputError("duration", "must be positive");
-    const int steps = wholeTimeSteps(duration, dt_, "duration");
+    const int steps = wholeTimeSteps(duration, settings_.dt, "duration");
     total += steps;
     if (total > kMaxTimeSteps) {
       throw InputError("duration",
                        fmt::format("{} steps and {} s settling are more than {:g} time steps",
-                                   sequence_.size(), settle_, static_cast<double>(kMaxTimeSteps)));
+                                   sequence_.size(), settings_.settle, static_cast<double>(kMaxTimeSteps)));
     }
-    if (steps < pieces_) {
+    if (steps < settings_.pieces) {
       throw InputError("pieces", fmt::format("{} pieces need at least as many time steps per grasp "
                                              "({} here)",
-                                             pieces_, steps));
+                                             settings_.pieces, steps));
     }
     step_starts_.push_back(step_starts_.back() + steps);
     common_divisor_ = std::gcd(common_divisor_, steps);
@@ -92,69 +90,9 @@ bool ControlSchedule::uniformDurations() const {
   return true;
 }
 
-void ControlSchedule::buildBasis() {
-  // One cubic after another per (step, gripper, channel), [piece][a0..a3]: each free
-  // coefficient counts once where it is, once in the a0 of every later piece (the twist at a
-  // piece's end is the sum of its coefficients), and −1 in the last piece's a3 (the step's end
-  // is the sum of all free coefficients of the block, and must be 0).
-  const int blocks = parameter_count_ / (kCoefficients * pieces_);
-  std::vector<Eigen::Triplet<double>> entries;
-  for (int b = 0; b < blocks; ++b) {
-    const int base = b * kCoefficients * pieces_;
-    const int last_a3 = base + kCoefficients * (pieces_ - 1) + 3;
-    for (int j = 0; j < pieces_; ++j) {
-      for (int k = 1; k < kCoefficients; ++k) {
-        const int index = base + kCoefficients * j + k;
-        if (index == last_a3) continue;
-        const int column = static_cast<int>(free_index_.size());
-        free_index_.push_back(index);
-        entries.emplace_back(index, column, 1.0);
-        for (int later = j + 1; later < pieces_; ++later)
-          entries.emplace_back(base + kCoefficients * later, column, 1.0);
-        entries.emplace_back(last_a3, column, -1.0);
-      }
-    }
-  }
-  basis_.resize(parameter_count_, freeParameterCount());
-  basis_.setFromTriplets(entries.begin(), entries.end());
-}
-
-Eigen::VectorXd ControlSchedule::freeParameters(const Eigen::VectorXd& theta) const {
-  DLOPLAN_ASSERT(theta.size() == parameter_count_, "θ does not fit the schedule");
-  if (!from_rest_) return theta;
-  Eigen::VectorXd phi(freeParameterCount());
-  for (Eigen::Index i = 0; i < phi.size(); ++i) phi(i) = theta(free_index_[static_cast<std::size_t>(i)]);
-  return phi;
-}
-
-Eigen::VectorXd ControlSchedule::fromRestPart(const Eigen::VectorXd& theta) const {
-  if (!from_rest_) return theta;
-  // In the subspace to float precision (MPPI's best sample): its free coefficients define it.
-  Eigen::VectorXd kept = basis_ * freeParameters(theta);
-  if ((kept - theta).norm() <= 1e-6 * theta.norm()) return kept;
-  // Otherwise (a warm start with jumps) the twist nearest in L2 over every piece, so that a
-  // motion is not lost with its a0: φ = (Bᵀ G B)⁻¹ Bᵀ G θ, G the Gram matrix of 1, s, s², s³
-  // on [0, 1], one block per piece.
-  std::vector<Eigen::Triplet<double>> gram;
-  gram.reserve(static_cast<std::size_t>(parameter_count_) * kCoefficients);
-  for (int piece = 0; piece < parameter_count_ / kCoefficients; ++piece) {
-    for (int i = 0; i < kCoefficients; ++i) {
-      for (int j = 0; j < kCoefficients; ++j)
-        gram.emplace_back(piece * kCoefficients + i, piece * kCoefficients + j, 1.0 / (i + j + 1));
-    }
-  }
-  Eigen::SparseMatrix<double> g(parameter_count_, parameter_count_);
-  g.setFromTriplets(gram.begin(), gram.end());
-  const Eigen::SparseMatrix<double> normal = basis_.transpose() * g * basis_;
-  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
-  DLOPLAN_ASSERT(solver.info() == Eigen::Success, "the subspace's normal equations are singular");
-  const Eigen::VectorXd rhs = basis_.transpose() * (g * theta);
-  return basis_ * solver.solve(rhs);
-}
-
 int ControlSchedule::offset(int step, int gripper, int channel, int piece) const {
   return step_offsets_[static_cast<std::size_t>(step)] +
-         ((gripper * kChannels + channel) * pieces_ + piece) * kCoefficients;
+         ((gripper * kChannels + channel) * settings_.pieces + piece) * kCoefficients;
 }
 
 ControlSchedule::Instant ControlSchedule::at(int t) const {
@@ -168,7 +106,7 @@ ControlSchedule::Instant ControlSchedule::at(int t) const {
   instant.step = step;
   instant.local = t - stepStart(step);
   // Integer arithmetic keeps piece boundaries exact: τH/T_k = i H / S_k.
-  const long scaled = static_cast<long>(instant.local) * pieces_;
+  const long scaled = static_cast<long>(instant.local) * settings_.pieces;
   instant.piece = static_cast<int>(scaled / length);
   instant.s = static_cast<double>(scaled - static_cast<long>(instant.piece) * length) / length;
   return instant;

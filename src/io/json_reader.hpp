@@ -46,6 +46,8 @@ class ObjectReader {
   double positiveNumber(std::string_view key, double fallback);
   int integer(std::string_view key, int fallback, int min, int max);
   double number(std::string_view key, double fallback, Range<double> range) {
+    // The one open range the options use is kPositive.
+    if (range.above_min) return positiveNumber(key, fallback);
     return number(key, fallback, range.min, range.max);
   }
   int integer(std::string_view key, int fallback, Range<int> range) {
@@ -60,5 +62,25 @@ class ObjectReader {
   std::string path_;
   std::set<std::string, std::less<>> known_;
 };
+
+// Reads every field of `options` (its field list, common/fields.hpp) from `reader`'s object by
+// its name: a missing key keeps the field's value, a present one must lie in its range.
+// readFields' visitor.
+struct FieldReader {
+  ObjectReader& reader;
+  void operator()(const char* name, bool& value) { value = reader.boolean(name, value); }
+  void operator()(const char* name, int& value, const Range<int>& range) {
+    value = reader.integer(name, value, range);
+  }
+  void operator()(const char* name, double& value, const Range<double>& range) {
+    value = reader.number(name, value, range);
+  }
+};
+
+template <class Options>
+void readFields(ObjectReader& reader, Options& options) {
+  FieldReader read{reader};
+  Options::fields(options, read);
+}
 
 }  // namespace dloplan::detail

@@ -136,11 +136,11 @@ TrialFile parseTrial(std::string_view json_text, const Task& task) {
     if (frame.find("time") == nullptr)
       throw InputError(name + ".time", "is required: s since the trial began");
     const double time = frame.number("time", 0.0, 0.0, schedule->finalTime() * (1.0 + 1e-9));
-    const double steps = time / task.dt;
+    const double steps = time / task.schedule_settings.dt;
     const auto step = static_cast<int>(std::lround(steps));
     if (std::abs(steps - step) > 1e-6) {
-      throw InputError(name + ".time",
-                       fmt::format("{:g} s is not a whole number of time steps (dt {:g} s)", time, task.dt));
+      throw InputError(name + ".time", fmt::format("{:g} s is not a whole number of time steps (dt {:g} s)",
+                                                   time, task.schedule_settings.dt));
     }
     if (step <= last_step) throw InputError(name + ".time", "frames must come in increasing time");
     last_step = step;

@@ -40,19 +40,21 @@ json sequenceJson(const GraspSequence& sequence) {
   return out;
 }
 
+// The MPPI summary's field list (common/fields.hpp) but the termination and the message, which
+// the coarse search's record does not need; early_* only with early iterations.
+struct MppiWriter {
+  json& out;
+  void operator()(const char* /*name*/, MppiTermination /*termination*/) {}
+  void operator()(const char* /*name*/, const std::string& /*message*/) {}
+  void operator()(const char* name, const auto& value) { out[name] = value; }
+};
+
 json mppiJson(const MppiSummary& s) {
-  json out = {{"initial_cost", s.initial_cost},
-              {"final_cost", s.final_cost},
-              {"seconds", s.seconds},
-              {"mass_steps", s.mass_steps},
-              {"best_cost", s.best_cost},
-              {"mean_cost", s.mean_cost},
-              {"effective_samples", s.effective_samples},
-              {"samples", s.samples},
-              {"diverged", s.diverged}};
-  if (s.early_iterations > 0) {
-    out["early_iterations"] = s.early_iterations;
-    out["early_systems"] = s.early_systems;
+  json out = json::object();
+  MppiSummary::fields(s, MppiWriter{out});
+  if (s.early_iterations == 0) {
+    out.erase("early_iterations");
+    out.erase("early_systems");
   }
   return out;
 }
@@ -244,18 +246,17 @@ GraspSequence readSequence(const json* value) {
 }
 
 MppiSummary readMppi(const json& m) {
+  struct Read {
+    const json& m;
+    void operator()(const char* /*name*/, MppiTermination& /*termination*/) const {}
+    void operator()(const char* /*name*/, std::string& /*message*/) const {}
+    void operator()(const char* name, double& value) const { value = numberAt(m, name); }
+    void operator()(const char* name, std::vector<double>& value) const { value = numbersAt(m, name); }
+    void operator()(const char* name, long long& value) const { value = integerAt<long long>(m, name); }
+    void operator()(const char* name, int& value) const { value = integerAt<int>(m, name); }
+  };
   MppiSummary s;
-  s.initial_cost = numberAt(m, "initial_cost");
-  s.final_cost = numberAt(m, "final_cost");
-  s.seconds = numberAt(m, "seconds");
-  s.mass_steps = numberAt(m, "mass_steps");
-  s.best_cost = numbersAt(m, "best_cost");
-  s.mean_cost = numbersAt(m, "mean_cost");
-  s.effective_samples = numbersAt(m, "effective_samples");
-  s.samples = integerAt<long long>(m, "samples");
-  s.diverged = integerAt<long long>(m, "diverged");
-  s.early_iterations = integerAt<int>(m, "early_iterations");
-  s.early_systems = integerAt<int>(m, "early_systems");
+  MppiSummary::fields(s, Read{m});
   return s;
 }
 
@@ -410,8 +411,8 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
   Plan plan;
   plan.sequence = best.sequence;
   plan.durations = best.durations;
-  plan.pieces = task.pieces;
-  plan.settle = task.settle;
+  plan.pieces = task.schedule_settings.pieces;
+  plan.settle = task.schedule_settings.settle;
   plan.theta = best.theta;
   plan.complete = summary.complete();
   for (const auto& step : summary.arms.arms) {
@@ -592,7 +593,12 @@ ControlSchedule Plan::schedule(const Task& task) const {
     }
   }
   DLOPLAN_ASSERT(durations.size() == sequence.size(), "a plan has one duration per grasp step");
-  ControlSchedule schedule(sequence, durations, pieces, task.dt, settle.value_or(task.settle));
+  // The task's schedule (its Δt and from rest: the solvers' parametrization) with the plan's pieces
+  // and settle.
+  ScheduleSettings settings = task.schedule_settings;
+  settings.pieces = pieces;
+  settings.settle = settle.value_or(settings.settle);
+  ControlSchedule schedule(sequence, durations, settings);
   DLOPLAN_ASSERT(schedule.parameterCount() == theta.size(), "plan coefficients do not fit its sequence");
   return schedule;
 }

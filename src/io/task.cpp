@@ -128,8 +128,8 @@ std::optional<bool> readGrasps(ObjectReader& top, Task& task) {
   } else {
     task.duration = grasps.positiveNumber("duration", task.duration);
   }
-  task.pieces = grasps.integer("pieces", task.pieces, 1, 64);
-  task.settle = grasps.number("settle", task.settle, 0.0, kInf);
+  task.schedule_settings.pieces = grasps.integer("pieces", task.schedule_settings.pieces, 1, 64);
+  task.schedule_settings.settle = grasps.number("settle", task.schedule_settings.settle, 0.0, kInf);
   std::optional<bool> from_rest;
   if (grasps.find("from_rest") != nullptr) from_rest = grasps.boolean("from_rest", false);
   if (const json* sequences = grasps.find("sequences")) {
@@ -472,7 +472,8 @@ Task parseTask(std::string_view json_text) {
   readModel(top, task);
   const bool abstracted = task.model.kind == ModelKind::kAbstracted;
   // The prior work ran its implicit integrator at Δt = 0.05 s (paper Sec. V-A).
-  task.dt = top.positiveNumber("dt", abstracted ? kAbstractedDt : task.dt);
+  task.schedule_settings.dt =
+      top.positiveNumber("dt", abstracted ? kAbstractedDt : task.schedule_settings.dt);
 
   const json* robust_value = top.find("robust");
   ObjectReader robust(robust_value != nullptr ? *robust_value : kEmpty, "robust");
@@ -504,9 +505,8 @@ Task parseTask(std::string_view json_text) {
 
   const json* mppi_value = top.find("mppi");
   ObjectReader mppi(mppi_value != nullptr ? *mppi_value : kEmpty, "mppi");
-  task.mppi.samples = mppi.integer("samples", task.mppi.samples, MppiOptions::kSamplesRange);
-  task.mppi.iterations =
-      mppi.integer("iterations", abstracted ? 0 : task.mppi.iterations, MppiOptions::kIterationsRange);
+  if (abstracted) task.mppi.iterations = 0;
+  readFields(mppi, task.mppi);
   if (abstracted && task.mppi.iterations > 0) {
     throw InputError("mppi.iterations",
                      fmt::format("the abstracted model has no coarse search (the batched MPPI kernel "
@@ -514,15 +514,6 @@ Task parseTask(std::string_view json_text) {
                                  "control, got {}",
                                  task.mppi.iterations));
   }
-  task.mppi.sigma = mppi.number("sigma", task.mppi.sigma, MppiOptions::kSigmaRange);
-  task.mppi.lambda = mppi.positiveNumber("lambda", task.mppi.lambda);
-  task.mppi.prune_keep = mppi.number("prune_keep", task.mppi.prune_keep, MppiOptions::kPruneKeepRange);
-  task.mppi.prune_rounds =
-      mppi.integer("prune_rounds", task.mppi.prune_rounds, MppiOptions::kPruneRoundsRange);
-  task.mppi.early_fraction =
-      mppi.number("early_fraction", task.mppi.early_fraction, MppiOptions::kEarlyFractionRange);
-  task.mppi.early_systems =
-      mppi.integer("early_systems", task.mppi.early_systems, MppiOptions::kEarlySystemsRange);
   mppi.finish();
   if (task.search.kind == SequenceSearch::Kind::kBeam && task.mppi.iterations == 0) {
     throw InputError("grasps.search",
@@ -532,42 +523,31 @@ Task parseTask(std::string_view json_text) {
 
   const json* weights_value = top.find("weights");
   ObjectReader weights(weights_value != nullptr ? *weights_value : kEmpty, "weights");
-  ObjectiveWeights& w = task.weights;
-  w.goal = weights.number("goal", w.goal, 0.0, kInf);
-  w.control = weights.number("control", w.control, 0.0, kInf);
-  w.velocity = weights.number("velocity", w.velocity, 0.0, kInf);
-  w.acceleration = weights.number("acceleration", w.acceleration, 0.0, kInf);
-  w.fold = weights.number("fold", w.fold, 0.0, kInf);
-  w.time = weights.number("time", w.time, 0.0, kInf);
+  readFields(weights, task.weights);
   weights.finish();
 
   const json* refine_value = top.find("refine");
   ObjectReader refine(refine_value != nullptr ? *refine_value : kEmpty, "refine");
-  task.refine.gradient_tolerance =
-      refine.positiveNumber("gradient_tolerance", task.refine.gradient_tolerance);
-  task.refine.function_tolerance = refine.number("function_tolerance", task.refine.function_tolerance,
-                                                 GaussNewtonOptions::kFunctionToleranceRange);
-  task.refine.function_window = refine.integer("function_window", task.refine.function_window,
-                                               GaussNewtonOptions::kFunctionWindowRange);
-  task.refine.max_iterations =
-      refine.integer("max_iterations", task.refine.max_iterations, GaussNewtonOptions::kMaxIterationsRange);
-  task.screening.candidates =
-      refine.integer("candidates", task.screening.candidates, CandidateScreening::kCandidatesRange);
-  task.screening.iterations =
-      refine.integer("screen_iterations", task.screening.iterations, CandidateScreening::kIterationsRange);
+  readFields(refine, task.refine);
+  if (!(task.refine.max_damping > task.refine.initial_damping)) {
+    throw InputError("refine.initial_damping",
+                     fmt::format("must be below refine.max_damping ({}), got {}", task.refine.max_damping,
+                                 task.refine.initial_damping));
+  }
+  readFields(refine, task.screening);
   task.early_stopping = refine.boolean("early_stopping", task.early_stopping);
   refine.finish();
   readLimits(top, task);
   top.finish();
   // An acceleration limit needs grippers that start at rest and a twist without jumps.
-  task.from_rest = from_rest.value_or(task.limits.max_acceleration.has_value());
+  task.schedule_settings.from_rest = from_rest.value_or(task.limits.max_acceleration.has_value());
   keepExecutableSequences(task);
 
   // Whole time steps per grasp and settle; the schedule checks and names the field.
   const bool range = task.decidesDurations();
-  if (range && task.duration < task.dt) {
-    throw InputError("grasps.duration.min",
-                     fmt::format("{} s is less than one time step (dt = {} s)", task.duration, task.dt));
+  if (range && task.duration < task.schedule_settings.dt) {
+    throw InputError("grasps.duration.min", fmt::format("{} s is less than one time step (dt = {} s)",
+                                                        task.duration, task.schedule_settings.dt));
   }
   try {
     (void)task.schedule(task.sequences.front());
@@ -575,7 +555,7 @@ Task parseTask(std::string_view json_text) {
     const std::string field = range && e.field() == "duration" ? "duration.min" : e.field();
     throw InputError("grasps." + field, std::string(e.what()).substr(e.field().size() + 2));
   }
-  if (range) (void)wholeTimeSteps(task.max_duration, task.dt, "grasps.duration.max");
+  if (range) (void)wholeTimeSteps(task.max_duration, task.schedule_settings.dt, "grasps.duration.max");
 
   const Eigen::Matrix2Xd& rest_shape = task.rest.size() != 0 ? task.rest : task.nominal;
   task.stability = estimateStability(Rod::restingIn(task.material, rest_shape), rest_shape);
@@ -587,20 +567,20 @@ Task parseTask(std::string_view json_text) {
                                  "{:g} rad/s); check mass, stretch_stiffness and bending_stiffness",
                                  task.stability.omega_max));
   }
-  if (!(task.dt <= task.stability.max_dt)) {
+  if (!(task.schedule_settings.dt <= task.stability.max_dt)) {
     throw InputError(
         "dt",
         fmt::format("{:g} s is unstable for this rod: the largest stable time step is {:.3g} s (highest "
                     "frequency {:.4g} rad/s from stretch_stiffness {:g} N/m, bending_stiffness {:g} N·m², "
                     "mass {:g} kg; damping rate {:.4g} 1/s)",
-                    task.dt, task.stability.max_dt, task.stability.omega_max, m.stretch_stiffness,
-                    m.bending_stiffness, m.mass, task.stability.damping));
+                    task.schedule_settings.dt, task.stability.max_dt, task.stability.omega_max,
+                    m.stretch_stiffness, m.bending_stiffness, m.mass, task.stability.damping));
   }
-  if (task.dt > 0.5 * task.stability.max_dt) {
+  if (task.schedule_settings.dt > 0.5 * task.stability.max_dt) {
     task.warnings.push_back(
         fmt::format("dt: {:g} s is more than half the largest stable step at rest ({:.3g} s); large "
                     "deformations may make the rollout unstable",
-                    task.dt, task.stability.max_dt));
+                    task.schedule_settings.dt, task.stability.max_dt));
   }
   return task;
 }

@@ -50,7 +50,7 @@ MppiSolver::MppiSolver(const BatchRollout& rollout, MppiState state, MppiSummary
   DLOPLAN_ASSERT(options_.isValid(&error), "invalid MPPI options");
   DLOPLAN_ASSERT(state_.mean.size() == rollout.parameterCount(), "θ does not fit the problem");
   if (state_.iterations_done == 0) {
-    state_.mean = rollout.schedule().fromRestPart(state_.mean);
+    state_.mean = rollout.schedule().parametrization().project(state_.mean);
     state_.best = state_.mean;
   }
 }
@@ -63,13 +63,12 @@ void MppiSolver::run(int iterations) {
   MppiSummary& summary = summary_;
   const int params = rollout.parameterCount();
   const int samples = options.samples;
-  // From rest, the noise is B ε: ε over the free coefficients, so that every sample (and so
-  // the mean, their weighted average) stays in the subspace.
-  const ControlSchedule& schedule = rollout.schedule();
-  const int drawn = schedule.freeParameterCount();
-  Eigen::MatrixXd noise(params, samples);
-  Eigen::MatrixXd free_noise(schedule.fromRest() ? drawn : 0, samples);
-  Eigen::MatrixXd& draws = schedule.fromRest() ? free_noise : noise;
+  // The noise is B ε, ε drawn over φ, so that every sample (and so the mean, their weighted
+  // average) stays in the controls' subspace.
+  const ControlParametrization& parametrization = rollout.schedule().parametrization();
+  const int drawn = parametrization.freeParameterCount();
+  Eigen::MatrixXd draws(drawn, samples);
+  Eigen::MatrixXd expanded;  // B ε (unused when B is the identity)
   Eigen::MatrixXf candidates(params, samples);
   Eigen::VectorXd costs;
   Eigen::VectorXd weights(samples);
@@ -106,7 +105,7 @@ void MppiSolver::run(int iterations) {
                                           static_cast<std::uint32_t>(p));
       }
     }
-    if (schedule.fromRest()) noise = schedule.basis() * free_noise;
+    const Eigen::MatrixXd& noise = parametrization.controls(draws, expanded);
     candidates = (noise.colwise() + state.mean).cast<float>();
     rollout.evaluate(candidates, costs, execution_.threads, systems);
     summary.mass_steps += rollout.massStepsPerSample(systems) * samples;

@@ -24,9 +24,6 @@ namespace {
 constexpr double kProgramBytes = 16.0 * 1024 * 1024;
 // A number in the plan's JSON: nlohmann's DOM node plus its text.
 constexpr double kJsonNumberBytes = 64.0;
-// MPPI's samples of one iteration, per coefficient: the noise (double) and the candidates
-// the batched rollout takes (BatchRollout::evaluate's float matrix).
-constexpr double kSampleBytes = sizeof(double) + sizeof(Eigen::MatrixXf::Scalar);
 // Doubles of the derivative pass's rows and of the per-system Hessians.
 constexpr double kDouble = sizeof(double);
 // Gauss–Newton's own P × P matrices (its Hessian, the damped system, its factorization and the
@@ -72,10 +69,16 @@ std::string formatBytes(double bytes) {
 
 MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions& options) {
   double params = 0.0;
+  double expanded_params = 0.0;  // θ's size where MPPI keeps B ε beside ε (not the identity)
+  double free_params = 0.0;      // φ's size
   int grasp_steps = 0;
   for (const GraspSequence& sequence : task.sequences) {
     const ControlSchedule schedule = task.schedule(sequence);
+    const ControlParametrization& parametrization = schedule.parametrization();
     params = std::max(params, static_cast<double>(schedule.parameterCount()));
+    free_params = std::max(free_params, static_cast<double>(parametrization.freeParameterCount()));
+    if (!parametrization.isIdentity())
+      expanded_params = std::max(expanded_params, static_cast<double>(schedule.parameterCount()));
     grasp_steps = std::max(grasp_steps, schedule.numSteps());
   }
   const int masses = static_cast<int>(task.nominal.cols());
@@ -101,12 +104,12 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
 
   MemoryEstimate e;
   if (coarse) {
-    // The noise (double) and the candidates (float) of one iteration; the batched rollout's
-    // systems and, per thread, its block of lanes (batch_buffers.hpp).
-    // From rest, also the noise over the free coefficients, (3H − 1) of every 4H.
-    const double free_share = task.from_rest ? (3.0 * task.pieces - 1.0) / (4.0 * task.pieces) : 0.0;
+    // The noise over φ (double), B ε beside it when B is not the identity (double) and the
+    // candidates (float) of one iteration; the batched rollout's systems and, per thread, its
+    // block of lanes (batch_buffers.hpp).
     e.parts.push_back(
-        {"MPPI samples", "mppi.samples", params * samples * (kSampleBytes + free_share * sizeof(double))});
+        {"MPPI samples", "mppi.samples",
+         samples * ((free_params + expanded_params) * kDouble + params * sizeof(Eigen::MatrixXf::Scalar))});
     const detail::BlockLayout block(masses, static_cast<int>(params), task.limits.any() ? grasp_steps : 0);
     e.parts.push_back(
         {"batched rollouts", "robust.systems",
@@ -134,8 +137,7 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   // Every sequence of the task, searched or not (the beam search lists all and searches few):
   // twice as a list of grasp steps (the task's and the planning task's) and once as an outcome
   // in the summary. 2.4 MB for 2401 sequences of 4 steps, which the estimate missed.
-  const double sequence_bytes =
-      sizeof(GraspSequence) + grasp_steps * (sizeof(GraspStep) + kSmallBlockBytes);
+  const double sequence_bytes = sizeof(GraspSequence) + grasp_steps * (sizeof(GraspStep) + kSmallBlockBytes);
   e.parts.push_back({"grasp sequences", "grasps.sequence_length",
                      sequences * (2.0 * sequence_bytes + sizeof(SequenceOutcome))});
   if (coarse && task.decidesDurations()) {

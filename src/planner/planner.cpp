@@ -154,7 +154,7 @@ void collectWarnings(const PlanningTask& task, const PlannerOptions& options, Pl
   const ControlSchedule schedule = task.schedule(best.sequence, best.durations);
   const RolloutResult rollout =
       simulateRollout(task.dynamics(), nominal.rod, nominal.initial, schedule, best.theta, {}, &health);
-  for (const std::string& line : health.describe(task.dt)) {
+  for (const std::string& line : health.describe(task.schedule_settings.dt)) {
     summary.warnings.push_back(fmt::format("the chosen plan on the nominal rope: {}", line));
   }
   if (task.limits.any()) {
@@ -176,13 +176,13 @@ void collectWarnings(const PlanningTask& task, const PlannerOptions& options, Pl
 std::vector<double> PlanningTask::durationLevels() const {
   if (!decidesDurations()) return {duration};
   // Evenly spaced whole time steps from the least to the most, each once.
-  const long first = std::lround(duration / dt);
-  const long last = std::lround(max_duration / dt);
+  const long first = std::lround(duration / schedule_settings.dt);
+  const long last = std::lround(max_duration / schedule_settings.dt);
   const int levels = std::max(2, duration_levels);
   std::vector<double> out;
   for (int i = 0; i < levels; ++i) {
     const long steps = first + std::lround(static_cast<double>(last - first) * i / (levels - 1));
-    const double seconds = static_cast<double>(steps) * dt;
+    const double seconds = static_cast<double>(steps) * schedule_settings.dt;
     if (out.empty() || seconds > out.back()) out.push_back(seconds);
   }
   return out;
@@ -225,7 +225,7 @@ LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence,
 RobustProblem PlanningTask::problem(const GraspSequence& sequence,
                                     const std::vector<double>& durations) const {
   return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization),
-          schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
+          schedule(sequence, durations), Objective(weights, target, schedule_settings.dt), dynamics(),
           limitTerms(sequence, durations)};
 }
 
@@ -234,7 +234,7 @@ RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence,
   EnsembleOptions refine = ensemble;
   if (refine_systems > 0) refine.systems = refine_systems;
   return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization),
-          schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
+          schedule(sequence, durations), Objective(weights, target, schedule_settings.dt), dynamics(),
           limitTerms(sequence, durations)};
 }
 
@@ -244,7 +244,7 @@ RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence,
   EnsembleOptions held_out = ensemble;
   held_out.systems = validation_systems;
   return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation),
-          schedule(sequence, durations), Objective(weights, target, dt), dynamics(),
+          schedule(sequence, durations), Objective(weights, target, schedule_settings.dt), dynamics(),
           limitTerms(sequence, durations)};
 }
 

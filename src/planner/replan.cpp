@@ -28,10 +28,11 @@ RodState stateAfterSteps(const Dynamics& dynamics, const RodSystem& system, cons
   DLOPLAN_ASSERT(steps >= 0 && steps <= schedule.numSteps(), "steps out of range");
   if (steps == 0) return system.initial;
   // The first `steps` steps alone (θ is in step order): no rollout past the observation.
+  ScheduleSettings settings = schedule.settings();
+  settings.settle = 0.0;
   const ControlSchedule first(
       GraspSequence(schedule.sequence().begin(), schedule.sequence().begin() + steps),
-      std::vector<double>(schedule.durations().begin(), schedule.durations().begin() + steps),
-      schedule.pieces(), schedule.dt());
+      std::vector<double>(schedule.durations().begin(), schedule.durations().begin() + steps), settings);
   return simulateRollout(dynamics, system.rod, system.initial, first, theta.head(first.parameterCount()))
       .final_state;
 }
@@ -88,8 +89,8 @@ PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observe
   // (or, with a range, decided again).
   next.sequence_durations = {remaining.durations};
   if (!task.decidesDurations() && !remaining.durations.empty()) next.duration = remaining.durations.front();
-  next.pieces = remaining.pieces;
-  next.settle = remaining.settle;
+  next.schedule_settings.pieces = remaining.pieces;
+  next.schedule_settings.settle = remaining.settle;
   next.warm_starts = {remaining.theta};
   if (options.perturbation_std >= 0.0) next.ensemble.perturbation_std = options.perturbation_std;
   if (options.search) {

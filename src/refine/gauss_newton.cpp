@@ -17,22 +17,9 @@
 namespace dloplan {
 
 bool GaussNewtonOptions::isValid(std::string* error) const {
-  using detail::outside;
-  const auto fail = [&](const char* field, const std::string& what) {
-    return detail::invalidOption(error, field, what);
-  };
-  if (!(gradient_tolerance > 0.0)) return fail("gradient_tolerance", "must be positive");
-  if (!kMaxIterationsRange.contains(max_iterations))
-    return fail("max_iterations", outside(kMaxIterationsRange));
-  if (!kFunctionToleranceRange.contains(function_tolerance)) {
-    return fail("function_tolerance", outside(kFunctionToleranceRange));
-  }
-  if (!kFunctionWindowRange.contains(function_window))
-    return fail("function_window", outside(kFunctionWindowRange));
-  if (!(initial_damping > 0.0) || !(max_damping > initial_damping)) {
-    return fail("initial_damping", "must be positive and below max_damping");
-  }
-  if (!(min_relative_decrease >= 0.0)) return fail("min_relative_decrease", "must be zero or more");
+  if (!validFields(*this, error)) return false;
+  if (!(max_damping > initial_damping))
+    return detail::invalidOption(error, "initial_damping", "must be below max_damping");
   return true;
 }
 
@@ -83,7 +70,7 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
   std::string error;
   DLOPLAN_ASSERT(options_.isValid(&error), "invalid Gauss-Newton options");
   const Stopwatch watch;
-  theta_ = problem_.schedule().fromRestPart(theta_);
+  theta_ = problem_.schedule().parametrization().project(theta_);
   current_ = derivativesAt(theta_);
   summary_.initial_cost = summary_.final_cost = current_.cost;
   summary_.final_terms = current_.terms;
@@ -100,14 +87,10 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
 RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
   const Stopwatch watch;
   RobustDerivatives d = computeDerivatives(problem_, theta, execution_);
-  // From rest, the solver works on φ (θ = B φ): the gradient Bᵀ g and the Hessian Bᵀ H B.
-  const ControlSchedule& schedule = problem_.schedule();
-  if (schedule.fromRest()) {
-    const Eigen::SparseMatrix<double>& basis = schedule.basis();
-    d.gradient = (basis.transpose() * d.gradient).eval();
-    const Eigen::MatrixXd hb = d.hessian * basis;
-    d.hessian = (basis.transpose() * hb).eval();
-  }
+  // The solver works on φ (θ = B φ): the gradient Bᵀ g and the Hessian Bᵀ H B.
+  const ControlParametrization& parametrization = problem_.schedule().parametrization();
+  d.gradient = parametrization.gradient(std::move(d.gradient));
+  d.hessian = parametrization.hessian(std::move(d.hessian));
   summary_.derivative_seconds += watch.seconds();
   return d;
 }
@@ -184,9 +167,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
         continue;
       }
       const double predicted = -(current_.gradient.dot(step) + 0.5 * step.dot(current_.hessian * step));
-      const Eigen::VectorXd candidate = problem_.schedule().fromRest()
-                                            ? Eigen::VectorXd(theta_ + problem_.schedule().basis() * step)
-                                            : Eigen::VectorXd(theta_ + step);
+      const Eigen::VectorXd candidate = theta_ + problem_.schedule().parametrization().controls(step);
       const Stopwatch t_trial;
       const double cost = problem_.cost(candidate, execution_);
       summary_.trial_seconds += t_trial.seconds();

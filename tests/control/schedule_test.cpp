@@ -57,11 +57,11 @@ TEST(Schedule, FromRestControlsStartAndEndEveryStepAtRestWithoutJumps) {
     const ControlSchedule schedule(sequence, 0.3, pieces, 1e-3, 0.0, true);
     ASSERT_TRUE(schedule.fromRest());
     // 3 grippers × 3 channels, each 3H − 1 free coefficients.
-    ASSERT_EQ(schedule.freeParameterCount(), 9 * (3 * pieces - 1));
-    ASSERT_EQ(schedule.basis().rows(), schedule.parameterCount());
-    ASSERT_EQ(schedule.basis().cols(), schedule.freeParameterCount());
-    const Eigen::VectorXd phi = Eigen::VectorXd::Random(schedule.freeParameterCount());
-    const Eigen::VectorXd theta = schedule.basis() * phi;
+    ASSERT_EQ(schedule.parametrization().freeParameterCount(), 9 * (3 * pieces - 1));
+    ASSERT_EQ(schedule.parametrization().basis().rows(), schedule.parameterCount());
+    ASSERT_EQ(schedule.parametrization().basis().cols(), schedule.parametrization().freeParameterCount());
+    const Eigen::VectorXd phi = Eigen::VectorXd::Random(schedule.parametrization().freeParameterCount());
+    const Eigen::VectorXd theta = schedule.parametrization().basis() * phi;
     for (int k = 0; k < 2; ++k) {
       for (int g = 0; g < schedule.numGrippers(k); ++g) {
         for (int c = 0; c < ControlSchedule::kChannels; ++c) {
@@ -81,12 +81,12 @@ TEST(Schedule, FromRestControlsStartAndEndEveryStepAtRestWithoutJumps) {
     EXPECT_EQ(out[0].twist.norm(), 0.0);
     EXPECT_EQ(out[1].twist.norm(), 0.0);
     // φ is θ's free part, and the subspace is left alone by the projection.
-    EXPECT_EQ(schedule.freeParameters(theta), phi);
-    EXPECT_LT((schedule.fromRestPart(theta) - theta).norm(), 1e-14);
+    EXPECT_EQ(schedule.parametrization().coordinates(theta), phi);
+    EXPECT_LT((schedule.parametrization().project(theta) - theta).norm(), 1e-14);
     // Any θ projects into it, and projecting twice changes nothing.
     const Eigen::VectorXd any = Eigen::VectorXd::Random(schedule.parameterCount());
-    const Eigen::VectorXd projected = schedule.fromRestPart(any);
-    EXPECT_LT((schedule.fromRestPart(projected) - projected).norm(), 1e-12 * projected.norm());
+    const Eigen::VectorXd projected = schedule.parametrization().project(any);
+    EXPECT_LT((schedule.parametrization().project(projected) - projected).norm(), 1e-12 * projected.norm());
     EXPECT_EQ(cubicAt(schedule, projected, 1, 1, 2, 0, 0.0), 0.0);
     EXPECT_NEAR(cubicAt(schedule, projected, 1, 1, 2, pieces - 1, 1.0), 0.0, 1e-12);
   }
@@ -111,7 +111,7 @@ TEST(Schedule, FromRestProjectionIsTheNearestTwist) {
   const ControlSchedule schedule({GraspStep{{0}}, GraspStep{{6}}}, 0.3, 2, 1e-3, 0.0, true);
   Eigen::VectorXd constant = Eigen::VectorXd::Zero(schedule.parameterCount());
   for (Eigen::Index p = 0; p < constant.size(); p += ControlSchedule::kCoefficients) constant(p) = 0.1;
-  const Eigen::VectorXd projected = schedule.fromRestPart(constant);
+  const Eigen::VectorXd projected = schedule.parametrization().project(constant);
   const double distance = twistSquaredIntegral(projected - constant);
   EXPECT_LT(distance, 0.5 * twistSquaredIntegral(constant)) << "more than half of the motion kept";
   // The step's mean twist survives: ∫ u ds over the step is close to the constant's.
@@ -121,9 +121,10 @@ TEST(Schedule, FromRestProjectionIsTheNearestTwist) {
     mean += 0.5 * (a[0] + a[1] / 2 + a[2] / 3 + a[3] / 4);
   }
   EXPECT_GT(mean, 0.07);
-  const Eigen::VectorXd phi = schedule.freeParameters(projected);
+  const Eigen::VectorXd phi = schedule.parametrization().coordinates(projected);
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::VectorXd other = schedule.basis() * (phi + 0.01 * Eigen::VectorXd::Random(phi.size()));
+    const Eigen::VectorXd other =
+        schedule.parametrization().basis() * (phi + 0.01 * Eigen::VectorXd::Random(phi.size()));
     EXPECT_GE(twistSquaredIntegral(other - constant), distance) << trial;
   }
 }
@@ -131,10 +132,10 @@ TEST(Schedule, FromRestProjectionIsTheNearestTwist) {
 TEST(Schedule, WithoutFromRestEveryCoefficientIsFree) {
   const ControlSchedule schedule({GraspStep{{0}}}, 0.1, 2, 1e-3);
   EXPECT_FALSE(schedule.fromRest());
-  EXPECT_EQ(schedule.freeParameterCount(), schedule.parameterCount());
-  EXPECT_EQ(schedule.basis().size(), 0);
+  EXPECT_EQ(schedule.parametrization().freeParameterCount(), schedule.parameterCount());
+  EXPECT_EQ(schedule.parametrization().basis().size(), 0);
   const Eigen::VectorXd theta = Eigen::VectorXd::Random(schedule.parameterCount());
-  EXPECT_EQ(schedule.fromRestPart(theta), theta);
+  EXPECT_EQ(schedule.parametrization().project(theta), theta);
 }
 
 TEST(Schedule, EvaluatesTheCubicOfTheActivePiece) {

@@ -11,6 +11,7 @@
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/gripper_path.hpp"
+#include "dloplan/io/plan.hpp"
 #include "dloplan/model/polyline.hpp"
 #include "dloplan/model/rod.hpp"
 #include "dloplan/problem/ensemble.hpp"
@@ -53,7 +54,7 @@ void expectInputError(const std::string& text, const std::string& field, const s
 TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   const Task task = parseTask(minimalTask().dump());
   EXPECT_EQ(task.num_masses, 20);
-  EXPECT_EQ(task.dt, 1e-3);
+  EXPECT_EQ(task.schedule_settings.dt, 1e-3);
   EXPECT_EQ(task.ensemble.systems, 8);
   EXPECT_EQ(task.ensemble.perturbation_std, 0.2);
   EXPECT_EQ(task.ensemble.seed, 1U);
@@ -81,7 +82,7 @@ TEST(TaskDefaults, TableIValuesFillEverythingButInitialAndTarget) {
   EXPECT_EQ(task.grasps.points, (std::vector<int>{0, 6, 12, 18}));
   EXPECT_EQ(task.grasps.sequence_length, 3);
   EXPECT_EQ(task.duration, 1.0);
-  EXPECT_EQ(task.settle, 0.0);
+  EXPECT_EQ(task.schedule_settings.settle, 0.0);
   EXPECT_NEAR(task.rest_length, 0.38 / 19, 1e-15);
   EXPECT_TRUE(task.warnings.empty()) << task.warnings.front();
 }
@@ -836,7 +837,7 @@ TEST(TaskModel, AbstractedDefaultsToThePriorWorksStepNoMppiAndDampingMuOverD) {
   t["rod"] = {{"friction", 0.2}, {"friction_smoothing", 0.1}};
   const Task task = parseTask(t.dump());
   EXPECT_EQ(task.model.kind, ModelKind::kAbstracted);
-  EXPECT_EQ(task.dt, 0.05);  // refused as unstable by the full model (next test)
+  EXPECT_EQ(task.schedule_settings.dt, 0.05);  // refused as unstable by the full model (next test)
   EXPECT_EQ(task.mppi.iterations, 0);
   EXPECT_DOUBLE_EQ(task.model.damping, 2.0);
   EXPECT_EQ(task.dynamics().kind(), ModelKind::kAbstracted);
@@ -854,7 +855,7 @@ TEST(TaskModel, AbstractedSettingsAreRead) {
   t["dt"] = 0.01;
   t["abstracted"] = {{"damping", 3.5}, {"newton_tolerance", 1e-11}, {"newton_max_iterations", 80}};
   const Task task = parseTask(t.dump());
-  EXPECT_EQ(task.dt, 0.01);
+  EXPECT_EQ(task.schedule_settings.dt, 0.01);
   EXPECT_EQ(task.model.damping, 3.5);
   EXPECT_EQ(task.model.implicit.tolerance, 1e-11);
   EXPECT_EQ(task.model.implicit.max_iterations, 80);
@@ -962,16 +963,30 @@ TEST(TaskLimits, NewFieldsAreValidatedAndNamed) {
 // grasps.from_rest follows limits.max_acceleration unless the task says otherwise.
 TEST(TaskLimits, AnAccelerationLimitMakesEveryStepStartAndEndAtRest) {
   json task = minimalTask();
-  EXPECT_FALSE(parseTask(task.dump()).from_rest);
+  EXPECT_FALSE(parseTask(task.dump()).schedule_settings.from_rest);
   task["limits"] = {{"max_acceleration", 3.0}};
   const Task limited = parseTask(task.dump());
-  EXPECT_TRUE(limited.from_rest);
+  EXPECT_TRUE(limited.schedule_settings.from_rest);
   EXPECT_TRUE(limited.schedule(limited.sequences.front()).fromRest());
+  // A plan runs under the task's schedule settings (its own pieces and settle): the solvers'
+  // parametrization when it is replanned.
+  Plan plan;
+  plan.sequence = limited.sequences.front();
+  plan.durations.assign(plan.sequence.size(), limited.duration);
+  plan.pieces = 1;
+  plan.theta =
+      Eigen::VectorXd::Zero(ControlSchedule(plan.sequence, plan.durations, 1, 1e-3).parameterCount());
+  const ControlSchedule planned = plan.schedule(limited);
+  EXPECT_TRUE(planned.fromRest());
+  EXPECT_EQ(planned.pieces(), 1);
+  EXPECT_EQ(
+      planned.parametrization().freeParameterCount(),
+      planned.parameterCount() / ControlSchedule::kCoefficients * ControlParametrization::freePerBlock(1));
   task["grasps"] = {{"from_rest", false}};
-  EXPECT_FALSE(parseTask(task.dump()).from_rest);
+  EXPECT_FALSE(parseTask(task.dump()).schedule_settings.from_rest);
   task["limits"] = json::object();
   task["grasps"] = {{"from_rest", true}};
-  EXPECT_TRUE(parseTask(task.dump()).from_rest);
+  EXPECT_TRUE(parseTask(task.dump()).schedule_settings.from_rest);
   task["grasps"] = {{"from_rest", 1}};
   expectInputError(task.dump(), "grasps.from_rest", "must be true or false");
 }

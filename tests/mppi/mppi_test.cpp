@@ -70,10 +70,10 @@ TEST(Mppi, FromRestTheSamplesAndTheMeanStayInTheSubspace) {
   const ControlSchedule& schedule = problem.schedule();
   const Eigen::VectorXd& mean = solver.state().mean;
   ASSERT_GT(mean.norm(), 0.0);
-  EXPECT_LT((schedule.fromRestPart(mean) - mean).norm(), 1e-12 * mean.norm());
+  EXPECT_LT((schedule.parametrization().project(mean) - mean).norm(), 1e-12 * mean.norm());
   const Eigen::VectorXd& best = solver.best();
   ASSERT_GT(best.norm(), 0.0);
-  EXPECT_LT((schedule.fromRestPart(best) - best).norm(), 1e-6 * best.norm());
+  EXPECT_LT((schedule.parametrization().project(best) - best).norm(), 1e-6 * best.norm());
   EXPECT_LT(solver.summary().final_cost, 0.9 * solver.summary().initial_cost);
 }
 

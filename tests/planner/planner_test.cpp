@@ -445,15 +445,15 @@ TEST(Planner, FromRestMeetsAnAccelerationLimitAndStillMoves) {
   PlannerOptions options = smallOptions();
   options.refine.max_iterations = 30;
   const auto acceleration = static_cast<std::size_t>(LimitKind::kAcceleration);
-  task.from_rest = true;
+  task.schedule_settings.from_rest = true;
   const PlannerSummary smooth = plan(task, options);
   ASSERT_TRUE(smooth.hasResult());
   EXPECT_EQ(smooth.limit_excess[acceleration], 0.0);
   EXPECT_TRUE(smooth.limit_violations.empty());
   const Eigen::VectorXd& theta = smooth.best().theta;
   const ControlSchedule schedule = task.schedule(smooth.best().sequence);
-  EXPECT_LT((schedule.fromRestPart(theta) - theta).norm(), 1e-9 * theta.norm());
-  task.from_rest = false;
+  EXPECT_LT((schedule.parametrization().project(theta) - theta).norm(), 1e-9 * theta.norm());
+  task.schedule_settings.from_rest = false;
   const PlannerSummary jumps = plan(task, options);
   ASSERT_TRUE(jumps.hasResult());
   EXPECT_LT(smooth.best().cost, 0.5 * jumps.best().cost);
@@ -471,7 +471,7 @@ TEST(Planner, DecidesDurationsUnderASpeedLimitAndWeighsTheTimeTerm) {
   task.duration_levels = 3;
   // 1 cm in 0.05 s from rest needs about 0.3 m/s at the peak; 0.12 m/s leaves 0.1 s or more.
   task.limits.max_speed = 0.12;
-  task.from_rest = true;
+  task.schedule_settings.from_rest = true;
   PlannerOptions options = smallOptions();
   options.mppi.iterations = 12;
   options.refine.max_iterations = 10;

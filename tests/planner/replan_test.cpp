@@ -73,7 +73,7 @@ TEST(Replan, FromTheExactStateTheRemainingPlanEndsWhereThePlanEnds) {
     const RobustProblem::SystemResult r = problem.evaluateSystem(0, remaining.theta);
     EXPECT_LT((r.final_state.x - whole.final_state.x).cwiseAbs().maxCoeff(), 1e-12) << "after step " << k;
     // So the replan's terminal cost is the plan's.
-    const Objective objective(task.weights, task.target, task.dt);
+    const Objective objective(task.weights, task.target, task.schedule_settings.dt);
     CostTerms plan_terms;
     objective.addTerminal(whole.final_state, plan_terms);
     EXPECT_NEAR(r.terms.goal, plan_terms.goal, 1e-12 * plan_terms.goal);
@@ -103,12 +103,12 @@ TEST(Replan, ReplanningFromTheExactStateNeverRaisesTheRemainingCost) {
 TEST(Replan, TheRemainingPlanKeepsItsOwnTiming) {
   // A plan made with other pieces and another settle than the task's (a hand-written one).
   const PlanningTask task = threeStepTask();
-  const ControlSchedule schedule(task.sequences[0], 0.04, 3, task.dt, 0.01);
+  const ControlSchedule schedule(task.sequences[0], 0.04, 3, task.schedule_settings.dt, 0.01);
   const RemainingPlan remaining = remainingSteps(schedule, someControl(schedule), 2);
   const PlanningTask next = replanningTask(task, NominalRope(task.nominal), remaining, {});
-  EXPECT_EQ(next.pieces, 3);
+  EXPECT_EQ(next.schedule_settings.pieces, 3);
   EXPECT_EQ(next.duration, 0.04);
-  EXPECT_EQ(next.settle, 0.01);
+  EXPECT_EQ(next.schedule_settings.settle, 0.01);
   EXPECT_EQ(next.schedule(next.sequences[0]).parameterCount(), remaining.theta.size());
   EXPECT_EQ(next.startingControl(0), remaining.theta);
 }
@@ -118,8 +118,8 @@ TEST(Replan, TheRemainingPlanKeepsItsOwnTiming) {
 // the plan's own ending keeps its durations and the other endings are decided again.
 TEST(Replan, TheRemainingStepsKeepTheirOwnDurations) {
   PlanningTask task = threeStepTask();
-  const ControlSchedule schedule(task.sequences[0], std::vector<double>{0.03, 0.04, 0.06}, task.pieces,
-                                 task.dt);
+  const ControlSchedule schedule(task.sequences[0], std::vector<double>{0.03, 0.04, 0.06},
+                                 task.schedule_settings.pieces, task.schedule_settings.dt);
   const Eigen::VectorXd theta = someControl(schedule);
   const RemainingPlan remaining = remainingSteps(schedule, theta, 1);
   EXPECT_EQ(remaining.durations, (std::vector<double>{0.04, 0.06}));
@@ -128,7 +128,8 @@ TEST(Replan, TheRemainingStepsKeepTheirOwnDurations) {
   // The state after step 1 under the plan's own timing.
   const RodSystem nominal = nominalSystem(task.material, task.rope());
   const RodState after = stateAfterSteps(task.dynamics(), nominal, schedule, theta, 1);
-  const ControlSchedule first({task.sequences[0][0]}, 0.03, task.pieces, task.dt);
+  const ControlSchedule first({task.sequences[0][0]}, 0.03, task.schedule_settings.pieces,
+                              task.schedule_settings.dt);
   EXPECT_EQ(after.x, simulateRollout(task.dynamics(), nominal.rod, nominal.initial, first,
                                      theta.head(first.parameterCount()))
                          .final_state.x);

@@ -257,7 +257,7 @@ TEST(LimitTerms, RateCostSkipsOnlyPiecesThatCannotBreakALimit) {
         const double size = (trial % 2 == 0 ? 0.25 : 1.0) * scale(rng);
         for (int j = 0; j < ControlSchedule::kCoefficients; ++j) theta(i + j) = size * normal(rng);
       }
-      if (acceleration && trial % 4 < 2) theta = schedule.fromRestPart(theta);
+      if (acceleration && trial % 4 < 2) theta = schedule.parametrization().project(theta);
       double every_step = 0.0;
       std::vector<LimitTerms::RateResidual> residuals;
       for (int t = 0; t < schedule.numTimeSteps(); ++t) {
@@ -282,7 +282,7 @@ RobustProblem limitedProblem(const RobotLimits& limits, const GraspSequence& seq
   const Task task = loadTask(std::string(DLOPLAN_SOURCE_DIR) + "/examples/s_shape.json");
   PlanningTask planning = task.planningTask();
   planning.duration = 0.05;
-  planning.pieces = 2;
+  planning.schedule_settings.pieces = 2;
   planning.ensemble.systems = 3;
   planning.limits = limits;
   return planning.problem(sequence, durations);

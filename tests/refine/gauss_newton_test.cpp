@@ -189,8 +189,8 @@ TEST(GaussNewton, FromRestMovesOnlyInsideTheSubspace) {
   const RobustProblem problem =
       test::dragProblem({.systems = 3, .perturbation_std = 0.1, .shift = 0.004, .from_rest = true});
   const ControlSchedule& schedule = problem.schedule();
-  const Eigen::SparseMatrix<double>& basis = schedule.basis();
-  Eigen::VectorXd phi(schedule.freeParameterCount());
+  const Eigen::SparseMatrix<double>& basis = schedule.parametrization().basis();
+  Eigen::VectorXd phi(schedule.parametrization().freeParameterCount());
   for (int i = 0; i < phi.size(); ++i) phi(i) = 0.03 * std::sin(1.7 * i + 0.3);
   const RobustDerivatives d = computeDerivatives(problem, basis * phi);
   ASSERT_FALSE(d.diverged);
@@ -206,7 +206,7 @@ TEST(GaussNewton, FromRestMovesOnlyInsideTheSubspace) {
   options.function_tolerance = 0.0;
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
   EXPECT_TRUE(summary.converged()) << summary.briefReport();
-  EXPECT_LT((schedule.fromRestPart(theta) - theta).norm(), 1e-12 * theta.norm());
+  EXPECT_LT((schedule.parametrization().project(theta) - theta).norm(), 1e-12 * theta.norm());
   EXPECT_NEAR(summary.final_cost, problem.cost(theta), 1e-12 * summary.final_cost);
   EXPECT_LT(summary.final_cost, 0.5 * summary.initial_cost);
   // The subspace is smaller: the free problem's optimum is no worse.

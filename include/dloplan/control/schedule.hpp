@@ -5,6 +5,7 @@
 #include <array>
 #include <vector>
 
+#include "dloplan/control/parametrization.hpp"
 #include "dloplan/model/step.hpp"
 
 namespace dloplan {
@@ -28,10 +29,19 @@ using GraspSequence = std::vector<GraspStep>;
 //
 // From rest (`from_rest`): every gripper starts and ends each grasp step at rest, and its twist
 // is continuous from piece to piece, so that the grippers' accelerations are finite
-// (docs/limits.md). Such controls are a subspace, θ = B φ: φ holds each cubic's a1..a3 but the
-// last piece's a3 (3H − 1 numbers per gripper and channel), and B sets every a0 to the previous
-// piece's end (0 for the first) and the last a3 so that the step ends at 0. The solvers move θ
-// only inside it: MPPI draws its noise as B ε, Gauss–Newton solves for φ.
+// (docs/limits.md). Such controls are a subspace, θ = B φ (parametrization()); the solvers move
+// θ only inside it.
+
+// How a sequence's grasp steps become time steps and controls, besides the steps' durations:
+// the task's (PlanningTask::schedule_settings), and a plan's schedule is the task's with the
+// plan's own pieces and settle (Plan::schedule).
+struct ScheduleSettings {
+  int pieces = 2;          // cubic pieces per grasp step, gripper and channel
+  double settle = 0.0;     // s with no grasp after the last step
+  bool from_rest = false;  // every step from rest to rest with a continuous twist
+  double dt = 1e-3;        // s, the time step
+};
+
 class ControlSchedule {
  public:
   static constexpr int kChannels = 3;
@@ -39,49 +49,46 @@ class ControlSchedule {
 
   // Throws InputError when a duration or settle is not a whole number of time steps, or
   // pieces < 1. `durations` has one entry per step.
-  ControlSchedule(GraspSequence sequence, std::vector<double> durations, int pieces, double dt,
-                  double settle = 0.0, bool from_rest = false);
+  ControlSchedule(GraspSequence sequence, std::vector<double> durations, const ScheduleSettings& settings);
   // Every step `duration` long.
+  ControlSchedule(GraspSequence sequence, double duration, const ScheduleSettings& settings);
+  // The same with the settings spelled out (tests, benchmarks).
+  ControlSchedule(GraspSequence sequence, std::vector<double> durations, int pieces, double dt,
+                  double settle = 0.0, bool from_rest = false)
+      : ControlSchedule(std::move(sequence), std::move(durations),
+                        ScheduleSettings{pieces, settle, from_rest, dt}) {}
   ControlSchedule(GraspSequence sequence, double duration, int pieces, double dt, double settle = 0.0,
-                  bool from_rest = false);
+                  bool from_rest = false)
+      : ControlSchedule(std::move(sequence), duration, ScheduleSettings{pieces, settle, from_rest, dt}) {}
 
   [[nodiscard]] const GraspSequence& sequence() const { return sequence_; }
   [[nodiscard]] int numSteps() const { return static_cast<int>(sequence_.size()); }
   [[nodiscard]] int numGrippers(int step) const {
     return static_cast<int>(sequence_[static_cast<std::size_t>(step)].points.size());
   }
-  [[nodiscard]] int pieces() const { return pieces_; }
+  [[nodiscard]] const ScheduleSettings& settings() const { return settings_; }
+  [[nodiscard]] int pieces() const { return settings_.pieces; }
   // Step k's duration T_k in seconds, all of them, and whether they are all one.
   [[nodiscard]] double duration(int step) const { return durations_[static_cast<std::size_t>(step)]; }
   [[nodiscard]] const std::vector<double>& durations() const { return durations_; }
   [[nodiscard]] bool uniformDurations() const;
-  [[nodiscard]] double settle() const { return settle_; }
-  [[nodiscard]] double dt() const { return dt_; }
-  [[nodiscard]] bool fromRest() const { return from_rest_; }
+  [[nodiscard]] double settle() const { return settings_.settle; }
+  [[nodiscard]] double dt() const { return settings_.dt; }
+  [[nodiscard]] bool fromRest() const { return settings_.from_rest; }
   // Step k's first time step (k = numSteps(): where the grasping ends) and its time steps.
   [[nodiscard]] int stepStart(int step) const { return step_starts_[static_cast<std::size_t>(step)]; }
   [[nodiscard]] int stepLength(int step) const { return stepStart(step + 1) - stepStart(step); }
   // The largest number of time steps that divides every step's length.
   [[nodiscard]] int commonStepDivisor() const { return common_divisor_; }
   [[nodiscard]] int numTimeSteps() const { return step_starts_.back() + settle_steps_; }
-  [[nodiscard]] double finalTime() const { return numTimeSteps() * dt_; }
+  [[nodiscard]] double finalTime() const { return numTimeSteps() * settings_.dt; }
 
   // Size of θ and the index of a0 of one cubic.
   [[nodiscard]] int parameterCount() const { return parameter_count_; }
   [[nodiscard]] int offset(int step, int gripper, int channel, int piece) const;
 
-  // From rest: the size of φ and B (parameterCount() × freeParameterCount()). Without it, φ is θ
-  // and B is empty.
-  [[nodiscard]] int freeParameterCount() const {
-    return from_rest_ ? static_cast<int>(free_index_.size()) : parameter_count_;
-  }
-  [[nodiscard]] const Eigen::SparseMatrix<double>& basis() const { return basis_; }
-  // θ moved into the subspace (θ itself when not from rest): a θ in it to float precision
-  // keeps its free coefficients, any other becomes the subspace's twist nearest to its own in
-  // L2 over every piece.
-  [[nodiscard]] Eigen::VectorXd fromRestPart(const Eigen::VectorXd& theta) const;
-  // φ of a θ of the subspace (its free coefficients).
-  [[nodiscard]] Eigen::VectorXd freeParameters(const Eigen::VectorXd& theta) const;
+  // The controls the solvers move (θ = B φ): from rest, the subspace; else the identity.
+  [[nodiscard]] const ControlParametrization& parametrization() const { return parametrization_; }
 
   // Where time step t (0 <= t < numTimeSteps()) falls: grasp step (−1 while settling), its
   // time step inside the grasp step, piece, and s ∈ [0, 1) inside the piece.
@@ -107,21 +114,16 @@ class ControlSchedule {
 
  private:
   void setTiming();  // step_starts_ and common_divisor_ from durations_ (checked)
-  void buildBasis();
 
   GraspSequence sequence_;
+  ScheduleSettings settings_;
   std::vector<int> step_offsets_;  // θ offset of each step's first gripper
   std::vector<double> durations_;
   std::vector<int> step_starts_;  // numSteps() + 1 time steps
   int common_divisor_ = 1;
-  int pieces_;
-  double dt_;
-  double settle_;
   int settle_steps_ = 0;
   int parameter_count_ = 0;
-  bool from_rest_ = false;
-  std::vector<int> free_index_;  // from rest: θ index of φ_i
-  Eigen::SparseMatrix<double> basis_;
+  ControlParametrization parametrization_;
 };
 
 // Longest trajectory, in time steps (about 28 hours at Δt = 1 ms).

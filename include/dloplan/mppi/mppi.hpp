@@ -45,6 +45,25 @@ struct MppiSummary {
   int early_systems = 0;
 
   [[nodiscard]] std::string briefReport() const;
+
+  // Every member, as the plan file's stats name it (common/fields.hpp): the messages between
+  // processes carry them all; the plan file all but the termination and the message.
+  template <class Self, class Visit>
+  static void fields(Self& s, Visit&& visit) {
+    visit("termination", s.termination);
+    visit("message", s.message);
+    visit("initial_cost", s.initial_cost);
+    visit("final_cost", s.final_cost);
+    visit("seconds", s.seconds);
+    visit("mass_steps", s.mass_steps);
+    visit("best_cost", s.best_cost);
+    visit("mean_cost", s.mean_cost);
+    visit("effective_samples", s.effective_samples);
+    visit("samples", s.samples);
+    visit("diverged", s.diverged);
+    visit("early_iterations", s.early_iterations);
+    visit("early_systems", s.early_systems);
+  }
 };
 
 // Where an MPPI run stands: what an MppiSolver exports and a new one on another BatchRollout of
@@ -55,6 +74,14 @@ struct MppiState {
   Eigen::VectorXd best;  // the best control evaluated so far
   double best_cost = std::numeric_limits<double>::infinity();
   int iterations_done = 0;
+
+  template <class Self, class Visit>
+  static void fields(Self& s, Visit&& visit) {
+    visit("mean", s.mean);
+    visit("best", s.best);
+    visit("best_cost", s.best_cost);
+    visit("iterations_done", s.iterations_done);
+  }
 };
 
 // MPPI on the spline coefficients (paper Sec. IV-D), robust cost inside, no gradients, as a

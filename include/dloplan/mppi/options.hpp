@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "dloplan/common/range.hpp"
+#include "dloplan/common/fields.hpp"
 
 namespace dloplan {
 
@@ -29,14 +29,18 @@ struct MppiOptions {
   // always leaving the last on the whole ensemble.
   [[nodiscard]] int earlyIterations() const;
 
-  // Valid ranges (the task file's mppi.*); lambda is positive.
-  static constexpr Range<int> kSamplesRange{1, 1 << 16};
-  static constexpr Range<int> kIterationsRange{0, 1000000};
-  static constexpr Range<double> kSigmaRange = atLeast(0.0);
-  static constexpr Range<double> kPruneKeepRange{1e-6, 1.0};
-  static constexpr Range<int> kPruneRoundsRange{1, 20};
-  static constexpr Range<double> kEarlyFractionRange{0.0, 1.0};
-  static constexpr Range<int> kEarlySystemsRange{1, 1 << 16};
+  // Every option with the values it may take, as the task file's mppi.* (common/fields.hpp).
+  template <class Self, class Visit>
+  static void fields(Self& o, Visit&& visit) {
+    visit("samples", o.samples, Range<int>{1, 1 << 16});
+    visit("iterations", o.iterations, Range<int>{0, 1000000});
+    visit("sigma", o.sigma, atLeast(0.0));
+    visit("lambda", o.lambda, kPositive);
+    visit("prune_keep", o.prune_keep, Range<double>{1e-6, 1.0});
+    visit("prune_rounds", o.prune_rounds, Range<int>{1, 20});
+    visit("early_fraction", o.early_fraction, Range<double>{0.0, 1.0});
+    visit("early_systems", o.early_systems, Range<int>{1, 1 << 16});
+  }
 
   // Returns false and sets `error` (naming the field) when an option is out of range.
   bool isValid(std::string* error) const;

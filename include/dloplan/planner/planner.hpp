@@ -44,11 +44,9 @@ struct PlanningTask {
   // Per sequence, its steps' durations fixed in advance (a replan's remaining plan, which keeps
   // its own); missing or empty: the task's (or decided, with a range).
   std::vector<std::vector<double>> sequence_durations;
-  int pieces = 2;
-  double settle = 0.0;
-  // Every grasp step from rest to rest with a continuous twist (ControlSchedule, docs/limits.md).
-  bool from_rest = false;
-  double dt = 1e-3;
+  // Pieces, settle, from rest and Δt of every sequence's schedule (a plan's is the same, with its
+  // own pieces and settle).
+  ScheduleSettings schedule_settings;
   EnsembleOptions ensemble;  // the coarse search's systems
   // Systems of the refinement: the coarse search's first, then more of the same draws
   // (0: as many as the coarse search).
@@ -68,8 +66,8 @@ struct PlanningTask {
   // The schedule of `sequence` with its steps' `durations` (empty: each the task's duration).
   [[nodiscard]] ControlSchedule schedule(const GraspSequence& sequence,
                                          const std::vector<double>& durations = {}) const {
-    if (durations.empty()) return {sequence, duration, pieces, dt, settle, from_rest};
-    return {sequence, durations, pieces, dt, settle, from_rest};
+    if (durations.empty()) return {sequence, duration, schedule_settings};
+    return {sequence, durations, schedule_settings};
   }
   [[nodiscard]] bool decidesDurations() const { return max_duration > duration; }
   // The durations the coarse search tries per step (ascending, whole time steps; with a range).
@@ -79,7 +77,7 @@ struct PlanningTask {
   // weights.time × the total of `durations` when the task decides durations, else 0: a plan
   // of fixed durations costs what it did before durations were a decision.
   [[nodiscard]] double timeCost(const std::vector<double>& durations) const;
-  [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, dt); }
+  [[nodiscard]] Dynamics dynamics() const { return Dynamics::make(model, schedule_settings.dt); }
   [[nodiscard]] NominalRope rope() const { return {nominal, rest, velocity}; }
   // Sequence `index`'s starting control: its warm start, or zero.
   [[nodiscard]] Eigen::VectorXd startingControl(int index) const;
@@ -109,9 +107,12 @@ struct CandidateScreening {
   int candidates = 5;
   int iterations = 10;
 
-  // Valid ranges (the task file's refine.candidates and refine.screen_iterations).
-  static constexpr Range<int> kCandidatesRange{1, 1000000};
-  static constexpr Range<int> kIterationsRange{0, 1000000};
+  // As the task file's refine.candidates and refine.screen_iterations (common/fields.hpp).
+  template <class Self, class Visit>
+  static void fields(Self& o, Visit&& visit) {
+    visit("candidates", o.candidates, Range<int>{1, 1000000});
+    visit("screen_iterations", o.iterations, Range<int>{0, 1000000});
+  }
 };
 
 // How the coarse search walks the grasp sequences (beyond the paper; docs/mppi.md). Exhaustive:

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <span>
 
+#include "dloplan/common/fields.hpp"
 #include "dloplan/model/step.hpp"
 
 namespace dloplan {
@@ -17,6 +18,17 @@ struct ObjectiveWeights {
   // Cost per second of the plan's total grasp duration, when the planner decides durations
   // (PlanningTask::timeCost; docs/limits.md): the shortest plan that reaches the target wins.
   double time = 0.05;
+
+  // As the task file's weights.* (common/fields.hpp).
+  template <class Self, class Visit>
+  static void fields(Self& w, Visit&& visit) {
+    visit("goal", w.goal, atLeast(0.0));
+    visit("control", w.control, atLeast(0.0));
+    visit("velocity", w.velocity, atLeast(0.0));
+    visit("acceleration", w.acceleration, atLeast(0.0));
+    visit("fold", w.fold, atLeast(0.0));
+    visit("time", w.time, atLeast(0.0));
+  }
 };
 
 // The running terms' weights per time step of length dt: the integral below as a sum over

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "dloplan/common/range.hpp"
+#include "dloplan/common/fields.hpp"
 #include "dloplan/common/termination.hpp"
 #include "dloplan/problem/robust_problem.hpp"
 #include "dloplan/refine/sensitivity.hpp"
@@ -30,11 +30,18 @@ struct GaussNewtonOptions {
   // On how many threads and until when the solver runs is not an option of the solve but the
   // caller's Execution (common/termination.hpp), given to the solver.
 
-  // The ranges isValid checks (and the task file's refine.* fields); gradient_tolerance is
-  // positive.
-  static constexpr Range<double> kFunctionToleranceRange{0.0, 1.0};
-  static constexpr Range<int> kFunctionWindowRange{1, 1000000};
-  static constexpr Range<int> kMaxIterationsRange{0, 1000000};
+  // Every option with the values it may take, as the task file's refine.* (common/fields.hpp).
+  // isValid also asks for initial_damping below max_damping.
+  template <class Self, class Visit>
+  static void fields(Self& o, Visit&& visit) {
+    visit("gradient_tolerance", o.gradient_tolerance, kPositive);
+    visit("function_tolerance", o.function_tolerance, Range<double>{0.0, 1.0});
+    visit("function_window", o.function_window, Range<int>{1, 1000000});
+    visit("max_iterations", o.max_iterations, Range<int>{0, 1000000});
+    visit("initial_damping", o.initial_damping, kPositive);
+    visit("max_damping", o.max_damping, kPositive);
+    visit("min_relative_decrease", o.min_relative_decrease, atLeast(0.0));
+  }
 
   // Returns false and sets `error` (naming the field) when an option is out of range.
   bool isValid(std::string* error) const;
