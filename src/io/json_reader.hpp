@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "dloplan/common/error.hpp"
 #include "dloplan/common/range.hpp"
 #include "dloplan/control/schedule.hpp"
 
@@ -46,8 +47,12 @@ class ObjectReader {
   double positiveNumber(std::string_view key, double fallback);
   int integer(std::string_view key, int fallback, int min, int max);
   double number(std::string_view key, double fallback, Range<double> range) {
-    // The one open range the options use is kPositive.
-    if (range.above_min) return positiveNumber(key, fallback);
+    if (range.above_min) {
+      // The one open range the options use.
+      DLOPLAN_ASSERT(range.min == kPositive.min && range.max == kPositive.max,
+                     "an open range other than kPositive");
+      return positiveNumber(key, fallback);
+    }
     return number(key, fallback, range.min, range.max);
   }
   int integer(std::string_view key, int fallback, Range<int> range) {

@@ -92,6 +92,16 @@ json sequenceStatsJson(const SequenceStats& s) {
   if (s.mppi) entry["mppi"] = mppiJson(*s.mppi);
   if (s.refine) entry["refine"] = refineJson(*s.refine);
   if (s.validation_cost) entry["validation_cost"] = *s.validation_cost;
+  if (!s.growth.empty()) {
+    json rounds = json::array();
+    for (const EnsembleGrowth& g : s.growth) {
+      rounds.push_back({{"systems", g.systems},
+                        {"validation_before", g.validation_before},
+                        {"validation_after", g.validation_after},
+                        {"kept", g.kept}});
+    }
+    entry["ensemble_growth"] = std::move(rounds);
+  }
   if (s.validation_costs.size() > 1) {
     entry["validation"] = {{"costs", s.validation_costs}, {"kept_iteration", s.kept_iteration}};
   }
@@ -315,6 +325,17 @@ SequenceStats readSequenceStats(const json& e) {
     s.validation_costs = numbersAt(*v, "costs");
     s.kept_iteration = integerAt<int>(*v, "kept_iteration");
   }
+  if (const json* g = member(e, "ensemble_growth"); g != nullptr && g->is_array()) {
+    for (const json& round : *g) {
+      EnsembleGrowth growth;
+      growth.systems = integerAt<int>(round, "systems");
+      growth.validation_before = numberAt(round, "validation_before");
+      growth.validation_after = numberAt(round, "validation_after");
+      const json* kept = member(round, "kept");
+      growth.kept = kept != nullptr && kept->is_boolean() && kept->get<bool>();
+      s.growth.push_back(growth);
+    }
+  }
   s.time_cost = optionalNumberAt(e, "time_cost");
   if (s.time_cost) s.durations = numbersAt(e, "durations");
   return s;
@@ -435,6 +456,7 @@ Plan makePlan(const PlannerSummary& summary, const PlanningTask& task, int threa
     if (std::isfinite(o.validation_cost)) entry.validation_cost = o.validation_cost;
     entry.validation_costs = o.validation_costs;
     entry.kept_iteration = o.kept_iteration;
+    entry.growth = o.growth;
     if (task.decidesDurations()) {
       entry.durations = o.durations;
       entry.time_cost = o.time_cost;

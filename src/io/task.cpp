@@ -501,6 +501,8 @@ Task parseTask(std::string_view json_text) {
   }
   task.validation_systems =
       robust.integer("validation_systems", task.validation_systems, 0, EnsembleOptions::kSystemsRange.max);
+  task.growth_ratio = robust.number("growth_ratio", task.growth_ratio, 1.0, kInf);
+  task.growth_rounds = robust.integer("growth_rounds", task.growth_rounds, 0, 16);
   robust.finish();
 
   const json* mppi_value = top.find("mppi");

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/field_check.hpp"
+
 namespace dloplan {
 
 bool MppiOptions::isValid(std::string* error) const {

@@ -122,6 +122,13 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   e.parts.push_back({"Gauss-Newton Hessians (one per system)",
                      task.refine_systems > task.ensemble.systems ? "robust.refine_systems" : "robust.systems",
                      refine_systems * params * params * kDouble});
+  if (task.validation_systems > 0 && task.growth_rounds > 0) {
+    // Ensemble growth may refine over every validation draw too: their Hessians beside the
+    // refinement's (an upper bound: most plans grow nothing).
+    e.parts.push_back(
+        {"ensemble growth (Hessians of the added systems)", "robust.growth_rounds",
+         static_cast<double>(task.growth_rounds) * task.validation_systems * params * params * kDouble});
+  }
   e.parts.push_back(
       {"sensitivities", "rod.num_masses",
        threads * (params * params + rows * params) * kDouble +

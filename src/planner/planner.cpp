@@ -239,13 +239,27 @@ RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence,
 }
 
 RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence,
-                                              const std::vector<double>& durations) const {
-  DLOPLAN_ASSERT(validation_systems > 0, "no validation systems");
+                                              const std::vector<double>& durations, int draw) const {
+  DLOPLAN_ASSERT(validation_systems > 0 && draw >= 0, "no validation systems");
   EnsembleOptions held_out = ensemble;
   held_out.systems = validation_systems;
-  return {makeEnsemble(material, rope(), held_out, EnsemblePurpose::kValidation),
-          schedule(sequence, durations), Objective(weights, target, schedule_settings.dt), dynamics(),
-          limitTerms(sequence, durations)};
+  const NominalRope nominal_rope = rope();
+  std::vector<RodSystem> systems;
+  for (int i = draw * validation_systems; i < (draw + 1) * validation_systems; ++i)
+    systems.push_back(perturbedSystem(material, nominal_rope, held_out, EnsemblePurpose::kValidation, i));
+  return {std::move(systems), schedule(sequence, durations), Objective(weights, target, schedule_settings.dt),
+          dynamics(), limitTerms(sequence, durations)};
+}
+
+RobustProblem PlanningTask::grownProblem(const GraspSequence& sequence, const std::vector<double>& durations,
+                                         int draws) const {
+  std::vector<RodSystem> systems = refineProblem(sequence, durations).systems();
+  for (int d = 0; d < draws; ++d) {
+    const RobustProblem held_out = validationProblem(sequence, durations, d);
+    systems.insert(systems.end(), held_out.systems().begin(), held_out.systems().end());
+  }
+  return {std::move(systems), schedule(sequence, durations), Objective(weights, target, schedule_settings.dt),
+          dynamics(), limitTerms(sequence, durations)};
 }
 
 PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
@@ -266,6 +280,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   } else {
     detail::refineEverySequence(run);  // from a zero control (or the warm starts)
   }
+  detail::growEnsemble(run);
   summary.status = static_cast<PlannerStatus>(run.stopReason());  // the same values
   if (!summary.complete()) summary.message = message(summary.status);
   collectWarnings(task, options, summary);

@@ -16,19 +16,23 @@ namespace {
 // counts into PlannerSummary::refine_seconds as the solver's own (constructor and runs). With
 // validation systems it also knows each iterate's held-out cost; with early stopping it keeps
 // the iterate (the starting one included) whose held-out cost is lowest.
+//
+// Growth round g > 0 (ensemble growth): over the refinement's systems and validation draws
+// 0 … g − 1, judged on validation draw g.
 class Refinement {
  public:
   Refinement(const PlanningTask& task, const PlannerOptions& options, int index, SequenceOutcome& outcome,
-             PlannerSummary& summary)
+             PlannerSummary& summary, int growth_round = 0)
       : index_(index),
         outcome_(outcome),
-        problem_(task.refineProblem(outcome.sequence, outcome.durations)),
+        problem_(growth_round == 0 ? task.refineProblem(outcome.sequence, outcome.durations)
+                                   : task.grownProblem(outcome.sequence, outcome.durations, growth_round)),
         solver_(problem_, outcome.theta, options.refine, options.execution),
         early_stopping_(task.early_stopping && task.validation_systems > 0) {
     summary.refine_seconds += solver_.summary().total_seconds;  // the derivatives at the start
     if (task.validation_systems > 0) {
       const Stopwatch watch;
-      validation_.emplace(task.validationProblem(outcome.sequence, outcome.durations));
+      validation_.emplace(task.validationProblem(outcome.sequence, outcome.durations, growth_round));
       best_theta_ = solver_.theta();
       best_cost_ = solver_.summary().initial_cost + outcome_.time_cost;
       best_validation_ = validation_->cost(best_theta_, options.execution) + outcome_.time_cost;
@@ -87,6 +91,12 @@ class Refinement {
   }
   [[nodiscard]] int index() const { return index_; }
   [[nodiscard]] const SequenceOutcome& outcome() const { return outcome_; }
+  [[nodiscard]] int numSystems() const { return problem_.numSystems(); }
+  // The held-out cost of the starting control (NaN without validation systems).
+  [[nodiscard]] double startingValidationCost() const {
+    return outcome_.validation_costs.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                             : outcome_.validation_costs.front();
+  }
 
  private:
   int index_;
@@ -188,6 +198,36 @@ void screenAndRefine(PlanRun& run, const std::vector<int>& ranked) {
       shortenDurations(run, index);
       run.notify(PlannerEvent::Kind::kSequenceDone, index,
                  summary.sequences[static_cast<std::size_t>(index)].cost);
+    }
+  }
+}
+
+void growEnsemble(PlanRun& run) {
+  const PlanningTask& task = run.task;
+  PlannerSummary& summary = run.summary;
+  if (task.validation_systems <= 0 || task.growth_rounds <= 0 || summary.chosen < 0) return;
+  SequenceOutcome& kept = summary.sequences[static_cast<std::size_t>(summary.chosen)];
+  if (!kept.refined) return;
+  for (int round = 1; round <= task.growth_rounds && !run.interrupted(); ++round) {
+    if (!(kept.validation_cost > task.growth_ratio * kept.cost)) return;
+    SequenceOutcome candidate = kept;
+    candidate.validation_costs.clear();
+    Refinement grown(task, run.options, summary.chosen, candidate, summary, round);
+    EnsembleGrowth growth;
+    growth.systems = grown.numSystems();
+    growth.validation_before = grown.startingValidationCost();
+    grown.run(run.options.refine.max_iterations, run);
+    growth.validation_after = candidate.validation_cost;
+    // Judged on a draw that neither plan was optimized on.
+    growth.kept = growth.validation_after < growth.validation_before;
+    if (growth.kept) {
+      candidate.growth = kept.growth;
+      candidate.growth.push_back(growth);
+      kept = std::move(candidate);
+      run.best = std::min(run.best, kept.cost);
+    } else {
+      kept.growth.push_back(growth);
+      return;
     }
   }
 }

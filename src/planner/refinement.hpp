@@ -18,4 +18,9 @@ void screenAndRefine(PlanRun& run, const std::vector<int>& ranked);
 // chosen.
 void refineEverySequence(PlanRun& run);
 
+// Ensemble growth on the chosen sequence (PlanningTask::growth_ratio): while its held-out cost is
+// more than growth_ratio times its cost, the validation systems join the refined ones and it is
+// refined on, kept when a fresh validation draw rates it lower.
+void growEnsemble(PlanRun& run);
+
 }  // namespace dloplan::detail

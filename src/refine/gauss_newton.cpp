@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/distributed.hpp"
+#include "common/field_check.hpp"
 #include "common/option_check.hpp"
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/stopwatch.hpp"

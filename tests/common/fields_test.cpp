@@ -1,4 +1,4 @@
-#include "dloplan/common/fields.hpp"
+#include "common/field_check.hpp"
 
 #include <gtest/gtest.h>
 

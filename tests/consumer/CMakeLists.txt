@@ -6,7 +6,7 @@ project(dloplan_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(dloplan 0.1 REQUIRED COMPONENTS render)
+find_package(dloplan 0.2 REQUIRED COMPONENTS render)
 
 add_executable(consumer consumer.cpp)
 target_link_libraries(consumer PRIVATE dloplan::dloplan dloplan::render)

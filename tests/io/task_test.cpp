@@ -164,7 +164,8 @@ TEST(TaskDefaults, GraspPointsAreFourEvenlySpacedPairsIncludingTheEnds) {
 TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
   json task_json = minimalTask();
   task_json["robust"] = {{"material_std", 0.2}, {"friction_std", 0.05}, {"placement", "from_start"},
-                         {"systems", 6},        {"refine_systems", 12}, {"validation_systems", 9}};
+                         {"systems", 6},        {"refine_systems", 12}, {"validation_systems", 9},
+                         {"growth_ratio", 4.0}, {"growth_rounds", 1}};
   task_json["rod"] = {{"bending_damping", 3e-6}, {"stretch_damping", 1.5}};
   const Task task = parseTask(task_json.dump());
   EXPECT_EQ(task.ensemble.bending_std, 0.2);
@@ -178,7 +179,11 @@ TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
   EXPECT_EQ(planning.refine_systems, 12);
   EXPECT_EQ(planning.validation_systems, 9);
   EXPECT_EQ(planning.ensemble.bending_std, 0.2);
+  EXPECT_EQ(planning.growth_ratio, 4.0);
+  EXPECT_EQ(planning.growth_rounds, 1);
   task_json["robust"] = {{"placement", "rigid_fit"}};
+  EXPECT_EQ(parseTask(task_json.dump()).growth_ratio, 3.0);
+  EXPECT_EQ(parseTask(task_json.dump()).growth_rounds, 2);
   EXPECT_EQ(parseTask(task_json.dump()).ensemble.placement, Placement::kRigidFit);
 }
 
@@ -388,6 +393,16 @@ const std::vector<Case> kCases = {
        t["robust"] = {{"validation_systems", -1}};
      },
      "robust.validation_systems", "between 0 and"},
+    {"GrowthRatioBelowOne",
+     [](json& t) {
+       t["robust"] = {{"growth_ratio", 0.5}};
+     },
+     "robust.growth_ratio", "must be >= 1, got 0.5"},
+    {"TooManyGrowthRounds",
+     [](json& t) {
+       t["robust"] = {{"growth_rounds", 17}};
+     },
+     "robust.growth_rounds", "between 0 and 16"},
     {"EarlyFractionAboveOne",
      [](json& t) {
        t["mppi"] = {{"early_fraction", 1.5}};

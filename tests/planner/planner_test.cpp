@@ -161,6 +161,62 @@ TEST(Planner, EarlyStoppingKeepsTheIterateWithTheLowestHeldOutCost) {
   EXPECT_LE(best.validation_cost, last.best().validation_cost);
 }
 
+// Ensemble growth: on a task whose 2 optimized systems overfit (the held-out cost is above the
+// cost), the validation systems join the refined ones, and a fresh draw of validation systems
+// judges the result.
+TEST(Planner, EnsembleGrowthRefinesOnTheHeldOutSystemsWhenTheyCostMore) {
+  PlanningTask task = smallTask();
+  task.validation_systems = 6;
+  task.ensemble.perturbation_std = 0.3;
+  task.growth_rounds = 0;
+  PlannerOptions options = smallOptions();
+  options.refine.max_iterations = 12;
+  options.refine.function_tolerance = 0.0;
+  options.refine.gradient_tolerance = 1e-14;
+  options.screening.candidates = 1;
+  const PlannerSummary plain = plan(task, options);
+  const SequenceOutcome& before = plain.best();
+  EXPECT_TRUE(before.growth.empty());
+  ASSERT_GT(before.validation_cost, 1.2 * before.cost) << "the task overfits its 2 systems";
+
+  task.growth_ratio = 1.2;
+  task.growth_rounds = 2;
+  const PlannerSummary grown = plan(task, options);
+  const SequenceOutcome& after = grown.best();
+  ASSERT_FALSE(after.growth.empty());
+  const EnsembleGrowth& first = after.growth.front();
+  EXPECT_EQ(first.systems, 2 + 6);
+  // Round 1 starts from the plan without growth, judged on validation draw 1.
+  EXPECT_DOUBLE_EQ(task.validationProblem(before.sequence, {}, 1).cost(before.theta),
+                   first.validation_before);
+  int kept = 0;
+  for (const EnsembleGrowth& g : after.growth) {
+    if (!g.kept) break;
+    EXPECT_LT(g.validation_after, g.validation_before);
+    ++kept;
+  }
+  // Kept rounds come first and stop at the first that is not; a later round adds another draw.
+  EXPECT_LE(after.growth.size(), static_cast<std::size_t>(kept) + 1) << "a round after one that was not kept";
+  EXPECT_GE(kept, 1) << "on this task the held-out systems help";
+  if (after.growth.size() == 2) {
+    EXPECT_EQ(after.growth[1].systems, 2 + 12);
+  }
+  if (kept > 0) {
+    // The plan's cost is over the grown systems and its held-out cost on the last kept draw.
+    EXPECT_DOUBLE_EQ(task.grownProblem(after.sequence, {}, kept).cost(after.theta), after.cost);
+    EXPECT_DOUBLE_EQ(task.validationProblem(after.sequence, {}, kept).cost(after.theta),
+                     after.validation_cost);
+  } else {
+    EXPECT_EQ(after.theta, before.theta);
+  }
+
+  // Below the ratio nothing grows: the plan is the one without growth.
+  task.growth_ratio = 1e6;
+  const PlannerSummary high = plan(task, options);
+  EXPECT_TRUE(high.best().growth.empty());
+  EXPECT_EQ(high.best().theta, before.theta);
+}
+
 TEST(Planner, ScreensTheBestFewSequencesAndRefinesTheBestOfThem) {
   PlanningTask task = smallTask();
   task.validation_systems = 0;  // ranked on the optimized systems' costs

@@ -30,6 +30,7 @@ struct SequenceStats {
   // one kept.
   std::vector<double> validation_costs;
   int kept_iteration = 0;
+  std::vector<EnsembleGrowth> growth;  // the rounds of ensemble growth tried on it
   // When the task decides durations: the steps' durations tried last and their time term
   // (included in the costs above).
   std::vector<double> durations;

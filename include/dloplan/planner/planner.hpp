@@ -57,6 +57,15 @@ struct PlanningTask {
   // With validation systems: Gauss–Newton keeps the iterate whose held-out cost is lowest
   // (early stopping), not its last.
   bool early_stopping = false;
+  // Ensemble growth (beyond the paper; docs/robustness.md, "Ensemble growth"): when the chosen
+  // plan's held-out cost is more than `growth_ratio` times its cost on the refined systems,
+  // those systems missed a way the rope can go (a stiff rope compressed in both hands buckles
+  // either way). The validation systems that showed it then join the refined ones, Gauss–Newton
+  // goes on from the plan, and a fresh draw of validation systems judges the result, which is
+  // kept only when its held-out cost is lower. At most `growth_rounds` rounds (0: never); needs
+  // validation systems.
+  double growth_ratio = 3.0;
+  int growth_rounds = 2;
   ObjectiveWeights weights;
   ModelSettings model;  // full (default) or abstracted
   // The robot's limits: terms of every stage's objective, the arms assigned per sequence on
@@ -93,9 +102,14 @@ struct PlanningTask {
   // The same over the refinement's ensemble.
   [[nodiscard]] RobustProblem refineProblem(const GraspSequence& sequence,
                                             const std::vector<double>& durations = {}) const;
-  // The same over the held-out validation systems (needs validation_systems > 0).
+  // The same over the held-out validation systems (needs validation_systems > 0); draw d > 0:
+  // the next validation_systems of the same stream (ensemble growth's fresh draws).
   [[nodiscard]] RobustProblem validationProblem(const GraspSequence& sequence,
-                                                const std::vector<double>& durations = {}) const;
+                                                const std::vector<double>& durations = {},
+                                                int draw = 0) const;
+  // The refinement's systems and the validation systems of draws 0 … draws − 1 (ensemble growth).
+  [[nodiscard]] RobustProblem grownProblem(const GraspSequence& sequence,
+                                           const std::vector<double>& durations, int draws) const;
 };
 
 // Which of the coarse search's sequences Gauss–Newton refines (beyond the paper, which refines
@@ -176,6 +190,15 @@ struct PlannerEvent {
 };
 using PlannerCallback = std::function<void(const PlannerEvent&)>;
 
+// One round of ensemble growth: the systems refined over, and the held-out cost of the plan on
+// a fresh validation draw before and after that refinement (kept: lower after).
+struct EnsembleGrowth {
+  int systems = 0;
+  double validation_before = 0.0;
+  double validation_after = 0.0;
+  bool kept = false;
+};
+
 struct SequenceOutcome {
   GraspSequence sequence;
   // Its steps' durations (the task's fixed ones, or the coarse search's choice) and their time
@@ -195,6 +218,8 @@ struct SequenceOutcome {
   // it; `kept_iteration` is the one kept (0: the starting control). Without, the last.
   std::vector<double> validation_costs;
   int kept_iteration = 0;
+  // The rounds of ensemble growth tried on it (PlanningTask::growth_ratio).
+  std::vector<EnsembleGrowth> growth;
 };
 
 // One stage of the beam search: the prefixes searched and the ones kept.
