@@ -77,8 +77,11 @@ if [[ $what == fig6 || $what == all ]]; then
     "$dloplan" plan "$out/${task}_full.json" -o "$out/${task}_ours.plan.json" --quiet
     "$dloplan" plan "$out/${task}_abstracted.json" -o "$out/${task}_abstracted.plan.json" --quiet
     for plan in ours abstracted; do
-      "$dloplan" evaluate "$out/${task}_full.json" --plan "$out/${task}_$plan.plan.json" --systems 32 \
+      # The held-out ropes of bench/fig6_heldout.sh (evaluate --seed 7) at the task's σ 0.2 and at 0.07.
+      "$dloplan" evaluate "$out/${task}_full.json" --plan "$out/${task}_$plan.plan.json" --systems 32 --seed 7 \
         -o "$out/${task}_${plan}_in_full.eval.json" --quiet
+      "$dloplan" evaluate "$out/${task}_full.json" --plan "$out/${task}_$plan.plan.json" --systems 32 --seed 7 \
+        --perturbation-std 0.07 -o "$out/${task}_${plan}_in_full_s0.07.eval.json" --quiet
       "$dloplan" simulate "$out/${task}_full.json" --plan "$out/${task}_$plan.plan.json" --every 50 \
         -o "$out/${task}_${plan}_in_full.traj.json" --quiet
       "$dloplan" render "$out/${task}_full.json" --plan "$out/${task}_$plan.plan.json" \
@@ -117,6 +120,11 @@ for task in ("rubber_rope", "steel_wire"):
             label = plan if model == "full" else "  (own model)"
             cols = f"{e['mean_terminal_cost']:10.4g} {e['mean_position_std']:10.4g}" if model == "full" else f"{'':10} {'':10}"
             print(f"{task:12} {label:11} {cols} {min(dists) / dists[0]:15.3f} {squeeze:15.4f}   {p['stats']['sequences'][0]['cost']:.4g}")
+        for suffix, sigma in (("", 0.2), ("_s0.07", 0.07)):
+            h = json.load(open(os.path.join(out, f"{task}_{plan}_in_full{suffix}.eval.json")))
+            within = sum(1 for r in h["rms"] if r <= h["tolerance"])
+            print(f"{'':12}   σ {sigma}: {within} of 32 within 1 cm, RMS median {1000 * h['median_rms']:.1f} mm, "
+                  f"p90 {1000 * h['p90_rms']:.1f} mm, max {1000 * h['max_rms']:.1f} mm")
 PY
 fi
 
