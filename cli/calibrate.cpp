@@ -64,7 +64,7 @@ int runCalibrate(const CalibrateArgs& args) {
       }
     }
     fmt::print("residual RMS {:.3g} mm over {} trial(s); {} iterations, {}; {:.2f} s\n",
-               1e3 * summary.residual_rms, args.trials.size(), summary.iterations, summary.termination,
+               1e3 * summary.residual_rms, args.trials.size(), summary.iterations, summary.message,
                summary.seconds);
     fmt::print(stderr, "dloplan: wrote {}\n", args.output);
   }

@@ -87,12 +87,12 @@ CalibrateOutcome runCalibrate(const Task& task, const CalibrateRequest& request,
       TerminationCondition::timeLimit(request.time_limit.value_or(std::numeric_limits<double>::infinity()));
   out.summary = calibrate(task.material, task.schedule_settings.dt, trials, options, execution);
   if (!out.summary.complete) {
-    out.status = out.summary.termination == toString(StopReason::kInterrupted) ? CommandStatus::kInterrupted
-                                                                               : CommandStatus::kTimeLimit;
+    out.status = out.summary.termination == Termination::kInterrupted ? CommandStatus::kInterrupted
+                                                                      : CommandStatus::kTimeLimit;
     out.warnings.push_back(
         fmt::format("calibrate: {}: the fit is the one found so far and is marked "
                     "\"complete\": false",
-                    out.summary.termination));
+                    toString(out.summary.termination)));
   }
   return out;
 }

@@ -69,9 +69,9 @@ PlanOutcome solve(const Task& task, const PlanningTask& planning, const PlanRequ
     };
   out.summary = run(options, callback);
   const PlannerSummary& summary = out.summary;
-  out.status = summary.status == PlannerStatus::kInterrupted ? CommandStatus::kInterrupted
-               : summary.complete()                          ? CommandStatus::kDone
-                                                             : CommandStatus::kTimeLimit;
+  out.status = summary.status == Termination::kInterrupted ? CommandStatus::kInterrupted
+               : summary.complete()                        ? CommandStatus::kDone
+                                                           : CommandStatus::kTimeLimit;
   if (!summary.hasResult()) {
     out.error = "stopped before any grasp sequence was searched; no plan";
     if (out.status != CommandStatus::kInterrupted) out.status = CommandStatus::kFailed;

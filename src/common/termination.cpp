@@ -21,6 +21,64 @@ const char* toString(StopReason reason) {
   return "unknown";
 }
 
+namespace {
+constexpr Termination kTerminations[] = {
+    Termination::kCompleted,     Termination::kGradientTolerance, Termination::kFunctionTolerance,
+    Termination::kMaxIterations, Termination::kNoProgress,        Termination::kDiverged,
+    Termination::kPaused,        Termination::kIterationLimit,    Termination::kTimeLimit,
+    Termination::kInterrupted};
+}  // namespace
+
+const char* toString(Termination termination) {
+  switch (termination) {
+    case Termination::kCompleted:
+      return "complete";
+    case Termination::kGradientTolerance:
+      return "gradient_tolerance";
+    case Termination::kFunctionTolerance:
+      return "function_tolerance";
+    case Termination::kMaxIterations:
+      return "max_iterations";
+    case Termination::kNoProgress:
+      return "no_progress";
+    case Termination::kDiverged:
+      return "diverged";
+    case Termination::kPaused:
+      return "paused";
+    case Termination::kIterationLimit:
+      return "iteration_limit";
+    case Termination::kTimeLimit:
+      return "time_limit";
+    case Termination::kInterrupted:
+      return "interrupted";
+  }
+  return "unknown";
+}
+
+bool parseTermination(std::string_view text, Termination* termination) {
+  for (const Termination t : kTerminations) {
+    if (text == toString(t)) {
+      *termination = t;
+      return true;
+    }
+  }
+  return false;
+}
+
+Termination terminationOf(StopReason reason) {
+  switch (reason) {
+    case StopReason::kNone:
+      return Termination::kCompleted;
+    case StopReason::kIterationLimit:
+      return Termination::kIterationLimit;
+    case StopReason::kTimeLimit:
+      return Termination::kTimeLimit;
+    case StopReason::kInterrupted:
+      return Termination::kInterrupted;
+  }
+  return Termination::kCompleted;
+}
+
 TerminationCondition TerminationCondition::timeLimit(double seconds) {
   if (std::isinf(seconds) && seconds > 0.0) return {};
   const Stopwatch clock;

@@ -215,7 +215,8 @@ std::string calibrationToJson(const CalibrationSummary& summary,
                     {"trials", trials},
                     {"iterations", summary.iterations},
                     {"costs", summary.costs},
-                    {"termination", summary.termination},
+                    {"termination", toString(summary.termination)},
+                    {"message", summary.message},
                     {"complete", summary.complete},
                     {"seconds", summary.seconds}};
   return out.dump(2) + "\n";

@@ -44,7 +44,7 @@ json sequenceJson(const GraspSequence& sequence) {
 // the coarse search's record does not need; early_* only with early iterations.
 struct MppiWriter {
   json& out;
-  void operator()(const char* /*name*/, MppiTermination /*termination*/) {}
+  void operator()(const char* /*name*/, Termination /*termination*/) {}
   void operator()(const char* /*name*/, const std::string& /*message*/) {}
   void operator()(const char* name, const auto& value) { out[name] = value; }
 };
@@ -258,7 +258,7 @@ GraspSequence readSequence(const json* value) {
 MppiSummary readMppi(const json& m) {
   struct Read {
     const json& m;
-    void operator()(const char* /*name*/, MppiTermination& /*termination*/) const {}
+    void operator()(const char* /*name*/, Termination& /*termination*/) const {}
     void operator()(const char* /*name*/, std::string& /*message*/) const {}
     void operator()(const char* name, double& value) const { value = numberAt(m, name); }
     void operator()(const char* name, std::vector<double>& value) const { value = numbersAt(m, name); }
@@ -270,16 +270,10 @@ MppiSummary readMppi(const json& m) {
   return s;
 }
 
-GaussNewtonTermination readTermination(const std::string& text) {
-  for (const GaussNewtonTermination t :
-       {GaussNewtonTermination::kGradientTolerance, GaussNewtonTermination::kFunctionTolerance,
-        GaussNewtonTermination::kMaxIterations, GaussNewtonTermination::kNoProgress,
-        GaussNewtonTermination::kTimeLimit, GaussNewtonTermination::kInterrupted,
-        GaussNewtonTermination::kIterationLimit, GaussNewtonTermination::kDiverged,
-        GaussNewtonTermination::kPaused}) {
-    if (text == toString(t)) return t;
-  }
-  return GaussNewtonSummary{}.termination;
+Termination readTermination(const std::string& text) {
+  Termination termination = GaussNewtonSummary{}.termination;  // unknown text: stats are information
+  (void)parseTermination(text, &termination);
+  return termination;
 }
 
 GaussNewtonSummary readRefine(const json& r) {

@@ -14,17 +14,7 @@ namespace dloplan {
 
 namespace {
 constexpr std::uint32_t kMppiPurpose = 3;  // disjoint from the ensembles' streams
-
-// The stops have StopReason's values (mppi.hpp).
-MppiTermination terminationOf(StopReason reason) {
-  return static_cast<MppiTermination>(reason);
-}
 }  // namespace
-
-const char* toString(MppiTermination termination) {
-  return termination == MppiTermination::kIterations ? "iterations"
-                                                     : toString(static_cast<StopReason>(termination));
-}
 
 std::string MppiSummary::briefReport() const {
   return fmt::format(

@@ -18,22 +18,18 @@
 
 namespace dloplan {
 
-const char* toString(PlannerStatus status) {
-  return status == PlannerStatus::kComplete ? "complete" : toString(static_cast<StopReason>(status));
-}
-
 namespace {
 
 // PlannerSummary::message of a plan that did not run to the end.
-std::string message(PlannerStatus status) {
+std::string message(Termination status) {
   switch (status) {
-    case PlannerStatus::kIterationLimit:
+    case Termination::kIterationLimit:
       return "iteration limit reached";
-    case PlannerStatus::kTimeLimit:
+    case Termination::kTimeLimit:
       return "time limit reached";
-    case PlannerStatus::kInterrupted:
+    case Termination::kInterrupted:
       return "interrupted";
-    case PlannerStatus::kComplete:
+    default:
       break;
   }
   return "complete";
@@ -281,7 +277,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
     detail::refineEverySequence(run);  // from a zero control (or the warm starts)
   }
   detail::growEnsemble(run);
-  summary.status = static_cast<PlannerStatus>(run.stopReason());  // the same values
+  summary.status = terminationOf(run.stopReason());
   if (!summary.complete()) summary.message = message(summary.status);
   collectWarnings(task, options, summary);
   summary.total_seconds = run.total.seconds();

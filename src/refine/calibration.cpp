@@ -224,13 +224,15 @@ Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTr
   if (!current.ok) throw InputError("rod", "the rope's rollout diverges at the starting material");
   summary.costs.push_back(current.cost);
   if (parameters.empty()) {
-    summary.termination = "nothing to fit";
+    summary.termination = Termination::kCompleted;
+    summary.message = "nothing to fit";
     return current;
   }
   double lambda = 1e-3;
   for (int it = 0; it < options.max_iterations; ++it) {
     if (const StopReason reason = execution.stop.check(); reason != StopReason::kNone) {
-      summary.termination = toString(reason);
+      summary.termination = terminationOf(reason);
+      summary.message = fmt::format("{} after {} iterations", toString(reason), it);
       summary.complete = false;
       return current;
     }
@@ -260,7 +262,8 @@ Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTr
         lambda = std::max(1e-12, lambda / 10.0);
         accepted = true;
         if (decrease < options.function_tolerance || bounded.cwiseAbs().maxCoeff() < 1e-12) {
-          summary.termination = "converged: the cost stopped falling";
+          summary.termination = Termination::kFunctionTolerance;
+          summary.message = "converged: the cost stopped falling";
           return current;
         }
       } else {
@@ -268,11 +271,13 @@ Evaluation fit(RodMaterial& material, double dt, const std::vector<CalibrationTr
       }
     }
     if (!accepted) {
-      summary.termination = "converged: no step lowers the cost";
+      summary.termination = Termination::kNoProgress;
+      summary.message = "converged: no step lowers the cost";
       return current;
     }
   }
-  summary.termination = "max_iterations";
+  summary.termination = Termination::kMaxIterations;
+  summary.message = fmt::format("{} iterations", options.max_iterations);
   return current;
 }
 

@@ -24,30 +24,6 @@ bool GaussNewtonOptions::isValid(std::string* error) const {
   return true;
 }
 
-const char* toString(GaussNewtonTermination termination) {
-  switch (termination) {
-    case GaussNewtonTermination::kGradientTolerance:
-      return "gradient_tolerance";
-    case GaussNewtonTermination::kFunctionTolerance:
-      return "function_tolerance";
-    case GaussNewtonTermination::kMaxIterations:
-      return "max_iterations";
-    case GaussNewtonTermination::kNoProgress:
-      return "no_progress";
-    case GaussNewtonTermination::kTimeLimit:
-      return "time_limit";
-    case GaussNewtonTermination::kInterrupted:
-      return "interrupted";
-    case GaussNewtonTermination::kIterationLimit:
-      return "iteration_limit";
-    case GaussNewtonTermination::kDiverged:
-      return "diverged";
-    case GaussNewtonTermination::kPaused:
-      return "paused";
-  }
-  return "unknown";
-}
-
 std::string GaussNewtonSummary::briefReport() const {
   return fmt::format("Gauss-Newton: {} after {} iterations, cost {:.6g} -> {:.6g}, |g| {:.3g}, {:.2f} s ({})",
                      toString(termination), iterations.size(), initial_cost, final_cost, final_gradient_norm,
@@ -76,11 +52,11 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
   summary_.initial_cost = summary_.final_cost = current_.cost;
   summary_.final_terms = current_.terms;
   summary_.final_gradient_norm = current_.gradient.norm();
-  summary_.termination = GaussNewtonTermination::kPaused;
+  summary_.termination = Termination::kPaused;
   summary_.message = "paused after 0 iterations";
   costs_.push_back(current_.cost);
   if (current_.diverged) {
-    finish(GaussNewtonTermination::kDiverged, "the rollout of the initial control diverged");
+    finish(Termination::kDiverged, "the rollout of the initial control diverged");
   }
   summary_.total_seconds = watch.seconds();
 }
@@ -96,7 +72,7 @@ RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta)
   return d;
 }
 
-void GaussNewtonSolver::finish(GaussNewtonTermination termination, std::string message) {
+void GaussNewtonSolver::finish(Termination termination, std::string message) {
   summary_.termination = termination;
   summary_.message = std::move(message);
 }
@@ -114,16 +90,16 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     const double gradient_norm = current_.gradient.norm();
     summary_.final_gradient_norm = gradient_norm;
     if (gradient_norm < options_.gradient_tolerance) {
-      finish(GaussNewtonTermination::kGradientTolerance,
+      finish(Termination::kGradientTolerance,
              fmt::format("|g| = {:.3g} < {:.3g}", gradient_norm, options_.gradient_tolerance));
       break;
     }
     if (iteration > options_.max_iterations) {
-      finish(GaussNewtonTermination::kMaxIterations, fmt::format("{} iterations", options_.max_iterations));
+      finish(Termination::kMaxIterations, fmt::format("{} iterations", options_.max_iterations));
       break;
     }
     if (iteration > cap) {  // paused: run() again goes on from here
-      summary_.termination = GaussNewtonTermination::kPaused;
+      summary_.termination = Termination::kPaused;
       summary_.message = fmt::format("paused after {} iterations", summary_.iterations.size());
       break;
     }
@@ -133,15 +109,15 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     const auto stop = static_cast<StopReason>(
         detail::agree(static_cast<int>(execution_.stop.check()), execution_.processes));
     if (stop == StopReason::kTimeLimit) {
-      finish(GaussNewtonTermination::kTimeLimit, "time limit");
+      finish(Termination::kTimeLimit, "time limit");
       break;
     }
     if (stop == StopReason::kInterrupted) {
-      finish(GaussNewtonTermination::kInterrupted, "interrupted");
+      finish(Termination::kInterrupted, "interrupted");
       break;
     }
     if (stop == StopReason::kIterationLimit) {
-      finish(GaussNewtonTermination::kIterationLimit, "the termination condition's iteration count");
+      finish(Termination::kIterationLimit, "the termination condition's iteration count");
       break;
     }
 
@@ -195,16 +171,16 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     summary_.iterations.push_back(record);
     if (callback) callback(record);
     if (current_.diverged) {  // cannot happen after an accepted finite cost; keep the invariant visible
-      finish(GaussNewtonTermination::kNoProgress, "derivatives diverged at an accepted point");
+      finish(Termination::kNoProgress, "derivatives diverged at an accepted point");
       break;
     }
     if (!accepted) {
-      finish(GaussNewtonTermination::kNoProgress,
+      finish(Termination::kNoProgress,
              fmt::format("no step lowers the cost (damping above {:g})", options_.max_damping));
       break;
     }
     if (stalled) {
-      finish(GaussNewtonTermination::kNoProgress,
+      finish(Termination::kNoProgress,
              fmt::format("relative decrease below {:g}", options_.min_relative_decrease));
       break;
     }
@@ -213,7 +189,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     if (costStoppedMoving(costs_, options_.function_tolerance, options_.function_window) &&
         !(current_.gradient.norm() < options_.gradient_tolerance)) {
       const double before = costs_[costs_.size() - 1 - static_cast<std::size_t>(options_.function_window)];
-      finish(GaussNewtonTermination::kFunctionTolerance,
+      finish(Termination::kFunctionTolerance,
              fmt::format("cost fell by {:.2g} % over the last {} iterations (< {:g} %)",
                          100.0 * (before - current_.cost) / before, options_.function_window,
                          100.0 * options_.function_tolerance));

@@ -406,35 +406,42 @@ void drawLimits(cairo_t* cr, const Scene& scene, const View& view, const Box& pl
   cairo_restore(cr);
 }
 
-void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
+// Where everything goes: the line unit and font size, the drawing's box and the legend's (in a
+// column on the right, or in rows below a tall picture), the scale bar in a strip under the
+// drawing.
+struct Layout {
+  double u = 1.0;  // line unit
+  double font = 12.0;
+  double swatch = 0.0, row = 0.0, pad = 0.0;  // the legend's
+  double inset = 0.0;                         // room for the step labels and line widths around the shapes
+  Box plot, legend;
+  std::vector<LegendEntry> entries;
+};
+
+Layout layOut(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
   const double W = options.width;
   const double H = options.height;
   const unsigned layers = options.layers;
   const double base = std::min(W, H);
-  const double u = std::max(0.6, base / 800.0);  // line unit
-  const double font = std::clamp(base / 42.0, 9.0, 36.0);
-
-  setColour(cr, hex(0xFFFFFF));
-  cairo_paint(cr);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  Layout layout;
+  layout.u = std::max(0.6, base / 800.0);
+  layout.font = std::clamp(base / 42.0, 9.0, 36.0);
+  const double font = layout.font;
   cairo_set_font_size(cr, font);
-
-  // Layout: the legend in a column on the right (or in rows below a tall picture), the scale
-  // bar in a strip under the drawing.
   const double margin = 1.2 * font;
-  Box plot{margin, margin, W - margin, H - margin};
-  const std::vector<LegendEntry> entries =
-      (layers & kLayerLegend) ? legendEntries(scene, layers) : std::vector<LegendEntry>{};
-  const double swatch = 2.6 * font;
-  const double row = 1.6 * font;
-  const double pad = 0.7 * font;
+  Box& plot = layout.plot;
+  plot = {margin, margin, W - margin, H - margin};
+  layout.entries = (layers & kLayerLegend) ? legendEntries(scene, layers) : std::vector<LegendEntry>{};
+  const std::vector<LegendEntry>& entries = layout.entries;
+  layout.swatch = 2.6 * font;
+  layout.row = 1.6 * font;
+  layout.pad = 0.7 * font;
   double legend_w = 0.0;
   for (const LegendEntry& e : entries) legend_w = std::max(legend_w, textWidth(cr, e.text));
-  legend_w += swatch + 0.6 * font + 2.0 * pad;
-  const double legend_h = static_cast<double>(entries.size()) * row + 2.0 * pad - (row - font);
-  Box legend;
+  legend_w += layout.swatch + 0.6 * font + 2.0 * layout.pad;
+  const double legend_h =
+      static_cast<double>(entries.size()) * layout.row + 2.0 * layout.pad - (layout.row - font);
+  Box& legend = layout.legend;
   const bool legend_right = W >= 0.9 * H || legend_w > 0.6 * W;
   if (!entries.empty()) {
     if (legend_right) {
@@ -447,7 +454,14 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
   }
   if (layers & kLayerScale) plot.y1 -= 2.4 * font;
   if (plot.x1 - plot.x0 < 8.0 || plot.y1 - plot.y0 < 8.0) plot = {0.0, 0.0, W, H};  // too small for all
+  layout.inset = 1.2 * font;
+  return layout;
+}
 
+// The world-to-picture map that fits everything drawn into the layout's drawing box.
+View fitView(const Scene& scene, unsigned layers, const Layout& layout) {
+  const Box& plot = layout.plot;
+  const double inset = layout.inset;
   // World bounds of everything drawn.
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY);
   Eigen::Vector2d hi = Eigen::Vector2d::Constant(-INFINITY);
@@ -489,17 +503,213 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
   const double extent = std::max({size.x(), size.y(), 1e-6});
   size = size.cwiseMax(0.05 * extent);
   const Eigen::Vector2d centre = 0.5 * (lo + hi);
-  // Room for the step labels and line widths around the shapes.
-  const double inset = 1.2 * font;
   const double pw = std::max(1.0, plot.x1 - plot.x0 - 2.0 * inset);
   const double ph = std::max(1.0, plot.y1 - plot.y0 - 2.0 * inset);
   View view;
   view.scale = std::min(pw / size.x(), ph / size.y());
   view.ox = 0.5 * (plot.x0 + plot.x1) - view.scale * centre.x();
   view.oy = 0.5 * (plot.y0 + plot.y1) + view.scale * centre.y();
+  return view;
+}
+
+// Each gripper's path with an arrow at its end, and the step numbers where the paths start.
+void drawGripperPaths(cairo_t* cr, const Scene& scene, const View& view, const Layout& layout) {
+  const double u = layout.u;
+  const double font = layout.font;
+  for (const GripperPath& path : scene.paths) {
+    if (path.points.size() < 2) continue;
+    Eigen::Matrix2Xd x(2, static_cast<Eigen::Index>(path.points.size()));
+    for (std::size_t i = 0; i < path.points.size(); ++i) x.col(static_cast<Eigen::Index>(i)) = path.points[i];
+    strokeRope(cr, view, x, stepColour(path.step), 0.95, 2.6 * u);
+    // An arrow at the end, pointing along the last few millimetres of the path.
+    const Eigen::Vector2d tip = view(path.points.back());
+    Eigen::Vector2d from = tip;
+    for (auto it = path.points.rbegin(); it != path.points.rend(); ++it) {
+      from = view(*it);
+      if ((from - tip).norm() > 6.0 * u) break;
+    }
+    setColour(cr, stepColour(path.step), 0.95);
+    if (tip.allFinite() && from.allFinite()) arrowHead(cr, tip, from, 11.0 * u);
+  }
+  // Step numbers where each path starts, nudged apart when they would overlap.
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_font_size(cr, 0.8 * font);
+  const double r = 0.72 * font;
+  std::vector<Eigen::Vector2d> placed;
+  for (const GripperPath& path : scene.paths) {
+    if (path.points.empty() || !path.points.front().allFinite()) continue;
+    Eigen::Vector2d c = view(path.points.front());
+    for (int tries = 0; tries < 12; ++tries) {
+      const bool clash = std::any_of(placed.begin(), placed.end(),
+                                     [&](const Eigen::Vector2d& q) { return (q - c).norm() < 2.1 * r; });
+      if (!clash) break;
+      c.y() -= 2.2 * r;
+    }
+    placed.push_back(c);
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, c.x(), c.y(), r, 0.0, 2.0 * M_PI);
+    setColour(cr, stepColour(path.step));
+    cairo_fill_preserve(cr);
+    setColour(cr, hex(0xFFFFFF));
+    cairo_set_line_width(cr, 1.5 * u);
+    cairo_stroke(cr);
+    textCentred(cr, std::to_string(path.step + 1), c.x(), c.y());
+  }
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, font);
+}
+
+// A ring where each violation of a limit is worst, over everything but the legend.
+void drawViolations(cairo_t* cr, const Scene& scene, const View& view, const Layout& layout) {
+  const double u = layout.u;
+  setColour(cr, kViolationColour, 0.9);
+  cairo_set_line_width(cr, 2.2 * u);
+  for (const LimitViolation& v : scene.violations) {
+    if (!v.position.allFinite()) continue;
+    const Eigen::Vector2d c = view(v.position);
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, c.x(), c.y(), 8.0 * u, 0.0, 2.0 * M_PI);
+  }
+  cairo_stroke(cr);
+}
+
+// A scale bar of a round length under the drawing.
+void drawScaleBar(cairo_t* cr, const View& view, const Layout& layout) {
+  const double u = layout.u;
+  const double font = layout.font;
+  const Box& plot = layout.plot;
+  const double inset = layout.inset;
+  const double length = niceLength(0.25 * (plot.x1 - plot.x0) / view.scale);
+  const double px = length * view.scale;
+  const double x0 = plot.x0 + inset;
+  const double y = plot.y1 + 1.0 * font;
+  const double tick = 0.4 * font;
+  setColour(cr, kFinalColour);
+  cairo_set_line_width(cr, 2.0 * u);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  cairo_move_to(cr, x0, y - tick);
+  cairo_line_to(cr, x0, y + tick);
+  cairo_move_to(cr, x0, y);
+  cairo_line_to(cr, x0 + px, y);
+  cairo_move_to(cr, x0 + px, y - tick);
+  cairo_line_to(cr, x0 + px, y + tick);
+  cairo_stroke(cr);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  textLeftMiddle(cr, lengthLabel(length), x0 + px + 0.6 * font, y);
+}
+
+// The swatch of one legend entry, from sx0 to sx1 on the line at y.
+void legendSwatch(cairo_t* cr, const LegendEntry& e, double sx0, double sx1, double y, const Layout& layout) {
+  const double u = layout.u;
+  const double font = layout.font;
+  const double swatch = layout.swatch;
+  switch (e.kind) {
+    case LegendEntry::Kind::kLine:
+    case LegendEntry::Kind::kFaint:
+    case LegendEntry::Kind::kStep: {
+      cairo_move_to(cr, sx0, y);
+      cairo_line_to(cr, sx1, y);
+      setColour(cr, e.colour, e.kind == LegendEntry::Kind::kFaint ? e.alpha + 0.15 : 1.0);
+      cairo_set_line_width(cr, (e.kind == LegendEntry::Kind::kFaint ? 2.4 : 3.5) * u);
+      cairo_stroke(cr);
+      if (e.kind == LegendEntry::Kind::kStep) {
+        setColour(cr, e.colour);
+        arrowHead(cr, {sx1 + 2.0 * u, y}, {sx0, y}, 11.0 * u);
+      }
+      break;
+    }
+    case LegendEntry::Kind::kGhost: {
+      cairo_move_to(cr, sx0, y);
+      cairo_line_to(cr, sx1, y);
+      setColour(cr, e.colour, e.alpha);
+      cairo_set_line_width(cr, 1.5 * u);
+      const std::array<double, 2> dashes{6.0 * u, 4.5 * u};
+      cairo_set_dash(cr, dashes.data(), 2, 0.0);
+      cairo_stroke(cr);
+      cairo_set_dash(cr, nullptr, 0, 0.0);
+      break;
+    }
+    case LegendEntry::Kind::kWorkspace: {
+      cairo_rectangle(cr, sx0, y - 0.45 * font, swatch, 0.9 * font);
+      setColour(cr, e.colour, 0.12);
+      cairo_fill_preserve(cr);
+      setColour(cr, e.colour);
+      cairo_set_line_width(cr, 1.5 * u);
+      const std::array<double, 2> dashes{5.0 * u, 3.5 * u};
+      cairo_set_dash(cr, dashes.data(), 2, 0.0);
+      cairo_stroke(cr);
+      cairo_set_dash(cr, nullptr, 0, 0.0);
+      break;
+    }
+    case LegendEntry::Kind::kReach: {
+      cairo_rectangle(cr, sx0, y - 0.45 * font, swatch, 0.9 * font);
+      setColour(cr, e.colour, 0.14);
+      cairo_fill_preserve(cr);
+      setColour(cr, e.colour, 0.8);
+      cairo_set_line_width(cr, 1.5 * u);
+      cairo_stroke(cr);
+      break;
+    }
+    case LegendEntry::Kind::kViolation: {
+      cairo_new_sub_path(cr);
+      cairo_arc(cr, 0.5 * (sx0 + sx1), y, 8.0 * u, 0.0, 2.0 * M_PI);
+      setColour(cr, e.colour, 0.9);
+      cairo_set_line_width(cr, 2.2 * u);
+      cairo_stroke(cr);
+      break;
+    }
+    case LegendEntry::Kind::kDots: {
+      cairo_move_to(cr, sx0, y);
+      cairo_line_to(cr, sx1, y);
+      setColour(cr, e.colour);
+      cairo_set_line_width(cr, 4.0 * u);
+      const std::array<double, 2> dashes{0.0, 8.8 * u};
+      cairo_set_dash(cr, dashes.data(), 2, 0.0);
+      cairo_stroke(cr);
+      cairo_set_dash(cr, nullptr, 0, 0.0);
+      break;
+    }
+  }
+}
+
+void drawLegend(cairo_t* cr, const Layout& layout) {
+  const double u = layout.u;
+  const double font = layout.font;
+  const Box& legend = layout.legend;
+  const double swatch = layout.swatch;
+  const double row = layout.row;
+  const double pad = layout.pad;
+  const std::vector<LegendEntry>& entries = layout.entries;
+  cairo_rectangle(cr, legend.x0, legend.y0, legend.x1 - legend.x0, legend.y1 - legend.y0);
+  setColour(cr, hex(0xFFFFFF), 0.92);
+  cairo_fill_preserve(cr);
+  setColour(cr, hex(0xC8C8C8));
+  cairo_set_line_width(cr, 1.0 * u);
+  cairo_stroke(cr);
+  double y = legend.y0 + pad + 0.5 * font;
+  const double sx0 = legend.x0 + pad;
+  const double sx1 = sx0 + swatch;
+  for (const LegendEntry& e : entries) {
+    legendSwatch(cr, e, sx0, sx1, y, layout);
+    setColour(cr, kFinalColour);
+    textLeftMiddle(cr, e.text, sx1 + 0.6 * font, y);
+    y += row;
+  }
+}
+
+void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
+  const unsigned layers = options.layers;
+  setColour(cr, hex(0xFFFFFF));
+  cairo_paint(cr);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  const Layout layout = layOut(cr, scene, options);
+  const double u = layout.u;
+  const View view = fitView(scene, layers, layout);
 
   // Back to front.
-  if ((layers & kLayerLimits) && scene.limits.any()) drawLimits(cr, scene, view, plot, u, font);
+  if ((layers & kLayerLimits) && scene.limits.any()) drawLimits(cr, scene, view, layout.plot, u, layout.font);
   if (layers & kLayerGhosts) {
     const std::size_t n = scene.ghosts.size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -521,167 +731,10 @@ void draw(cairo_t* cr, const Scene& scene, const RenderOptions& options) {
     strokeRope(cr, view, scene.final_nominal, kFinalColour, 1.0, 3.0 * u);
     massDots(cr, view, scene.final_nominal, kFinalColour, 3.2 * u);
   }
-  if (layers & kLayerGrippers) {
-    for (const GripperPath& path : scene.paths) {
-      if (path.points.size() < 2) continue;
-      Eigen::Matrix2Xd x(2, static_cast<Eigen::Index>(path.points.size()));
-      for (std::size_t i = 0; i < path.points.size(); ++i)
-        x.col(static_cast<Eigen::Index>(i)) = path.points[i];
-      strokeRope(cr, view, x, stepColour(path.step), 0.95, 2.6 * u);
-      // An arrow at the end, pointing along the last few millimetres of the path.
-      const Eigen::Vector2d tip = view(path.points.back());
-      Eigen::Vector2d from = tip;
-      for (auto it = path.points.rbegin(); it != path.points.rend(); ++it) {
-        from = view(*it);
-        if ((from - tip).norm() > 6.0 * u) break;
-      }
-      setColour(cr, stepColour(path.step), 0.95);
-      if (tip.allFinite() && from.allFinite()) arrowHead(cr, tip, from, 11.0 * u);
-    }
-    // Step numbers where each path starts, nudged apart when they would overlap.
-    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-    cairo_set_font_size(cr, 0.8 * font);
-    const double r = 0.72 * font;
-    std::vector<Eigen::Vector2d> placed;
-    for (const GripperPath& path : scene.paths) {
-      if (path.points.empty() || !path.points.front().allFinite()) continue;
-      Eigen::Vector2d c = view(path.points.front());
-      for (int tries = 0; tries < 12; ++tries) {
-        const bool clash = std::any_of(placed.begin(), placed.end(),
-                                       [&](const Eigen::Vector2d& q) { return (q - c).norm() < 2.1 * r; });
-        if (!clash) break;
-        c.y() -= 2.2 * r;
-      }
-      placed.push_back(c);
-      cairo_new_sub_path(cr);
-      cairo_arc(cr, c.x(), c.y(), r, 0.0, 2.0 * M_PI);
-      setColour(cr, stepColour(path.step));
-      cairo_fill_preserve(cr);
-      setColour(cr, hex(0xFFFFFF));
-      cairo_set_line_width(cr, 1.5 * u);
-      cairo_stroke(cr);
-      textCentred(cr, std::to_string(path.step + 1), c.x(), c.y());
-    }
-    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-    cairo_set_font_size(cr, font);
-  }
-
-  if ((layers & kLayerLimits) && !scene.violations.empty()) {
-    // A ring where each violation is worst, over everything but the legend.
-    setColour(cr, kViolationColour, 0.9);
-    cairo_set_line_width(cr, 2.2 * u);
-    for (const LimitViolation& v : scene.violations) {
-      if (!v.position.allFinite()) continue;
-      const Eigen::Vector2d c = view(v.position);
-      cairo_new_sub_path(cr);
-      cairo_arc(cr, c.x(), c.y(), 8.0 * u, 0.0, 2.0 * M_PI);
-    }
-    cairo_stroke(cr);
-  }
-
-  if (layers & kLayerScale) {
-    const double length = niceLength(0.25 * (plot.x1 - plot.x0) / view.scale);
-    const double px = length * view.scale;
-    const double x0 = plot.x0 + inset;
-    const double y = plot.y1 + 1.0 * font;
-    const double tick = 0.4 * font;
-    setColour(cr, kFinalColour);
-    cairo_set_line_width(cr, 2.0 * u);
-    cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
-    cairo_move_to(cr, x0, y - tick);
-    cairo_line_to(cr, x0, y + tick);
-    cairo_move_to(cr, x0, y);
-    cairo_line_to(cr, x0 + px, y);
-    cairo_move_to(cr, x0 + px, y - tick);
-    cairo_line_to(cr, x0 + px, y + tick);
-    cairo_stroke(cr);
-    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-    textLeftMiddle(cr, lengthLabel(length), x0 + px + 0.6 * font, y);
-  }
-
-  if (!entries.empty()) {
-    cairo_rectangle(cr, legend.x0, legend.y0, legend.x1 - legend.x0, legend.y1 - legend.y0);
-    setColour(cr, hex(0xFFFFFF), 0.92);
-    cairo_fill_preserve(cr);
-    setColour(cr, hex(0xC8C8C8));
-    cairo_set_line_width(cr, 1.0 * u);
-    cairo_stroke(cr);
-    double y = legend.y0 + pad + 0.5 * font;
-    const double sx0 = legend.x0 + pad;
-    const double sx1 = sx0 + swatch;
-    for (const LegendEntry& e : entries) {
-      switch (e.kind) {
-        case LegendEntry::Kind::kLine:
-        case LegendEntry::Kind::kFaint:
-        case LegendEntry::Kind::kStep: {
-          cairo_move_to(cr, sx0, y);
-          cairo_line_to(cr, sx1, y);
-          setColour(cr, e.colour, e.kind == LegendEntry::Kind::kFaint ? e.alpha + 0.15 : 1.0);
-          cairo_set_line_width(cr, (e.kind == LegendEntry::Kind::kFaint ? 2.4 : 3.5) * u);
-          cairo_stroke(cr);
-          if (e.kind == LegendEntry::Kind::kStep) {
-            setColour(cr, e.colour);
-            arrowHead(cr, {sx1 + 2.0 * u, y}, {sx0, y}, 11.0 * u);
-          }
-          break;
-        }
-        case LegendEntry::Kind::kGhost: {
-          cairo_move_to(cr, sx0, y);
-          cairo_line_to(cr, sx1, y);
-          setColour(cr, e.colour, e.alpha);
-          cairo_set_line_width(cr, 1.5 * u);
-          const std::array<double, 2> dashes{6.0 * u, 4.5 * u};
-          cairo_set_dash(cr, dashes.data(), 2, 0.0);
-          cairo_stroke(cr);
-          cairo_set_dash(cr, nullptr, 0, 0.0);
-          break;
-        }
-        case LegendEntry::Kind::kWorkspace: {
-          cairo_rectangle(cr, sx0, y - 0.45 * font, swatch, 0.9 * font);
-          setColour(cr, e.colour, 0.12);
-          cairo_fill_preserve(cr);
-          setColour(cr, e.colour);
-          cairo_set_line_width(cr, 1.5 * u);
-          const std::array<double, 2> dashes{5.0 * u, 3.5 * u};
-          cairo_set_dash(cr, dashes.data(), 2, 0.0);
-          cairo_stroke(cr);
-          cairo_set_dash(cr, nullptr, 0, 0.0);
-          break;
-        }
-        case LegendEntry::Kind::kReach: {
-          cairo_rectangle(cr, sx0, y - 0.45 * font, swatch, 0.9 * font);
-          setColour(cr, e.colour, 0.14);
-          cairo_fill_preserve(cr);
-          setColour(cr, e.colour, 0.8);
-          cairo_set_line_width(cr, 1.5 * u);
-          cairo_stroke(cr);
-          break;
-        }
-        case LegendEntry::Kind::kViolation: {
-          cairo_new_sub_path(cr);
-          cairo_arc(cr, 0.5 * (sx0 + sx1), y, 8.0 * u, 0.0, 2.0 * M_PI);
-          setColour(cr, e.colour, 0.9);
-          cairo_set_line_width(cr, 2.2 * u);
-          cairo_stroke(cr);
-          break;
-        }
-        case LegendEntry::Kind::kDots: {
-          cairo_move_to(cr, sx0, y);
-          cairo_line_to(cr, sx1, y);
-          setColour(cr, e.colour);
-          cairo_set_line_width(cr, 4.0 * u);
-          const std::array<double, 2> dashes{0.0, 8.8 * u};
-          cairo_set_dash(cr, dashes.data(), 2, 0.0);
-          cairo_stroke(cr);
-          cairo_set_dash(cr, nullptr, 0, 0.0);
-          break;
-        }
-      }
-      setColour(cr, kFinalColour);
-      textLeftMiddle(cr, e.text, sx1 + 0.6 * font, y);
-      y += row;
-    }
-  }
+  if (layers & kLayerGrippers) drawGripperPaths(cr, scene, view, layout);
+  if ((layers & kLayerLimits) && !scene.violations.empty()) drawViolations(cr, scene, view, layout);
+  if (layers & kLayerScale) drawScaleBar(cr, view, layout);
+  if (!layout.entries.empty()) drawLegend(cr, layout);
 }
 
 }  // namespace

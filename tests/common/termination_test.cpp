@@ -49,3 +49,34 @@ TEST(TerminationCondition, OrGivesTheFirstReasonThatStops) {
 
 }  // namespace
 }  // namespace dloplan
+
+namespace dloplan {
+namespace {
+
+// One termination type for every solver and the planner: each reads back from the name the
+// files write, and the condition's stops map onto their own values.
+TEST(Termination, NamesReadBackAndTheConditionsStopsMapOntoTheirOwn) {
+  for (const Termination t :
+       {Termination::kCompleted, Termination::kGradientTolerance, Termination::kFunctionTolerance,
+        Termination::kMaxIterations, Termination::kNoProgress, Termination::kDiverged, Termination::kPaused,
+        Termination::kIterationLimit, Termination::kTimeLimit, Termination::kInterrupted}) {
+    Termination back = Termination::kCompleted;
+    ASSERT_TRUE(parseTermination(toString(t), &back)) << toString(t);
+    EXPECT_EQ(back, t);
+    EXPECT_EQ(stoppedByCondition(t), t == Termination::kIterationLimit || t == Termination::kTimeLimit ||
+                                         t == Termination::kInterrupted);
+  }
+  Termination unchanged = Termination::kDiverged;
+  EXPECT_FALSE(parseTermination("converged", &unchanged));
+  EXPECT_EQ(unchanged, Termination::kDiverged);
+  EXPECT_EQ(terminationOf(StopReason::kNone), Termination::kCompleted);
+  EXPECT_EQ(terminationOf(StopReason::kTimeLimit), Termination::kTimeLimit);
+  EXPECT_EQ(terminationOf(StopReason::kInterrupted), Termination::kInterrupted);
+  EXPECT_EQ(terminationOf(StopReason::kIterationLimit), Termination::kIterationLimit);
+  EXPECT_TRUE(converged(Termination::kFunctionTolerance));
+  EXPECT_FALSE(converged(Termination::kMaxIterations));
+  EXPECT_STREQ(toString(Termination::kCompleted), "complete");
+}
+
+}  // namespace
+}  // namespace dloplan

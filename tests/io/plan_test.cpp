@@ -120,7 +120,7 @@ PlanStats fullStats() {
   refined.sequence = {GraspStep{{18}}};
   refined.refine.emplace();
   GaussNewtonSummary& r = *refined.refine;
-  r.termination = GaussNewtonTermination::kPaused;
+  r.termination = Termination::kPaused;
   r.message = "paused after 2 iterations";
   r.initial_cost = 4.0;
   r.final_cost = 1.0 / 3.0;
@@ -171,7 +171,7 @@ TEST(PlanFile, StatsRoundTripExactly) {
   EXPECT_TRUE(std::isnan(s.sequences[0].mppi->mean_cost[1]));
   ASSERT_TRUE(s.sequences[1].refine.has_value());
   const GaussNewtonSummary& r = *s.sequences[1].refine;
-  EXPECT_EQ(r.termination, GaussNewtonTermination::kPaused);
+  EXPECT_EQ(r.termination, Termination::kPaused);
   EXPECT_EQ(r.message, "paused after 2 iterations");
   ASSERT_EQ(r.iterations.size(), 2U);
   EXPECT_EQ(r.iterations[1].cost, 1.0 / 3.0);

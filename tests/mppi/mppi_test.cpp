@@ -120,7 +120,7 @@ TEST(Mppi, ContinuingInPiecesEqualsOneRun) {
   const BatchRollout rollout(problem);
   Eigen::VectorXd once = Eigen::VectorXd::Zero(problem.parameterCount());
   const MppiSummary whole = runMppi(rollout, once, smallOptions(), 3, 2);
-  EXPECT_EQ(whole.termination, MppiTermination::kIterations);
+  EXPECT_EQ(whole.termination, Termination::kCompleted);
   MppiSolver solver(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2);
   solver.run(5);
   EXPECT_EQ(solver.iterationsDone(), 5);
@@ -147,23 +147,23 @@ TEST(Mppi, TheTerminationConditionStopsBeforeAnIterationButTheFirst) {
                     {0, TerminationCondition::interrupt(&stop)});
   solver.run(12);
   EXPECT_EQ(solver.iterationsDone(), 1);  // one iteration, so that the cost is known
-  EXPECT_EQ(solver.summary().termination, MppiTermination::kInterrupted);
+  EXPECT_EQ(solver.summary().termination, Termination::kInterrupted);
   stop = false;
   solver.run(12);  // going on after a stop
   EXPECT_EQ(solver.iterationsDone(), 12);
-  EXPECT_EQ(solver.summary().termination, MppiTermination::kIterations);
+  EXPECT_EQ(solver.summary().termination, Termination::kCompleted);
 
   MppiSolver counted(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2,
                      {0, TerminationCondition::iterations(2) || TerminationCondition::timeLimit(1e9)});
   counted.run(12);
   EXPECT_EQ(counted.iterationsDone(), 3);  // the first, then two checks that go on
-  EXPECT_EQ(counted.summary().termination, MppiTermination::kIterationLimit);
+  EXPECT_EQ(counted.summary().termination, Termination::kIterationLimit);
 
   MppiSolver timed(rollout, Eigen::VectorXd::Zero(problem.parameterCount()), smallOptions(), 3, 2,
                    {0, TerminationCondition::interrupt(nullptr) || TerminationCondition::timeLimit(1e-9)});
   timed.run(12);
   EXPECT_EQ(timed.iterationsDone(), 1);
-  EXPECT_EQ(timed.summary().termination, MppiTermination::kTimeLimit);
+  EXPECT_EQ(timed.summary().termination, Termination::kTimeLimit);
 }
 
 // Fewer systems in the early iterations: those iterations are an MPPI run on the first systems

@@ -292,7 +292,7 @@ TEST(Planner, InterruptedScreeningKeepsTheBestScreenedSoFar) {
   });
   ASSERT_EQ(screened.size(), 2U);
   EXPECT_FALSE(summary.complete());
-  EXPECT_EQ(summary.status, PlannerStatus::kInterrupted);
+  EXPECT_EQ(summary.status, Termination::kInterrupted);
   EXPECT_EQ(summary.message, "interrupted");
   const auto& a = summary.sequences[static_cast<std::size_t>(screened[0])];
   const auto& b = summary.sequences[static_cast<std::size_t>(screened[1])];

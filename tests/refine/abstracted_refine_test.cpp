@@ -101,7 +101,7 @@ TEST(AbstractedSensitivity, AStepThatDoesNotConvergeMakesTheCostInfinite) {
   EXPECT_TRUE(computeDerivatives(problem, theta).diverged);
   Eigen::VectorXd start = theta;
   const GaussNewtonSummary summary = solveGaussNewton(problem, start, GaussNewtonOptions{});
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kDiverged);
+  EXPECT_EQ(summary.termination, Termination::kDiverged);
 }
 
 TEST(AbstractedGaussNewton, LowersTheCostTenfoldFromZeroAndNeverRaisesIt) {
@@ -135,7 +135,7 @@ TEST(AbstractedGaussNewton, StopsAtAKinkWithALargeGradientWhateverTheNewtonToler
     options.gradient_tolerance = 1e-4;
     options.function_tolerance = 0.0;
     const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
-    EXPECT_EQ(summary.termination, GaussNewtonTermination::kNoProgress)
+    EXPECT_EQ(summary.termination, Termination::kNoProgress)
         << "Newton tolerance " << newton_tolerance << ": " << summary.briefReport();
     EXPECT_GT(summary.final_gradient_norm, 10.0 * options.gradient_tolerance)
         << "Newton tolerance " << newton_tolerance << ": " << summary.briefReport();

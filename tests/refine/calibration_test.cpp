@@ -84,8 +84,8 @@ TEST(Calibration, RecoversKnownParametersFromNoiselessTrials) {
   options.noise = 1e-5;
   const CalibrationSummary fit = calibrate(startMaterial(), kDt, trials, options);
   ASSERT_EQ(fit.parameters.size(), 2U);
-  EXPECT_NEAR(fit.material.bending_stiffness / truth.bending_stiffness, 1.0, 1e-6) << fit.termination;
-  EXPECT_NEAR(fit.material.friction / truth.friction, 1.0, 1e-6) << fit.termination;
+  EXPECT_NEAR(fit.material.bending_stiffness / truth.bending_stiffness, 1.0, 1e-6) << fit.message;
+  EXPECT_NEAR(fit.material.friction / truth.friction, 1.0, 1e-6) << fit.message;
   EXPECT_TRUE(fit.parameters[0].identifiable);
   EXPECT_TRUE(fit.parameters[1].identifiable);
   EXPECT_LT(fit.residual_rms, 1e-8);
@@ -172,7 +172,7 @@ TEST(Calibration, StopsAtTheExecutionsConditionWithTheFitSoFarMarkedIncomplete) 
   one.stop = TerminationCondition::iterations(1);
   const CalibrationSummary stopped = calibrate(startMaterial(), kDt, trials, options, one);
   EXPECT_FALSE(stopped.complete);
-  EXPECT_EQ(stopped.termination, "iteration_limit");
+  EXPECT_EQ(stopped.termination, Termination::kIterationLimit);
   EXPECT_EQ(stopped.iterations, 1);
   ASSERT_EQ(stopped.costs.size(), 2U);
   EXPECT_LT(stopped.costs[1], stopped.costs[0]);

@@ -23,7 +23,7 @@ TEST(GaussNewton, ConvergesToTheGradientToleranceAndNeverRaisesTheCost) {
   options.gradient_tolerance = 1e-6;
   options.function_tolerance = 0.0;
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kGradientTolerance) << summary.briefReport();
+  EXPECT_EQ(summary.termination, Termination::kGradientTolerance) << summary.briefReport();
   EXPECT_TRUE(summary.converged());
   EXPECT_LT(summary.final_gradient_norm, 1e-6);
   EXPECT_LT(summary.final_cost, 0.5 * summary.initial_cost);
@@ -44,7 +44,7 @@ TEST(GaussNewton, StopsAtTheIterationLimitAndSaysSo) {
   options.gradient_tolerance = 1e-14;
   options.max_iterations = 3;
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kMaxIterations);
+  EXPECT_EQ(summary.termination, Termination::kMaxIterations);
   EXPECT_EQ(summary.iterations.size(), 3U);
   EXPECT_NE(summary.briefReport().find("max_iterations"), std::string::npos);
 }
@@ -58,7 +58,7 @@ TEST(GaussNewton, StopsWithoutProgressWhenNoStepCanLowerTheCost) {
   options.max_iterations = 1000;
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
   // At machine precision no step lowers the cost any more: a named stop, not a hang.
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kNoProgress) << summary.briefReport();
+  EXPECT_EQ(summary.termination, Termination::kNoProgress) << summary.briefReport();
   EXPECT_LT(summary.iterations.size(), 1000U);
 }
 
@@ -85,7 +85,7 @@ TEST(GaussNewton, StopsWhenTheCostStopsMovingOverTheWindow) {
   ASSERT_GT(expected, 3U) << "the test needs a run that slows down after a few iterations";
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kFunctionTolerance) << summary.briefReport();
+  EXPECT_EQ(summary.termination, Termination::kFunctionTolerance) << summary.briefReport();
   EXPECT_TRUE(summary.converged());
   EXPECT_EQ(summary.iterations.size(), expected);
   EXPECT_EQ(summary.final_cost, costs[expected]);
@@ -105,13 +105,13 @@ TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
   const GaussNewtonSummary reference = solveGaussNewton(problem, theta, options);
   ASSERT_GT(reference.iterations.size(), 8U) << reference.briefReport();
-  ASSERT_EQ(reference.termination, GaussNewtonTermination::kFunctionTolerance) << reference.briefReport();
+  ASSERT_EQ(reference.termination, Termination::kFunctionTolerance) << reference.briefReport();
 
   const int last_pause = static_cast<int>(reference.iterations.size()) - 1;
   GaussNewtonSolver solver(problem, Eigen::VectorXd::Zero(problem.parameterCount()), options);
   solver.run(3);
   EXPECT_FALSE(solver.finished());
-  EXPECT_EQ(solver.summary().termination, GaussNewtonTermination::kPaused);
+  EXPECT_EQ(solver.summary().termination, Termination::kPaused);
   EXPECT_EQ(solver.summary().message, "paused after 3 iterations");
   EXPECT_EQ(solver.summary().iterations.size(), 3U);
   EXPECT_EQ(solver.summary().final_cost, reference.iterations[2].cost);
@@ -144,7 +144,7 @@ TEST(GaussNewton, DivergedStartIsReportedAndLeavesNoNaN) {
   const RobustProblem problem = makeProblem(2);
   Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e200);
   const GaussNewtonSummary summary = solveGaussNewton(problem, theta, GaussNewtonOptions{});
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kDiverged);
+  EXPECT_EQ(summary.termination, Termination::kDiverged);
   EXPECT_TRUE(theta.allFinite());
 }
 
@@ -157,18 +157,18 @@ TEST(GaussNewton, InterruptAndTimeLimitStopAtTheNextIteration) {
   const GaussNewtonSummary summary = solveGaussNewton(
       problem, theta, options, [&](const GaussNewtonIteration& it) { stop = it.iteration >= 2; },
       {0, TerminationCondition::interrupt(&stop)});
-  EXPECT_EQ(summary.termination, GaussNewtonTermination::kInterrupted);
+  EXPECT_EQ(summary.termination, Termination::kInterrupted);
   EXPECT_EQ(summary.iterations.size(), 2U);
 
   theta.setZero();
   EXPECT_EQ(
       solveGaussNewton(problem, theta, options, {}, {0, TerminationCondition::timeLimit(1e-9)}).termination,
-      GaussNewtonTermination::kTimeLimit);
+      Termination::kTimeLimit);
   // The condition's iteration count: three checks go on, the fourth stops.
   theta.setZero();
   const GaussNewtonSummary counted =
       solveGaussNewton(problem, theta, options, {}, {0, TerminationCondition::iterations(3)});
-  EXPECT_EQ(counted.termination, GaussNewtonTermination::kIterationLimit);
+  EXPECT_EQ(counted.termination, Termination::kIterationLimit);
   EXPECT_EQ(counted.iterations.size(), 3U);
 }
 

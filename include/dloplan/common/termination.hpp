@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <functional>
+#include <string_view>
 
 namespace dloplan {
 
@@ -14,6 +15,37 @@ enum class StopReason {
   kInterrupted = 3,
 };
 const char* toString(StopReason reason);  // "none", "iteration_limit", "time_limit", "interrupted"
+
+// Why a solver or the planner stopped: one type for MPPI, Gauss–Newton, the calibration's fit and
+// the planner (Ceres' TerminationType, with the reasons spelled out). Each solver's Summary has
+// one, beside a message in words.
+enum class Termination {
+  kCompleted,          // ran what it was asked to: MPPI's iterations, every stage of a plan
+  kGradientTolerance,  // converged: the gradient's norm fell below its tolerance
+  kFunctionTolerance,  // converged: the cost stopped falling
+  kMaxIterations,      // the solver's own iteration limit
+  kNoProgress,         // no step lowers the cost, or steps gain nothing
+  kDiverged,           // the starting point's rollout diverged
+  kPaused,             // run(k) ended after its k iterations; run() again goes on
+  kIterationLimit,     // the termination condition's iteration count
+  kTimeLimit,          // the termination condition's time limit
+  kInterrupted,        // the termination condition's interrupt flag
+};
+// "complete", "gradient_tolerance", "function_tolerance", "max_iterations", "no_progress",
+// "diverged", "paused", "iteration_limit", "time_limit", "interrupted" (the files' names).
+const char* toString(Termination termination);
+// The termination that toString writes as `text`; false when there is none.
+bool parseTermination(std::string_view text, Termination* termination);
+// A condition's stop as a termination (kNone: kCompleted).
+Termination terminationOf(StopReason reason);
+// Whether a tolerance was met.
+constexpr bool converged(Termination t) {
+  return t == Termination::kGradientTolerance || t == Termination::kFunctionTolerance;
+}
+// Whether the termination condition stopped it before it was done.
+constexpr bool stoppedByCondition(Termination t) {
+  return t == Termination::kIterationLimit || t == Termination::kTimeLimit || t == Termination::kInterrupted;
+}
 
 // When a search or a solve has to stop before it is done (OMPL's PlannerTerminationCondition):
 // a callable that the solvers ask between iterations, answering with a StopReason. Built from

@@ -12,20 +12,11 @@
 
 namespace dloplan {
 
-// Why MppiSolver::run returned. MPPI has no convergence test: it runs the iterations it is
-// asked for unless its termination condition stops it first; run() again goes on either way.
-// The stops have the values of their StopReason.
-enum class MppiTermination {
-  kIterations = static_cast<int>(StopReason::kNone),                // ran the iterations asked for
-  kIterationLimit = static_cast<int>(StopReason::kIterationLimit),  // the condition's iteration count
-  kTimeLimit = static_cast<int>(StopReason::kTimeLimit),
-  kInterrupted = static_cast<int>(StopReason::kInterrupted),
-};
-const char* toString(MppiTermination termination);  // "iterations", "iteration_limit", …
-
 // What one MPPI run did (one grasp sequence).
 struct MppiSummary {
-  MppiTermination termination = MppiTermination::kIterations;
+  // MPPI has no convergence test: kCompleted when it ran the iterations it was asked for, else
+  // the termination condition's stop; run() again goes on either way.
+  Termination termination = Termination::kCompleted;
   std::string message = "Solve was not called.";
   // After each iteration: lowest cost evaluated so far; from the first iteration on the whole
   // ensemble on, over those iterations only (MppiOptions::early_fraction).

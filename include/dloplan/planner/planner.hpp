@@ -232,17 +232,6 @@ struct BeamStage {
   double seconds = 0.0;
 };
 
-// How a plan ended (OMPL's PlannerStatus): searched and refined to the end, or stopped by the
-// termination condition, and by which of its parts.
-// The stops have the values of their StopReason.
-enum class PlannerStatus {
-  kComplete = static_cast<int>(StopReason::kNone),
-  kIterationLimit = static_cast<int>(StopReason::kIterationLimit),  // TerminationCondition::iterations
-  kTimeLimit = static_cast<int>(StopReason::kTimeLimit),
-  kInterrupted = static_cast<int>(StopReason::kInterrupted),
-};
-const char* toString(PlannerStatus status);  // "complete", "iteration_limit", "time_limit", "interrupted"
-
 struct PlannerSummary {
   std::vector<SequenceOutcome> sequences;  // every sequence refined, in task order
   int chosen = -1;                         // index of the best
@@ -253,7 +242,9 @@ struct PlannerSummary {
   double refine_seconds = 0.0;
   double total_seconds = 0.0;
   double rollout_mass_steps = 0.0;  // mass points × steps × rollouts in the coarse search
-  PlannerStatus status = PlannerStatus::kComplete;
+  // How the plan ended (OMPL's PlannerStatus): kCompleted (searched and refined to the end) or
+  // the termination condition's stop.
+  Termination status = Termination::kCompleted;
   std::string message;  // how it ended, in words: "interrupted", "time limit reached", …
   // Numerical faults met on the way (diverged samples or trial steps) and found in the
   // chosen plan's nominal rollout (torn, folded, collapsed, too fast), one line each.
@@ -265,7 +256,7 @@ struct PlannerSummary {
   std::vector<LimitViolation> limit_violations;
   std::array<double, kLimitKinds> limit_excess{};
   // Whether the plan ran to the end (the plan file's "complete").
-  [[nodiscard]] bool complete() const { return status == PlannerStatus::kComplete; }
+  [[nodiscard]] bool complete() const { return status == Termination::kCompleted; }
   [[nodiscard]] bool hasResult() const { return chosen >= 0; }
   [[nodiscard]] const SequenceOutcome& best() const { return sequences.at(static_cast<std::size_t>(chosen)); }
 };

@@ -92,8 +92,11 @@ struct CalibrationSummary {
   std::vector<double> trial_rms;  // m, per trial
   std::vector<double> costs;      // robust cost after each iteration (first: at the start)
   int iterations = 0;
-  std::string termination;  // why it stopped: "converged: ...", "max_iterations", "time_limit", …
-  bool complete = true;     // false: stopped by the Execution's condition, the fit so far
+  // Why it stopped: kFunctionTolerance, kNoProgress (converged: no step lowers the cost),
+  // kMaxIterations, kCompleted (nothing to fit) or the termination condition's stop; and in words.
+  Termination termination = Termination::kMaxIterations;
+  std::string message;
+  bool complete = true;  // false: stopped by the Execution's condition, the fit so far
   double seconds = 0.0;
 };
 

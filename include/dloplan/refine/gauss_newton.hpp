@@ -47,19 +47,6 @@ struct GaussNewtonOptions {
   bool isValid(std::string* error) const;
 };
 
-enum class GaussNewtonTermination {
-  kGradientTolerance,  // converged
-  kFunctionTolerance,  // converged: the cost stopped moving
-  kMaxIterations,
-  kNoProgress,      // no cost-lowering step could be found, or steps gain nothing
-  kTimeLimit,       // the termination condition's time limit
-  kInterrupted,     // the termination condition's interrupt flag
-  kIterationLimit,  // the termination condition's iteration count
-  kDiverged,        // the initial control's rollout diverged
-  kPaused,          // GaussNewtonSolver::run stopped at its own iteration count; run() again goes on
-};
-const char* toString(GaussNewtonTermination termination);
-
 struct GaussNewtonIteration {
   int iteration = 0;
   double cost = 0.0;           // after this iteration
@@ -71,7 +58,9 @@ struct GaussNewtonIteration {
 };
 
 struct GaussNewtonSummary {
-  GaussNewtonTermination termination = GaussNewtonTermination::kMaxIterations;
+  // kGradientTolerance, kFunctionTolerance (converged), kMaxIterations, kNoProgress, kDiverged,
+  // kPaused (run() again goes on), or the termination condition's stop.
+  Termination termination = Termination::kMaxIterations;
   std::string message = "Solve was not called.";
   double initial_cost = 0.0;
   double final_cost = 0.0;
@@ -85,10 +74,7 @@ struct GaussNewtonSummary {
   int trials = 0;           // trial steps evaluated
   int diverged_trials = 0;  // of those, how many diverged (+inf cost, rejected: a step back)
 
-  [[nodiscard]] bool converged() const {
-    return termination == GaussNewtonTermination::kGradientTolerance ||
-           termination == GaussNewtonTermination::kFunctionTolerance;
-  }
+  [[nodiscard]] bool converged() const { return dloplan::converged(termination); }
   [[nodiscard]] std::string briefReport() const;
 };
 
@@ -114,14 +100,14 @@ class GaussNewtonSolver {
   // Iterates until a stop or until `iterations` iterations in all (at most max_iterations).
   void run(int iterations, const GaussNewtonCallback& callback = {});
   // A stop was reached (not only a pause); run() then does nothing.
-  [[nodiscard]] bool finished() const { return summary_.termination != GaussNewtonTermination::kPaused; }
+  [[nodiscard]] bool finished() const { return summary_.termination != Termination::kPaused; }
   [[nodiscard]] const Eigen::VectorXd& theta() const { return theta_; }
   // So far; total_seconds counts the time spent inside the constructor and run().
   [[nodiscard]] const GaussNewtonSummary& summary() const { return summary_; }
 
  private:
   RobustDerivatives derivativesAt(const Eigen::VectorXd& theta);
-  void finish(GaussNewtonTermination termination, std::string message);
+  void finish(Termination termination, std::string message);
 
   const RobustProblem& problem_;
   GaussNewtonOptions options_;
