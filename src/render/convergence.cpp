@@ -213,57 +213,66 @@ struct Picture {
   std::string compare_name;
 };
 
-void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
-  const double W = options.width;
-  const double H = options.height;
-  const double base = std::min(W, H);
-  const double u = std::max(0.6, base / 800.0);
-  const double font = std::clamp(base / 42.0, 9.0, 36.0);
+// What the picture shows: its curves back to front, where Gauss–Newton starts, and which phases
+// the other sequences have.
+struct Plot {
+  std::vector<DrawnCurve> curves;
+  double switch_x = 0.0;  // after the chosen sequence's MPPI iterations
+  int others = 0;         // sequences other than the chosen one
+  bool others_mppi = false, others_refine = false;
+  bool any_mppi = false, any_refine = false;
+};
 
-  setColour(cr, hex(0xFFFFFF));
-  cairo_paint(cr);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, font);
-
+Plot plotOf(const Picture& pic, double u) {
   const Records& rec = pic.records;
   const SequenceRecord& chosen = rec.sequences[rec.chosen];
-
+  Plot plot;
   // Where Gauss–Newton starts: after the chosen sequence's MPPI iterations (or the longest
   // MPPI record when the chosen one has none).
-  double switch_x = chosen.mppi.empty() ? 0.0 : chosen.mppi.x.back();
+  plot.switch_x = chosen.mppi.empty() ? 0.0 : chosen.mppi.x.back();
   if (chosen.mppi.empty()) {
     for (const SequenceRecord& r : rec.sequences)
-      if (!r.mppi.empty()) switch_x = std::max(switch_x, r.mppi.x.back());
+      if (!r.mppi.empty()) plot.switch_x = std::max(plot.switch_x, r.mppi.x.back());
   }
 
   // What is drawn, back to front.
-  std::vector<DrawnCurve> curves;
-  int others = 0;
-  bool others_mppi = false, others_refine = false;
   for (const SequenceRecord& r : rec.sequences) {
     if (r.chosen) continue;
-    ++others;
+    ++plot.others;
     if (!r.mppi.empty()) {
-      others_mppi = true;
-      curves.push_back({&r.mppi, 0.0, kOtherColour, 0.75, 1.2 * u, false});
+      plot.others_mppi = true;
+      plot.curves.push_back({&r.mppi, 0.0, kOtherColour, 0.75, 1.2 * u, false});
     }
     if (!r.refine.empty()) {
-      others_refine = true;
-      curves.push_back({&r.refine, switch_x, kOtherColour, 0.75, 1.2 * u, false});
+      plot.others_refine = true;
+      plot.curves.push_back({&r.refine, plot.switch_x, kOtherColour, 0.75, 1.2 * u, false});
     }
   }
-  for (const Curve& c : pic.compare) curves.push_back({&c, switch_x, kCompareColour, 1.0, 2.4 * u, true});
-  if (!chosen.mppi.empty()) curves.push_back({&chosen.mppi, 0.0, kMppiColour, 1.0, 2.8 * u, false});
-  if (!chosen.refine.empty()) curves.push_back({&chosen.refine, switch_x, kRefineColour, 1.0, 2.4 * u, true});
-  const bool any_refine = others_refine || !chosen.refine.empty() || !pic.compare.empty();
-  const bool any_mppi = others_mppi || !chosen.mppi.empty();
+  for (const Curve& c : pic.compare)
+    plot.curves.push_back({&c, plot.switch_x, kCompareColour, 1.0, 2.4 * u, true});
+  if (!chosen.mppi.empty()) plot.curves.push_back({&chosen.mppi, 0.0, kMppiColour, 1.0, 2.8 * u, false});
+  if (!chosen.refine.empty())
+    plot.curves.push_back({&chosen.refine, plot.switch_x, kRefineColour, 1.0, 2.4 * u, true});
+  plot.any_refine = plot.others_refine || !chosen.refine.empty() || !pic.compare.empty();
+  plot.any_mppi = plot.others_mppi || !chosen.mppi.empty();
 
+  return plot;
+}
+
+int decadesOf(const Axes& axes) {
+  return axes.dmax - axes.dmin;
+}
+int decadeStep(const Axes& axes) {
+  return std::max(1, static_cast<int>(std::ceil(decadesOf(axes) / 8.0)));
+}
+
+// The log axes over every curve, and the frame inside the picture: tick labels and the axis
+// titles outside it, the phase labels above it.
+Axes axesOf(cairo_t* cr, const Plot& plot, double W, double H, double font, double margin) {
   // Ranges.
   double xmax = 1.0;
   double lo = INFINITY, hi = -INFINITY;
-  for (const DrawnCurve& c : curves) {
+  for (const DrawnCurve& c : plot.curves) {
     for (std::size_t i = 0; i < c.curve->x.size(); ++i) {
       xmax = std::max(xmax, c.curve->x[i] + c.shift);
       if (!drawable(c.curve->y[i])) continue;
@@ -278,11 +287,10 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
     axes.dmax = static_cast<int>(std::ceil(std::log10(hi)));
   }
   if (axes.dmax <= axes.dmin) axes.dmax = axes.dmin + 1;
-  const int decades = axes.dmax - axes.dmin;
-  const int decade_step = std::max(1, static_cast<int>(std::ceil(decades / 8.0)));
+  const int decades = decadesOf(axes);
+  const int decade_step = decadeStep(axes);
 
   // Layout: tick labels and the axis titles outside the frame, the phase labels above it.
-  const double margin = 1.0 * font;
   double label_w = 0.0;
   for (int d = axes.dmin; d <= axes.dmax; d += decade_step)
     label_w = std::max(label_w, powerOfTen(cr, d, 0, 0, font, false));
@@ -297,7 +305,15 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
   if (box.x1 - box.x0 < 8.0 || box.y1 - box.y0 < 8.0) box = {0.0, 0.0, W, H};  // too small for all
   axes.xpad = std::min(0.8 * font, 0.05 * (box.x1 - box.x0));
 
-  // Grid and ticks.
+  return axes;
+}
+
+// The grid, the ticks, their labels and the axis titles.
+void drawGrid(cairo_t* cr, const Axes& axes, double u, double font, double margin) {
+  const Box& box = axes.box;
+  const double xmax = axes.xmax;
+  const int decades = decadesOf(axes);
+  const int decade_step = decadeStep(axes);
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
   if (decade_step == 1 && decades <= 6) {
     setColour(cr, kMinorGridColour);
@@ -368,8 +384,14 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
   cairo_rotate(cr, -M_PI / 2.0);
   textCentred(cr, "cost (log scale)", 0.0, 0.0);
   cairo_restore(cr);
+}
 
-  // The switch from MPPI to Gauss–Newton and the phase labels.
+// The switch from MPPI to Gauss–Newton and the phase labels.
+void drawPhases(cairo_t* cr, const Axes& axes, const Plot& plot, double u, double font) {
+  const Box& box = axes.box;
+  const bool any_mppi = plot.any_mppi;
+  const bool any_refine = plot.any_refine;
+  const double switch_x = plot.switch_x;
   const double label_y = box.y0 - 0.85 * font;
   if (any_mppi && any_refine && switch_x > 0.0) {
     const double x = axes.px(switch_x);
@@ -388,26 +410,33 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
     setColour(cr, kInk);
     textLeftMiddle(cr, any_mppi ? "MPPI" : "Gauss–Newton", box.x0, label_y);
   }
+}
 
-  // The curves, inside the frame.
+// The curves, inside the frame, and the frame.
+void drawCurves(cairo_t* cr, const Axes& axes, const Plot& plot, double u) {
+  const Box& box = axes.box;
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
   cairo_save(cr);
   cairo_rectangle(cr, box.x0, box.y0, box.x1 - box.x0, box.y1 - box.y0);
   cairo_clip(cr);
-  for (const DrawnCurve& c : curves) strokeCurve(cr, axes, c);
+  for (const DrawnCurve& c : plot.curves) strokeCurve(cr, axes, c);
   cairo_restore(cr);
 
   setColour(cr, kInk);
   cairo_set_line_width(cr, 1.2 * u);
   cairo_rectangle(cr, box.x0, box.y0, box.x1 - box.x0, box.y1 - box.y0);
   cairo_stroke(cr);
+}
 
-  // Legend: in the corner of the frame that the curves cross least.
+std::vector<LegendEntry> legendEntriesOf(const Picture& pic, const Plot& plot, double u) {
+  const SequenceRecord& chosen = pic.records.sequences[pic.records.chosen];
   std::vector<LegendEntry> entries;
-  if (others > 0) {
-    const char* what = others_mppi && others_refine ? "" : others_mppi ? "MPPI, " : "Gauss–Newton, ";
+  if (plot.others > 0) {
+    const char* what = plot.others_mppi && plot.others_refine ? ""
+                       : plot.others_mppi                     ? "MPPI, "
+                                                              : "Gauss–Newton, ";
     entries.push_back({kOtherColour, 0.75, 1.2 * u, false,
-                       fmt::format("{}{} other sequence{}", what, others, others > 1 ? "s" : "")});
+                       fmt::format("{}{} other sequence{}", what, plot.others, plot.others > 1 ? "s" : "")});
   }
   if (!chosen.mppi.empty()) {
     entries.push_back(
@@ -423,6 +452,13 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
     entries.push_back(
         {kCompareColour, 1.0, 2.4 * u, true, fmt::format("Gauss–Newton from {}", pic.compare_name)});
   }
+  return entries;
+}
+
+// The legend, in the corner of the frame that the curves cross least; none where it does not fit.
+void drawLegend(cairo_t* cr, const Axes& axes, const Plot& plot, const std::vector<LegendEntry>& entries,
+                double u, double font) {
+  const Box& box = axes.box;
   const double swatch = 2.6 * font;
   const double row = 1.5 * font;
   const double pad = 0.6 * font;
@@ -446,7 +482,7 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
   for (std::size_t k = 0; k < corners.size(); ++k) {
     const Box& b = corners[k];
     int hits = 0;
-    for (const DrawnCurve& c : curves) {
+    for (const DrawnCurve& c : plot.curves) {
       for (std::size_t i = 0; i + 1 < c.curve->x.size(); ++i) {
         if (!drawable(c.curve->y[i]) || !drawable(c.curve->y[i + 1])) continue;
         const double ax = axes.px(c.curve->x[i] + c.shift), ay = axes.py(c.curve->y[i]);
@@ -490,6 +526,29 @@ void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
     textLeftMiddle(cr, e.text, sx1 + 0.6 * font, y);
     y += row;
   }
+}
+
+void draw(cairo_t* cr, const Picture& pic, const ConvergenceOptions& options) {
+  const double W = options.width;
+  const double H = options.height;
+  const double base = std::min(W, H);
+  const double u = std::max(0.6, base / 800.0);
+  const double font = std::clamp(base / 42.0, 9.0, 36.0);
+
+  setColour(cr, hex(0xFFFFFF));
+  cairo_paint(cr);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, font);
+
+  const Plot plot = plotOf(pic, u);
+  const double margin = 1.0 * font;
+  const Axes axes = axesOf(cr, plot, W, H, font, margin);
+  drawGrid(cr, axes, u, font, margin);
+  drawPhases(cr, axes, plot, u, font);
+  drawCurves(cr, axes, plot, u);
+  drawLegend(cr, axes, plot, legendEntriesOf(pic, plot, u), u, font);
 }
 
 }  // namespace
