@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -218,44 +219,61 @@ LimitTerms PlanningTask::limitTerms(const GraspSequence& sequence,
   return {limits, schedule(sequence, durations), std::move(*arms)};
 }
 
+namespace {
+
+// The refinement's systems: the coarse search's first, then more of the same draws.
+std::vector<RodSystem> refineSystems(const PlanningTask& task) {
+  EnsembleOptions refine = task.ensemble;
+  if (task.refine_systems > 0) refine.systems = task.refine_systems;
+  return makeEnsemble(task.material, task.rope(), refine, EnsemblePurpose::kOptimization);
+}
+
+// Validation draw `draw`: the validation stream's systems draw·V … (draw + 1)·V − 1.
+std::vector<RodSystem> validationSystems(const PlanningTask& task, int draw) {
+  DLOPLAN_ASSERT(task.validation_systems > 0 && draw >= 0, "no validation systems");
+  EnsembleOptions held_out = task.ensemble;
+  held_out.systems = task.validation_systems;
+  const NominalRope rope = task.rope();
+  std::vector<RodSystem> systems;
+  for (int i = draw * task.validation_systems; i < (draw + 1) * task.validation_systems; ++i)
+    systems.push_back(perturbedSystem(task.material, rope, held_out, EnsemblePurpose::kValidation, i));
+  return systems;
+}
+
+// The robust problem of one sequence over `systems`.
+RobustProblem problemOver(const PlanningTask& task, std::vector<RodSystem> systems,
+                          const GraspSequence& sequence, const std::vector<double>& durations) {
+  return {std::move(systems), task.schedule(sequence, durations),
+          Objective(task.weights, task.target, task.schedule_settings.dt), task.dynamics(),
+          task.limitTerms(sequence, durations)};
+}
+
+}  // namespace
+
 RobustProblem PlanningTask::problem(const GraspSequence& sequence,
                                     const std::vector<double>& durations) const {
-  return {makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization),
-          schedule(sequence, durations), Objective(weights, target, schedule_settings.dt), dynamics(),
-          limitTerms(sequence, durations)};
+  return problemOver(*this, makeEnsemble(material, rope(), ensemble, EnsemblePurpose::kOptimization),
+                     sequence, durations);
 }
 
 RobustProblem PlanningTask::refineProblem(const GraspSequence& sequence,
                                           const std::vector<double>& durations) const {
-  EnsembleOptions refine = ensemble;
-  if (refine_systems > 0) refine.systems = refine_systems;
-  return {makeEnsemble(material, rope(), refine, EnsemblePurpose::kOptimization),
-          schedule(sequence, durations), Objective(weights, target, schedule_settings.dt), dynamics(),
-          limitTerms(sequence, durations)};
+  return problemOver(*this, refineSystems(*this), sequence, durations);
 }
 
 RobustProblem PlanningTask::validationProblem(const GraspSequence& sequence,
                                               const std::vector<double>& durations, int draw) const {
-  DLOPLAN_ASSERT(validation_systems > 0 && draw >= 0, "no validation systems");
-  EnsembleOptions held_out = ensemble;
-  held_out.systems = validation_systems;
-  const NominalRope nominal_rope = rope();
-  std::vector<RodSystem> systems;
-  for (int i = draw * validation_systems; i < (draw + 1) * validation_systems; ++i)
-    systems.push_back(perturbedSystem(material, nominal_rope, held_out, EnsemblePurpose::kValidation, i));
-  return {std::move(systems), schedule(sequence, durations), Objective(weights, target, schedule_settings.dt),
-          dynamics(), limitTerms(sequence, durations)};
+  return problemOver(*this, validationSystems(*this, draw), sequence, durations);
 }
 
 RobustProblem PlanningTask::grownProblem(const GraspSequence& sequence, const std::vector<double>& durations,
                                          int draws) const {
-  std::vector<RodSystem> systems = refineProblem(sequence, durations).systems();
+  std::vector<RodSystem> systems = refineSystems(*this);
   for (int d = 0; d < draws; ++d) {
-    const RobustProblem held_out = validationProblem(sequence, durations, d);
-    systems.insert(systems.end(), held_out.systems().begin(), held_out.systems().end());
+    std::vector<RodSystem> held_out = validationSystems(*this, d);
+    std::move(held_out.begin(), held_out.end(), std::back_inserter(systems));
   }
-  return {std::move(systems), schedule(sequence, durations), Objective(weights, target, schedule_settings.dt),
-          dynamics(), limitTerms(sequence, durations)};
+  return problemOver(*this, std::move(systems), sequence, durations);
 }
 
 PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,

@@ -33,6 +33,16 @@ inline void setColour(cairo_t* cr, Rgb c, double alpha = 1.0) {
   cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
 }
 
+// A legend's box: white, a little transparent, with a grey border of line unit u.
+inline void legendFrame(cairo_t* cr, double x0, double y0, double x1, double y1, double u) {
+  cairo_rectangle(cr, x0, y0, x1 - x0, y1 - y0);
+  setColour(cr, hex(0xFFFFFF), 0.92);
+  cairo_fill_preserve(cr);
+  setColour(cr, hex(0xC8C8C8));
+  cairo_set_line_width(cr, 1.0 * u);
+  cairo_stroke(cr);
+}
+
 inline double textWidth(cairo_t* cr, const std::string& text) {
   cairo_text_extents_t e;
   cairo_text_extents(cr, text.c_str(), &e);

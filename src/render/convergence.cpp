@@ -500,12 +500,7 @@ void drawLegend(cairo_t* cr, const Axes& axes, const Plot& plot, const std::vect
     }
   }
   const Box& legend = corners[best];
-  cairo_rectangle(cr, legend.x0, legend.y0, legend.x1 - legend.x0, legend.y1 - legend.y0);
-  setColour(cr, hex(0xFFFFFF), 0.92);
-  cairo_fill_preserve(cr);
-  setColour(cr, hex(0xC8C8C8));
-  cairo_set_line_width(cr, 1.0 * u);
-  cairo_stroke(cr);
+  legendFrame(cr, legend.x0, legend.y0, legend.x1, legend.y1, u);
   double y = legend.y0 + pad + 0.5 * font;
   const double sx0 = legend.x0 + pad;
   const double sx1 = sx0 + swatch;
