@@ -142,15 +142,22 @@ Eigen::Matrix2Xd noisy(const Eigen::Matrix2Xd& x, double noise, std::uint64_t se
   return out;
 }
 
-// The mode without its "_images" suffix, and whether it has one.
+// The mode without its suffixes "_images" and "_thorough" (in that order), and which it has.
 struct Mode {
   std::string base;
   bool images = false;
+  bool thorough = false;  // replans with the task's budget (ReplanOptions::thorough), not a replan's
 };
 Mode parseMode(const std::string& mode) {
-  constexpr std::string_view suffix = "_images";
-  if (mode.ends_with(suffix)) return {mode.substr(0, mode.size() - suffix.size()), true};
-  return {mode, false};
+  Mode out{mode};
+  const auto strip = [&](std::string_view suffix) {
+    if (!out.base.ends_with(suffix)) return false;
+    out.base.resize(out.base.size() - suffix.size());
+    return true;
+  };
+  out.thorough = strip("_thorough");
+  out.images = strip("_images");
+  return out;
 }
 
 // What the image observations of one run found.
@@ -292,14 +299,17 @@ struct Outcome {
   double cost = 0.0;
   double replan_seconds = 0.0;
   int replans = 0;
-  ImageStats images;  // the image modes' observations
+  std::vector<double> look_seconds;  // the replan before the first step (first, calibrated)
+  std::vector<double> step_seconds;  // each replan after a step
+  ImageStats images;                 // the image modes' observations
 };
 
 // Runs the plan on the real rope; with replanning, observes and replans after every step (in the
 // "_images" modes from frames of `camera`, which they need).
 Outcome execute(const Task& task, const PlannerOptions& options, const SequenceOutcome& plan,
-                const RealRope& real, const std::string& mode_name, double noise, double replan_std,
-                std::uint64_t seed, int rope, const ImageCamera* camera, Recording* recording = nullptr) {
+                const RealRope& real, const std::string& mode_name, double noise,
+                const ReplanOptions& replan_base, std::uint64_t seed, int rope, const ImageCamera* camera,
+                Recording* recording = nullptr) {
   const Mode parsed = parseMode(mode_name);
   const std::string& mode = parsed.base;
   if (parsed.images && camera == nullptr) throw std::logic_error("an image mode needs the camera");
@@ -315,9 +325,8 @@ Outcome execute(const Task& task, const PlannerOptions& options, const SequenceO
   Eigen::Matrix2Xd rest = task.nominal;
   Outcome outcome;
   const int frame_gap = static_cast<int>(std::lround(1.0 / 30.0 / real.dt));
-  ReplanOptions replan_options;
+  ReplanOptions replan_options = parsed.thorough ? ReplanOptions::thorough(replan_base) : replan_base;
   replan_options.search = mode == "search";
-  replan_options.perturbation_std = replan_std;
   int elapsed = 0;  // real time steps run so far
   // The camera's view of the real rope's masses `x` (gripper over arc fraction `grasp_at`, none when
   // negative), or
@@ -375,6 +384,7 @@ Outcome execute(const Task& task, const PlannerOptions& options, const SequenceO
     const PlannerSummary summary =
         replan(planning, model_rope, remainingSteps(schedule, controls, 0), replan_options, options);
     outcome.replan_seconds += seconds(replan_start);
+    outcome.look_seconds.push_back(seconds(replan_start));
     ++outcome.replans;
     controls = summary.best().theta;
   }
@@ -421,6 +431,7 @@ Outcome execute(const Task& task, const PlannerOptions& options, const SequenceO
     const auto start = std::chrono::steady_clock::now();
     const PlannerSummary summary = replan(planning, observed.rope, remaining, replan_options, options);
     outcome.replan_seconds += seconds(start);
+    outcome.step_seconds.push_back(seconds(start));
     ++outcome.replans;
     schedule = task.schedule(summary.best().sequence, summary.best().durations);
     controls = summary.best().theta;
@@ -482,11 +493,14 @@ void motionStudy(const Task& task, const SequenceOutcome& plan) {
 // One real rope closed loop in `mode` (solid) and open loop (faint), with what the camera saw.
 void writeAnimation(const std::string& path, const Task& task, const PlannerOptions& options,
                     const SequenceOutcome& best, const RealRope& real, int rope, const std::string& mode,
-                    double noise, double replan_std, std::uint64_t seed, const ImageCamera* camera) {
+                    double noise, const ReplanOptions& replan_options, std::uint64_t seed,
+                    const ImageCamera* camera) {
   Recording closed, open;
   closed.frame_steps = open.frame_steps = static_cast<int>(std::lround(0.02 / real.dt));  // 50 fps
-  const Outcome c = execute(task, options, best, real, mode, noise, replan_std, seed, rope, camera, &closed);
-  const Outcome o = execute(task, options, best, real, "open", noise, replan_std, seed, rope, nullptr, &open);
+  const Outcome c =
+      execute(task, options, best, real, mode, noise, replan_options, seed, rope, camera, &closed);
+  const Outcome o =
+      execute(task, options, best, real, "open", noise, replan_options, seed, rope, nullptr, &open);
   if (closed.steps != open.steps) throw std::logic_error("the open and closed runs have other frames");
   Animation a;
   const Mode parsed = parseMode(mode);
@@ -532,8 +546,8 @@ int main(int argc, char** argv) {
   std::optional<std::uint64_t> plan_seed;  // the task's robust.seed unless given
   double noise = 1e-3;
   bool fine = true;
-  double spread = 1.0;  // 0: real ropes that are the nominal one (a check of the loop itself)
-  double replan_std = ReplanOptions{}.perturbation_std;
+  double spread = 1.0;          // 0: real ropes that are the nominal one (a check of the loop itself)
+  ReplanOptions replan_budget;  // --replan-std, --replan-systems, --replan-iterations, --replan-validation
   int threads = 0;
   std::string animate;
   int animate_rope = 0;
@@ -559,8 +573,20 @@ int main(int argc, char** argv) {
       fine = value != "0";
     else if (flag == "--threads")
       threads = std::stoi(value);
+    else if (flag == "--replan-systems")
+      replan_budget.systems = std::stoi(value);
+    else if (flag == "--replan-iterations")
+      replan_budget.max_iterations = std::stoi(value);
+    else if (flag == "--replan-dt")
+      replan_budget.dt = std::stod(value);
+    else if (flag == "--replan-expected")
+      replan_budget.expected_decrease_tolerance = std::stod(value);
+    else if (flag == "--replan-step-hessian")
+      replan_budget.step_hessian_interval = std::stoi(value);
+    else if (flag == "--replan-held-out")
+      replan_budget.held_out = value != "0";
     else if (flag == "--replan-std")
-      replan_std = std::stod(value);
+      replan_budget.perturbation_std = std::stod(value);
     else if (flag == "--spread")
       spread = std::stod(value);
     else if (flag == "--animate")
@@ -585,7 +611,7 @@ int main(int argc, char** argv) {
       fmt::print(stderr, "--modes: unknown mode {}\n", mode);
       return 2;
     }
-    if (parsed.images && parsed.base == "open") {
+    if ((parsed.images || parsed.thorough) && parsed.base == "open") {
       fmt::print(stderr, "--modes: open loop observes nothing: no {}\n", mode);
       return 2;
     }
@@ -599,9 +625,13 @@ int main(int argc, char** argv) {
   }
   fmt::print(
       "machine: {}, {} hardware threads; threads {}; {} real ropes, seed {}, noise {:g} m, spread {:g}, "
-      "replan σ {:g} rad, {}\n",
+      "replan σ {:g} rad, replan systems {}, iterations {}, step Hessian every {} (0: the task's), held-out "
+      "systems {}, expected decrease {:g} (< 0: the task's), dt {:g} (0: auto, < 0: the task's), {}\n",
       dloplan::bench::cpuModel(), std::thread::hardware_concurrency(), threads, ropes, seed, noise, spread,
-      replan_std, fine ? "fine real ropes (2N - 1 masses, dt 5e-4)" : "real ropes of the model's resolution");
+      replan_budget.perturbation_std, replan_budget.systems, replan_budget.max_iterations,
+      replan_budget.step_hessian_interval, replan_budget.held_out, replan_budget.expected_decrease_tolerance,
+      replan_budget.dt,
+      fine ? "fine real ropes (2N - 1 masses, dt 5e-4)" : "real ropes of the model's resolution");
   for (const std::string& name : tasks) {
     const std::string file =
         name.ends_with(".json") ? name : std::string(DLOPLAN_SOURCE_DIR) + "/examples/" + name + ".json";
@@ -654,9 +684,10 @@ int main(int argc, char** argv) {
       int replans = 0, told = 0, asked = 0;
       ImageStats images;
       std::vector<std::string> per_rope;
+      std::vector<double> look_seconds, step_seconds;
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
-        const Outcome o = execute(task, options, best, real, mode, noise, replan_std, seed, r, camera);
+        const Outcome o = execute(task, options, best, real, mode, noise, replan_budget, seed, r, camera);
         if (o.rms < 0.01) ++successes;
         if (o.rms < 0.005) ++within_5mm;
         cost += o.cost / ropes;
@@ -665,6 +696,8 @@ int main(int argc, char** argv) {
         replan_seconds += o.replan_seconds;
         calibrate_seconds += o.calibrate_seconds / ropes;
         replans += o.replans;
+        look_seconds.insert(look_seconds.end(), o.look_seconds.begin(), o.look_seconds.end());
+        step_seconds.insert(step_seconds.end(), o.step_seconds.begin(), o.step_seconds.end());
         per_rope.push_back(fmt::format("{:.1f}", 1e3 * o.rms));
         told += o.told;
         asked += o.asked;
@@ -687,6 +720,16 @@ int main(int argc, char** argv) {
                  mode, share(successes), share(within_5mm), cost, 1e3 * mean_rms, 1e3 * max_rms, per_replan,
                  100.0 * per_replan / plan_seconds, calibrate_seconds);
       fmt::print("  RMS per rope (mm): {}\n", fmt::join(per_rope, " "));
+      const auto times = [](const std::vector<double>& v) {
+        if (v.empty()) return std::string("none");
+        double sum = 0.0;
+        for (const double t : v) sum += t;
+        return fmt::format("median {:.3f} s, mean {:.3f} s, max {:.3f} s over {}", median(v), sum / v.size(),
+                           *std::max_element(v.begin(), v.end()), v.size());
+      };
+      if (!look_seconds.empty() || !step_seconds.empty())
+        fmt::print("  replan before the first step: {}; after a step: {}\n", times(look_seconds),
+                   times(step_seconds));
       if (asked > 0)
         fmt::print("  calibration told {} of {} parameters (the others kept the task's)\n", told, asked);
       if (parseMode(mode).images) {
@@ -709,7 +752,7 @@ int main(int argc, char** argv) {
     }
     if (!animate.empty() && name == tasks.front()) {
       writeAnimation(animate, task, options, best, makeRealRope(task, seed, animate_rope, fine, spread),
-                     animate_rope, animate_mode, noise, replan_std, seed, camera);
+                     animate_rope, animate_mode, noise, replan_budget, seed, camera);
     }
   }
   return 0;

@@ -22,6 +22,7 @@ struct ReplanArgs {
   std::string output;
   std::string task_output;  // optional: the task of the observed rope, for simulate/evaluate/render
   bool search = false;
+  bool thorough = false;                   // the task's budget
   std::optional<double> perturbation_std;  // default: ReplanOptions'
   std::optional<std::uint64_t> seed;
   std::optional<double> time_limit;
@@ -35,6 +36,7 @@ int runReplan(const ReplanArgs& args, const ProcessGroup& processes) {
   ReplanRequest request;
   request.after = args.after;
   request.search = args.search;
+  request.thorough = args.thorough;
   request.perturbation_std = args.perturbation_std;
   request.run = planRequest(args);
   withOptionNames([&] { request.validate(); });
@@ -101,6 +103,9 @@ Command addReplan(CLI::App& app) {
   rp->add_option("--task-out", args->task_output,
                  "Also write the task of the observed rope (for simulate, evaluate, render of the new plan)");
   rp->add_flag("--search", args->search, "Also re-choose the remaining grasp points (MPPI over them first)");
+  rp->add_flag("--thorough", args->thorough,
+               "Refine with the task's budget (its systems, iterations and dt) instead of a replan's "
+               "(docs/closed_loop.md)");
   rp->add_option(
       "--perturbation-std", args->perturbation_std,
       "σ (rad) of the perturbed copies around the observed rope (default 0.05: the camera's uncertainty)");

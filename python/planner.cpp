@@ -127,8 +127,9 @@ void bindPlanner(py::module_& m) {
       "replan",
       [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, const Eigen::MatrixXd& observed,
          int after, const std::optional<Eigen::MatrixXd>& previous, std::optional<double> seconds_before,
-         bool search, std::optional<double> perturbation_std, std::optional<std::uint64_t> seed,
-         std::optional<int> threads, std::optional<double> time_limit, const py::object& progress) {
+         bool search, std::optional<double> perturbation_std, bool thorough,
+         std::optional<std::uint64_t> seed, std::optional<int> threads, std::optional<double> time_limit,
+         const py::object& progress) {
         ReplanRequest request;
         request.after = after;
         request.observation.points = pointsFrom(observed, "observed");
@@ -142,6 +143,7 @@ void bindPlanner(py::module_& m) {
         }
         request.search = search;
         request.perturbation_std = perturbation_std;
+        request.thorough = thorough;
         request.run.seed = seed;
         request.run.threads = threads.value_or(0);
         request.run.time_limit = time_limit;
@@ -165,8 +167,8 @@ void bindPlanner(py::module_& m) {
       },
       py::arg("task"), py::arg("plan"), py::arg("observed"), py::arg("after"), py::kw_only(),
       py::arg("previous") = py::none(), py::arg("seconds_before") = py::none(), py::arg("search") = false,
-      py::arg("perturbation_std") = py::none(), py::arg("seed") = py::none(), py::arg("threads") = py::none(),
-      py::arg("time_limit") = py::none(), py::arg("progress") = py::none());
+      py::arg("perturbation_std") = py::none(), py::arg("thorough") = false, py::arg("seed") = py::none(),
+      py::arg("threads") = py::none(), py::arg("time_limit") = py::none(), py::arg("progress") = py::none());
 }
 
 }  // namespace dloplan::python

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -163,6 +164,7 @@ PreparedReplan prepareReplan(const Task& task, const Plan& plan, const ReplanReq
       observeAfterSteps(out.task, schedule, plan.theta, request.after, request.observation, "after");
   checkObservedSpeed(out.observed, request.observation);
   out.remaining = remainingSteps(schedule, plan.theta, request.after);
+  if (request.thorough) out.options = ReplanOptions::thorough(out.options);
   out.options.search = request.search;
   if (request.perturbation_std) out.options.perturbation_std = *request.perturbation_std;
   out.original = out.task.planningTask();
@@ -177,7 +179,9 @@ PreparedReplan prepareReplan(const Task& task, const Plan& plan, const ReplanReq
                           out.observed.flipped,
                           request.observation.previous ? "from the earlier frame" : "at rest",
                           out.observed.rms_to_expected,
-                          out.next.ensemble.perturbation_std};
+                          out.next.ensemble.perturbation_std,
+                          out.next.schedule_settings.dt,
+                          std::max(out.next.ensemble.systems, out.next.refine_systems)};
   return out;
 }
 

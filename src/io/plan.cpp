@@ -81,6 +81,7 @@ json refineJson(const GaussNewtonSummary& s) {
           {"trial_seconds", s.trial_seconds},
           {"trials", s.trials},
           {"diverged_trials", s.diverged_trials},
+          {"derivative_evaluations", s.derivative_evaluations},
           {"iterations", std::move(iterations)}};
 }
 
@@ -118,7 +119,9 @@ json replanJson(const ReplanStats& r) {
           {"flipped", r.flipped},
           {"velocity", r.velocity},
           {"observed_rms_to_expected", r.observed_rms_to_expected},
-          {"perturbation_std", r.perturbation_std}};
+          {"perturbation_std", r.perturbation_std},
+          {"dt", r.dt},
+          {"systems", r.systems}};
 }
 
 template <class T>
@@ -290,6 +293,7 @@ GaussNewtonSummary readRefine(const json& r) {
   s.linear_solver_seconds = kNaN;  // not written
   s.trials = integerAt<int>(r, "trials");
   s.diverged_trials = integerAt<int>(r, "diverged_trials");
+  s.derivative_evaluations = integerAt<int>(r, "derivative_evaluations");
   if (const json* iterations = member(r, "iterations"); iterations != nullptr && iterations->is_array()) {
     for (const json& it : *iterations) {
       GaussNewtonIteration i;
@@ -394,6 +398,8 @@ std::optional<PlanStats> readStats(const json& value) {
     replan.velocity = stringAt(*r, "velocity");
     replan.observed_rms_to_expected = numberAt(*r, "observed_rms_to_expected");
     replan.perturbation_std = numberAt(*r, "perturbation_std");
+    replan.dt = numberAt(*r, "dt");
+    replan.systems = integerAt<int>(*r, "systems");
     s.replan = replan;
   }
   return s;

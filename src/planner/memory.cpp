@@ -118,10 +118,14 @@ MemoryEstimate estimatePlanMemory(const PlanningTask& task, const PlannerOptions
   // Per system a Hessian (kept until they are summed in a fixed order); per thread the
   // sensitivities and the rank-update rows (derivative_rows.hpp) and the accumulating Hessian;
   // Gauss-Newton's own matrices.
-  const double rows = detail::sensitivityRows(masses) + detail::rankUpdateRows(masses);
+  // With a kept time steps' part (refine.step_hessian_interval > 1) each system's part comes
+  // in two matrices, and the solver keeps the sum of one.
+  const bool split = options.refine.step_hessian_interval > 1;
+  const double rows = detail::sensitivityRows(masses) + detail::rankUpdateRows(masses) +
+                      (split ? detail::terminalRows(masses) : 0.0);
   e.parts.push_back({"Gauss-Newton Hessians (one per system)",
                      task.refine_systems > task.ensemble.systems ? "robust.refine_systems" : "robust.systems",
-                     refine_systems * params * params * kDouble});
+                     (split ? 2.0 * refine_systems + 1.0 : refine_systems) * params * params * kDouble});
   if (task.validation_systems > 0 && task.growth_rounds > 0) {
     // Ensemble growth may refine over every validation draw too: their Hessians beside the
     // refinement's (an upper bound: most plans grow nothing).

@@ -6,6 +6,7 @@
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/model/polyline.hpp"
+#include "dloplan/model/stability.hpp"
 
 namespace dloplan {
 
@@ -77,6 +78,31 @@ ObservedRope observeRope(const RopeObservation& observation, const Eigen::Matrix
   return observed;
 }
 
+double replanTimeStep(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
+                      const ReplanOptions& options) {
+  const double dt = task.schedule_settings.dt;
+  if (options.dt > 0.0) return options.dt;
+  // Implicit Euler is stable at the task's step already; durations decided again would be
+  // levels of another step.
+  if (options.dt < 0.0 || task.model.kind == ModelKind::kAbstracted ||
+      (options.search && task.decidesDurations()))
+    return dt;
+  const double stable = estimateStability(nominalSystem(task.material, observed).rod, observed.shape).max_dt;
+  std::vector<double> times = remaining.durations;
+  times.push_back(remaining.settle);
+  if (options.search) times.push_back(task.duration);
+  const auto divides = [&](double step) {
+    return std::all_of(times.begin(), times.end(), [&](double seconds) {
+      const double steps = seconds / step;
+      return std::abs(steps - std::round(steps)) <= 1e-6 * std::max(1.0, std::round(steps));
+    });
+  };
+  for (int k = static_cast<int>(std::floor(ReplanOptions::kStableFraction * stable / dt)); k > 1; --k) {
+    if (divides(k * dt)) return k * dt;
+  }
+  return dt;
+}
+
 PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observed,
                             const RemainingPlan& remaining, const ReplanOptions& options) {
   DLOPLAN_ASSERT(!remaining.sequence.empty(), "nothing left to replan");
@@ -92,7 +118,16 @@ PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observe
   next.schedule_settings.pieces = remaining.pieces;
   next.schedule_settings.settle = remaining.settle;
   next.warm_starts = {remaining.theta};
+  next.schedule_settings.dt = replanTimeStep(task, observed, remaining, options);
   if (options.perturbation_std >= 0.0) next.ensemble.perturbation_std = options.perturbation_std;
+  if (options.systems > 0) {
+    next.ensemble.systems = std::min(next.ensemble.systems, options.systems);
+    next.refine_systems = std::min(std::max(next.refine_systems, next.ensemble.systems), options.systems);
+  }
+  if (!options.held_out && !options.search) {
+    next.validation_systems = 0;
+    next.growth_rounds = 0;
+  }
   if (options.search) {
     const std::size_t left = remaining.sequence.size();
     for (const GraspSequence& sequence : task.sequences) {
@@ -112,7 +147,20 @@ PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, con
   const PlanningTask next = replanningTask(task, observed, remaining, replan_options);
   // Without search there is one sequence and a good start: Gauss–Newton alone.
   if (!replan_options.search) options.mppi.iterations = 0;
-  return plan(next, options, callback);
+  if (replan_options.max_iterations > 0) options.refine.max_iterations = replan_options.max_iterations;
+  if (replan_options.step_hessian_interval > 0)
+    options.refine.step_hessian_interval = replan_options.step_hessian_interval;
+  if (replan_options.expected_decrease_tolerance >= 0.0)
+    options.refine.expected_decrease_tolerance = replan_options.expected_decrease_tolerance;
+  PlannerSummary summary = plan(next, options, callback);
+  const bool coarser = next.schedule_settings.dt != task.schedule_settings.dt;
+  if (coarser && summary.complete() && !(summary.hasResult() && std::isfinite(summary.best().cost))) {
+    // The larger step met a rope it cannot hold (every start diverged): at the task's.
+    ReplanOptions fine = replan_options;
+    fine.dt = -1.0;
+    return replan(task, observed, remaining, fine, options, callback);
+  }
+  return summary;
 }
 
 }  // namespace dloplan

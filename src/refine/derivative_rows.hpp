@@ -14,11 +14,15 @@ constexpr int sensitivityRows(int masses) {
   return 4 * 2 * masses;
 }
 
+// The terminal rows: 2 × 2N at the end (the last velocity and the goal).
+constexpr int terminalRows(int masses) {
+  return 2 * 2 * masses;
+}
+
 // The rank-update rows: per gathered step 2N (the running terms), up to N (the folds) and
-// `limit_rows` (the limits' grasp-frame residuals), and 2 × 2N at the end (the last velocity
-// and the goal).
+// `limit_rows` (the limits' grasp-frame residuals), and the terminal rows.
 constexpr int rankUpdateRows(int masses, int limit_rows = 0) {
-  return kStepsPerFlush * (2 * masses + masses + limit_rows) + 2 * 2 * masses;
+  return kStepsPerFlush * (2 * masses + masses + limit_rows) + terminalRows(masses);
 }
 
 }  // namespace dloplan::detail

@@ -63,12 +63,19 @@ GaussNewtonSolver::GaussNewtonSolver(const RobustProblem& problem, Eigen::Vector
 
 RobustDerivatives GaussNewtonSolver::derivativesAt(const Eigen::VectorXd& theta) {
   const Stopwatch watch;
-  RobustDerivatives d = computeDerivatives(problem_, theta, execution_);
+  const int every = options_.step_hessian_interval;
+  const HessianParts parts = every <= 1                                     ? HessianParts::kAll
+                             : summary_.derivative_evaluations % every == 0 ? HessianParts::kSplit
+                                                                            : HessianParts::kTerminal;
+  RobustDerivatives d = computeDerivatives(problem_, theta, execution_, parts);
+  if (!d.diverged && parts == HessianParts::kSplit) step_hessian_ = std::move(d.step_hessian);
+  if (!d.diverged && parts == HessianParts::kTerminal) d.hessian += step_hessian_;
   // The solver works on φ (θ = B φ): the gradient Bᵀ g and the Hessian Bᵀ H B.
   const ControlParametrization& parametrization = problem_.schedule().parametrization();
   d.gradient = parametrization.gradient(std::move(d.gradient));
   d.hessian = parametrization.hessian(std::move(d.hessian));
   summary_.derivative_seconds += watch.seconds();
+  ++summary_.derivative_evaluations;
   return d;
 }
 
@@ -87,13 +94,9 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
   const int cap = std::min(iterations, options_.max_iterations);
 
   for (int iteration = static_cast<int>(summary_.iterations.size()) + 1;; ++iteration) {
-    const double gradient_norm = current_.gradient.norm();
-    summary_.final_gradient_norm = gradient_norm;
-    if (gradient_norm < options_.gradient_tolerance) {
-      finish(Termination::kGradientTolerance,
-             fmt::format("|g| = {:.3g} < {:.3g}", gradient_norm, options_.gradient_tolerance));
-      break;
-    }
+    // A stop that needs no derivatives comes first: the derivatives at an accepted iterate are
+    // evaluated only when an iteration starts from it (the costliest part of an iteration,
+    // wasted on the last one otherwise).
     if (iteration > options_.max_iterations) {
       finish(Termination::kMaxIterations, fmt::format("{} iterations", options_.max_iterations));
       break;
@@ -120,6 +123,21 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
       finish(Termination::kIterationLimit, "the termination condition's iteration count");
       break;
     }
+    if (stale_) {
+      current_ = derivativesAt(theta_);
+      stale_ = false;
+      if (current_.diverged) {  // cannot happen after an accepted finite cost; keep the invariant visible
+        finish(Termination::kNoProgress, "derivatives diverged at an accepted point");
+        break;
+      }
+    }
+    const double gradient_norm = current_.gradient.norm();
+    summary_.final_gradient_norm = gradient_norm;
+    if (gradient_norm < options_.gradient_tolerance) {
+      finish(Termination::kGradientTolerance,
+             fmt::format("|g| = {:.3g} < {:.3g}", gradient_norm, options_.gradient_tolerance));
+      break;
+    }
 
     // Marquardt's scaling: damp each coordinate in proportion to its curvature.
     const Eigen::VectorXd diagonal =
@@ -129,6 +147,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     record.gradient_norm = gradient_norm;
     bool accepted = false;
     bool stalled = false;
+    bool expected_small = false;
     while (damping_ <= options_.max_damping) {
       Eigen::MatrixXd system = current_.hessian;
       system.diagonal() += damping_ * diagonal;
@@ -144,9 +163,14 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
         continue;
       }
       const double predicted = -(current_.gradient.dot(step) + 0.5 * step.dot(current_.hessian * step));
+      if (record.trials == 1 && predicted < options_.expected_decrease_tolerance * current_.cost) {
+        expected_small = true;  // the model of this iterate expects little more: no trial
+        break;
+      }
       const Eigen::VectorXd candidate = theta_ + problem_.schedule().parametrization().controls(step);
       const Stopwatch t_trial;
-      const double cost = problem_.cost(candidate, execution_);
+      CostTerms terms;
+      const double cost = problem_.cost(candidate, execution_, &terms);
       summary_.trial_seconds += t_trial.seconds();
       ++summary_.trials;
       if (!std::isfinite(cost)) ++summary_.diverged_trials;
@@ -158,22 +182,26 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
         growth_ = 2.0;
         stalled = (current_.cost - cost) <= options_.min_relative_decrease * current_.cost;
         theta_ = candidate;
-        current_ = derivativesAt(theta_);
+        current_.cost = cost;  // the derivatives there when the next iteration starts
+        current_.terms = terms;
+        stale_ = true;
         accepted = true;
         break;
       }
       damping_ *= growth_;
       growth_ *= 2.0;
     }
+    if (expected_small) {
+      finish(Termination::kFunctionTolerance,
+             fmt::format("the model expects the cost to fall by less than {:g} % of it",
+                         100.0 * options_.expected_decrease_tolerance));
+      break;
+    }
     record.cost = current_.cost;
     record.damping = damping_;
     record.seconds = seconds();
     summary_.iterations.push_back(record);
     if (callback) callback(record);
-    if (current_.diverged) {  // cannot happen after an accepted finite cost; keep the invariant visible
-      finish(Termination::kNoProgress, "derivatives diverged at an accepted point");
-      break;
-    }
     if (!accepted) {
       finish(Termination::kNoProgress,
              fmt::format("no step lowers the cost (damping above {:g})", options_.max_damping));
@@ -185,9 +213,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
       break;
     }
     costs_.push_back(current_.cost);
-    // A point that also meets the gradient tolerance is reported as such, at the next check.
-    if (costStoppedMoving(costs_, options_.function_tolerance, options_.function_window) &&
-        !(current_.gradient.norm() < options_.gradient_tolerance)) {
+    if (costStoppedMoving(costs_, options_.function_tolerance, options_.function_window)) {
       const double before = costs_[costs_.size() - 1 - static_cast<std::size_t>(options_.function_window)];
       finish(Termination::kFunctionTolerance,
              fmt::format("cost fell by {:.2g} % over the last {} iterations (< {:g} %)",
@@ -198,7 +224,6 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
   }
   summary_.final_cost = current_.cost;
   summary_.final_terms = current_.terms;
-  summary_.final_gradient_norm = current_.gradient.norm();
   summary_.total_seconds = seconds();
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "common/distributed.hpp"
 #include "common/threads.hpp"
@@ -58,7 +59,8 @@ class HessianAccumulator {
 struct SystemDerivatives {
   CostTerms terms;
   Eigen::VectorXd gradient;
-  Eigen::MatrixXd hessian;
+  Eigen::MatrixXd hessian;       // whole (kAll), terminal part (kSplit, kTerminal)
+  Eigen::MatrixXd step_hessian;  // kSplit: the time steps' part
   bool diverged = false;
 };
 
@@ -94,7 +96,7 @@ int activeColumns(const ControlSchedule& schedule, int t) {
 }
 
 SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, const Eigen::VectorXd& theta,
-                                    const RunningFactor& factor) {
+                                    const RunningFactor& factor, HessianParts parts) {
   const RodSystem& system = problem.systems()[static_cast<std::size_t>(index)];
   const ControlSchedule& schedule = problem.schedule();
   const Objective& objective = problem.objective();
@@ -116,7 +118,13 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   // Rows per step: velocities (2N), folds (< N) and, with limits, the grasp frames' residuals.
   const LimitTerms& limits = problem.limits();
   const int limit_rows = limits.hasPositionTerms() ? kMaxPositionResiduals : 0;
-  HessianAccumulator hessian(detail::rankUpdateRows(n, limit_rows), params);
+  // The time steps' rows go to `hessian`, the terminal ones to `terminal`: one and the same
+  // accumulator unless the parts are wanted apart; none for the steps' rows with kTerminal.
+  const bool steps = parts != HessianParts::kTerminal;
+  HessianAccumulator hessian(steps ? detail::rankUpdateRows(n, limit_rows) : 0, steps ? params : 0);
+  std::optional<HessianAccumulator> separate;
+  if (parts != HessianParts::kAll) separate.emplace(detail::terminalRows(n), params);
+  HessianAccumulator& terminal = separate ? *separate : hessian;
   std::vector<LimitTerms::PositionResidual> position_residuals;
   Eigen::RowVectorXd limit_row(params);
   const bool with_running = c_vel > 0.0 || c_acc > 0.0;
@@ -164,6 +172,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
         for (int k = 0; k < ControlSchedule::kCoefficients; ++k) {
           const double pk = powers[static_cast<std::size_t>(k)];
           out.gradient(a0 + k) += c_u * commands[static_cast<std::size_t>(g)].twist(c) * pk;
+          if (!steps) continue;
           for (int l = 0; l <= k; ++l) {
             hessian.lower()(a0 + k, a0 + l) += c_u * pk * powers[static_cast<std::size_t>(l)];
           }
@@ -180,9 +189,11 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
     out.gradient.head(cols).noalias() += sens_next.v.leftCols(cols).transpose() * weighted_v;
     dv *= c_acc;
     out.gradient.head(cols).noalias() -= sens.v.leftCols(cols).transpose() * dv;
-    hessian.reserve(m + n + limit_rows);
-    hessian.setActiveColumns(cols);
-    if (with_running && t > 0) {  // the rows of V_t = sens.v (V_0 = 0 contributes none)
+    if (steps) {
+      hessian.reserve(m + n + limit_rows);
+      hessian.setActiveColumns(cols);
+    }
+    if (steps && with_running && t > 0) {  // the rows of V_t = sens.v (V_0 = 0 contributes none)
       const auto s = static_cast<std::size_t>(t) - 1;
       hessian.rows(m, cols) =
           factor.diagonal[s] * sens.v.leftCols(cols) + factor.below[s] * sens_next.v.leftCols(cols);
@@ -192,7 +203,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
                                         const Eigen::Matrix<double, 6, 1>& dc) {
         const Eigen::RowVectorXd dc_dtheta = dc.transpose() * sens_next.x.middleRows<6>(2 * s).leftCols(cols);
         out.gradient.head(cols) += (w_fold * d_rho) * dc_dtheta.transpose();
-        hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
+        if (steps) hessian.row(cols) = std::sqrt(w_fold * d2_rho) * dc_dtheta;
       });
     }
     if (limit_rows > 0 && count > 0 && limits.positionsAt(t)) {
@@ -216,7 +227,7 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
         }
         out.terms.limits += res.r * res.r;
         out.gradient.head(cols) += (2.0 * res.r) * row.transpose();
-        hessian.row(cols) = std::sqrt(2.0) * row;
+        if (steps) hessian.row(cols) = std::sqrt(2.0) * row;
       }
     }
     std::swap(current, next);
@@ -224,31 +235,44 @@ SystemDerivatives systemDerivatives(const RobustProblem& problem, int index, con
   }
 
   objective.addTerminal(current, out.terms);
-  out.terms.limits += limits.addRateDerivatives(theta, out.gradient, hessian.lower());
+  out.terms.limits += limits.addRateDerivatives(theta, out.gradient, terminal.lower());
   const double c_goal = 2.0 * w.goal;
   const Eigen::Map<const Eigen::VectorXd> x_final(current.x.data(), m);
   const Eigen::Map<const Eigen::VectorXd> x_target(objective.target().data(), m);
   out.gradient.noalias() += sens.x.transpose() * (c_goal * (x_final - x_target));
-  hessian.reserve(2 * m);
-  hessian.setActiveColumns(params);
+  terminal.reserve(2 * m);
+  terminal.setActiveColumns(params);
   if (with_running && !factor.diagonal.empty())
-    hessian.rows(m, params) = factor.diagonal.back() * sens.v;  // V_T
-  hessian.rows(m, params) = std::sqrt(c_goal) * sens.x;
-  out.hessian = hessian.symmetric();
+    terminal.rows(m, params) = factor.diagonal.back() * sens.v;  // V_T
+  terminal.rows(m, params) = std::sqrt(c_goal) * sens.x;
+  out.hessian = terminal.symmetric();
+  if (parts == HessianParts::kSplit) out.step_hessian = hessian.symmetric();
   return out;
 }
 
 // One system's part as a message between processes. H is symmetric (symmetric() above), so
 // its lower triangle travels and is mirrored back exactly.
+void packSymmetric(detail::ByteWriter& out, const Eigen::MatrixXd& matrix) {
+  const Eigen::Index n = matrix.rows();
+  out.put(static_cast<long long>(n));
+  for (Eigen::Index j = 0; j < n; ++j) out.put(matrix.col(j).data() + j, static_cast<std::size_t>(n - j));
+}
+
+void unpackSymmetric(detail::ByteReader& in, Eigen::MatrixXd& matrix) {
+  long long n = 0;
+  in.get(n);
+  matrix.resize(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) in.get(matrix.col(j).data() + j, static_cast<std::size_t>(n - j));
+  matrix.triangularView<Eigen::StrictlyUpper>() = matrix.transpose();
+}
+
 void packDerivatives(detail::ByteWriter& out, const SystemDerivatives& part) {
   out.put(part.diverged);
   if (part.diverged) return;
   out.put(part.terms);
   out.put(part.gradient);
-  const Eigen::Index n = part.hessian.rows();
-  out.put(static_cast<long long>(n));
-  for (Eigen::Index j = 0; j < n; ++j)
-    out.put(part.hessian.col(j).data() + j, static_cast<std::size_t>(n - j));
+  packSymmetric(out, part.hessian);
+  packSymmetric(out, part.step_hessian);  // empty unless kSplit
 }
 
 void unpackDerivatives(detail::ByteReader& in, SystemDerivatives& part) {
@@ -256,12 +280,8 @@ void unpackDerivatives(detail::ByteReader& in, SystemDerivatives& part) {
   if (part.diverged) return;
   in.get(part.terms);
   in.get(part.gradient);
-  long long n = 0;
-  in.get(n);
-  part.hessian.resize(n, n);
-  for (Eigen::Index j = 0; j < n; ++j)
-    in.get(part.hessian.col(j).data() + j, static_cast<std::size_t>(n - j));
-  part.hessian.triangularView<Eigen::StrictlyUpper>() = part.hessian.transpose();
+  unpackSymmetric(in, part.hessian);
+  unpackSymmetric(in, part.step_hessian);
 }
 
 }  // namespace
@@ -274,7 +294,7 @@ RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::
 }
 
 RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::VectorXd& theta,
-                                     const Execution& execution) {
+                                     const Execution& execution, HessianParts hessian_parts) {
   DLOPLAN_ASSERT(theta.size() == problem.parameterCount(), "θ does not fit the problem");
   std::vector<SystemDerivatives> parts(static_cast<std::size_t>(problem.numSystems()));
   const RunningWeights r = runningWeights(problem.objective().weights(), problem.integrator().dt());
@@ -284,13 +304,15 @@ RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::
   const detail::Share share = detail::localShare(problem.numSystems(), execution.processes);
 #pragma omp parallel for schedule(dynamic) num_threads(resolveThreads(execution.threads))
   for (int i = share.begin; i < share.end; ++i)
-    parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta, factor);
+    parts[static_cast<std::size_t>(i)] = systemDerivatives(problem, i, theta, factor, hessian_parts);
   detail::shareResults(execution.processes, parts, share, packDerivatives, unpackDerivatives);
 
   RobustDerivatives out;
   const int params = problem.parameterCount();
   out.gradient = Eigen::VectorXd::Zero(params);
   out.hessian = Eigen::MatrixXd::Zero(params, params);
+  const bool split = hessian_parts == HessianParts::kSplit;
+  if (split) out.step_hessian = Eigen::MatrixXd::Zero(params, params);
   for (const SystemDerivatives& part : parts) {  // fixed order: independent of threads
     if (part.diverged) {
       out.diverged = true;
@@ -300,11 +322,16 @@ RobustDerivatives computeDerivatives(const RobustProblem& problem, const Eigen::
     out.terms += part.terms;
     out.gradient += part.gradient;
     out.hessian += part.hessian;
+    if (split) out.step_hessian += part.step_hessian;
   }
   const double scale = 1.0 / problem.numSystems();
   out.terms *= scale;
   out.gradient *= scale;
   out.hessian *= scale;
+  if (split) {
+    out.step_hessian *= scale;
+    out.hessian += out.step_hessian;
+  }
   out.cost = out.terms.total();
   return out;
 }

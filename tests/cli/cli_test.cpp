@@ -687,6 +687,29 @@ TEST_F(CliReplan, BeforeTheFirstStepTheWholePlanIsRefinedForTheRopeAsItLies) {
       "--after: 0: the rope is at rest");
 }
 
+// A replan's budget by default (at most 4 iterations at a multiple of the task's step, which
+// its stats name); --thorough refines with the task's.
+TEST_F(CliReplan, HasItsOwnBudgetAndThoroughTakesTheTasks) {
+  ASSERT_EQ(run("replan task.json --plan plan.json --observed obs.json --after 1 -o fast.json -q").code, 0);
+  ASSERT_EQ(
+      run("replan task.json --plan plan.json --observed obs.json --after 1 --thorough -o full.json -q").code,
+      0);
+  const json fast = json::parse(readText(work_ / "fast.json"));
+  const json full = json::parse(readText(work_ / "full.json"));
+  const double task_dt = loadTask(work_ / "task.json").schedule_settings.dt;
+  EXPECT_GT(fast["stats"]["replan"]["dt"].get<double>(), task_dt);
+  EXPECT_EQ(full["stats"]["replan"]["dt"].get<double>(), task_dt);
+  EXPECT_LE(fast["stats"]["sequences"][0]["refine"]["iterations"].size(), 4U);
+  EXPECT_EQ(fast["stats"]["replan"]["systems"], full["stats"]["replan"]["systems"]);  // the task has 2
+  // Both plans run at the task's step, and both improve on the remaining controls there.
+  for (const char* name : {"fast.json", "full.json"}) {
+    const json plan = json::parse(readText(work_ / name));
+    EXPECT_LT(plan["stats"]["sequences"][0]["cost"].get<double>(),
+              plan["stats"]["sequences"][0]["initial_cost"].get<double>())
+        << name;
+  }
+}
+
 TEST_F(CliReplan, SearchReChoosesTheRemainingGraspPoints) {
   const Result r =
       run("replan task.json --plan plan.json --observed obs.json --after 1 --search -o next.json -q");

@@ -8,6 +8,7 @@
 
 #include "dloplan/control/rollout.hpp"
 #include "dloplan/model/polyline.hpp"
+#include "dloplan/model/stability.hpp"
 #include "dloplan/problem/objective.hpp"
 
 namespace dloplan {
@@ -65,8 +66,12 @@ TEST(Replan, FromTheExactStateTheRemainingPlanEndsWhereThePlanEnds) {
     const RodState at = stateAfterSteps(dynamics, nominal, schedule, theta, k);
     EXPECT_GT(at.v.norm(), 0.0);  // the rope is moving when a step ends
     const RemainingPlan remaining = remainingSteps(schedule, theta, k);
-    // The observation is exact: positions and velocities, rest shape the task's.
-    const PlanningTask next = replanningTask(task, NominalRope(at.x, task.nominal, at.v), remaining, {});
+    // The observation is exact: positions and velocities, rest shape the task's; the replan at
+    // the task's time step.
+    ReplanOptions at_task_step;
+    at_task_step.dt = -1.0;
+    const PlanningTask next =
+        replanningTask(task, NominalRope(at.x, task.nominal, at.v), remaining, at_task_step);
     ASSERT_EQ(next.sequences.size(), 1U);
     EXPECT_EQ(next.startingControl(0), remaining.theta);
     const RobustProblem problem = next.problem(next.sequences[0]);
@@ -152,6 +157,83 @@ TEST(Replan, TheRemainingStepsKeepTheirOwnDurations) {
   const std::vector<double> levels = task.durationLevels();
   const double decided = searched.sequences[1].durations.front();
   EXPECT_NE(std::find(levels.begin(), levels.end(), decided), levels.end()) << decided;
+}
+
+// A replan may roll out at a multiple of the task's time step: the largest below 95 % of the
+// observed rope's stable step that divides every remaining duration; the task's where none larger
+// does or when asked. The plan it returns, run at the task's step, is better than the warm start.
+TEST(Replan, RollsOutAtTheLargestStableMultipleOfTheTasksStep) {
+  const PlanningTask task = threeStepTask();
+  const double dt = task.schedule_settings.dt;
+  const ControlSchedule schedule = task.schedule(task.sequences[0]);  // steps of 0.05 s: 50 dt
+  const Eigen::VectorXd theta = someControl(schedule);
+  const RodSystem nominal = nominalSystem(task.material, task.rope());
+  const RodState at = stateAfterSteps(task.dynamics(), nominal, schedule, theta, 1);
+  const NominalRope observed(at.x, task.nominal);
+  const RemainingPlan remaining = remainingSteps(schedule, theta, 1);
+  const double stable = estimateStability(nominalSystem(task.material, observed).rod, at.x).max_dt;
+  int expected = static_cast<int>(std::floor(ReplanOptions::kStableFraction * stable / dt));
+  while (expected > 1 && 50 % expected != 0) --expected;
+  ASSERT_GT(expected, 1) << "the test needs a rope stable at twice the task's step; stable " << stable;
+  ReplanOptions automatic;
+  automatic.dt = 0.0;
+  EXPECT_DOUBLE_EQ(replanTimeStep(task, observed, remaining, automatic), expected * dt);
+  EXPECT_DOUBLE_EQ(replanningTask(task, observed, remaining, automatic).schedule_settings.dt, expected * dt);
+  EXPECT_DOUBLE_EQ(replanTimeStep(task, observed, remaining, {}), expected * dt);  // the default
+  ReplanOptions at_task_step;
+  at_task_step.dt = -1.0;
+  EXPECT_EQ(replanTimeStep(task, observed, remaining, at_task_step), dt);
+  ReplanOptions given;
+  given.dt = 5e-3;
+  EXPECT_EQ(replanTimeStep(task, observed, remaining, given), 5e-3);
+  RemainingPlan prime = remaining;
+  prime.durations = {0.053, 0.05};  // 53 steps: no multiple divides it
+  EXPECT_EQ(replanTimeStep(task, observed, prime, automatic), dt);
+
+  PlannerOptions options;
+  options.refine.max_iterations = 5;
+  const PlannerSummary summary = replan(task, observed, remaining, automatic, options);
+  ASSERT_TRUE(summary.hasResult());
+  const RobustProblem original =
+      replanningTask(task, observed, remaining, at_task_step).problem(remaining.sequence);
+  EXPECT_LT(original.cost(summary.best().theta), 0.9 * original.cost(remaining.theta));
+}
+
+// A replan's budget: at most 8 systems, 4 Gauss–Newton iterations and no held-out systems or
+// growth rounds without search; `thorough` keeps the task's.
+TEST(Replan, HasABudgetOfItsOwnAndThoroughKeepsTheTasks) {
+  PlanningTask task = threeStepTask();
+  task.ensemble.systems = 12;
+  task.refine_systems = 16;
+  task.validation_systems = 6;
+  const ControlSchedule schedule = task.schedule(task.sequences[0]);
+  const RemainingPlan remaining = remainingSteps(schedule, someControl(schedule), 1);
+  const NominalRope observed(task.nominal);
+  const PlanningTask next = replanningTask(task, observed, remaining, {});
+  EXPECT_EQ(next.ensemble.systems, 8);
+  EXPECT_EQ(next.refine_systems, 8);
+  EXPECT_EQ(next.validation_systems, 0);
+  EXPECT_EQ(next.growth_rounds, 0);
+  const PlanningTask thorough = replanningTask(task, observed, remaining, ReplanOptions::thorough({}));
+  EXPECT_EQ(thorough.ensemble.systems, 12);
+  EXPECT_EQ(thorough.refine_systems, 16);
+  EXPECT_EQ(thorough.validation_systems, 6);
+  EXPECT_EQ(thorough.growth_rounds, task.growth_rounds);
+  EXPECT_EQ(thorough.schedule_settings.dt, task.schedule_settings.dt);
+  ReplanOptions search;
+  search.search = true;  // a search ranks on held-out systems
+  EXPECT_EQ(replanningTask(task, observed, remaining, search).validation_systems, 6);
+  task.ensemble.systems = 3;  // fewer than the budget: the task's
+  task.refine_systems = 3;
+  EXPECT_EQ(replanningTask(task, observed, remaining, {}).refine_systems, 3);
+
+  PlannerOptions options;
+  options.refine.max_iterations = 50;
+  options.refine.gradient_tolerance = 1e-14;
+  options.refine.function_tolerance = 0.0;
+  const PlannerSummary summary = replan(task, observed, remaining, {}, options);
+  ASSERT_TRUE(summary.hasResult());
+  EXPECT_EQ(summary.best().refine.iterations.size(), 4U) << summary.best().refine.briefReport();
 }
 
 TEST(Replan, SearchTriesEveryEndingOfTheTasksSequencesThePlansOwnFirst) {

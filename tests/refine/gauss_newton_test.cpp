@@ -16,6 +16,15 @@ RobustProblem makeProblem(int systems) {
   return test::dragProblem({.systems = systems, .perturbation_std = 0.1, .shift = 0.004});
 }
 
+// Forty iterations with no stop but the count: a reference path for the stops.
+GaussNewtonOptions fortyIterations() {
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-14;
+  options.function_tolerance = 0.0;
+  options.max_iterations = 40;
+  return options;
+}
+
 TEST(GaussNewton, ConvergesToTheGradientToleranceAndNeverRaisesTheCost) {
   const RobustProblem problem = makeProblem(3);
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
@@ -47,6 +56,73 @@ TEST(GaussNewton, StopsAtTheIterationLimitAndSaysSo) {
   EXPECT_EQ(summary.termination, Termination::kMaxIterations);
   EXPECT_EQ(summary.iterations.size(), 3U);
   EXPECT_NE(summary.briefReport().find("max_iterations"), std::string::npos);
+  // The start's and those of iterations 2 and 3: none at the last iterate, which no iteration
+  // starts from.
+  EXPECT_EQ(summary.derivative_evaluations, 3);
+  EXPECT_NEAR(summary.final_cost, problem.cost(theta), 1e-12 * summary.final_cost);
+}
+
+// Keeping the time steps' part of the Hessian for three evaluations changes the path, not where
+// it ends: the same minimum to the tolerance, and the cost is never raised on the way.
+TEST(GaussNewton, AKeptStepHessianReachesTheSameMinimum) {
+  const RobustProblem problem = makeProblem(2);
+  GaussNewtonOptions options;
+  options.gradient_tolerance = 1e-6;
+  options.function_tolerance = 0.0;
+  Eigen::VectorXd exact_theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary exact = solveGaussNewton(problem, exact_theta, options);
+  options.step_hessian_interval = 3;
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary kept = solveGaussNewton(problem, theta, options);
+  ASSERT_EQ(exact.termination, Termination::kGradientTolerance) << exact.briefReport();
+  ASSERT_EQ(kept.termination, Termination::kGradientTolerance) << kept.briefReport();
+  EXPECT_NEAR(kept.final_cost, exact.final_cost, 1e-8 * exact.final_cost);
+  EXPECT_LT((theta - exact_theta).norm(), 1e-3 * exact_theta.norm());
+  ASSERT_GE(kept.iterations.size(), 2U);
+  EXPECT_NE(kept.iterations[1].cost, exact.iterations[1].cost) << "the kept part must change the path";
+  double previous = kept.initial_cost;
+  for (const GaussNewtonIteration& it : kept.iterations) {
+    EXPECT_LE(it.cost, previous);
+    previous = it.cost;
+  }
+}
+
+// The stop on the model's expected decrease ends the solve on the same path as a solve without
+// it, at the first iterate whose first trial step the model expects to gain less than the
+// tolerance, without evaluating that trial; what the free solve still gains after it is small.
+TEST(GaussNewton, StopsWhenTheModelExpectsLittleMore) {
+  const RobustProblem problem = makeProblem(2);
+  GaussNewtonOptions options = fortyIterations();
+  Eigen::VectorXd free_run = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary reference = solveGaussNewton(problem, free_run, options);
+
+  options.expected_decrease_tolerance = 1e-3;
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary summary = solveGaussNewton(problem, theta, options);
+  EXPECT_EQ(summary.termination, Termination::kFunctionTolerance) << summary.briefReport();
+  EXPECT_NE(summary.message.find("the model expects"), std::string::npos) << summary.message;
+  const std::size_t n = summary.iterations.size();
+  ASSERT_GT(n, 1U);
+  ASSERT_LT(n, reference.iterations.size());
+  for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(summary.iterations[i].cost, reference.iterations[i].cost);
+  EXPECT_EQ(summary.trials, [&] {
+    int trials = 0;
+    for (std::size_t i = 0; i < n; ++i) trials += reference.iterations[i].trials;
+    return trials;
+  }());
+  const double left = summary.final_cost - reference.final_cost;
+  EXPECT_GE(left, 0.0);
+  EXPECT_LT(left, 1e-2 * summary.final_cost) << "the free solve went on to " << reference.final_cost;
+
+  // A tolerance of the whole cost: no trial at all.
+  options.expected_decrease_tolerance = 1.0;
+  theta.setZero();
+  const GaussNewtonSummary none = solveGaussNewton(problem, theta, options);
+  EXPECT_EQ(none.termination, Termination::kFunctionTolerance);
+  EXPECT_TRUE(none.iterations.empty());
+  EXPECT_EQ(none.trials, 0);
+  EXPECT_EQ(none.derivative_evaluations, 1);
+  EXPECT_EQ(none.final_cost, none.initial_cost);
 }
 
 TEST(GaussNewton, StopsWithoutProgressWhenNoStepCanLowerTheCost) {
@@ -64,10 +140,7 @@ TEST(GaussNewton, StopsWithoutProgressWhenNoStepCanLowerTheCost) {
 
 TEST(GaussNewton, StopsWhenTheCostStopsMovingOverTheWindow) {
   const RobustProblem problem = makeProblem(2);
-  GaussNewtonOptions options;
-  options.gradient_tolerance = 1e-14;
-  options.max_iterations = 40;
-  options.function_tolerance = 0.0;
+  GaussNewtonOptions options = fortyIterations();
   Eigen::VectorXd free_run = Eigen::VectorXd::Zero(problem.parameterCount());
   const GaussNewtonSummary reference = solveGaussNewton(problem, free_run, options);
   std::vector<double> costs{reference.initial_cost};

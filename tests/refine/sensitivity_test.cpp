@@ -103,6 +103,30 @@ TEST(Sensitivity, GaussNewtonHessianMatchesItsDefinition) {
   }
 }
 
+// The Hessian's parts: kSplit's whole is kAll's (another sum, so to rounding), its time steps'
+// part and kTerminal's add up to it, and the cost and gradient are kAll's in every mode.
+TEST(Sensitivity, HessianPartsAddUpToTheWholeAndLeaveTheGradientExact) {
+  const RobustProblem problem = makeProblem();
+  const Eigen::VectorXd theta = randomTheta(problem.parameterCount(), 3);
+  const Execution alone;
+  const RobustDerivatives all = computeDerivatives(problem, theta, alone, HessianParts::kAll);
+  const RobustDerivatives split = computeDerivatives(problem, theta, alone, HessianParts::kSplit);
+  const RobustDerivatives terminal = computeDerivatives(problem, theta, alone, HessianParts::kTerminal);
+  ASSERT_FALSE(all.diverged);
+  for (const RobustDerivatives* d : {&split, &terminal}) {
+    EXPECT_EQ(d->cost, all.cost);
+    EXPECT_EQ(d->gradient, all.gradient);
+  }
+  const double scale = all.hessian.norm();
+  EXPECT_LT((split.hessian - all.hessian).norm(), 1e-13 * scale);
+  EXPECT_LT((split.step_hessian + terminal.hessian - all.hessian).norm(), 1e-13 * scale);
+  EXPECT_EQ(all.step_hessian.size(), 0);
+  EXPECT_EQ(terminal.step_hessian.size(), 0);
+  // Both parts matter: neither alone is the whole.
+  EXPECT_GT((terminal.hessian - all.hessian).norm(), 1e-3 * scale);
+  EXPECT_GT((split.step_hessian - all.hessian).norm(), 1e-3 * scale);
+}
+
 TEST(Sensitivity, ResultDoesNotDependOnThreads) {
   const RobustProblem problem = makeProblem();
   const Eigen::VectorXd theta = randomTheta(problem.parameterCount(), 7);

@@ -85,6 +85,7 @@ struct ReplanRequest {
   RopeObservation observation;             // "observed": where the camera saw the rope then
   bool search = false;                     // also re-choose the remaining grasp points
   std::optional<double> perturbation_std;  // rad, around the observed rope; default: ReplanOptions'
+  bool thorough = false;                   // the task's budget, not a replan's (ReplanOptions::thorough)
   PlanRequest run;
   void validate() const;  // the options; `after` and the observation against the plan, in prepareReplan
 };

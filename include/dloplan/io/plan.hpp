@@ -45,6 +45,8 @@ struct ReplanStats {
   std::string velocity;                   // "at rest" or "from the earlier frame"
   double observed_rms_to_expected = 0.0;  // m
   double perturbation_std = 0.0;          // rad, of the ensemble around the observation
+  double dt = 0.0;                        // s, the replan's rollouts' (the plan runs at the task's)
+  int systems = 0;                        // of the replan's ensemble
 };
 
 // The planner's record in a plan file ("stats", docs/files.md): costs after each stage, the

@@ -61,7 +61,48 @@ struct ReplanOptions {
   // uncertain (1 mm of noise at both ends of a 2 cm edge is about 0.07 rad), far less than the
   // task's σ for a rope not yet seen (docs/closed_loop.md). Negative: the task's.
   double perturbation_std = 0.05;
+  // The replan's budget (docs/closed_loop.md, "The replan's pace"). Its start is the plan's own
+  // remaining controls, already near the optimum for a rope close to the one planned for, so
+  // a few Gauss–Newton iterations take most of the gain. Each 0: the task's (robust.systems
+  // and refine_systems, refine.max_iterations).
+  int systems = 8;  // at most: the task's when it has fewer
+  int max_iterations = 4;
+  // Gauss–Newton's refine.step_hessian_interval: the time steps' part of its Hessian from the
+  // start's derivatives for the whole replan (which starts near where it ends).
+  int step_hessian_interval = 4;
+  // The task's held-out systems and ensemble growth (robust.validation_systems, growth_*) in a
+  // replan without search; false: none, so that no growth round can double a replan's time
+  // (the next observation judges the replan). A search ranks its candidates on them always.
+  bool held_out = false;
+  // Gauss–Newton's refine.expected_decrease_tolerance for the replan; negative: the task's.
+  double expected_decrease_tolerance = -1.0;
+  // The time step of the replan's rollouts, s. 0: the largest whole multiple of the task's dt
+  // within `kStableFraction` of the observed rope's stable step (replanTimeStep); negative: the
+  // task's. The plan it returns runs at the task's dt: its controls are cubic pieces in each
+  // step's own time, and the two rollouts agree to a fraction of a millimetre (docs/closed_loop.md).
+  double dt = 0.0;
+  static constexpr double kStableFraction = 0.95;
+
+  // `options` with the task's budget instead of a replan's: its systems, iterations, stops and
+  // time step (`replan --thorough`).
+  [[nodiscard]] static ReplanOptions thorough(ReplanOptions options) {
+    options.systems = 0;
+    options.max_iterations = 0;
+    options.step_hessian_interval = 0;
+    options.held_out = true;
+    options.expected_decrease_tolerance = -1.0;
+    options.dt = -1.0;
+    return options;
+  }
 };
+
+// The time step a replan of `task` from `observed` with `options` rolls out at: `options.dt`, or
+// (0) the largest multiple k·dt of the task's dt below kStableFraction of the stable step of the
+// rope at its observed shape (model/stability.hpp) that divides every remaining duration, the
+// settle time and, with search, the task's duration; the task's dt when none larger does, for
+// the abstracted model (implicit Euler) and for a search that decides durations again.
+double replanTimeStep(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
+                      const ReplanOptions& options);
 
 // The planning task of the remaining steps from the observed rope. Without search: the
 // remaining sequence alone, warm-started from its controls. With search: every distinct

@@ -23,6 +23,15 @@ struct GaussNewtonOptions {
   // cost has long stopped moving (docs/refine.md).
   double function_tolerance = 1e-3;
   int function_window = 10;
+  // Stop, without a trial, when the Gauss–Newton model of an iterate expects its step to lower
+  // the cost by less than this fraction (0: never). For a warm start near the optimum, as a
+  // replan's, the few iterations that matter are the ones before this (docs/refine.md).
+  double expected_decrease_tolerance = 0.0;
+  // The time steps' part of the Gauss–Newton Hessian (refine/sensitivity.hpp: nearly all of a
+  // derivative pass's rank updates) is evaluated at every this-many-th derivative evaluation,
+  // the first included, and kept in between; the gradient and the terminal part are always
+  // the iterate's own. 1: every evaluation (one accumulation, as always before).
+  int step_hessian_interval = 1;
   int max_iterations = 200;              // derivative evaluations
   double initial_damping = 1e-4;         // λ relative to diag(H) (Marquardt scaling)
   double max_damping = 1e12;             // λ above which no descent step exists: no progress
@@ -37,6 +46,8 @@ struct GaussNewtonOptions {
     visit("gradient_tolerance", o.gradient_tolerance, kPositive);
     visit("function_tolerance", o.function_tolerance, Range<double>{0.0, 1.0});
     visit("function_window", o.function_window, Range<int>{1, 1000000});
+    visit("expected_decrease_tolerance", o.expected_decrease_tolerance, Range<double>{0.0, 1.0});
+    visit("step_hessian_interval", o.step_hessian_interval, Range<int>{1, 1000000});
     visit("max_iterations", o.max_iterations, Range<int>{0, 1000000});
     visit("initial_damping", o.initial_damping, kPositive);
     visit("max_damping", o.max_damping, kPositive);
@@ -64,6 +75,8 @@ struct GaussNewtonSummary {
   std::string message = "Solve was not called.";
   double initial_cost = 0.0;
   double final_cost = 0.0;
+  // At the last iterate whose derivatives were evaluated: a solve that stops on its iteration
+  // count, a pause, a clock or the cost's own stops does not evaluate them at its final iterate.
   double final_gradient_norm = 0.0;
   CostTerms final_terms;
   std::vector<GaussNewtonIteration> iterations;
@@ -71,8 +84,9 @@ struct GaussNewtonSummary {
   double derivative_seconds = 0.0;  // sensitivities
   double trial_seconds = 0.0;       // cost evaluations of trial steps
   double linear_solver_seconds = 0.0;
-  int trials = 0;           // trial steps evaluated
-  int diverged_trials = 0;  // of those, how many diverged (+inf cost, rejected: a step back)
+  int derivative_evaluations = 0;  // sensitivity passes: the start and each iteration's
+  int trials = 0;                  // trial steps evaluated
+  int diverged_trials = 0;         // of those, how many diverged (+inf cost, rejected: a step back)
 
   [[nodiscard]] bool converged() const { return dloplan::converged(termination); }
   [[nodiscard]] std::string briefReport() const;
@@ -117,7 +131,9 @@ class GaussNewtonSolver {
   std::vector<double> costs_;  // before the first iteration and after each, for the function tolerance
   double damping_;
   double growth_ = 2.0;
-  GaussNewtonSummary summary_;  // its termination is kPaused until a stop
+  bool stale_ = false;            // current_'s gradient and Hessian are not yet those of theta_ (its cost is)
+  Eigen::MatrixXd step_hessian_;  // the kept time steps' part, with step_hessian_interval > 1
+  GaussNewtonSummary summary_;    // its termination is kPaused until a stop
 };
 
 // Minimizes the robust cost over θ, starting from and overwriting `theta`.
