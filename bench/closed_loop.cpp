@@ -301,6 +301,7 @@ struct Outcome {
   int replans = 0;
   std::vector<double> look_seconds;  // the replan before the first step (first, calibrated)
   std::vector<double> step_seconds;  // each replan after a step
+  int at_task_step = 0;              // replans refined at the task's step (ReplanOptions::dt)
   ImageStats images;                 // the image modes' observations
 };
 
@@ -385,6 +386,7 @@ Outcome execute(const Task& task, const PlannerOptions& options, const SequenceO
         replan(planning, model_rope, remainingSteps(schedule, controls, 0), replan_options, options);
     outcome.replan_seconds += seconds(replan_start);
     outcome.look_seconds.push_back(seconds(replan_start));
+    if (summary.dt == task.schedule_settings.dt) ++outcome.at_task_step;
     ++outcome.replans;
     controls = summary.best().theta;
   }
@@ -432,6 +434,7 @@ Outcome execute(const Task& task, const PlannerOptions& options, const SequenceO
     const PlannerSummary summary = replan(planning, observed.rope, remaining, replan_options, options);
     outcome.replan_seconds += seconds(start);
     outcome.step_seconds.push_back(seconds(start));
+    if (summary.dt == task.schedule_settings.dt) ++outcome.at_task_step;
     ++outcome.replans;
     schedule = task.schedule(summary.best().sequence, summary.best().durations);
     controls = summary.best().theta;
@@ -685,6 +688,7 @@ int main(int argc, char** argv) {
       ImageStats images;
       std::vector<std::string> per_rope;
       std::vector<double> look_seconds, step_seconds;
+      int at_task_step = 0;
       for (int r = 0; r < ropes; ++r) {
         const RealRope real = makeRealRope(task, seed, r, fine, spread);
         const Outcome o = execute(task, options, best, real, mode, noise, replan_budget, seed, r, camera);
@@ -697,6 +701,7 @@ int main(int argc, char** argv) {
         calibrate_seconds += o.calibrate_seconds / ropes;
         replans += o.replans;
         look_seconds.insert(look_seconds.end(), o.look_seconds.begin(), o.look_seconds.end());
+        at_task_step += o.at_task_step;
         step_seconds.insert(step_seconds.end(), o.step_seconds.begin(), o.step_seconds.end());
         per_rope.push_back(fmt::format("{:.1f}", 1e3 * o.rms));
         told += o.told;
@@ -728,8 +733,8 @@ int main(int argc, char** argv) {
                            *std::max_element(v.begin(), v.end()), v.size());
       };
       if (!look_seconds.empty() || !step_seconds.empty())
-        fmt::print("  replan before the first step: {}; after a step: {}\n", times(look_seconds),
-                   times(step_seconds));
+        fmt::print("  replan before the first step: {}; after a step: {}; {} of {} at the task's step\n",
+                   times(look_seconds), times(step_seconds), at_task_step, replans);
       if (asked > 0)
         fmt::print("  calibration told {} of {} parameters (the others kept the task's)\n", told, asked);
       if (parseMode(mode).images) {

@@ -191,7 +191,10 @@ PlanOutcome runReplan(const PreparedReplan& prepared, const PlanControl& control
                             return replan(prepared.original, prepared.observed.rope, prepared.remaining,
                                           prepared.options, options, callback);
                           });
-  if (out.plan) out.plan->stats->replan = prepared.stats;
+  if (out.plan) {
+    out.plan->stats->replan = prepared.stats;
+    out.plan->stats->replan->dt = out.summary.dt;  // the task's when the replan's step failed
+  }
   return out;
 }
 

@@ -119,6 +119,8 @@ std::string closedWayWarning(const PlanningTask& task, const PlannerOptions& opt
   return out;
 }
 
+void checkChosenPlan(const PlanningTask& optimized, const PlannerOptions& options, PlannerSummary& summary);
+
 // What the optimizers stepped around (diverged samples and trials) and whether the chosen
 // control itself leaves the model's range on the nominal rope.
 void collectWarnings(const PlanningTask& task, const PlannerOptions& options, PlannerSummary& summary) {
@@ -145,6 +147,14 @@ void collectWarnings(const PlanningTask& task, const PlannerOptions& options, Pl
                     diverged_trials, trials));
   }
   if (!summary.hasResult() || !std::isfinite(summary.best().cost)) return;
+  checkChosenPlan(task, options, summary);
+}
+
+// Whether the chosen control leaves the model's range on the nominal rope, and the robot's
+// limits, at the step the plan will run at (PlanningTask::check_dt).
+void checkChosenPlan(const PlanningTask& optimized, const PlannerOptions& options, PlannerSummary& summary) {
+  PlanningTask task = optimized;
+  if (task.check_dt > 0.0) task.schedule_settings.dt = task.check_dt;
   const SequenceOutcome& best = summary.best();
   const RodSystem nominal = nominalSystem(task.material, task.rope());
   RolloutHealth health;
@@ -298,6 +308,7 @@ PlannerSummary plan(const PlanningTask& task, const PlannerOptions& options,
   summary.status = terminationOf(run.stopReason());
   if (!summary.complete()) summary.message = message(summary.status);
   collectWarnings(task, options, summary);
+  summary.dt = task.schedule_settings.dt;
   summary.total_seconds = run.total.seconds();
   return summary;
 }

@@ -1,7 +1,10 @@
 #include "dloplan/planner/replan.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/rollout.hpp"
@@ -84,10 +87,20 @@ double replanTimeStep(const PlanningTask& task, const NominalRope& observed, con
   if (options.dt > 0.0) return options.dt;
   // Implicit Euler is stable at the task's step already; durations decided again would be
   // levels of another step.
+  // Without from-rest controls the acceleration limit's term divides each grasp's jumps by the
+  // step, so a larger step would relax it.
+  const bool step_in_limits = task.limits.max_acceleration && !task.schedule_settings.from_rest;
   if (options.dt < 0.0 || task.model.kind == ModelKind::kAbstracted ||
-      (options.search && task.decidesDurations()))
+      (options.search && task.decidesDurations()) || step_in_limits)
     return dt;
-  const double stable = estimateStability(nominalSystem(task.material, observed).rod, observed.shape).max_dt;
+  // Stable for the ensemble's stiffest, most damped material too: α and μ at two of their
+  // standard deviations above the task's (ensemble.hpp's log-normal factors).
+  RodMaterial worst = task.material;
+  worst.bending_stiffness *= std::exp(2.0 * task.ensemble.bending_std);
+  worst.friction *= std::exp(2.0 * task.ensemble.friction_std);
+  const double stable =
+      std::min(estimateStability(nominalSystem(task.material, observed).rod, observed.shape).max_dt,
+               estimateStability(nominalSystem(worst, observed).rod, observed.shape).max_dt);
   std::vector<double> times = remaining.durations;
   times.push_back(remaining.settle);
   if (options.search) times.push_back(task.duration);
@@ -97,8 +110,27 @@ double replanTimeStep(const PlanningTask& task, const NominalRope& observed, con
       return std::abs(steps - std::round(steps)) <= 1e-6 * std::max(1.0, std::round(steps));
     });
   };
+  // The plan's own remaining controls on the observed rope, at the task's step and at a
+  // candidate: an unstable step need not overflow in a short rollout, so the final shapes must
+  // agree (within kAgreement), not merely stay finite.
+  const RodSystem rope = nominalSystem(task.material, observed);
+  const auto finalShape = [&](double step) {
+    ScheduleSettings settings = task.schedule_settings;
+    settings.settle = remaining.settle;
+    settings.pieces = remaining.pieces;
+    settings.dt = step;
+    const ControlSchedule schedule(remaining.sequence, remaining.durations, settings);
+    return simulateRollout(Dynamics::make(task.model, step), rope.rod, rope.initial, schedule,
+                           remaining.theta)
+        .final_state.x;
+  };
+  std::optional<Eigen::Matrix2Xd> reference;
   for (int k = static_cast<int>(std::floor(ReplanOptions::kStableFraction * stable / dt)); k > 1; --k) {
-    if (divides(k * dt)) return k * dt;
+    if (!divides(k * dt)) continue;
+    if (!reference) reference = finalShape(dt);
+    const Eigen::Matrix2Xd coarse = finalShape(k * dt);
+    const double rms = std::sqrt((coarse - *reference).squaredNorm() / static_cast<double>(coarse.cols()));
+    if (rms < ReplanOptions::kAgreement) return k * dt;  // false for NaN
   }
   return dt;
 }
@@ -119,6 +151,7 @@ PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observe
   next.schedule_settings.settle = remaining.settle;
   next.warm_starts = {remaining.theta};
   next.schedule_settings.dt = replanTimeStep(task, observed, remaining, options);
+  next.check_dt = task.schedule_settings.dt;  // the plan runs at the task's step
   if (options.perturbation_std >= 0.0) next.ensemble.perturbation_std = options.perturbation_std;
   if (options.systems > 0) {
     next.ensemble.systems = std::min(next.ensemble.systems, options.systems);
@@ -147,7 +180,10 @@ PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, con
   const PlanningTask next = replanningTask(task, observed, remaining, replan_options);
   // Without search there is one sequence and a good start: Gauss–Newton alone.
   if (!replan_options.search) options.mppi.iterations = 0;
-  if (replan_options.max_iterations > 0) options.refine.max_iterations = replan_options.max_iterations;
+  if (replan_options.max_iterations > 0) {
+    const int steps = std::max(1, static_cast<int>(remaining.sequence.size()));
+    options.refine.max_iterations = std::max(1, replan_options.max_iterations / steps);
+  }
   if (replan_options.step_hessian_interval > 0)
     options.refine.step_hessian_interval = replan_options.step_hessian_interval;
   if (replan_options.expected_decrease_tolerance >= 0.0)
@@ -158,7 +194,14 @@ PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, con
     // The larger step met a rope it cannot hold (every start diverged): at the task's.
     ReplanOptions fine = replan_options;
     fine.dt = -1.0;
-    return replan(task, observed, remaining, fine, options, callback);
+    PlannerSummary again = replan(task, observed, remaining, fine, options, callback);
+    again.warnings.insert(again.warnings.begin(),
+                          fmt::format("every start diverged at the replan's step of {:g} s; replanned at the "
+                                      "task's {:g} s",
+                                      next.schedule_settings.dt, task.schedule_settings.dt));
+    again.refine_seconds += summary.refine_seconds;  // the first try's time counts
+    again.total_seconds += summary.total_seconds;
+    return again;
   }
   return summary;
 }

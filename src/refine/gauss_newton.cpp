@@ -148,6 +148,7 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
     bool accepted = false;
     bool stalled = false;
     bool expected_small = false;
+    bool tried = false;
     while (damping_ <= options_.max_damping) {
       Eigen::MatrixXd system = current_.hessian;
       system.diagonal() += damping_ * diagonal;
@@ -163,10 +164,12 @@ void GaussNewtonSolver::run(int iterations, const GaussNewtonCallback& callback)
         continue;
       }
       const double predicted = -(current_.gradient.dot(step) + 0.5 * step.dot(current_.hessian * step));
-      if (record.trials == 1 && predicted < options_.expected_decrease_tolerance * current_.cost) {
+      if (options_.expected_decrease_tolerance > 0.0 && !tried &&
+          predicted < options_.expected_decrease_tolerance * current_.cost) {
         expected_small = true;  // the model of this iterate expects little more: no trial
         break;
       }
+      tried = true;  // the first finite step of the iteration is the one the stop above judges
       const Eigen::VectorXd candidate = theta_ + problem_.schedule().parametrization().controls(step);
       const Stopwatch t_trial;
       CostTerms terms;

@@ -639,8 +639,10 @@ TEST_F(CliReplan, ReplansTheRemainingStepsFromTheObservedRope) {
   const json& outcome = next["stats"]["sequences"][0];
   EXPECT_LT(outcome["cost"].get<double>(), 0.99 * outcome["initial_cost"].get<double>());
   EXPECT_FALSE(outcome["refine"]["iterations"].empty());
-  EXPECT_EQ(outcome["refine"]["termination"], "gradient_tolerance") << outcome["refine"]["message"];
-  EXPECT_LT(outcome["refine"]["final_gradient_norm"].get<double>(), 1e-3);
+  // A replan's budget: its 6 iterations (2 steps left) or the gradient tolerance before them.
+  const std::string termination = outcome["refine"]["termination"];
+  EXPECT_TRUE(termination == "gradient_tolerance" || termination == "max_iterations")
+      << outcome["refine"]["message"];
   // The task of the observed rope runs the new plan.
   const Task observed = loadTask(work_ / "next_task.json");
   ASSERT_EQ(observed.rest.cols(), 8);
@@ -687,8 +689,8 @@ TEST_F(CliReplan, BeforeTheFirstStepTheWholePlanIsRefinedForTheRopeAsItLies) {
       "--after: 0: the rope is at rest");
 }
 
-// A replan's budget by default (at most 4 iterations at a multiple of the task's step, which
-// its stats name); --thorough refines with the task's.
+// A replan's budget by default (12 / K iterations for K steps left, at a multiple of the task's
+// step, which its stats name); --thorough refines with the task's.
 TEST_F(CliReplan, HasItsOwnBudgetAndThoroughTakesTheTasks) {
   ASSERT_EQ(run("replan task.json --plan plan.json --observed obs.json --after 1 -o fast.json -q").code, 0);
   ASSERT_EQ(
@@ -699,8 +701,8 @@ TEST_F(CliReplan, HasItsOwnBudgetAndThoroughTakesTheTasks) {
   const double task_dt = loadTask(work_ / "task.json").schedule_settings.dt;
   EXPECT_GT(fast["stats"]["replan"]["dt"].get<double>(), task_dt);
   EXPECT_EQ(full["stats"]["replan"]["dt"].get<double>(), task_dt);
-  EXPECT_LE(fast["stats"]["sequences"][0]["refine"]["iterations"].size(), 4U);
-  EXPECT_EQ(fast["stats"]["replan"]["systems"], full["stats"]["replan"]["systems"]);  // the task has 2
+  EXPECT_LE(fast["stats"]["sequences"][0]["refine"]["iterations"].size(), 6U);  // 12 / 2 steps left
+  EXPECT_EQ(fast["stats"]["replan"]["systems"], 2);  // the task's 2: fewer than the budget's 8
   // Both plans run at the task's step, and both improve on the remaining controls there.
   for (const char* name : {"fast.json", "full.json"}) {
     const json plan = json::parse(readText(work_ / name));

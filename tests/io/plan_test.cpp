@@ -131,6 +131,7 @@ PlanStats fullStats() {
   r.trial_seconds = 0.5;
   r.trials = 3;
   r.diverged_trials = 1;
+  r.derivative_evaluations = 2;
   r.iterations = {GaussNewtonIteration{1, 2.0, 0.5, 0.25, 1e-3, 2, 1.0},
                   GaussNewtonIteration{2, 1.0 / 3.0, 0.1, 0.05, 1e-4, 1, 2.0}};
   refined.validation_cost = 0.5;
@@ -139,7 +140,7 @@ PlanStats fullStats() {
   s.sequences.push_back(refined);
   s.memory_estimate_bytes = 1.5e8;
   s.memory_peak_bytes = 123456789;
-  s.replan = ReplanStats{1, true, true, "from the earlier frame", 0.004, 0.05};
+  s.replan = ReplanStats{1, true, true, "from the earlier frame", 0.004, 0.05, 2e-3, 6};
   return s;
 }
 

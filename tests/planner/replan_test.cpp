@@ -38,6 +38,19 @@ Eigen::VectorXd someControl(const ControlSchedule& schedule) {
   return theta;
 }
 
+// The task's nominal rope after the first step of someControl(), and the plan's remaining steps.
+struct AfterFirstStep {
+  explicit AfterFirstStep(const PlanningTask& task)
+      : schedule(task.schedule(task.sequences[0])),
+        theta(someControl(schedule)),
+        at(stateAfterSteps(task.dynamics(), nominalSystem(task.material, task.rope()), schedule, theta, 1)),
+        remaining(remainingSteps(schedule, theta, 1)) {}
+  ControlSchedule schedule;
+  Eigen::VectorXd theta;
+  RodState at;
+  RemainingPlan remaining;
+};
+
 TEST(Replan, RemainingStepsAreTheTailOfTheSequenceAndOfTheControls) {
   const PlanningTask task = threeStepTask();
   const ControlSchedule schedule = task.schedule(task.sequences[0]);
@@ -87,12 +100,9 @@ TEST(Replan, FromTheExactStateTheRemainingPlanEndsWhereThePlanEnds) {
 
 TEST(Replan, ReplanningFromTheExactStateNeverRaisesTheRemainingCost) {
   const PlanningTask task = threeStepTask();
-  const ControlSchedule schedule = task.schedule(task.sequences[0]);
-  const Eigen::VectorXd theta = someControl(schedule);
-  const RodSystem nominal = nominalSystem(task.material, task.rope());
-  const RodState at = stateAfterSteps(task.dynamics(), nominal, schedule, theta, 1);
-  const RemainingPlan remaining = remainingSteps(schedule, theta, 1);
-  const NominalRope observed(at.x, task.nominal, at.v);
+  const AfterFirstStep after(task);
+  const RemainingPlan& remaining = after.remaining;
+  const NominalRope observed(after.at.x, task.nominal, after.at.v);
   PlannerOptions options;
   options.refine.max_iterations = 5;
   const PlannerSummary summary = replan(task, observed, remaining, {}, options);
@@ -199,8 +209,8 @@ TEST(Replan, RollsOutAtTheLargestStableMultipleOfTheTasksStep) {
   EXPECT_LT(original.cost(summary.best().theta), 0.9 * original.cost(remaining.theta));
 }
 
-// A replan's budget: at most 8 systems, 4 Gauss–Newton iterations and no held-out systems or
-// growth rounds without search; `thorough` keeps the task's.
+// A replan's budget: at most 8 systems, 12 / K Gauss–Newton iterations for K remaining steps
+// and no held-out systems or growth rounds without search; `thorough` keeps the task's.
 TEST(Replan, HasABudgetOfItsOwnAndThoroughKeepsTheTasks) {
   PlanningTask task = threeStepTask();
   task.ensemble.systems = 12;
@@ -233,7 +243,29 @@ TEST(Replan, HasABudgetOfItsOwnAndThoroughKeepsTheTasks) {
   options.refine.function_tolerance = 0.0;
   const PlannerSummary summary = replan(task, observed, remaining, {}, options);
   ASSERT_TRUE(summary.hasResult());
-  EXPECT_EQ(summary.best().refine.iterations.size(), 4U) << summary.best().refine.briefReport();
+  // 12 / K iterations for K remaining steps: 6 for the last two.
+  EXPECT_EQ(summary.best().refine.iterations.size(), 6U) << summary.best().refine.briefReport();
+}
+
+// A replan step at which every start diverges falls back to the task's and says so; the
+// plan's checks run at the task's step either way.
+TEST(Replan, AStepThatDivergesFallsBackToTheTasks) {
+  const PlanningTask task = threeStepTask();
+  const AfterFirstStep after(task);
+  const RemainingPlan& remaining = after.remaining;
+  ReplanOptions coarse;
+  coarse.dt = 2 * task.schedule_settings.dt;
+  const NominalRope observed(after.at.x, task.nominal);
+  EXPECT_EQ(replanningTask(task, observed, remaining, coarse).check_dt, task.schedule_settings.dt);
+  EXPECT_EQ(replan(task, observed, remaining, coarse, PlannerOptions{}).dt, coarse.dt);
+  // Controls no rollout survives, at any step: the replan tries the task's, and says so.
+  RemainingPlan wild = remaining;
+  wild.theta.setConstant(1e200);
+  const PlannerSummary summary = replan(task, observed, wild, coarse, PlannerOptions{});
+  EXPECT_EQ(summary.dt, task.schedule_settings.dt);
+  ASSERT_FALSE(summary.warnings.empty());
+  EXPECT_NE(summary.warnings.front().find("every start diverged"), std::string::npos)
+      << summary.warnings.front();
 }
 
 TEST(Replan, SearchTriesEveryEndingOfTheTasksSequencesThePlansOwnFirst) {

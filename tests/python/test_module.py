@@ -265,9 +265,9 @@ def test_replan_and_calibrate(tmp_path):
     assert again_plan.sequence == new_plan.sequence
     np.testing.assert_allclose(again_task.initial, observed_task.initial, atol=1e-12)
     assert dloplan.simulate(observed_task, new_plan).positions.shape[1] == 20
-    # A replan's budget (a larger step, at most 4 iterations) unless thorough: the task's.
+    # A replan's budget (a larger step, 12 / 2 iterations for the 2 steps left) unless thorough.
     assert new_plan.stats["replan"]["dt"] == pytest.approx(0.002)
-    assert len(new_plan.stats["sequences"][0]["refine"]["iterations"]) <= 4
+    assert len(new_plan.stats["sequences"][0]["refine"]["iterations"]) <= 6
     thorough_plan, _, _ = dloplan.replan(task, plan, np.array(observed["positions"]), 1, thorough=True,
                                          time_limit=60)
     assert thorough_plan.stats["replan"]["dt"] == pytest.approx(task.dt)

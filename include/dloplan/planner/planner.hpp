@@ -68,6 +68,10 @@ struct PlanningTask {
   int growth_rounds = 2;
   ObjectiveWeights weights;
   ModelSettings model;  // full (default) or abstracted
+  // The time step at which the chosen plan is checked on the nominal rope (its health and the
+  // limits): the one it will run at. 0: schedule_settings.dt. A replan optimizes at a multiple
+  // of the task's step (ReplanOptions::dt) and checks at the task's.
+  double check_dt = 0.0;
   // The robot's limits: terms of every stage's objective, the arms assigned per sequence on
   // the nominal rope (docs/limits.md).
   RobotLimits limits;
@@ -242,6 +246,7 @@ struct PlannerSummary {
   double refine_seconds = 0.0;
   double total_seconds = 0.0;
   double rollout_mass_steps = 0.0;  // mass points × steps × rollouts in the coarse search
+  double dt = 0.0;                  // s, the time step of the search's and refinement's rollouts
   // How the plan ended (OMPL's PlannerStatus): kCompleted (searched and refined to the end) or
   // the termination condition's stop.
   Termination status = Termination::kCompleted;

@@ -66,7 +66,10 @@ struct ReplanOptions {
   // a few Gauss–Newton iterations take most of the gain. Each 0: the task's (robust.systems
   // and refine_systems, refine.max_iterations).
   int systems = 8;  // at most: the task's when it has fewer
-  int max_iterations = 4;
+  // Gauss–Newton iterations for one remaining step; a replan of K steps gets max_iterations / K
+  // (at least 1): an iteration's work grows with the horizon and with the controls it refines,
+  // so the replans after a step, with fewer steps left, afford more (S: 4, 6, 12).
+  int max_iterations = 12;
   // Gauss–Newton's refine.step_hessian_interval: the time steps' part of its Hessian from the
   // start's derivatives for the whole replan (which starts near where it ends).
   int step_hessian_interval = 4;
@@ -82,6 +85,9 @@ struct ReplanOptions {
   // step's own time, and the two rollouts agree to a fraction of a millimetre (docs/closed_loop.md).
   double dt = 0.0;
   static constexpr double kStableFraction = 0.95;
+  // m RMS: how far the remaining controls' rollout at the larger step may end from the one at
+  // the task's (on the observed rope) for the larger step to be used.
+  static constexpr double kAgreement = 1e-3;
 
   // `options` with the task's budget instead of a replan's: its systems, iterations, stops and
   // time step (`replan --thorough`).
@@ -98,9 +104,12 @@ struct ReplanOptions {
 
 // The time step a replan of `task` from `observed` with `options` rolls out at: `options.dt`, or
 // (0) the largest multiple k·dt of the task's dt below kStableFraction of the stable step of the
-// rope at its observed shape (model/stability.hpp) that divides every remaining duration, the
-// settle time and, with search, the task's duration; the task's dt when none larger does, for
-// the abstracted model (implicit Euler) and for a search that decides durations again.
+// rope at its observed shape (model/stability.hpp; for the task's material and for α and μ two
+// standard deviations of the ensemble above it) that divides every remaining duration, the
+// settle time and, with search, the task's duration, and at which the remaining controls'
+// rollout ends within kAgreement of the one at the task's step. The task's dt when none larger
+// does, for the abstracted model (implicit Euler), for a search that decides durations again
+// and for an acceleration limit without from-rest controls (its term depends on the step).
 double replanTimeStep(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
                       const ReplanOptions& options);
 
