@@ -8,6 +8,8 @@
 //                             [--fine 1] [--modes open,replan,first] [--replan-std RAD]
 //                             [--spread 1] [--threads N] [--animate PATH.html] [--animate-rope K]
 //                             [--animate-mode first] [--image-gripper 1] [--save-frames DIR]
+//                             [--replan-systems S] [--replan-iterations K] [--replan-dt DT]
+//                             [--replan-step-hessian K] [--replan-held-out 0|1] [--replan-expected TOL]
 //
 // A real rope: the task's rope with its edge directions off by σ 0.2 rad (placed by rigid fit),
 // α and μ each scaled by a factor uniform in [0.7, 1.3], and (with --fine 1, the default) a
@@ -39,7 +41,12 @@
 // of the frames; --save-frames DIR writes every frame and its overlay (observe's debug) there, with a
 // line per frame of what was found against the truth. --plan-seed sets the task's robust.seed (the
 // ensemble's perturbations and MPPI's noise) for the plan; --seed draws the real ropes and the camera's
-// noise. Each share is printed with its count and 95 % Wilson interval.
+// noise. Each share is printed with its count and 95 % Wilson interval. The --replan-* options set
+// the replans' budget (ReplanOptions' fields; 0 or a negative value: the task's, as documented
+// there); every mode that replans also runs as "<mode>_thorough" (after "_images" when both),
+// with the task's budget (replan --thorough), the baseline of docs/closed_loop.md "The replan's
+// pace". Per mode it prints the time of each replan before the first step and after a step
+// (median, mean, max) and how many were refined at the task's step.
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

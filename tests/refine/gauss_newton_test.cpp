@@ -213,6 +213,28 @@ TEST(GaussNewton, PausedAndContinuedEqualsOneSolve) {
   EXPECT_EQ(solver.summary().iterations.size(), reference.iterations.size());
 }
 
+// The same with a kept time steps' Hessian part (every 3rd evaluation) and the expected-decrease
+// stop on: the kept part and the evaluation count survive the pauses, so the iterates do too.
+TEST(GaussNewton, PausedAndContinuedEqualsOneSolveWithAKeptHessianPart) {
+  const RobustProblem problem = makeProblem(2);
+  GaussNewtonOptions options = fortyIterations();
+  options.step_hessian_interval = 3;
+  options.expected_decrease_tolerance = 1e-6;
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(problem.parameterCount());
+  const GaussNewtonSummary reference = solveGaussNewton(problem, theta, options);
+  ASSERT_GT(reference.iterations.size(), 6U) << reference.briefReport();
+  GaussNewtonSolver solver(problem, Eigen::VectorXd::Zero(problem.parameterCount()), options);
+  for (int pause = 2; !solver.finished(); pause += 2) solver.run(pause);  // pauses at 2, 4, 6, ...
+  const GaussNewtonSummary& continued = solver.summary();
+  EXPECT_EQ(continued.termination, reference.termination);
+  ASSERT_EQ(continued.iterations.size(), reference.iterations.size());
+  for (std::size_t i = 0; i < reference.iterations.size(); ++i) {
+    EXPECT_EQ(continued.iterations[i].cost, reference.iterations[i].cost) << i;
+  }
+  EXPECT_EQ(continued.derivative_evaluations, reference.derivative_evaluations);
+  EXPECT_EQ(solver.theta(), theta);
+}
+
 TEST(GaussNewton, DivergedStartIsReportedAndLeavesNoNaN) {
   const RobustProblem problem = makeProblem(2);
   Eigen::VectorXd theta = Eigen::VectorXd::Constant(problem.parameterCount(), 1e200);
