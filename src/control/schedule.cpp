@@ -10,10 +10,15 @@
 
 namespace dloplan {
 
-int wholeTimeSteps(double seconds, double dt, const char* field) {
+bool isWholeTimeSteps(double seconds, double dt) {
   const double steps = seconds / dt;
   const double rounded = std::round(steps);
-  if (!std::isfinite(steps) || std::abs(steps - rounded) > 1e-6 * std::max(1.0, rounded)) {
+  return std::isfinite(steps) && std::abs(steps - rounded) <= 1e-6 * std::max(1.0, rounded);
+}
+
+int wholeTimeSteps(double seconds, double dt, const char* field) {
+  const double rounded = std::round(seconds / dt);
+  if (!isWholeTimeSteps(seconds, dt)) {
     throw InputError(field, fmt::format("{} s is not a whole number of time steps of {} s", seconds, dt));
   }
   if (rounded > kMaxTimeSteps) {

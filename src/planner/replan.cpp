@@ -85,35 +85,32 @@ double replanTimeStep(const PlanningTask& task, const NominalRope& observed, con
                       const ReplanOptions& options) {
   const double dt = task.schedule_settings.dt;
   if (options.dt > 0.0) return options.dt;
-  // Implicit Euler is stable at the task's step already; durations decided again would be
-  // levels of another step.
-  // Without from-rest controls the acceleration limit's term divides each grasp's jumps by the
-  // step, so a larger step would relax it.
+  // The task's step for implicit Euler (stable at it already), for durations decided again
+  // (levels of another step) and for an acceleration limit without from-rest controls (its term
+  // divides each grasp's jumps by the step, so a larger one would relax it).
   const bool step_in_limits = task.limits.max_acceleration && !task.schedule_settings.from_rest;
   if (options.dt < 0.0 || task.model.kind == ModelKind::kAbstracted ||
       (options.search && task.decidesDurations()) || step_in_limits)
     return dt;
   // Stable for the ensemble's stiffest, most damped material too: α and μ at two of their
   // standard deviations above the task's (ensemble.hpp's log-normal factors).
+  const RodSystem rope = nominalSystem(task.material, observed);
   RodMaterial worst = task.material;
   worst.bending_stiffness *= std::exp(2.0 * task.ensemble.bending_std);
   worst.friction *= std::exp(2.0 * task.ensemble.friction_std);
   const double stable =
-      std::min(estimateStability(nominalSystem(task.material, observed).rod, observed.shape).max_dt,
+      std::min(estimateStability(rope.rod, observed.shape).max_dt,
                estimateStability(nominalSystem(worst, observed).rod, observed.shape).max_dt);
   std::vector<double> times = remaining.durations;
   times.push_back(remaining.settle);
   if (options.search) times.push_back(task.duration);
   const auto divides = [&](double step) {
-    return std::all_of(times.begin(), times.end(), [&](double seconds) {
-      const double steps = seconds / step;
-      return std::abs(steps - std::round(steps)) <= 1e-6 * std::max(1.0, std::round(steps));
-    });
+    return std::all_of(times.begin(), times.end(),
+                       [&](double seconds) { return isWholeTimeSteps(seconds, step); });
   };
   // The plan's own remaining controls on the observed rope, at the task's step and at a
   // candidate: an unstable step need not overflow in a short rollout, so the final shapes must
   // agree (within kAgreement), not merely stay finite.
-  const RodSystem rope = nominalSystem(task.material, observed);
   const auto finalShape = [&](double step) {
     ScheduleSettings settings = task.schedule_settings;
     settings.settle = remaining.settle;
@@ -128,9 +125,7 @@ double replanTimeStep(const PlanningTask& task, const NominalRope& observed, con
   for (int k = static_cast<int>(std::floor(ReplanOptions::kStableFraction * stable / dt)); k > 1; --k) {
     if (!divides(k * dt)) continue;
     if (!reference) reference = finalShape(dt);
-    const Eigen::Matrix2Xd coarse = finalShape(k * dt);
-    const double rms = std::sqrt((coarse - *reference).squaredNorm() / static_cast<double>(coarse.cols()));
-    if (rms < ReplanOptions::kAgreement) return k * dt;  // false for NaN
+    if (rms(finalShape(k * dt), *reference) < ReplanOptions::kAgreement) return k * dt;  // false for NaN
   }
   return dt;
 }

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <functional>
 #include <memory>
@@ -31,6 +32,14 @@ constexpr Rgb hex(unsigned v) {
 
 inline void setColour(cairo_t* cr, Rgb c, double alpha = 1.0) {
   cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
+}
+
+// Strokes the current path dashed (`on`, `off` long), and leaves the dash off again.
+inline void strokeDashed(cairo_t* cr, double on, double off) {
+  const std::array<double, 2> dashes{on, off};
+  cairo_set_dash(cr, dashes.data(), 2, 0.0);
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0.0);
 }
 
 // A legend's box: white, a little transparent, with a grey border of line unit u.

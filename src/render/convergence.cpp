@@ -397,12 +397,9 @@ void drawPhases(cairo_t* cr, const Axes& axes, const Plot& plot, double u, doubl
     const double x = axes.px(switch_x);
     setColour(cr, kSwitchColour);
     cairo_set_line_width(cr, 1.5 * u);
-    const std::array<double, 2> dashes{6.0 * u, 4.0 * u};
-    cairo_set_dash(cr, dashes.data(), 2, 0.0);
     cairo_move_to(cr, x, box.y0 - 0.2 * font);
     cairo_line_to(cr, x, box.y1);
-    cairo_stroke(cr);
-    cairo_set_dash(cr, nullptr, 0, 0.0);
+    strokeDashed(cr, 6.0 * u, 4.0 * u);
     setColour(cr, kInk);
     textRightMiddle(cr, "MPPI", x - 0.5 * font, label_y);
     textLeftMiddle(cr, "Gauss–Newton", x + 0.5 * font, label_y);

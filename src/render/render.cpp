@@ -234,10 +234,7 @@ void dottedRope(cairo_t* cr, const View& view, const Eigen::Matrix2Xd& x, Rgb co
   polyline(cr, view, x);
   setColour(cr, colour);
   cairo_set_line_width(cr, width);
-  const std::array<double, 2> dashes{0.0, 2.2 * width};
-  cairo_set_dash(cr, dashes.data(), 2, 0.0);
-  cairo_stroke(cr);
-  cairo_set_dash(cr, nullptr, 0, 0.0);
+  strokeDashed(cr, 0.0, 2.2 * width);
 }
 
 void massDots(cairo_t* cr, const View& view, const Eigen::Matrix2Xd& x, Rgb colour, double radius) {
@@ -398,10 +395,7 @@ void drawLimits(cairo_t* cr, const Scene& scene, const View& view, const Box& pl
     closedPath(cr, view, scene.limits.workspace);
     setColour(cr, kWorkspaceColour);
     cairo_set_line_width(cr, 1.5 * u);
-    const std::array<double, 2> dashes{5.0 * u, 3.5 * u};
-    cairo_set_dash(cr, dashes.data(), 2, 0.0);
-    cairo_stroke(cr);
-    cairo_set_dash(cr, nullptr, 0, 0.0);
+    strokeDashed(cr, 5.0 * u, 3.5 * u);
   }
   cairo_restore(cr);
 }
@@ -623,10 +617,7 @@ void legendSwatch(cairo_t* cr, const LegendEntry& e, double sx0, double sx1, dou
       cairo_line_to(cr, sx1, y);
       setColour(cr, e.colour, e.alpha);
       cairo_set_line_width(cr, 1.5 * u);
-      const std::array<double, 2> dashes{6.0 * u, 4.5 * u};
-      cairo_set_dash(cr, dashes.data(), 2, 0.0);
-      cairo_stroke(cr);
-      cairo_set_dash(cr, nullptr, 0, 0.0);
+      strokeDashed(cr, 6.0 * u, 4.5 * u);
       break;
     }
     case LegendEntry::Kind::kWorkspace: {
@@ -635,10 +626,7 @@ void legendSwatch(cairo_t* cr, const LegendEntry& e, double sx0, double sx1, dou
       cairo_fill_preserve(cr);
       setColour(cr, e.colour);
       cairo_set_line_width(cr, 1.5 * u);
-      const std::array<double, 2> dashes{5.0 * u, 3.5 * u};
-      cairo_set_dash(cr, dashes.data(), 2, 0.0);
-      cairo_stroke(cr);
-      cairo_set_dash(cr, nullptr, 0, 0.0);
+      strokeDashed(cr, 5.0 * u, 3.5 * u);
       break;
     }
     case LegendEntry::Kind::kReach: {
@@ -663,10 +651,7 @@ void legendSwatch(cairo_t* cr, const LegendEntry& e, double sx0, double sx1, dou
       cairo_line_to(cr, sx1, y);
       setColour(cr, e.colour);
       cairo_set_line_width(cr, 4.0 * u);
-      const std::array<double, 2> dashes{0.0, 8.8 * u};
-      cairo_set_dash(cr, dashes.data(), 2, 0.0);
-      cairo_stroke(cr);
-      cairo_set_dash(cr, nullptr, 0, 0.0);
+      strokeDashed(cr, 0.0, 8.8 * u);
       break;
     }
   }

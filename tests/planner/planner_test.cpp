@@ -124,18 +124,30 @@ TEST(Planner, HeldOutValidationRanksTheScreenedCandidates) {
   }
 }
 
-// Early stopping keeps, of the starting control and every Gauss–Newton iterate, the one with the
-// lowest held-out cost; without it the refinement's last iterate is kept.
-TEST(Planner, EarlyStoppingKeepsTheIterateWithTheLowestHeldOutCost) {
+// The small task with widely spread systems and held-out ones: its 2 optimized systems overfit.
+PlanningTask overfittingTask() {
   PlanningTask task = smallTask();
   task.validation_systems = 6;
   task.ensemble.perturbation_std = 0.3;
-  task.early_stopping = true;
+  return task;
+}
+
+// Twelve Gauss–Newton iterations on the best screened candidate, with no stop but the count.
+PlannerOptions twelveIterations() {
   PlannerOptions options = smallOptions();
   options.refine.max_iterations = 12;
   options.refine.function_tolerance = 0.0;
   options.refine.gradient_tolerance = 1e-14;
   options.screening.candidates = 1;
+  return options;
+}
+
+// Early stopping keeps, of the starting control and every Gauss–Newton iterate, the one with the
+// lowest held-out cost; without it the refinement's last iterate is kept.
+TEST(Planner, EarlyStoppingKeepsTheIterateWithTheLowestHeldOutCost) {
+  PlanningTask task = overfittingTask();
+  task.early_stopping = true;
+  const PlannerOptions options = twelveIterations();
   const PlannerSummary summary = plan(task, options);
   const SequenceOutcome& best = summary.best();
   ASSERT_EQ(best.validation_costs.size(), best.refine.iterations.size() + 1);
@@ -165,15 +177,9 @@ TEST(Planner, EarlyStoppingKeepsTheIterateWithTheLowestHeldOutCost) {
 // cost), the validation systems join the refined ones, and a fresh draw of validation systems
 // judges the result.
 TEST(Planner, EnsembleGrowthRefinesOnTheHeldOutSystemsWhenTheyCostMore) {
-  PlanningTask task = smallTask();
-  task.validation_systems = 6;
-  task.ensemble.perturbation_std = 0.3;
+  PlanningTask task = overfittingTask();
   task.growth_rounds = 0;
-  PlannerOptions options = smallOptions();
-  options.refine.max_iterations = 12;
-  options.refine.function_tolerance = 0.0;
-  options.refine.gradient_tolerance = 1e-14;
-  options.screening.candidates = 1;
+  const PlannerOptions options = twelveIterations();
   const PlannerSummary plain = plan(task, options);
   const SequenceOutcome& before = plain.best();
   EXPECT_TRUE(before.growth.empty());

@@ -135,6 +135,8 @@ inline constexpr int kMaxTimeSteps = 100'000'000;
   return theta * (from / to);
 }
 
+// Whether `seconds` is a whole number of time steps of `dt` (to 1e-6 of a step per step).
+[[nodiscard]] bool isWholeTimeSteps(double seconds, double dt);
 // Whole number of time steps in `seconds`, or InputError naming `field`.
 int wholeTimeSteps(double seconds, double dt, const char* field);
 
