@@ -53,6 +53,10 @@ add_executable(dloplan_bench_floor rest_floor.cpp)
 target_link_libraries(dloplan_bench_floor PRIVATE dloplan fmt::fmt dloplan_warnings)
 target_compile_definitions(dloplan_bench_floor PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(dloplan_bench_oracle oracle.cpp)
+target_link_libraries(dloplan_bench_oracle PRIVATE dloplan fmt::fmt dloplan_warnings)
+target_compile_definitions(dloplan_bench_oracle PRIVATE DLOPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The camera pipeline on rendered scenes with known centrelines (docs/perception.md).
 if(DLOPLAN_PERCEPTION)
   add_executable(dloplan_bench_perception perception.cpp)

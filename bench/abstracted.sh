@@ -73,7 +73,9 @@ fi
 if [[ $what == fig6 || $what == all ]]; then
   for task in rubber_rope steel_wire; do
     variant "$root/examples/$task.json" "$out/${task}_full.json" full
-    variant "$root/examples/$task.json" "$out/${task}_abstracted.json" abstracted
+    # The prior work's plans on the paper's 8 systems: with the examples' 16 the abstracted steel
+    # wire's refinement from zero stalls (12 of 28 trial steps diverge, |g| 220 after 10 iterations).
+    variant "$root/examples/$task.json" "$out/${task}_abstracted.json" abstracted 'robust={"systems": 8}'
     "$dloplan" plan "$out/${task}_full.json" -o "$out/${task}_ours.plan.json" --quiet
     "$dloplan" plan "$out/${task}_abstracted.json" -o "$out/${task}_abstracted.plan.json" --quiet
     for plan in ours abstracted; do

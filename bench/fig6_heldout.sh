@@ -3,7 +3,9 @@
 # grasped, compressed into an arch) on held-out ropes (issue on Fig. 6, docs/results.md): our plan
 # made with N_xi optimized systems and planner seeds 1..3, each evaluated on the same 32 new ropes
 # (evaluate --seed 7, material std 0.2) at shape std 0.2 (the task's), 0.07 (one camera frame's
-# edge-angle noise: 1 mm on 2 cm edges, sqrt(2)/20) and 0.05; success = RMS within 1 cm.
+# edge-angle noise: 1 mm on 2 cm edges, sqrt(2)/20; the uncertainty model of a stiff rope,
+# docs/robustness.md "Shape and rest shape") and 0.05; success = RMS within 1 cm. The examples
+# plan on 16 systems; N_xi overrides it.
 # Prints one line per plan and writes a CSV. FIG6_ROBUST='{"growth_rounds": 0}' merges more
 # fields into each task's "robust" (0 rounds: without ensemble growth, docs/robustness.md).
 # Usage: bench/fig6_heldout.sh [OUT_DIR] [SYSTEMS...]   (default a temporary folder; 8 16 32)

@@ -24,10 +24,11 @@ struct EvaluateArgs {
   std::string output;
   int systems = 32;
   std::optional<std::uint64_t> seed;
-  std::optional<double> perturbation_std;  // default: the task's robust.perturbation_std
-  std::optional<double> material_std;      // default: the task's robust.bending_std, friction_std
-  std::string placement;                   // default: the task's robust.placement
-  double tolerance = 0.01;                 // m
+  std::optional<double> perturbation_std;       // default: the task's robust.perturbation_std
+  std::optional<double> rest_perturbation_std;  // default: the task's robust.rest_perturbation_std
+  std::optional<double> material_std;           // default: the task's robust.bending_std, friction_std
+  std::string placement;                        // default: the task's robust.placement
+  double tolerance = 0.01;                      // m
   bool sweep = false;
   std::string plot;     // sweep picture (.png, .svg, .pdf); needs --sweep
   std::string compare;  // an earlier evaluation file with a sweep, drawn beside this one
@@ -55,6 +56,7 @@ int runEvaluate(const EvaluateArgs& args) {
   request.systems = args.systems;
   request.seed = args.seed;
   request.perturbation_std = args.perturbation_std;
+  request.rest_perturbation_std = args.rest_perturbation_std;
   request.material_std = args.material_std;
   request.placement = args.placement;
   request.tolerance = args.tolerance;
@@ -88,8 +90,10 @@ int runEvaluate(const EvaluateArgs& args) {
   if (!args.quiet) {
     const EnsembleOptions& s = report.options.systems;
     const EvaluationResult& r = report.result;
-    fmt::print("{} new ropes (σ {:g} rad, α std {:g}, μ std {:g}, {}, seed {}): {}\n", r.systems,
-               s.perturbation_std, s.bending_std, s.friction_std, toString(s.placement), s.seed,
+    const std::string rest =
+        s.restStd() == s.perturbation_std ? "" : fmt::format(", rest shape {:g} rad", s.restStd());
+    fmt::print("{} new ropes (σ {:g} rad{}, α std {:g}, μ std {:g}, {}, seed {}): {}\n", r.systems,
+               s.perturbation_std, rest, s.bending_std, s.friction_std, toString(s.placement), s.seed,
                evaluationLine(r));
     for (const SweepPoint& p : report.sweep)
       fmt::print("  σ {:<6g} {}\n", p.perturbation_std, evaluationLine(p.result));
@@ -113,6 +117,10 @@ Command addEvaluate(CLI::App& app) {
   ev->add_option(
       "--perturbation-std", args->perturbation_std,
       "Std of the new ropes' edge-direction offsets, rad (default: the task's robust.perturbation_std)");
+  ev->add_option(
+      "--rest-perturbation-std", args->rest_perturbation_std,
+      "Std of the new ropes' rest-shape edge-direction offsets, rad, from the same draws (default: "
+      "the task's robust.rest_perturbation_std, or the shape's: each rope rests where it lies)");
   ev->add_option("--material-std", args->material_std,
                  "Relative (log-normal) std of the new ropes' bending stiffness and friction (default: the "
                  "task's robust.bending_std and robust.friction_std)");

@@ -33,10 +33,10 @@ std::string optionFor(const std::string& field, Renamed renamed) {
     if (field == from) return to;
   }
   // The requests' own fields; anything else (a file's field) keeps its name.
-  static constexpr std::array<std::string_view, 17> kOptions = {
+  static constexpr std::array<std::string_view, 18> kOptions = {
       "seed",    "time_limit",   "threads",   "after",     "observed", "perturbation_std",
       "systems", "material_std", "placement", "tolerance", "every",    "rate",
-      "fit",     "noise",        "trials",    "sweep",     "search"};
+      "fit",     "noise",        "trials",    "sweep",     "search",   "rest_perturbation_std"};
   if (std::find(kOptions.begin(), kOptions.end(), field) == kOptions.end()) return field;
   std::string option = "--" + field;
   std::replace(option.begin(), option.end(), '_', '-');

@@ -69,12 +69,13 @@ void bindRollouts(py::module_& m) {
       "evaluate",
       [](const std::shared_ptr<const PyTask>& task, const PyPlan& plan, int systems,
          std::optional<std::uint64_t> seed, std::optional<double> perturbation_std,
-         std::optional<double> material_std, std::optional<std::string> placement, double tolerance,
-         bool sweep, std::optional<int> threads) {
+         std::optional<double> rest_perturbation_std, std::optional<double> material_std,
+         std::optional<std::string> placement, double tolerance, bool sweep, std::optional<int> threads) {
         EvaluateRequest request;
         request.systems = systems;
         request.seed = seed;
         request.perturbation_std = perturbation_std;
+        request.rest_perturbation_std = rest_perturbation_std;
         request.material_std = material_std;
         request.placement = placement.value_or("");
         request.tolerance = tolerance;
@@ -92,9 +93,9 @@ void bindRollouts(py::module_& m) {
       },
       py::arg("task"), py::arg("plan"), py::kw_only(), py::arg("systems") = EvaluateRequest{}.systems,
       py::arg("seed") = py::none(), py::arg("perturbation_std") = py::none(),
-      py::arg("material_std") = py::none(), py::arg("placement") = py::none(),
-      py::arg("tolerance") = EvaluateRequest{}.tolerance, py::arg("sweep") = false,
-      py::arg("threads") = py::none());
+      py::arg("rest_perturbation_std") = py::none(), py::arg("material_std") = py::none(),
+      py::arg("placement") = py::none(), py::arg("tolerance") = EvaluateRequest{}.tolerance,
+      py::arg("sweep") = false, py::arg("threads") = py::none());
 
   m.def(
       "render",

@@ -54,6 +54,10 @@ void EvaluateRequest::validate() const {
     throw InputError("perturbation_std",
                      fmt::format("must be between 0 and π rad, got {}", *perturbation_std));
   }
+  if (rest_perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*rest_perturbation_std)) {
+    throw InputError("rest_perturbation_std",
+                     fmt::format("must be between 0 and π rad, got {}", *rest_perturbation_std));
+  }
   if (material_std && !EnsembleOptions::kMaterialStdRange.contains(*material_std)) {
     throw InputError("material_std", fmt::format("must be between 0 and 2, got {}", *material_std));
   }
@@ -77,6 +81,7 @@ EvaluateOutcome runEvaluate(const Task& task, const Plan& plan, const EvaluateRe
   options.systems.systems = request.systems;
   if (request.seed) options.systems.seed = *request.seed;
   if (request.perturbation_std) options.systems.perturbation_std = *request.perturbation_std;
+  if (request.rest_perturbation_std) options.systems.rest_perturbation_std = *request.rest_perturbation_std;
   if (request.material_std)
     options.systems.bending_std = options.systems.friction_std = *request.material_std;
   if (!request.placement.empty()) options.systems.placement = readPlacement(request.placement, "placement");

@@ -48,6 +48,7 @@ std::string evaluationToJson(const EvaluationReport& report) {
   json out = statistics(report.result);
   out["seed"] = systems.seed;
   out["perturbation_std"] = systems.perturbation_std;
+  out["rest_perturbation_std"] = systems.restStd();
   out["bending_std"] = systems.bending_std;
   out["friction_std"] = systems.friction_std;
   out["placement"] = toString(systems.placement);

@@ -480,6 +480,8 @@ Task parseTask(std::string_view json_text) {
   task.ensemble.systems = robust.integer("systems", task.ensemble.systems, EnsembleOptions::kSystemsRange);
   task.ensemble.perturbation_std = robust.number("perturbation_std", task.ensemble.perturbation_std,
                                                  EnsembleOptions::kPerturbationStdRange);
+  task.ensemble.rest_perturbation_std = robust.number(
+      "rest_perturbation_std", task.ensemble.rest_perturbation_std, EnsembleOptions::kPerturbationStdRange);
   const double seed = robust.number("seed", 1.0, 0.0, 9007199254740992.0);
   if (seed != std::floor(seed))
     throw InputError("robust.seed", fmt::format("must be a whole number, got {}", seed));

@@ -1,6 +1,7 @@
 #include "dloplan/problem/ensemble.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/common/random.hpp"
@@ -75,15 +76,21 @@ Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleO
   return bestRigidFit(rebuilt, nominal).apply(rebuilt);
 }
 
+NominalRope perturbedRope(const NominalRope& rope, const EnsembleOptions& options, EnsemblePurpose purpose,
+                          int index) {
+  Eigen::Matrix2Xd shape = perturbedShape(rope.shape, options, purpose, index);
+  if (rope.relaxed() && options.restStd() == options.perturbation_std)
+    return {std::move(shape), {}, rope.velocity};
+  // Only the rest shape's curvature and lengths matter, so it needs no placement.
+  Eigen::Matrix2Xd rest =
+      offsetAngles(rope.restShape(), options.restStd(), shapeStream(options, purpose, index));
+  return {std::move(shape), std::move(rest), rope.velocity};
+}
+
 RodSystem perturbedSystem(const RodMaterial& material, const NominalRope& rope,
                           const EnsembleOptions& options, EnsemblePurpose purpose, int index) {
-  const RodMaterial perturbed = perturbedMaterial(material, options, purpose, index);
-  const Eigen::Matrix2Xd shape = perturbedShape(rope.shape, options, purpose, index);
-  if (rope.relaxed() && rope.velocity.size() == 0) return restingSystem(perturbed, shape);
-  const Eigen::Matrix2Xd rest = rope.relaxed() ? shape
-                                               : offsetAngles(rope.rest, options.perturbation_std,
-                                                              shapeStream(options, purpose, index));
-  return nominalSystem(perturbed, NominalRope(shape, rest, rope.velocity));
+  return nominalSystem(perturbedMaterial(material, options, purpose, index),
+                       perturbedRope(rope, options, purpose, index));
 }
 
 RodMaterial perturbedMaterial(const RodMaterial& material, const EnsembleOptions& options,

@@ -326,6 +326,19 @@ TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
   EXPECT_EQ(eval["tolerance"], 0.02);
   EXPECT_EQ(eval["placement"], "rigid_fit");
   EXPECT_EQ(eval["bending_std"], 0.2);
+  EXPECT_EQ(eval["rest_perturbation_std"], 0.05);  // the shape's: each rope rests where it lies
+  // A rest shape of its own std is reported beside the shape's.
+  r = run(
+      "evaluate task.json --plan plan.json --systems 6 --perturbation-std 0.05 --rest-perturbation-std 0.01 "
+      "-o eval_rest.json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("6 new ropes (σ 0.05 rad, rest shape 0.01 rad, α std"), std::string::npos) << r.out;
+  EXPECT_EQ(json::parse(readText(work_ / "eval_rest.json"))["rest_perturbation_std"], 0.01);
+  r = run("evaluate task.json --plan plan.json --rest-perturbation-std -1 -o eval_bad.json");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--rest-perturbation-std: must be between 0 and π rad, got -1"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(work_ / "eval_bad.json"));
   EXPECT_EQ(eval["perturbation_std"], 0.05);
   ASSERT_EQ(eval["rms"].size(), 6U);
   int within = 0;

@@ -338,6 +338,11 @@ const std::vector<Case> kCases = {
        t["robust"] = {{"perturbation_std", 4}};
      },
      "robust.perturbation_std", "between 0 and"},
+    {"RestStdOutOfRange",
+     [](json& t) {
+       t["robust"] = {{"rest_perturbation_std", -0.1}};
+     },
+     "robust.rest_perturbation_std", "between 0 and"},
     {"NotAnInteger",
      [](json& t) {
        t["rod"] = {{"num_masses", 20.5}};

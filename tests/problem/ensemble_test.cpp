@@ -35,6 +35,68 @@ TEST(Ensemble, NominalFirstThenPerturbedCopiesAllAtRest) {
   }
 }
 
+TEST(Ensemble, TheRestShapeFollowsTheShapeUnlessItHasItsOwnStd) {
+  const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
+  EnsembleOptions options{8, 0.2, 3};
+  ASSERT_LT(options.rest_perturbation_std, 0.0);  // the default: as the shape's
+  EXPECT_EQ(options.restStd(), 0.2);
+  EnsembleOptions same = options;
+  same.rest_perturbation_std = 0.2;
+  EnsembleOptions own = options;
+  own.rest_perturbation_std = 0.05;
+  for (int i = 1; i < 8; ++i) {
+    const NominalRope relaxed = perturbedRope(nominal, options, EnsemblePurpose::kEvaluation, i);
+    EXPECT_TRUE(relaxed.relaxed());
+    EXPECT_TRUE(perturbedRope(nominal, same, EnsemblePurpose::kEvaluation, i).relaxed());
+    // Exactly the copy a rope resting in its perturbed shape is (the ensemble before σ_ρ existed).
+    const RodSystem copy = perturbedSystem(RodMaterial{}, nominal, options, EnsemblePurpose::kEvaluation, i);
+    const RodSystem resting =
+        restingSystem(perturbedMaterial(RodMaterial{}, options, EnsemblePurpose::kEvaluation, i),
+                      perturbedShape(nominal, options, EnsemblePurpose::kEvaluation, i));
+    EXPECT_EQ(copy.initial.x, resting.initial.x);
+    EXPECT_EQ(copy.rod.restCurvature(), resting.rod.restCurvature());
+    EXPECT_EQ(copy.rod.restLengths(), resting.rod.restLengths());
+    const NominalRope apart = perturbedRope(nominal, own, EnsemblePurpose::kEvaluation, i);
+    ASSERT_FALSE(apart.relaxed());
+    EXPECT_EQ(apart.shape, relaxed.shape);  // the rest shape's std does not move the shape
+    // The same draws at a quarter of the std: every turning angle's offset is a quarter of the
+    // shape's (turning angles do not see the shape's rigid placement).
+    const Eigen::VectorXd base = edgeAngles(nominal);
+    const Eigen::VectorXd shape = edgeAngles(apart.shape);
+    const Eigen::VectorXd rest = edgeAngles(apart.rest);
+    for (Eigen::Index e = 1; e < base.size(); ++e) {
+      const double shape_turn = std::remainder(shape(e) - shape(e - 1) - (base(e) - base(e - 1)), 2.0 * M_PI);
+      const double rest_turn = std::remainder(rest(e) - rest(e - 1) - (base(e) - base(e - 1)), 2.0 * M_PI);
+      EXPECT_NEAR(rest_turn, 0.25 * shape_turn, 1e-12);
+    }
+    for (Eigen::Index e = 0; e < base.size(); ++e)
+      EXPECT_NEAR((apart.rest.col(e + 1) - apart.rest.col(e)).norm(), 0.02, 1e-15);
+  }
+}
+
+// Why a stiff rope's copies rest where they lie (docs/robustness.md, "Shape and rest shape"):
+// friction (μ per mass) holds a soft rope in a shape it does not rest in, not a stiff one.
+TEST(Ensemble, FrictionHoldsASoftCopyOffItsRestShapeButNotAStiffOne) {
+  const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
+  EnsembleOptions options{8, 0.2, 3};
+  options.rest_perturbation_std = 0.0;  // every copy rests in the nominal shape
+  options.bending_std = options.friction_std = 0.0;
+  const auto largestForce = [&](double bending_stiffness) {
+    RodMaterial material;
+    material.bending_stiffness = bending_stiffness;
+    double largest = 0.0;
+    for (int i = 1; i < 8; ++i) {
+      const RodSystem s = perturbedSystem(material, nominal, options, EnsemblePurpose::kEvaluation, i);
+      Eigen::Matrix2Xd force = Eigen::Matrix2Xd::Zero(2, 20);
+      BendingForce().addForce(s.rod, s.initial, force, nullptr);
+      largest = std::max(largest, force.colwise().norm().maxCoeff() / material.friction);
+    }
+    return largest;  // the largest bending force on a mass, in units of its friction
+  };
+  EXPECT_LT(largestForce(1e-5), 0.5);     // the S task's rope: held (0.13)
+  EXPECT_GT(largestForce(1.2e-2), 50.0);  // the steel wire: springs towards its rest shape (150)
+}
+
 TEST(Ensemble, EdgeAngleOffsetsHaveTheRequestedSpread) {
   const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
   const EnsembleOptions options{200, 0.2, 5};

@@ -121,11 +121,12 @@ SimulateOutcome runSimulate(const Task& task, const Plan& plan, const SimulateRe
 struct EvaluateRequest {
   int systems = 32;  // new perturbed ropes
   std::optional<std::uint64_t> seed;
-  std::optional<double> perturbation_std;  // rad; default: the task's robust.perturbation_std
-  std::optional<double> material_std;      // default: the task's robust.bending_std, friction_std
-  std::string placement;                   // "rigid_fit" or "from_start"; empty: the task's
-  double tolerance = 0.01;                 // m: the RMS a success is within
-  bool sweep = false;                      // also over perturbation sizes 1e-4 ... 0.2 rad
+  std::optional<double> perturbation_std;       // rad; default: the task's robust.perturbation_std
+  std::optional<double> rest_perturbation_std;  // rad; default: the task's robust.rest_perturbation_std
+  std::optional<double> material_std;           // default: the task's robust.bending_std, friction_std
+  std::string placement;                        // "rigid_fit" or "from_start"; empty: the task's
+  double tolerance = 0.01;                      // m: the RMS a success is within
+  bool sweep = false;                           // also over perturbation sizes 1e-4 ... 0.2 rad
   int threads = 0;
   void validate() const;
 };

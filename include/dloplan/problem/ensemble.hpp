@@ -21,9 +21,10 @@ const char* toString(Placement placement);
 
 // The robust ensemble of the paper (Sec. IV-B) and beyond: N_ξ systems that share a control;
 // system 0 is the nominal one, the others start with every edge's absolute angle offset by
-// ξ_e ~ N(0, σ²) (rebuilt from mass 0 with the rest lengths, then placed), and with the
-// bending stiffness and friction scaled by log-normal factors exp(s z), z ~ N(0, 1). Every
-// system rests in its own initial shape (its rest curvature is that shape's curvature).
+// ξ_e = σ z_e, z_e ~ N(0, 1) (rebuilt from mass 0 with the rest lengths, then placed), and
+// with the bending stiffness and friction scaled by log-normal factors exp(s z), z ~ N(0, 1).
+// Each system's rest shape is the nominal rope's with the same draws at the rest shape's own
+// std, σ_ρ z_e: at σ_ρ = σ a relaxed rope's copy rests where it lies (the paper's ensemble).
 // New fields go last: the first three are often aggregate-initialized.
 struct EnsembleOptions {
   int systems = 8;                // N_ξ, the nominal one included
@@ -32,6 +33,15 @@ struct EnsembleOptions {
   double bending_std = 0.2;   // s of α's factor (about ±20 % at 1σ); 0: the paper's ensemble
   double friction_std = 0.2;  // s of μ's factor
   Placement placement = Placement::kRigidFit;  // kFromStart: the paper's
+  // σ_ρ, rad: the rest shape's std; negative: σ_ξ, every copy of a relaxed rope rests where it
+  // lies. A stiff rope does (friction holds a few milliradians of its strain), so its
+  // rest shape is known as well as its place; a soft one may rest in a shape it was pushed out of
+  // (docs/robustness.md, "Shape and rest shape").
+  double rest_perturbation_std = -1.0;
+
+  [[nodiscard]] double restStd() const {
+    return rest_perturbation_std < 0.0 ? perturbation_std : rest_perturbation_std;
+  }
 
   // Valid ranges (the task file's robust.*, evaluate's options).
   static constexpr Range<int> kSystemsRange{1, 4096};
@@ -78,10 +88,13 @@ RodSystem restingSystem(const RodMaterial& material, const Eigen::Matrix2Xd& sha
 // The shape of perturbed copy `index` (>= 1 for optimization; any for the other purposes).
 Eigen::Matrix2Xd perturbedShape(const Eigen::Matrix2Xd& nominal, const EnsembleOptions& options,
                                 EnsemblePurpose purpose, int index);
-// Perturbed copy `index` of a rope: its current shape as perturbedShape's, its rest shape
-// rebuilt with the same edge-angle offsets (so a relaxed rope's copy is relaxed too, and a
-// moved one's keeps the same strain), its material as perturbedMaterial's, its velocity the
+// The rope of perturbed copy `index`: its current shape as perturbedShape's, its rest shape the
+// nominal rest shape rebuilt with the same draws at restStd() (at restStd() = σ_ξ a relaxed
+// rope's copy is relaxed too, and a moved one's keeps the same strain), its velocity the
 // nominal one's.
+NominalRope perturbedRope(const NominalRope& rope, const EnsembleOptions& options, EnsemblePurpose purpose,
+                          int index);
+// Perturbed copy `index` of a rope: perturbedRope's, of perturbedMaterial's material.
 RodSystem perturbedSystem(const RodMaterial& material, const NominalRope& rope,
                           const EnsembleOptions& options, EnsemblePurpose purpose, int index);
 // The material of perturbed copy `index`: α and μ times their drawn factors.
