@@ -6,7 +6,7 @@
 // fault.
 //
 //   dloplan_bench_oracle --task steel_wire [--ropes 32] [--seed 7] [--sigma 0.2]
-//                        [--rest-sigma 0.2] [--material-std 0.2] [--threads N]
+//                        [--rest-sigma σ_ρ] [--material-std 0.2] [--threads N]
 //
 // The ropes are those of `evaluate --systems R --seed S --perturbation-std σ
 // --rest-perturbation-std σ_ρ --material-std s` (the evaluation stream). Prints, per rope, the
@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,9 +34,13 @@ int main(int argc, char** argv) {
   int ropes = 32;
   std::uint64_t seed = 7;
   double sigma = 0.2;
-  double rest_sigma = 0.2;
+  std::optional<double> rest_sigma;  // default: the task's robust.rest_perturbation_std
   double material_std = 0.2;
   int threads = 0;
+  if (argc % 2 == 0) {
+    fmt::print(stderr, "{}: every option takes a value\n", argv[argc - 1]);
+    return 2;
+  }
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string flag = argv[a];
     const std::string value = argv[a + 1];
@@ -68,7 +73,7 @@ int main(int argc, char** argv) {
   EnsembleOptions held_out = task.ensemble;
   held_out.seed = seed;
   held_out.perturbation_std = sigma;
-  held_out.rest_perturbation_std = rest_sigma;
+  if (rest_sigma) held_out.rest_perturbation_std = *rest_sigma;
   held_out.bending_std = held_out.friction_std = material_std;
   fmt::print(
       "machine: {}; {} held-out ropes of {} (seed {}, σ {:g} rad, rest shape {:g} rad, material std {:g}), "
@@ -98,7 +103,7 @@ int main(int argc, char** argv) {
   }
   std::vector<double> sorted = rms;
   std::sort(sorted.begin(), sorted.end());
-  const auto within = std::count_if(sorted.begin(), sorted.end(), [](double r) { return r < 0.01; });
+  const auto within = std::count_if(sorted.begin(), sorted.end(), [](double r) { return r <= 0.01; });
   const auto at = [&](double q) {
     return sorted[static_cast<std::size_t>(std::lround(q * static_cast<double>(sorted.size() - 1)))];
   };

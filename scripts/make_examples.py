@@ -248,9 +248,12 @@ def ex_rubber_rope():
     return {
         "description": "Paper Fig. 6 stiff materials, thick rubber rope: both ends grasped "
                        "in one bimanual step push the straight rope into a symmetric arch, "
-                       "which needs compression (the ends move closer together).",
+                       "which needs compression (the ends move closer together). 16 optimized systems: "
+                       "compressed in both hands a stiff rope buckles up or down, and 8 copies may "
+                       "all go one way (docs/robustness.md, \"Shape and rest shape\").",
         "rod": {"bending_stiffness": 1e-2, "friction": 0.5},
         "grasps": {"points": [0, 18], "sequences": [[[0, 18]]], "duration": 2.0},
+        "robust": {"systems": 16},
         "initial": initial,
         "target": target,
     }
@@ -268,9 +271,12 @@ def ex_steel_wire():
     return {
         "description": "Paper Fig. 6 stiff materials, steel wire: both ends grasped in one "
                        "bimanual step compress the straight wire into an asymmetric bend, "
-                       "which needs compression (the ends move closer together).",
+                       "which needs compression (the ends move closer together). 16 optimized systems: "
+                       "compressed in both hands a stiff rope buckles up or down, and 8 copies may "
+                       "all go one way (docs/robustness.md, \"Shape and rest shape\").",
         "rod": {"bending_stiffness": 1.2e-2, "friction": 0.5},
         "grasps": {"points": [0, 18], "sequences": [[[0, 18]]], "duration": 2.0},
+        "robust": {"systems": 16},
         "initial": initial,
         "target": target,
     }

@@ -61,6 +61,9 @@ std::string evaluationToJson(const EvaluationReport& report) {
     for (const SweepPoint& p : report.sweep) {
       json point = statistics(p.result);
       point["perturbation_std"] = p.perturbation_std;
+      EnsembleOptions at = systems;  // as evaluateSweep draws them: σ_ρ follows σ_ξ unless set
+      at.perturbation_std = p.perturbation_std;
+      point["rest_perturbation_std"] = at.restStd();
       sweep.push_back(std::move(point));
     }
     out["sweep"] = std::move(sweep);

@@ -330,10 +330,13 @@ TEST_F(Cli, EvaluateReportsSuccessAndRmsSweepsAndPlotsIt) {
   // A rest shape of its own std is reported beside the shape's.
   r = run(
       "evaluate task.json --plan plan.json --systems 6 --perturbation-std 0.05 --rest-perturbation-std 0.01 "
-      "-o eval_rest.json");
+      "--material-std 0.2 --placement rigid_fit --tolerance 0.02 -o eval_rest.json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("6 new ropes (σ 0.05 rad, rest shape 0.01 rad, α std"), std::string::npos) << r.out;
-  EXPECT_EQ(json::parse(readText(work_ / "eval_rest.json"))["rest_perturbation_std"], 0.01);
+  const json eval_rest = json::parse(readText(work_ / "eval_rest.json"));
+  EXPECT_EQ(eval_rest["rest_perturbation_std"], 0.01);
+  EXPECT_NE(eval_rest["rms"][0], eval["rms"][0]);  // the same ropes' shapes, other rest shapes
+  EXPECT_EQ(eval["sweep"][0]["rest_perturbation_std"], eval["sweep"][0]["perturbation_std"]);
   r = run("evaluate task.json --plan plan.json --rest-perturbation-std -1 -o eval_bad.json");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("--rest-perturbation-std: must be between 0 and π rad, got -1"), std::string::npos)

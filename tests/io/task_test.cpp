@@ -183,6 +183,13 @@ TEST(TaskRobust, MaterialStdSetsBothUnlessOneIsGivenAndTheOtherFieldsAreRead) {
   EXPECT_EQ(planning.growth_rounds, 1);
   task_json["robust"] = {{"placement", "rigid_fit"}};
   EXPECT_EQ(parseTask(task_json.dump()).growth_ratio, 3.0);
+  // The rest shape's std: the shape's unless given.
+  EXPECT_EQ(parseTask(task_json.dump()).ensemble.restStd(), 0.2);
+  task_json["robust"] = {{"perturbation_std", 0.1}, {"rest_perturbation_std", 0.07}};
+  const Task rest = parseTask(task_json.dump());
+  EXPECT_EQ(rest.ensemble.perturbation_std, 0.1);
+  EXPECT_EQ(rest.ensemble.rest_perturbation_std, 0.07);
+  EXPECT_EQ(rest.ensemble.restStd(), 0.07);
   EXPECT_EQ(parseTask(task_json.dump()).growth_rounds, 2);
   EXPECT_EQ(parseTask(task_json.dump()).ensemble.placement, Placement::kRigidFit);
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "dloplan/model/dynamics.hpp"
 #include "dloplan/model/forces.hpp"
 #include "dloplan/model/polyline.hpp"
 
@@ -72,29 +73,80 @@ TEST(Ensemble, TheRestShapeFollowsTheShapeUnlessItHasItsOwnStd) {
     for (Eigen::Index e = 0; e < base.size(); ++e)
       EXPECT_NEAR((apart.rest.col(e + 1) - apart.rest.col(e)).norm(), 0.02, 1e-15);
   }
+  // A rope moved off its rest shape (a replan's): its copies' rest shapes are its rest shape with
+  // the draws at σ_ρ, by default σ_ξ; a velocity does not change that.
+  Eigen::Matrix2Xd bent_rest = nominal;
+  for (int m = 0; m < 20; ++m) bent_rest(1, m) = 0.0;  // rests straight
+  bent_rest = nominalShape(bent_rest, 0.02);
+  const NominalRope moved(nominal, bent_rest, Eigen::Matrix2Xd::Constant(2, 20, 0.01));
+  for (const EnsembleOptions& o : {options, own}) {
+    const NominalRope copy = perturbedRope(moved, o, EnsemblePurpose::kEvaluation, 2);
+    ASSERT_FALSE(copy.relaxed());
+    EXPECT_EQ(copy.velocity, moved.velocity);
+    const Eigen::VectorXd shape = edgeAngles(copy.shape);
+    const Eigen::VectorXd rest = edgeAngles(copy.rest);
+    const Eigen::VectorXd base = edgeAngles(nominal);
+    const Eigen::VectorXd rest_base = edgeAngles(bent_rest);
+    for (Eigen::Index e = 1; e < base.size(); ++e) {
+      const double shape_turn = std::remainder(shape(e) - shape(e - 1) - (base(e) - base(e - 1)), 2.0 * M_PI);
+      const double rest_turn =
+          std::remainder(rest(e) - rest(e - 1) - (rest_base(e) - rest_base(e - 1)), 2.0 * M_PI);
+      EXPECT_NEAR(rest_turn, o.restStd() / o.perturbation_std * shape_turn, 1e-12);
+    }
+  }
 }
 
-// Why a stiff rope's copies rest where they lie (docs/robustness.md, "Shape and rest shape"):
-// friction (μ per mass) holds a soft rope in a shape it does not rest in, not a stiff one.
-TEST(Ensemble, FrictionHoldsASoftCopyOffItsRestShapeButNotAStiffOne) {
+// Why a stiff rope's copies rest where they lie (docs/robustness.md, "Shape and rest shape"): a
+// copy lying off its rest shape pushes its masses with a fraction of their friction μ when the
+// rope is soft and creeps back over seconds, and with many times μ when it is stiff and springs
+// back at once. Smooth Coulomb friction holds nothing still, so the test lets them lie free.
+TEST(Ensemble, ACopyOffItsRestShapeCreepsBackWhenSoftAndSpringsBackWhenStiff) {
   const Eigen::Matrix2Xd nominal = nominalShape(sampleInitial(), 0.02);
   EnsembleOptions options{8, 0.2, 3};
   options.rest_perturbation_std = 0.0;  // every copy rests in the nominal shape
   options.bending_std = options.friction_std = 0.0;
-  const auto largestForce = [&](double bending_stiffness) {
+  const Dynamics dynamics(SymplecticEuler(1e-3));
+  const auto turning = [](const Eigen::Matrix2Xd& x) {
+    const Eigen::VectorXd a = edgeAngles(x);
+    Eigen::VectorXd t(a.size() - 1);
+    for (Eigen::Index e = 1; e < a.size(); ++e) t(e - 1) = std::remainder(a(e) - a(e - 1), 2.0 * M_PI);
+    return t;
+  };
+  const Eigen::VectorXd rest_turning = turning(nominal);
+  struct Response {
+    double force = 0.0;       // the largest bending force on a mass at the start, in units of μ
+    double least_left = 1.0;  // the share of the turning-angle offset left after 1 s lying free:
+    double most_left = 0.0;   // the least and the most over the copies
+  };
+  const auto response = [&](double bending_stiffness) {
     RodMaterial material;
     material.bending_stiffness = bending_stiffness;
-    double largest = 0.0;
+    Response r;
     for (int i = 1; i < 8; ++i) {
       const RodSystem s = perturbedSystem(material, nominal, options, EnsemblePurpose::kEvaluation, i);
       Eigen::Matrix2Xd force = Eigen::Matrix2Xd::Zero(2, 20);
       BendingForce().addForce(s.rod, s.initial, force, nullptr);
-      largest = std::max(largest, force.colwise().norm().maxCoeff() / material.friction);
+      r.force = std::max(r.force, force.colwise().norm().maxCoeff() / material.friction);
+      RodState state = s.initial;
+      RodState next(20);
+      DynamicsData data(20);
+      for (int t = 0; t < 1000; ++t) {
+        EXPECT_EQ(dynamics.step(s.rod, state, {}, next, data), StepStatus::kOk);
+        std::swap(state, next);
+      }
+      const double left =
+          (turning(state.x) - rest_turning).norm() / (turning(s.initial.x) - rest_turning).norm();
+      r.least_left = std::min(r.least_left, left);
+      r.most_left = std::max(r.most_left, left);
     }
-    return largest;  // the largest bending force on a mass, in units of its friction
+    return r;
   };
-  EXPECT_LT(largestForce(1e-5), 0.5);     // the S task's rope: held (0.13)
-  EXPECT_GT(largestForce(1.2e-2), 50.0);  // the steel wire: springs towards its rest shape (150)
+  const Response soft = response(1e-5);     // the S task's rope
+  const Response stiff = response(1.2e-2);  // the steel wire
+  EXPECT_LT(soft.force, 0.5);               // 0.13
+  EXPECT_GT(stiff.force, 50.0);             // 150
+  EXPECT_GT(soft.least_left, 0.3);          // 0.40–0.57 left after 1 s
+  EXPECT_LT(stiff.most_left, 0.05);         // 0.002–0.02
 }
 
 TEST(Ensemble, EdgeAngleOffsetsHaveTheRequestedSpread) {

@@ -214,6 +214,10 @@ def test_evaluate_render_export(tmp_path, small_task):
     assert report["systems"] == 4 and len(report["rms"]) == 4
     # The share of the new ropes that end within the tolerance (1 cm RMS), from their own RMS.
     assert report["success_rate"] == sum(r < 0.01 for r in report["rms"]) / 4
+    # The rest shape's std follows the shape's unless given.
+    assert report["rest_perturbation_std"] == report["perturbation_std"]
+    rest = dloplan.evaluate(task, plan, systems=4, seed=2, rest_perturbation_std=0.01)
+    assert rest["rest_perturbation_std"] == 0.01 and rest["rms"] != report["rms"]
     out = tmp_path / "evaluation.json"
     subprocess.run([CLI, "evaluate", S_TASK, "--plan", S_PLAN, "--systems", "4", "--seed", "2", "-o", out, "-q"],
                    check=True)

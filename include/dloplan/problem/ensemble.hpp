@@ -34,9 +34,10 @@ struct EnsembleOptions {
   double friction_std = 0.2;  // s of μ's factor
   Placement placement = Placement::kRigidFit;  // kFromStart: the paper's
   // σ_ρ, rad: the rest shape's std; negative: σ_ξ, every copy of a relaxed rope rests where it
-  // lies. A stiff rope does (friction holds a few milliradians of its strain), so its
-  // rest shape is known as well as its place; a soft one may rest in a shape it was pushed out of
-  // (docs/robustness.md, "Shape and rest shape").
+  // lies. A stiff rope does (put down off its rest shape it springs back at once), so its rest
+  // shape is known as well as its place; a soft one creeps back over seconds, so it may lie
+  // off the shape it rests in (docs/robustness.md, "Shape and rest shape"). Kept when σ_ξ is
+  // overridden (evaluate, its sweep, a replan).
   double rest_perturbation_std = -1.0;
 
   [[nodiscard]] double restStd() const {
