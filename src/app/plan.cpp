@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "dloplan/app/requests.hpp"
 #include "dloplan/common/error.hpp"
@@ -38,17 +39,19 @@ PlanningTask planningTask(const Task& task, const PlanRequest& request) {
 namespace {
 
 using Solve = std::function<PlannerSummary(const PlannerOptions&, const PlannerCallback&)>;
+// The options a run uses from the task's (a replan's budget); for the memory estimate.
+using Budget = std::function<PlannerOptions(PlannerOptions)>;
 
 // What plan and replan share: the memory check, the stop conditions, the planner's run and the
 // plan it leaves.
 PlanOutcome solve(const Task& task, const PlanningTask& planning, const PlanRequest& request,
-                  const PlanControl& control, const Solve& run) {
+                  const PlanControl& control, const Solve& run, const Budget& budget = {}) {
   request.validate();
   PlannerOptions options = task.plannerOptions(request.threads);
   options.execution.processes = control.processes;
   PlanOutcome out;
   // Refused up front, not killed hours later: the estimate, when it fits in the memory here.
-  out.memory = estimatePlanMemory(planning, options);
+  out.memory = estimatePlanMemory(planning, budget ? budget(options) : options);
   if (const auto available = availableMemoryBytes();
       available && out.memory.bytes > static_cast<double>(*available)) {
     const std::string& field = out.memory.largest().field;
@@ -186,11 +189,15 @@ PreparedReplan prepareReplan(const Task& task, const Plan& plan, const ReplanReq
 }
 
 PlanOutcome runReplan(const PreparedReplan& prepared, const PlanControl& control) {
-  PlanOutcome out = solve(prepared.task, prepared.next, prepared.request.run, control,
-                          [&](const PlannerOptions& options, const PlannerCallback& callback) {
-                            return replan(prepared.original, prepared.observed.rope, prepared.remaining,
-                                          prepared.options, options, callback);
-                          });
+  PlanOutcome out = solve(
+      prepared.task, prepared.next, prepared.request.run, control,
+      [&](const PlannerOptions& options, const PlannerCallback& callback) {
+        return replan(prepared.original, prepared.observed.rope, prepared.remaining, prepared.options,
+                      options, callback);
+      },
+      [&](PlannerOptions options) {
+        return replanPlannerOptions(std::move(options), prepared.remaining, prepared.options);
+      });
   if (out.plan) {
     out.plan->stats->replan = prepared.stats;
     out.plan->stats->replan->dt = out.summary.dt;  // the task's when the replan's step failed

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/control/rollout.hpp"
@@ -169,10 +170,8 @@ PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observe
   return next;
 }
 
-PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
-                      const ReplanOptions& replan_options, PlannerOptions options,
-                      const PlannerCallback& callback) {
-  const PlanningTask next = replanningTask(task, observed, remaining, replan_options);
+PlannerOptions replanPlannerOptions(PlannerOptions options, const RemainingPlan& remaining,
+                                    const ReplanOptions& replan_options) {
   // Without search there is one sequence and a good start: Gauss–Newton alone.
   if (!replan_options.search) options.mppi.iterations = 0;
   if (replan_options.max_iterations > 0) {
@@ -183,6 +182,14 @@ PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, con
     options.refine.step_hessian_interval = replan_options.step_hessian_interval;
   if (replan_options.expected_decrease_tolerance >= 0.0)
     options.refine.expected_decrease_tolerance = replan_options.expected_decrease_tolerance;
+  return options;
+}
+
+PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
+                      const ReplanOptions& replan_options, PlannerOptions options,
+                      const PlannerCallback& callback) {
+  const PlanningTask next = replanningTask(task, observed, remaining, replan_options);
+  options = replanPlannerOptions(std::move(options), remaining, replan_options);
   PlannerSummary summary = plan(next, options, callback);
   const bool coarser = next.schedule_settings.dt != task.schedule_settings.dt;
   if (coarser && summary.complete() && !(summary.hasResult() && std::isfinite(summary.best().cost))) {

@@ -9,6 +9,8 @@
 
 #include "dloplan/common/error.hpp"
 #include "dloplan/io/observation.hpp"
+#include "dloplan/planner/memory.hpp"
+#include "dloplan/planner/replan.hpp"
 
 namespace dloplan {
 namespace {
@@ -122,6 +124,29 @@ TEST(Requests, AnEarlierFrameWithImpossibleSpeedsIsRefusedNamingPrevious) {
   EXPECT_EQ(prepared.next.sequences.size(), 1U);
   request.after = 3;  // the hand plan has 3 steps
   EXPECT_EQ(refusedField([&] { (void)prepareReplan(task, plan, request); }), "after");
+}
+
+// A replan's memory estimate is that of the replan's own budget (no MPPI without search, the kept
+// Hessian part), not the task's.
+TEST(Requests, AReplansMemoryEstimateIsThatOfItsBudget) {
+  const Task task = loadTask(kSource + "/examples/s_shape.json");
+  const Plan plan = loadPlan(kSource + "/examples/plans/s_shape_hand.json");
+  ReplanRequest request;
+  request.after = 1;
+  request.observation = loadObservation(kSource + "/examples/closed_loop/s_shape_after_step_1.json",
+                                        task.rest_length * (task.num_masses - 1));
+  request.run.threads = 1;
+  const PreparedReplan prepared = prepareReplan(task, plan, request);
+  const PlannerOptions options = task.plannerOptions(1);
+  const PlannerOptions budget = replanPlannerOptions(options, prepared.remaining, prepared.options);
+  EXPECT_EQ(budget.mppi.iterations, 0);
+  EXPECT_EQ(budget.refine.max_iterations, 6);  // 12 / 2 remaining steps
+  EXPECT_EQ(budget.refine.step_hessian_interval, 4);
+  const PlanOutcome outcome = runReplan(prepared, PlanControl{});
+  ASSERT_TRUE(outcome.hasResult()) << outcome.error;
+  EXPECT_EQ(outcome.memory.bytes, estimatePlanMemory(prepared.next, budget).bytes);
+  EXPECT_NE(outcome.memory.bytes, estimatePlanMemory(prepared.next, options).bytes);
+  for (const auto& part : outcome.memory.parts) EXPECT_NE(part.what, "MPPI samples");
 }
 
 // The outcome of a plain rollout: a result, no warnings, and the trajectory of the plan's steps.

@@ -120,6 +120,12 @@ double replanTimeStep(const PlanningTask& task, const NominalRope& observed, con
 PlanningTask replanningTask(const PlanningTask& task, const NominalRope& observed,
                             const RemainingPlan& remaining, const ReplanOptions& options);
 
+// The planner options a replan of `remaining` runs with: `options` with the replan's budget (no
+// MPPI without search, its Gauss–Newton iterations, kept Hessian part and stop). What replan()
+// and its memory estimate use.
+PlannerOptions replanPlannerOptions(PlannerOptions options, const RemainingPlan& remaining,
+                                    const ReplanOptions& replan_options);
+
 // Replans: without search, Gauss–Newton from the remaining controls (the screening and MPPI
 // are skipped); with search, Algorithm 1 over the remainders. `options` as for plan().
 PlannerSummary replan(const PlanningTask& task, const NominalRope& observed, const RemainingPlan& remaining,
