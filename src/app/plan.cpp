@@ -184,7 +184,8 @@ PreparedReplan prepareReplan(const Task& task, const Plan& plan, const ReplanReq
                           out.observed.rms_to_expected,
                           out.next.ensemble.perturbation_std,
                           out.next.schedule_settings.dt,
-                          std::max(out.next.ensemble.systems, out.next.refine_systems)};
+                          std::max(out.next.ensemble.systems, out.next.refine_systems),
+                          out.next.ensemble.restStd()};
   return out;
 }
 

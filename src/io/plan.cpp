@@ -121,7 +121,8 @@ json replanJson(const ReplanStats& r) {
           {"observed_rms_to_expected", r.observed_rms_to_expected},
           {"perturbation_std", r.perturbation_std},
           {"dt", r.dt},
-          {"systems", r.systems}};
+          {"systems", r.systems},
+          {"rest_perturbation_std", r.rest_perturbation_std}};
 }
 
 template <class T>
@@ -400,6 +401,7 @@ std::optional<PlanStats> readStats(const json& value) {
     replan.perturbation_std = numberAt(*r, "perturbation_std");
     replan.dt = numberAt(*r, "dt");
     replan.systems = integerAt<int>(*r, "systems");
+    replan.rest_perturbation_std = numberAt(*r, "rest_perturbation_std");
     s.replan = replan;
   }
   return s;

@@ -719,6 +719,8 @@ TEST_F(CliReplan, HasItsOwnBudgetAndThoroughTakesTheTasks) {
   EXPECT_EQ(full["stats"]["replan"]["dt"].get<double>(), task_dt);
   EXPECT_LE(fast["stats"]["sequences"][0]["refine"]["iterations"].size(), 6U);  // 12 / 2 steps left
   EXPECT_EQ(fast["stats"]["replan"]["systems"], 2);  // the task's 2: fewer than the budget's 8
+  // The copies' rest shapes follow the ensemble's σ (the task sets no σ_ρ).
+  EXPECT_EQ(fast["stats"]["replan"]["rest_perturbation_std"], fast["stats"]["replan"]["perturbation_std"]);
   // Both plans run at the task's step, and both improve on the remaining controls there.
   for (const char* name : {"fast.json", "full.json"}) {
     const json plan = json::parse(readText(work_ / name));

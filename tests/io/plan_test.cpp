@@ -140,7 +140,7 @@ PlanStats fullStats() {
   s.sequences.push_back(refined);
   s.memory_estimate_bytes = 1.5e8;
   s.memory_peak_bytes = 123456789;
-  s.replan = ReplanStats{1, true, true, "from the earlier frame", 0.004, 0.05, 2e-3, 6};
+  s.replan = ReplanStats{1, true, true, "from the earlier frame", 0.004, 0.05, 2e-3, 6, 0.03};
   return s;
 }
 
@@ -183,6 +183,7 @@ TEST(PlanFile, StatsRoundTripExactly) {
   EXPECT_EQ(s.replan->velocity, "from the earlier frame");
   EXPECT_TRUE(s.replan->flipped);
   EXPECT_EQ(s.replan->perturbation_std, 0.05);
+  EXPECT_EQ(s.replan->rest_perturbation_std, 0.03);
 }
 
 // Issue 16: the beam search's stages under stats.beam, read back as written; a plan of the

@@ -47,6 +47,7 @@ struct ReplanStats {
   double perturbation_std = 0.0;          // rad, of the ensemble around the observation
   double dt = 0.0;                        // s, the replan's rollouts' (the plan runs at the task's)
   int systems = 0;                        // of the replan's ensemble
+  double rest_perturbation_std = 0.0;     // rad, of its copies' rest shapes (σ_ρ in use)
 };
 
 // The planner's record in a plan file ("stats", docs/files.md): costs after each stage, the
