@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <utility>
 
 #include "dloplan/app/requests.hpp"
 #include "dloplan/common/error.hpp"
@@ -50,13 +51,10 @@ void EvaluateRequest::validate() const {
     throw InputError("systems", fmt::format("must be between 1 and 100000, got {}", systems));
   }
   if (seed && *seed > kMaxSeed) throw InputError("seed", seedProblem(std::to_string(*seed)));
-  if (perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*perturbation_std)) {
-    throw InputError("perturbation_std",
-                     fmt::format("must be between 0 and π rad, got {}", *perturbation_std));
-  }
-  if (rest_perturbation_std && !EnsembleOptions::kPerturbationStdRange.contains(*rest_perturbation_std)) {
-    throw InputError("rest_perturbation_std",
-                     fmt::format("must be between 0 and π rad, got {}", *rest_perturbation_std));
+  for (const auto& [field, value] : {std::pair{"perturbation_std", perturbation_std},
+                                     std::pair{"rest_perturbation_std", rest_perturbation_std}}) {
+    if (value && !EnsembleOptions::kPerturbationStdRange.contains(*value))
+      throw InputError(field, fmt::format("must be between 0 and π rad, got {}", *value));
   }
   if (material_std && !EnsembleOptions::kMaterialStdRange.contains(*material_std)) {
     throw InputError("material_std", fmt::format("must be between 0 and 2, got {}", *material_std));
